@@ -1,0 +1,60 @@
+# One-shot path planning with an FCN (Kulvicius et al.). Every target sets itself up.
+PYTHON ?= python3.11
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+# TensorFlow's start-up chatter hides the progress bars.
+export TF_CPP_MIN_LOG_LEVEL ?= 2
+
+SIZES := 10 15 20
+SAMPLES := 30000
+MULTI_SAMPLES := 1000
+# One seed per dataset; `make paper` regenerates the test splits from these.
+SEED_10 := 10
+SEED_15 := 15
+SEED_20 := 20
+SEED_MULTI := 150
+DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
+
+.PHONY: setup test test-slow lint data bench-data train evaluate paper clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt
+	$(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --quiet --upgrade pip
+	$(VENV)/bin/pip install --quiet -r requirements.txt
+	touch $@
+
+test: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -m slow
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+data: $(DATASETS)
+
+data/single_%.npz: | $(STAMP)
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --seed $(SEED_$*) --out $@
+
+data/multi_15.npz: | $(STAMP)
+	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --seed $(SEED_MULTI) --multi --out $@
+
+# Benchmark (prints a figure, asserts nothing): build the four paper datasets from scratch.
+bench-data: $(STAMP)
+	@rm -f $(DATASETS)
+	@start=$$(date +%s); $(MAKE) --no-print-directory data; \
+	  echo "built the four paper datasets in $$(( $$(date +%s) - start )) s"
+
+# Paper protocol for one size: make train SIZE=10 [RUNS=5]
+SIZE ?= 10
+RUNS ?= 5
+train: data/single_$(SIZE).npz
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) --runs $(RUNS) --resume
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -1,0 +1,79 @@
+"""Command line: ``python -m repro <stage>``, a thin shell over one function per stage.
+
+Bad input ends with one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _data(args) -> int:
+    from repro import dataset
+
+    built = dataset.build(args.size, args.samples, args.seed, multi=args.multi, workers=args.workers)
+    manifest = dataset.save(built, args.out)
+    print(
+        f"wrote {args.out}: {manifest['samples']} maps {args.size}x{args.size}, "
+        f"obstacle density {manifest['obstacle_density']:.4f}, "
+        f"mean path length {manifest['path_length_mean']:.3f}"
+    )
+    return 0
+
+
+def _train(args) -> int:
+    from repro import train
+
+    options = train.TrainOptions(
+        runs=args.runs, epochs=args.epochs, seed=args.seed, resume=args.resume, verbose=args.verbose
+    )
+    summary = train.train(args.data, args.out, options)
+    print(
+        f"best run {summary['best_run']} of {summary['best_of']}: "
+        f"val_accuracy {summary['best_val_accuracy']:.5f} -> {args.out}/{summary['model']}"
+    )
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    from repro.config import PAPER
+
+    top = argparse.ArgumentParser(prog="python -m repro", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="stage", required=True)
+
+    p = sub.add_parser("data", help="generate a dataset (section 2.2)")
+    p.add_argument("--size", type=int, required=True, help="map side n")
+    p.add_argument("--samples", type=int, default=PAPER.samples)
+    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--out", required=True, help="output .npz; a .json manifest is written beside it")
+    p.add_argument("--multi", action="store_true", help="fixed corner starts and centre goal")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    p.set_defaults(func=_data)
+
+    p = sub.add_parser("train", help="train the FCN (section 2.3)")
+    p.add_argument("--data", required=True, help="dataset .npz")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--runs", type=int, default=PAPER.runs)
+    p.add_argument("--epochs", type=int, default=PAPER.max_epochs, help="epoch cap (default 200)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
+    p.add_argument("--verbose", type=int, default=1 if sys.stdout.isatty() else 2)
+    p.set_defaults(func=_train)
+    return top
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; rerun with --resume to continue", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,285 @@
+"""Dataset preparation of section 2.2: maps, start/goal draws and A* ground truth, on disk.
+
+Data preparation is its own stage: it writes an ``.npz`` plus a JSON manifest, and training and
+evaluation only read them. Sample ``i`` is drawn from ``default_rng([seed, i])``, so a file is
+byte-identical whatever the number of worker processes. Sample order is split order: train,
+then validation, then test (26000 / 2000 / 2000 of 30000, the authors' split).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import os
+import zipfile
+from dataclasses import dataclass, field
+from multiprocessing import Pool
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from repro import __version__
+from repro.astar import astar, path_length
+from repro.config import PAPER
+from repro.grid import path_map, random_map, sample_pair
+
+ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
+SPLITS = ("train", "validation", "test")
+
+
+@dataclass
+class Dataset:
+    """Samples in memory: maps (M,n,n), starts (M,k,2), goals (M,2), paths (M,k,n,n), lengths (M,k)."""
+
+    maps: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    paths: np.ndarray
+    lengths: np.ndarray
+    manifest: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.maps)
+
+    def subset(self, index) -> Dataset:
+        return Dataset(*(getattr(self, name)[index] for name in ARRAYS), manifest=self.manifest)
+
+    def split(self, name: str) -> Dataset:
+        """The ``train``, ``validation`` or ``test`` part, by position (section 2.3)."""
+        if name not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {name!r}")
+        bounds = split_bounds(len(self))
+        return self.subset(slice(*bounds[name]))
+
+
+def split_bounds(count: int) -> dict[str, tuple[int, int]]:
+    """Start and end of each split for ``count`` samples, in the paper's proportions."""
+    train = round(count * PAPER.train_fraction)
+    validation = round(count * PAPER.validation_fraction)
+    return {
+        "train": (0, train),
+        "validation": (train, train + validation),
+        "test": (train + validation, count),
+    }
+
+
+def make_single_sample(size: int, rng: np.random.Generator):
+    """One single-path sample: map, start, goal and the A* path (section 2.2)."""
+    while True:
+        grid = random_map(size, rng)
+        for _ in range(PAPER.pair_attempts):
+            pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
+            if pair is None:
+                continue
+            path = astar(grid, *pair)
+            if path is not None:
+                return grid, [pair[0]], pair[1], [path]
+
+
+def make_multi_sample(size: int, rng: np.random.Generator):
+    """One multi-path sample: fixed corner starts and centre goal, every start reachable."""
+    scale = (size - 1) / (PAPER.multi_size - 1)
+    starts = [(round(r * scale), round(c * scale)) for r, c in PAPER.multi_starts]
+    goal = (size // 2, size // 2)
+    while True:
+        grid = random_map(size, rng)
+        if grid[goal] or any(grid[s] for s in starts):
+            continue
+        paths = [astar(grid, s, goal) for s in starts]
+        if all(p is not None for p in paths):
+            return grid, starts, goal, paths
+
+
+def _make_chunk(job):
+    size, multi, seed, indices = job
+    maker = make_multi_sample if multi else make_single_sample
+    return [maker(size, np.random.default_rng([seed, i])) for i in indices]
+
+
+def build(
+    size: int, samples: int, seed: int, *, multi: bool = False, workers: int | None = None, indices=None
+) -> Dataset:
+    """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
+
+    ``indices`` draws only those samples of the full set (e.g. its test split), identical to
+    the same positions of the whole file, since sample i depends on (seed, i) alone.
+    """
+    if size < 5:
+        raise ValueError(f"size must be at least 5, got {size}")
+    if samples < 1:
+        raise ValueError(f"samples must be positive, got {samples}")
+    indices = list(range(samples) if indices is None else indices)
+    workers = workers or os.cpu_count() or 1
+    chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
+    jobs = [(size, multi, seed, indices[i : i + chunk]) for i in range(0, len(indices), chunk)]
+    drawn = []
+    with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
+        if workers == 1:
+            results = map(_make_chunk, jobs)
+            drawn = [s for part in results for s in (bar.update(len(part)) or part)]
+        else:
+            with Pool(workers) as pool:
+                for part in pool.imap(_make_chunk, jobs):
+                    drawn.extend(part)
+                    bar.update(len(part))
+    k = len(drawn[0][1])
+    maps = np.stack([s[0] for s in drawn]).astype(np.uint8)
+    starts = np.array([s[1] for s in drawn], dtype=np.int64).reshape(len(drawn), k, 2)
+    goals = np.array([s[2] for s in drawn], dtype=np.int64)
+    paths = np.stack([[path_map((size, size), p) for p in s[3]] for s in drawn]).astype(np.uint8)
+    lengths = np.array([[path_length(p) for p in s[3]] for s in drawn], dtype=np.float64)
+    manifest = {
+        "seed": seed,
+        "size": size,
+        "samples": samples,
+        "multi": multi,
+        "starts_per_map": k,
+        "obstacle_probability": PAPER.obstacle_probability,
+        "min_start_goal_distance": PAPER.min_start_goal_distance,
+        "splits": split_bounds(samples),
+    }
+    dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
+    dataset.manifest.update(statistics(dataset))
+    return dataset
+
+
+def statistics(dataset: Dataset) -> dict:
+    """Obstacle density and path-length figures recorded in the manifest."""
+    steps = dataset.paths.sum(axis=(2, 3)) - 1
+    return {
+        "obstacle_density": float(dataset.maps.mean()),
+        "path_length_mean": float(dataset.lengths.mean()),
+        "path_length_max": float(dataset.lengths.max()),
+        "path_steps_mean": float(steps.mean()),
+        "path_steps_max": int(steps.max()),
+    }
+
+
+def sha256_file(path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write to a temporary file beside ``path``, then rename: no half-written ``path`` ever."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def atomic_write_json(path, obj) -> None:
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+
+
+def manifest_path(path) -> Path:
+    return Path(path).with_suffix(".json")
+
+
+def save(dataset: Dataset, path) -> dict:
+    """Write the ``.npz`` (no pickles, fixed zip timestamps) and its JSON manifest atomically."""
+    buffer = io.BytesIO()
+    # np.savez stamps the current time into the zip; a fixed date keeps files byte-identical.
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, dtype in ARRAYS.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.ascontiguousarray(getattr(dataset, name), dtype=dtype))
+            archive.writestr(info, member.getvalue())
+    data = buffer.getvalue()
+    atomic_write_bytes(path, data)
+    manifest = dict(dataset.manifest, sha256=hashlib.sha256(data).hexdigest(), code_version=__version__)
+    manifest["counts"] = {name: list(getattr(dataset, name).shape) for name in ARRAYS}
+    atomic_write_json(manifest_path(path), manifest)
+    dataset.manifest = manifest
+    return manifest
+
+
+def load(path, *, verify: bool = True) -> Dataset:
+    """Read a dataset written by ``save``; check its sha256, keys and shapes."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"dataset {path} does not exist")
+    manifest = {}
+    if verify:
+        if not manifest_path(path).is_file():
+            raise ValueError(f"dataset {path} has no manifest {manifest_path(path).name}")
+        manifest = json.loads(manifest_path(path).read_text())
+        actual = sha256_file(path)
+        if actual != manifest.get("sha256"):
+            raise ValueError(f"dataset {path} sha256 {actual[:12]} does not match its manifest")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in ARRAYS}
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as error:
+        raise ValueError(f"dataset {path} is truncated or not a dataset: {error}") from None
+    check_shapes(arrays, path)
+    return Dataset(**arrays, manifest=manifest)
+
+
+def check_shapes(arrays: dict, origin) -> None:
+    count, rows, cols = arrays["maps"].shape
+    k = arrays["starts"].shape[1]
+    expected = {
+        "starts": (count, k, 2),
+        "goals": (count, 2),
+        "paths": (count, k, rows, cols),
+        "lengths": (count, k),
+    }
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise ValueError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")
+
+
+# --- The authors' released multi-path test set (NOTES.md) ---------------------------------------
+
+RELEASED_FILES = ("outputs.dat", "outputs_2.dat", "outputs_3.dat")
+RELEASED_STARTS = ((0, 0), (14, 0), (0, 14))  # the order of the three outputs files
+RELEASED_GOAL = (7, 7)
+
+
+def read_released(directory) -> Dataset:
+    """The authors' 1000 15x15 maps and their A* path maps, as a ``Dataset``.
+
+    Their files hold path maps, not sequences; a path's length is the shortest route that stays
+    on its own path cells, which is the length of the path the map draws.
+    """
+    directory = Path(directory)
+    if not (directory / "inputs.dat").is_file():
+        raise ValueError(f"{directory} holds no inputs.dat: not the released multi-path set")
+    maps = _read_dat(directory / "inputs.dat")
+    count, n = len(maps), maps.shape[1]
+    paths = np.stack([_read_dat(directory / name) for name in RELEASED_FILES], axis=1)
+    starts = np.tile(np.array(RELEASED_STARTS, dtype=np.int64), (count, 1, 1))
+    goals = np.tile(np.array(RELEASED_GOAL, dtype=np.int64), (count, 1))
+    lengths = np.empty((count, len(RELEASED_FILES)))
+    for i in range(count):
+        for k, start in enumerate(RELEASED_STARTS):
+            own = astar(1 - paths[i, k], start, RELEASED_GOAL, corner_cutting="any")
+            lengths[i, k] = path_length(own) if own is not None else math.nan
+    manifest = {"source": "authors' release", "size": n, "samples": count, "multi": True}
+    dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
+    dataset.manifest.update(statistics(dataset))
+    return dataset
+
+
+def _read_dat(path) -> np.ndarray:
+    values = np.loadtxt(path, dtype=np.float64, ndmin=2)
+    side = math.isqrt(values.shape[1])
+    if side * side != values.shape[1]:
+        raise ValueError(f"{path}: rows of {values.shape[1]} numbers are not square maps")
+    return values.reshape(len(values), side, side).astype(np.uint8)

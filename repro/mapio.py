@@ -1,0 +1,145 @@
+"""Reading maps from files: text grids, images, MovingAI ``.map``/``.scen``, ``.npy``.
+
+Every reader returns an ``(rows, cols)`` uint8 array, 1 = obstacle, or raises ValueError naming
+what is wrong with the file. MovingAI conventions (Sturtevant 2012) are in NOTES.md: ``.`` and
+``G`` free, ``@ O T`` blocked, ``S`` (swamp) passable, ``W`` (water) blocked for a ground agent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MOVINGAI_FREE = set(".GS")
+MOVINGAI_BLOCKED = set("@OTW")
+TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
+
+
+def read_map(path) -> np.ndarray:
+    """Read any supported map file, chosen by its suffix (and header for ``.map``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"map file {path} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        return read_npy(path)
+    if suffix in (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".tif", ".tiff"):
+        return read_image(path)
+    text = _read_text(path)
+    if suffix == ".map" or text.startswith("type "):
+        return parse_movingai(text, path)
+    return parse_text_grid(text, path)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except UnicodeDecodeError:
+        raise ValueError(f"map file {path} is not text") from None
+    except OSError as error:
+        raise ValueError(f"map file {path} cannot be read: {error.strerror}") from None
+
+
+def parse_text_grid(text: str, origin="text") -> np.ndarray:
+    """Rows of ``0``/``1`` or ``.``/``#``; spaces between cells are allowed."""
+    rows = [line.replace(" ", "").replace("\t", "") for line in text.splitlines()]
+    rows = [row for row in rows if row]
+    if not rows:
+        raise ValueError(f"{origin}: the map is empty")
+    width = len(rows[0])
+    grid = np.zeros((len(rows), width), dtype=np.uint8)
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, row 1 has {width} (ragged rows)")
+        for c, ch in enumerate(row):
+            if ch in TEXT_BLOCKED:
+                grid[r, c] = 1
+            elif ch not in TEXT_FREE:
+                raise ValueError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
+    return grid
+
+
+def parse_movingai(text: str, origin="map") -> np.ndarray:
+    """A MovingAI ``.map``: ``type``, ``height``, ``width``, ``map``, then the rows."""
+    lines = text.splitlines()
+    header = {}
+    for i, line in enumerate(lines):
+        if line.strip() == "map":
+            body = lines[i + 1 :]
+            break
+        key, _, value = line.partition(" ")
+        header[key] = value.strip()
+    else:
+        raise ValueError(f"{origin}: MovingAI map has no 'map' line")
+    try:
+        height, width = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise ValueError(f"{origin}: MovingAI map needs integer 'height' and 'width' lines") from None
+    body = [row for row in body if row.strip()]
+    if len(body) != height:
+        raise ValueError(f"{origin}: header says height {height}, found {len(body)} rows")
+    grid = np.zeros((height, width), dtype=np.uint8)
+    for r, row in enumerate(body):
+        row = row.rstrip("\r\n")
+        if len(row) != width:
+            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, header says width {width}")
+        for c, ch in enumerate(row):
+            if ch in MOVINGAI_BLOCKED:
+                grid[r, c] = 1
+            elif ch not in MOVINGAI_FREE:
+                raise ValueError(f"{origin}: unknown MovingAI terrain {ch!r} at row {r + 1}, column {c + 1}")
+    return grid
+
+
+def read_image(path: Path, threshold: int = 128) -> np.ndarray:
+    """A picture, one pixel a cell: dark (grey value below ``threshold``) = obstacle."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            grey = np.asarray(image.convert("L"))
+    except (UnidentifiedImageError, OSError):
+        raise ValueError(f"map file {path} is not a readable image") from None
+    return (grey < threshold).astype(np.uint8)
+
+
+def read_npy(path: Path) -> np.ndarray:
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError):
+        raise ValueError(f"map file {path} is not a readable .npy array") from None
+    if array.ndim != 2:
+        raise ValueError(f"map file {path}: array must be 2-D, got shape {array.shape}")
+    if not np.isin(array, (0, 1)).all():
+        raise ValueError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
+    return array.astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One MovingAI ``.scen`` line, converted to (row, col) points."""
+
+    bucket: int
+    map_name: str
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_length: float
+
+
+def read_scenarios(path) -> list[Scenario]:
+    """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
+    lines = Path(path).read_text().splitlines()
+    if not lines or not lines[0].startswith("version"):
+        raise ValueError(f"{path}: a .scen file starts with a 'version' line")
+    scenarios = []
+    for number, line in enumerate(lines[1:], start=2):
+        fields = line.split("\t")
+        if not line.strip():
+            continue
+        if len(fields) != 9:
+            raise ValueError(f"{path}: line {number} has {len(fields)} fields, expected 9")
+        bucket, name, _, _, sx, sy, gx, gy, optimal = fields
+        scenarios.append(Scenario(int(bucket), name, (int(sy), int(sx)), (int(gy), int(gx)), float(optimal)))
+    return scenarios

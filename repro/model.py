@@ -1,0 +1,63 @@
+"""The fully convolutional network of section 2.3 (Kulvicius et al., arXiv 2004.00568, Fig. 1).
+
+20 x [Conv2D 64 3x3 stride 1 'same', ReLU, BatchNormalization], then Conv2DTranspose 1 3x3
+'same' with sigmoid, BatchNormalization and Dropout(0.1). No layer fixes the spatial size, so
+one set of weights runs on any n x m map. The orthogonal kernel initializer is the authors'
+release; the paper is silent on it.
+"""
+
+from __future__ import annotations
+
+import keras
+
+from repro.config import PAPER, PaperConfig
+
+
+def build_model(config: PaperConfig = PAPER) -> keras.Model:
+    """The paper's FCN as a Functional model: input (None, None, 3), output (None, None, 1)."""
+    inputs = keras.Input(shape=(None, None, 3), name="maps")
+    x = inputs
+    for index in range(1, config.conv_layers + 1):
+        x = keras.layers.Conv2D(
+            config.filters,
+            config.kernel_size,
+            strides=1,
+            padding="same",
+            activation="relu",
+            kernel_initializer=config.kernel_initializer,
+            name=f"conv_{index}",
+        )(x)
+        x = keras.layers.BatchNormalization(name=f"batch_norm_{index}")(x)
+    x = keras.layers.Conv2DTranspose(
+        1,
+        config.kernel_size,
+        padding="same",
+        activation="sigmoid",
+        kernel_initializer=config.kernel_initializer,
+        name="deconv",
+    )(x)
+    x = keras.layers.BatchNormalization(name="batch_norm_out")(x)
+    outputs = keras.layers.Dropout(config.dropout, name="dropout")(x)
+    return keras.Model(inputs, outputs, name="fcn")
+
+
+def compile_model(model: keras.Model) -> keras.Model:
+    """MSE loss, Adam with Keras defaults, per-cell binary accuracy at 0.5 (section 2.3)."""
+    model.compile(
+        optimizer=keras.optimizers.Adam(),
+        loss="mse",
+        metrics=[keras.metrics.BinaryAccuracy(name="accuracy", threshold=PAPER.accuracy_threshold)],
+    )
+    return model
+
+
+def load_model(path) -> keras.Model:
+    """Load a saved FCN without compiling it (inference only)."""
+    return keras.saving.load_model(path, compile=False)
+
+
+def strip_optimizer(model: keras.Model) -> keras.Model:
+    """A fresh uncompiled copy with the same weights: saves without optimizer state."""
+    clean = build_model()
+    clean.set_weights(model.get_weights())
+    return clean

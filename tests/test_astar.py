@@ -1,0 +1,153 @@
+"""A* (sections 2.2, 2.5): hand-made maps with known lengths, and an independent solver."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from oracle import dijkstra_costs
+
+from repro.astar import astar, astar_search, path_length
+from repro.grid import move_allowed, random_map
+
+SQRT2 = math.sqrt(2)
+
+
+def grid_of(text: str) -> np.ndarray:
+    return np.array([[1 if ch == "#" else 0 for ch in line] for line in text.split()], dtype=np.uint8)
+
+
+def assert_valid(grid, path, start, goal, rule="paper"):
+    assert path[0] == start and path[-1] == goal
+    for a, b in zip(path, path[1:]):
+        assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1
+        assert grid[b] == 0
+        assert move_allowed(grid, a, b, rule)
+
+
+def test_open_grid_takes_the_diagonal():
+    path = astar(np.zeros((5, 5), np.uint8), (0, 0), (4, 4))
+    assert path == [(i, i) for i in range(5)]
+    assert path_length(path) == pytest.approx(4 * SQRT2)
+
+
+def test_detour_around_a_wall():
+    grid = grid_of(
+        """
+        .....
+        .###.
+        .#...
+        .#...
+        .....
+        """
+    )
+    # Hand count, right way round: (2,2)-(2,3) 1, (2,3)-(1,4) sqrt2, (1,4)-(0,3) sqrt2, then 3
+    # steps left to (0,0). The way round the bottom-left, (3,2) (4,1) (3,0) then up, costs the same.
+    path = astar(grid, (2, 2), (0, 0))
+    assert_valid(grid, path, (2, 2), (0, 0))
+    assert path_length(path) == pytest.approx(4 + 2 * SQRT2)
+
+
+def test_squeeze_between_two_diagonal_obstacles_is_refused():
+    grid = grid_of(
+        """
+        .#
+        #.
+        """
+    )
+    assert astar(grid, (0, 0), (1, 1)) is None
+    assert astar(grid, (0, 0), (1, 1), corner_cutting="none") is None
+
+
+def test_single_corner_is_cut_under_paper_rule_only():
+    grid = grid_of(
+        """
+        .#.
+        ...
+        """
+    )
+    paper = astar(grid, (0, 0), (1, 1))
+    assert paper == [(0, 0), (1, 1)]
+    strict = astar(grid, (0, 0), (1, 1), corner_cutting="none")
+    assert path_length(strict) == pytest.approx(2.0)
+
+
+def test_unreachable_goal_returns_none():
+    grid = grid_of(
+        """
+        ..#..
+        ..#..
+        ..#..
+        """
+    )
+    result = astar_search(grid, (0, 0), (2, 4))
+    assert result.path is None and result.cost == math.inf
+    assert result.expanded == 6  # the whole left component
+
+
+def test_expansions_grow_with_distance():
+    grid = np.zeros((12, 12), np.uint8)
+    near = astar_search(grid, (0, 0), (0, 2)).expanded
+    far = astar_search(grid, (0, 0), (11, 11)).expanded
+    assert near < far
+
+
+@pytest.mark.parametrize(
+    "grid, start, goal, message",
+    [
+        (np.zeros((3, 3)), (3, 0), (0, 0), "outside"),
+        (np.zeros((3, 3)), (0, 0), (-1, 0), "outside"),
+        (np.array([[1, 0], [0, 0]]), (0, 0), (1, 1), "on an obstacle"),
+        (np.array([[0, 0], [0, 1]]), (0, 0), (1, 1), "on an obstacle"),
+        (np.zeros(4), (0, 0), (1, 1), "2-D"),
+        (np.full((3, 3), 2), (0, 0), (1, 1), "only 0"),
+        (np.zeros((3, 3)), "a", (1, 1), "pair"),
+    ],
+)
+def test_bad_input_raises_value_error_naming_the_problem(grid, start, goal, message):
+    with pytest.raises(ValueError, match=message):
+        astar(grid, start, goal)
+
+
+def test_unknown_corner_rule_is_refused():
+    with pytest.raises(ValueError, match="corner_cutting"):
+        astar(np.zeros((3, 3)), (0, 0), (2, 2), corner_cutting="sometimes")
+
+
+def test_ties_are_broken_the_same_way_every_time():
+    grid = np.zeros((6, 6), np.uint8)
+    paths = {tuple(astar(grid, (0, 0), (5, 2))) for _ in range(5)}
+    assert len(paths) == 1
+
+
+@pytest.mark.parametrize("size", [10, 15, 20])
+@pytest.mark.parametrize("rule", ["paper", "none"])
+def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule):
+    rng = np.random.default_rng(size)
+    checked = 0
+    for _ in range(500):
+        grid = random_map(size, rng, p_obstacle=float(rng.uniform(0.2, 0.6)))
+        free = np.argwhere(grid == 0)
+        start, goal = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+        expected = dijkstra_costs(grid, start, rule)[goal]
+        path = astar(grid, start, goal, corner_cutting=rule)
+        if math.isinf(expected):
+            assert path is None
+            continue
+        assert_valid(grid, path, start, goal, rule)
+        assert path_length(path) == pytest.approx(expected, abs=1e-9)
+        checked += 1
+    assert checked > 250
+
+
+def test_movingai_arena_optimal_lengths_under_no_corner_cutting(movingai_dir):
+    from repro.mapio import read_map, read_scenarios
+
+    grid = read_map(movingai_dir / "arena.map")
+    scenarios = read_scenarios(movingai_dir / "arena.map.scen")
+    assert grid.shape == (49, 49) and len(scenarios) == 130
+    for scenario in scenarios:
+        path = astar(grid, scenario.start, scenario.goal, corner_cutting="none")
+        assert_valid(grid, path, scenario.start, scenario.goal, "none")
+        assert path_length(path) == pytest.approx(scenario.optimal_length, abs=1e-6)

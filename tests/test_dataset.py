@@ -1,0 +1,136 @@
+"""Dataset files (section 2.2): format, splits, determinism, integrity, the released set."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from oracle import dijkstra_costs
+
+from repro import dataset
+from repro.astar import astar, path_length
+from repro.grid import forbidden_windows
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    built = dataset.build(10, 60, seed=5, workers=1)
+    path = tmp_path_factory.mktemp("data") / "small.npz"
+    dataset.save(built, path)
+    return path
+
+
+def test_file_has_the_documented_arrays_and_no_pickles(small):
+    with np.load(small, allow_pickle=False) as archive:
+        assert sorted(archive.files) == sorted(dataset.ARRAYS)
+        assert archive["maps"].dtype == np.uint8 and archive["maps"].shape == (60, 10, 10)
+        assert archive["starts"].shape == (60, 1, 2) and archive["goals"].shape == (60, 2)
+        assert archive["paths"].dtype == np.uint8 and archive["paths"].shape == (60, 1, 10, 10)
+        assert archive["lengths"].dtype == np.float64 and archive["lengths"].shape == (60, 1)
+
+
+def test_samples_obey_the_generator_rules(small):
+    data = dataset.load(small)
+    for i in range(len(data)):
+        grid, start, goal = data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])
+        assert not forbidden_windows(grid).any()
+        assert start != goal and math.dist(start, goal) >= 5
+        assert grid[start] == 0 and grid[goal] == 0
+        cost = dijkstra_costs(grid, start)[goal]
+        assert data.lengths[i, 0] == pytest.approx(cost)
+        on_path = data.paths[i, 0]
+        assert on_path[start] == 1 and on_path[goal] == 1 and not (on_path & grid).any()
+
+
+def test_manifest_records_seed_density_and_hash(small):
+    manifest = json.loads(dataset.manifest_path(small).read_text())
+    data = dataset.load(small)
+    assert manifest["seed"] == 5 and manifest["samples"] == 60
+    assert manifest["obstacle_density"] == pytest.approx(data.maps.mean())
+    assert manifest["sha256"] == dataset.sha256_file(small)
+    assert manifest["splits"] == {"train": [0, 52], "validation": [52, 56], "test": [56, 60]}
+
+
+def test_paper_split_is_26000_2000_2000():
+    assert dataset.split_bounds(30000) == {
+        "train": (0, 26000),
+        "validation": (26000, 28000),
+        "test": (28000, 30000),
+    }
+
+
+def test_same_seed_gives_identical_bytes_whatever_the_workers(tmp_path):
+    one, two = tmp_path / "one.npz", tmp_path / "two.npz"
+    dataset.save(dataset.build(10, 40, seed=9, workers=1), one)
+    dataset.save(dataset.build(10, 40, seed=9, workers=2), two)
+    assert one.read_bytes() == two.read_bytes()
+    other = tmp_path / "other.npz"
+    dataset.save(dataset.build(10, 40, seed=10, workers=1), other)
+    assert other.read_bytes() != one.read_bytes()
+
+
+def test_a_subset_of_indices_reproduces_the_same_samples():
+    whole = dataset.build(10, 30, seed=4, workers=1)
+    tail = dataset.build(10, 30, seed=4, workers=1, indices=range(20, 30))
+    assert (tail.maps == whole.maps[20:]).all() and (tail.goals == whole.goals[20:]).all()
+
+
+def test_loader_rejects_a_changed_file(small, tmp_path):
+    copy = tmp_path / "copy.npz"
+    data = bytearray(small.read_bytes())
+    data[-40] ^= 0xFF
+    copy.write_bytes(bytes(data))
+    dataset.manifest_path(copy).write_text(dataset.manifest_path(small).read_text())
+    with pytest.raises(ValueError, match="sha256"):
+        dataset.load(copy)
+
+
+def test_loader_rejects_a_truncated_file(small, tmp_path):
+    copy = tmp_path / "cut.npz"
+    copy.write_bytes(small.read_bytes()[:500])
+    with pytest.raises(ValueError, match="truncated"):
+        dataset.load(copy, verify=False)
+
+
+def test_loader_rejects_a_missing_file_or_manifest(tmp_path, small):
+    with pytest.raises(ValueError, match="does not exist"):
+        dataset.load(tmp_path / "nothing.npz")
+    bare = tmp_path / "bare.npz"
+    bare.write_bytes(small.read_bytes())
+    with pytest.raises(ValueError, match="manifest"):
+        dataset.load(bare)
+
+
+def test_save_leaves_no_temporary_files(tmp_path):
+    dataset.save(dataset.build(10, 5, seed=1, workers=1), tmp_path / "d.npz")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.json", "d.npz"]
+
+
+def test_multi_samples_have_three_reachable_corner_starts():
+    data = dataset.build(15, 4, seed=2, multi=True, workers=1)
+    assert data.starts.shape == (4, 3, 2)
+    assert (data.starts[0] == [(0, 0), (0, 14), (14, 0)]).all() and (data.goals == (7, 7)).all()
+    assert np.isfinite(data.lengths).all()
+
+
+def test_released_set_reads_into_the_same_structure(released_dir):
+    data = dataset.read_released(released_dir)
+    assert data.maps.shape == (1000, 15, 15) and data.paths.shape == (1000, 3, 15, 15)
+    assert 0.30 < data.maps.mean() < 0.36  # NOTES.md: about 33% obstacles
+    assert not any(forbidden_windows(m).any() for m in data.maps)
+    assert np.isfinite(data.lengths).all()
+
+
+def test_our_astar_is_never_longer_than_the_authors(released_dir):
+    data = dataset.read_released(released_dir)
+    longer_theirs = 0
+    for i in range(len(data)):
+        for k in range(3):
+            start, goal = tuple(data.starts[i, k]), tuple(data.goals[i])
+            ours = path_length(astar(data.maps[i], start, goal))
+            assert ours <= data.lengths[i, k] + 1e-9
+            longer_theirs += ours < data.lengths[i, k] - 1e-9
+    # NOTES.md: their A* is not always optimal, on a small share of maps.
+    assert longer_theirs < 0.05 * 3 * len(data)
