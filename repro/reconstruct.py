@@ -1,0 +1,137 @@
+"""Path reconstruction of section 2.4: a greedy bidirectional walk on the network's output.
+
+The practical details the text leaves open follow the authors' release (NOTES.md): obstacle
+cells are masked out, each walk is bounded by n*m steps, a walk arrives once it is one legal step
+from its target, a walk is stuck when no neighbour scores above its own (zeroed) cell, and the
+two walks join as soon as one comes within a step of the other. ``cleanup=True`` adds the
+authors' loop and zig-zag removal, which the text does not mention.
+
+Every returned path passes ``validate_path``; one that fails counts as not found. numpy only:
+this module runs on a device beside LiteRT, without TensorFlow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repro.grid import MOVES, Point, move_allowed
+
+
+def validate_path(grid: np.ndarray, path, start: Point, goal: Point, corner_cutting: str = "paper") -> bool:
+    """Right ends, 8-connected steps, no obstacle, no squeeze between two diagonal obstacles."""
+    if not path or tuple(path[0]) != tuple(start) or tuple(path[-1]) != tuple(goal):
+        return False
+    rows, cols = grid.shape
+    for r, c in path:
+        if not (0 <= r < rows and 0 <= c < cols) or grid[r, c]:
+            return False
+    for a, b in zip(path, path[1:]):
+        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(grid, a, b, corner_cutting):
+            return False
+    return True
+
+
+def _adjacent(grid, a: Point, b: Point) -> bool:
+    """``a`` equals ``b`` or is one legal step from it."""
+    if a == b:
+        return True
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b)
+
+
+def _meeting(grid, head: Point, other: list[Point]) -> int | None:
+    """Index of the earliest cell of the other walk that ``head`` can step to, if any."""
+    for index, cell in enumerate(other):
+        if _adjacent(grid, head, cell):
+            return index
+    return None
+
+
+def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) -> Point | None:
+    """The best legal neighbour, or None when none scores above the walk's own zeroed cell."""
+    best, best_value = None, 0.0
+    r, c = here
+    for dr, dc in MOVES:
+        nr, nc = r + dr, c + dc
+        if not (0 <= nr < rows and 0 <= nc < cols):
+            continue
+        value = values[nr][nc]
+        if value > best_value and move_allowed(grid, here, (nr, nc)):
+            best, best_value = (nr, nc), value
+    return best
+
+
+def bidirectional_walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
+    """The raw walk of section 2.4: the joined path, or None when both walks are stuck."""
+    rows, cols = grid.shape
+    masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
+    values = masked.tolist()
+    forward, backward = [tuple(start)], [tuple(goal)]
+    for r, c in (forward[0], backward[0]):
+        values[r][c] = 0.0
+    meet = _meeting(grid, forward[0], backward)
+    if meet is not None:
+        return forward + backward[meet::-1]
+    stuck = [False, False]
+    for _ in range(rows * cols):
+        for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
+            if stuck[side]:
+                continue
+            nxt = _step(values, grid, rows, cols, walk[-1])
+            if nxt is None:
+                stuck[side] = True
+                continue
+            values[nxt[0]][nxt[1]] = 0.0  # section 2.4: a visited cell is set to 0
+            walk.append(nxt)
+            meet = _meeting(grid, nxt, other)
+            if meet is not None:
+                if side == 0:  # forward walk reached the backward one
+                    return forward + backward[meet::-1]
+                return forward[: meet + 1] + backward[::-1]
+        if all(stuck):
+            return None
+    return None
+
+
+def remove_loops(path: list[Point]) -> list[Point]:
+    """Cut every cycle: from a cell's first visit jump to its last."""
+    last = {cell: i for i, cell in enumerate(path)}
+    out, i = [], 0
+    while i < len(path):
+        out.append(path[i])
+        i = last[path[i]] + 1
+    return out
+
+
+def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
+    """Drop each point whose two path neighbours are themselves one legal step apart."""
+    path = list(path)
+    changed = True
+    while changed:
+        changed = False
+        i = 1
+        while i < len(path) - 1:
+            a, b = path[i - 1], path[i + 1]
+            if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b):
+                del path[i]
+                changed = True
+            else:
+                i += 1
+    return path
+
+
+def reconstruct_path(prediction, grid, start, goal, *, cleanup: bool = False) -> list[Point] | None:
+    """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found)."""
+    grid = np.asarray(grid, dtype=np.uint8)
+    prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
+    start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
+    path = bidirectional_walk(prediction, grid, start, goal)
+    if path is None:
+        return None
+    if cleanup:
+        path = remove_zigzags(remove_loops(path), grid)
+    return path if validate_path(grid, path, start, goal) else None
+
+
+def reconstruct_paths(prediction, grid, starts, goal, *, cleanup: bool = False) -> list:
+    """One path (or None) per start, each walked on a fresh copy of the same prediction."""
+    return [reconstruct_path(prediction, grid, s, goal, cleanup=cleanup) for s in starts]

@@ -1,0 +1,69 @@
+"""Evaluation measures (section 2.5) on small hand-computed cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from repro.metrics import (
+    at_least_found,
+    is_optimal,
+    mean_interval,
+    path_steps,
+    success_rate,
+    summarize,
+    wilson_interval,
+)
+
+INF = math.inf
+
+
+def test_success_rate_counts_found_paths():
+    assert success_rate([True, True, False, True]) == 75.0
+
+
+def test_optimality_allows_rounding_but_not_a_longer_path():
+    a_star = [2 + math.sqrt(2), 3.0, 3.0]
+    fcn = [math.sqrt(2) + 2 + 1e-12, 3.0 + math.sqrt(2) - 1, INF]
+    assert is_optimal(fcn, a_star).tolist() == [True, False, False]
+
+
+def test_summary_on_a_hand_computed_case():
+    # 5 maps: 4 found, of which 2 optimal; the non-optimal ratios are 1.2 and 1.4.
+    a_star = [5.0, 5.0, 10.0, 10.0, 4.0]
+    fcn = [5.0, 6.0, 10.0, 14.0, INF]
+    s = summarize(fcn, a_star)
+    assert s["sr"] == 80.0 and s["found"] == 4 and s["optimal"] == 2
+    assert s["op"] == 50.0 and s["op_all"] == 40.0
+    assert s["lr"] == pytest.approx(1.3) and s["non_optimal"] == 2
+    # t(0.975, 1) = 12.706; std of (1.2, 1.4) = 0.14142; half width 12.706 * 0.14142 / sqrt(2) = 1.2706
+    assert s["lr_ci"] == pytest.approx((1.3 - 1.2706, 1.3 + 1.2706), abs=1e-3)
+
+
+def test_all_optimal_has_no_length_ratio():
+    s = summarize([3.0, 4.0], [3.0, 4.0])
+    assert s["op"] == 100.0 and math.isnan(s["lr"]) and s["non_optimal"] == 0
+
+
+def test_wilson_interval_matches_a_textbook_value():
+    # 8 of 10: Wilson 95% interval is (0.4902, 0.9433).
+    low, high = wilson_interval(8, 10)
+    assert low == pytest.approx(49.02, abs=0.01) and high == pytest.approx(94.33, abs=0.01)
+    assert wilson_interval(10, 10)[1] == pytest.approx(100.0)
+
+
+def test_mean_interval_of_identical_values_is_a_point():
+    assert mean_interval([1.1, 1.1, 1.1]) == pytest.approx((1.1, 1.1, 1.1))
+
+
+def test_path_steps_counts_moves():
+    assert path_steps([(0, 0), (1, 1), (1, 2)]) == 2
+
+
+def test_at_least_k_found_over_maps():
+    found = np.array([[1, 1, 1], [1, 0, 0], [0, 0, 0], [1, 1, 0]], bool)
+    assert at_least_found(found, 1) == 75.0
+    assert at_least_found(found, 2) == 50.0
+    assert at_least_found(found, 3) == 25.0
