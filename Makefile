@@ -9,14 +9,11 @@ export TF_CPP_MIN_LOG_LEVEL ?= 2
 SIZES := 10 15 20
 SAMPLES := 30000
 MULTI_SAMPLES := 1000
-# One seed per dataset; `make paper` regenerates the test splits from these.
-SEED_10 := 10
-SEED_15 := 15
-SEED_20 := 20
-SEED_MULTI := 150
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
 .PHONY: setup test test-slow lint data bench-data train evaluate paper clean
+
+# The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
 setup: $(STAMP)
 
@@ -39,10 +36,10 @@ lint: $(STAMP)
 data: $(DATASETS)
 
 data/single_%.npz: | $(STAMP)
-	$(PY) -m repro data --size $* --samples $(SAMPLES) --seed $(SEED_$*) --out $@
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --out $@
 
 data/multi_15.npz: | $(STAMP)
-	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --seed $(SEED_MULTI) --multi --out $@
+	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi --out $@
 
 # Benchmark (prints a figure, asserts nothing): build the four paper datasets from scratch.
 bench-data: $(STAMP)
@@ -55,6 +52,15 @@ SIZE ?= 10
 RUNS ?= 5
 train: data/single_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) --runs $(RUNS) --resume
+
+# The main job: every table and figure of section 3 from the shipped models in export/.
+paper: $(STAMP)
+	$(PY) -m repro paper --models export --out results
+
+# The same evaluation on freshly trained models: make evaluate MODELS=runs/all
+MODELS ?= export
+evaluate: $(STAMP)
+	$(PY) -m repro paper --models $(MODELS) --out results
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -11,7 +11,10 @@ import sys
 
 def _data(args) -> int:
     from repro import dataset
+    from repro.config import PAPER
 
+    if args.seed is None:
+        args.seed = PAPER.multi_seed if args.multi else PAPER.seed_for(args.size)
     built = dataset.build(args.size, args.samples, args.seed, multi=args.multi, workers=args.workers)
     manifest = dataset.save(built, args.out)
     print(
@@ -36,6 +39,34 @@ def _train(args) -> int:
     return 0
 
 
+def _evaluate(args) -> int:
+    import json
+
+    from repro import evaluate
+    from repro.dataset import load
+    from repro.model import load_model
+    from repro.paper import clean
+
+    data = load(args.data)
+    if args.split:
+        data = data.split(args.split)
+    predict = evaluate.keras_predictor(load_model(args.model))
+    if data.starts.shape[1] > 1:
+        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup)["rows"]
+    else:
+        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup)["summary"]
+    print(json.dumps(clean(result), indent=2))
+    return 0
+
+
+def _paper(args) -> int:
+    from repro.paper import run_paper
+
+    run_paper(args.models, args.out, limit=args.limit)
+    print(f"wrote {args.out}/tables.md, {args.out}/results.json and the figures")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     from repro.config import PAPER
 
@@ -45,7 +76,7 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("data", help="generate a dataset (section 2.2)")
     p.add_argument("--size", type=int, required=True, help="map side n")
     p.add_argument("--samples", type=int, default=PAPER.samples)
-    p.add_argument("--seed", type=int, required=True)
+    p.add_argument("--seed", type=int, default=None, help="default: the paper dataset's seed for --size")
     p.add_argument("--out", required=True, help="output .npz; a .json manifest is written beside it")
     p.add_argument("--multi", action="store_true", help="fixed corner starts and centre goal")
     p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
@@ -60,6 +91,24 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument("--verbose", type=int, default=1 if sys.stdout.isatty() else 2)
     p.set_defaults(func=_train)
+
+    p = sub.add_parser("evaluate", help="score one model on one dataset (section 2.5)")
+    p.add_argument("--model", required=True, help="a .keras model")
+    p.add_argument("--data", required=True, help="dataset .npz (single or multi-path)")
+    p.add_argument(
+        "--split",
+        choices=("train", "validation", "test"),
+        default=None,
+        help="score only this split (default: the whole file)",
+    )
+    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    p.set_defaults(func=_evaluate)
+
+    p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
+    p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")
+    p.add_argument("--out", default="results")
+    p.add_argument("--limit", type=int, default=None, help="maps per test set (a quick smoke run)")
+    p.set_defaults(func=_paper)
     return top
 
 

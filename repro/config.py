@@ -22,6 +22,12 @@ class PaperConfig:
     multi_samples: int = 1000  # section 2.2: multi-path test maps
     multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (0, 14), (14, 0))  # section 2.2, zero-indexed
     multi_goal: tuple[int, int] = (7, 7)  # section 2.2: {8,8} one-indexed
+    dataset_seeds: tuple[tuple[int, int], ...] = (
+        (10, 10),
+        (15, 15),
+        (20, 20),
+    )  # not in the paper: our choice
+    multi_seed: int = 150  # not in the paper: our choice, seed of the generated multi-path set
     pair_attempts: int = 100  # not in the paper: our choice, start/goal draws per map before a new map
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3
@@ -39,6 +45,10 @@ class PaperConfig:
     test_samples: int = 2000  # section 2.5: test maps per cell
     confidence: float = 0.95  # section 3: confidence interval of the mean LR
     length_tolerance: float = 1e-6  # not in the paper: our choice, L_FCN == L_A* up to rounding
+
+    def seed_for(self, size: int) -> int:
+        """The seed of the paper dataset of side ``size`` (what ``make data`` builds)."""
+        return dict(self.dataset_seeds).get(size, size)
 
 
 PAPER = PaperConfig()

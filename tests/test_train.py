@@ -1,0 +1,104 @@
+"""Training (section 2.3) and the evaluation pipeline end to end, on tiny data."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from repro import dataset
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tiny") / "tiny_10.npz"
+    dataset.save(dataset.build(10, 300, seed=3, workers=1), path)
+    return path
+
+
+def history(run_dir):
+    with open(run_dir / "history.csv", newline="") as handle:
+        return [int(row["epoch"]) for row in csv.DictReader(handle)]
+
+
+def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
+    from repro.paper import run_paper
+    from repro.train import TrainOptions, train
+
+    out = tmp_path / "run"
+    summary = train(tiny_data, out, TrainOptions(runs=2, epochs=2, verbose=0))
+    assert summary["best_of"] == 2 and summary["size"] == 10
+    assert (out / "fcn_10.keras").is_file() and (out / "summary.json").is_file()
+    for r in range(2):
+        state = json.loads((out / f"run_{r}" / "state.json").read_text())
+        assert state["finished"] and state["epoch"] == 2 and state["stopped_by"] == "epoch cap"
+        assert history(out / f"run_{r}") == [1, 2]
+        assert not (out / f"run_{r}" / "checkpoint.keras").exists()
+    assert summary["best_val_accuracy"] == max(s["best_val_accuracy"] for s in summary["runs"])
+
+    results = tmp_path / "results"
+    run_paper(out, results, limit=12)
+    table = (results / "tables.md").read_text()
+    assert "| 10x10 | 20x20 | 12 |" in table and "Smoke run" in table
+    data = json.loads((results / "results.json").read_text())
+    assert set(data["single"]["10"]) == {"10", "15", "20"}
+    assert data["single"]["10"]["10"]["paths"] == 12
+    for figure in ("examples_single", "bars_single", "bars_multi", "runtime", "examples_multi_generated"):
+        assert (results / f"{figure}.png").stat().st_size > 1000
+
+
+def test_finished_runs_are_not_redone(tiny_data, tmp_path):
+    from repro.train import TrainOptions, train
+
+    train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0))
+    before = (tmp_path / "run_0" / "state.json").read_text()
+    train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, resume=True, verbose=0))
+    assert (tmp_path / "run_0" / "state.json").read_text() == before
+    with pytest.raises(ValueError, match="--resume"):
+        train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0))
+
+
+def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
+    command = [
+        sys.executable,
+        "-m",
+        "repro",
+        "train",
+        "--data",
+        str(tiny_data),
+        "--out",
+        str(tmp_path),
+        "--runs",
+        "1",
+        "--epochs",
+        "5",
+        "--resume",
+        "--verbose",
+        "0",
+    ]
+    env = dict(os.environ, TF_CPP_MIN_LOG_LEVEL="3")
+    process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    state_file = tmp_path / "run_0" / "state.json"
+    deadline = time.time() + 120
+    while time.time() < deadline and process.poll() is None:
+        if state_file.exists() and json.loads(state_file.read_text())["epoch"] >= 1:
+            break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    killed_at = json.loads(state_file.read_text())["epoch"]
+    assert 1 <= killed_at < 5 and (tmp_path / "run_0" / "checkpoint.keras").exists()
+
+    done = subprocess.run(command, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"resuming after epoch {killed_at}" in done.stdout
+    state = json.loads(state_file.read_text())
+    assert state["finished"] and state["epoch"] == 5
+    assert history(tmp_path / "run_0") == [1, 2, 3, 4, 5]
