@@ -67,6 +67,16 @@ def _paper(args) -> int:
     return 0
 
 
+def _export(args) -> int:
+    from repro.export import export_model
+
+    for path in export_model(
+        args.model, args.out, size=args.size, data=args.data, calibration=args.calibration
+    ):
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     from repro.config import PAPER
 
@@ -103,6 +113,18 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
     p.set_defaults(func=_evaluate)
+
+    p = sub.add_parser("export", help="TFLite float32 / float16 / int8 for LiteRT")
+    p.add_argument("--model", required=True, help="a .keras model")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--size", type=int, default=None, help="map side n (default: from the training record or name)"
+    )
+    p.add_argument(
+        "--data", default=None, help="dataset whose train maps calibrate int8 (default: generated)"
+    )
+    p.add_argument("--calibration", type=int, default=300, help="calibration maps for int8")
+    p.set_defaults(func=_export)
 
     p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")

@@ -1,0 +1,146 @@
+"""Export to TFLite for LiteRT (deployment of the section 2.3 network).
+
+For ``fcn_{n}.keras`` it writes ``fcn_{n}_float32.tflite``, ``fcn_{n}_float16.tflite`` and
+``fcn_{n}_int8.tflite`` (full-integer post-training quantization, int8 input and output), each
+with a fixed input ``[1, n, n, 3]``, plus ``fcn_{n}_float32_resizable.tflite`` whose spatial size
+is resized at run time. Each file gets a JSON sidecar. Only TFLite builtin ops are allowed: a
+Select-TF (Flex) op fails the export, because standalone LiteRT cannot run it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from repro.dataset import atomic_write_bytes, atomic_write_json, load
+from repro.grid import encode, encode_batch, random_map, sample_pair
+
+VARIANTS = ("float32", "float16", "int8")
+CHANNELS = ["obstacles", "start", "goal"]
+
+
+def model_size(model_path: Path, size: int | None = None) -> int:
+    """n from ``--size``, else the training record beside the model, else a ``fcn_{n}`` name."""
+    if size:
+        return int(size)
+    summary = model_path.parent / "summary.json"
+    if summary.is_file():
+        record = json.loads(summary.read_text())
+        if record.get("model") == model_path.name and record.get("size"):
+            return int(record["size"])
+    match = re.match(r"fcn_(\d+)", model_path.name)
+    if match:
+        return int(match.group(1))
+    raise ValueError(f"cannot tell the map size of {model_path.name}: pass --size N")
+
+
+def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> np.ndarray:
+    """Real encoded maps for int8 calibration: from a dataset's train split, else the generator."""
+    if data_path:
+        data = load(data_path).split("train")
+        if data.maps.shape[1] != size:
+            raise ValueError(
+                f"calibration data holds {data.maps.shape[1]}x{data.maps.shape[1]} maps, model is {size}"
+            )
+        return encode_batch(data.maps[:count], data.starts[:count], data.goals[:count])
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        grid = random_map(size, rng)
+        pair = sample_pair(grid, rng, 5.0)
+        if pair:
+            out.append(encode(grid, [pair[0]], pair[1]))
+    return np.stack(out)
+
+
+def _convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> bytes:
+    import tensorflow as tf
+
+    converter = tf.lite.TFLiteConverter.from_saved_model(saved_model)
+    # Builtins only (the default): an op outside them makes convert() fail rather than emit Flex.
+    converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS]
+    if variant == "float16":
+        converter.optimizations = [tf.lite.Optimize.DEFAULT]
+        converter.target_spec.supported_types = [tf.float16]
+    elif variant == "int8":
+        converter.optimizations = [tf.lite.Optimize.DEFAULT]
+        converter.representative_dataset = lambda: ([x[None]] for x in calibration)
+        converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS_INT8]
+        converter.inference_input_type = tf.int8
+        converter.inference_output_type = tf.int8
+    return converter.convert()
+
+
+def check_builtin_ops(content: bytes, name: str) -> list[str]:
+    """The op names of a TFLite model; raise if any is a Flex (Select-TF) or custom op."""
+    from ai_edge_litert.interpreter import Interpreter
+
+    interpreter = Interpreter(model_content=content)
+    ops = sorted({op["op_name"] for op in interpreter._get_ops_details()})
+    flex = [op for op in ops if op.startswith("Flex") or op == "CUSTOM"]
+    if flex:
+        raise RuntimeError(f"{name} needs ops standalone LiteRT cannot run: {flex}")
+    return ops
+
+
+def sidecar(content: bytes, name: str, size: int, variant: str, source: Path, resizable: bool, ops) -> dict:
+    from ai_edge_litert.interpreter import Interpreter
+
+    interpreter = Interpreter(model_content=content)
+    tensors = {"input": interpreter.get_input_details()[0], "output": interpreter.get_output_details()[0]}
+    record = {
+        "file": name,
+        "n": size,
+        "variant": variant,
+        "resizable": resizable,
+        "channel_order": CHANNELS,
+        "sha256": hashlib.sha256(content).hexdigest(),
+        "source": source.name,
+        "source_sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
+        "ops": ops,
+    }
+    for role, detail in tensors.items():
+        scale, zero = detail["quantization"]
+        record[role] = {
+            "name": detail["name"],
+            "dtype": np.dtype(detail["dtype"]).name,
+            "shape": [int(v) for v in detail.get("shape_signature", detail["shape"])],
+            "scale": float(scale),
+            "zero_point": int(zero),
+        }
+    return record
+
+
+def export_model(model_path, out_dir, *, size=None, data=None, calibration: int = 300) -> list[Path]:
+    """Write the TFLite variants of one ``.keras`` model and their sidecars; return the files."""
+    import tensorflow as tf
+
+    from repro.model import load_model
+
+    model_path, out_dir = Path(model_path), Path(out_dir)
+    if not model_path.is_file():
+        raise ValueError(f"model file {model_path} does not exist")
+    n = model_size(model_path, size)
+    model = load_model(model_path)
+    stem = model_path.stem
+    calibration_maps = calibration_inputs(n, calibration, data)
+    written = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for spatial, suffix in (((n, n), ""), ((None, None), "_resizable")):
+            saved = str(Path(tmp) / f"saved{suffix}")
+            signature = [tf.TensorSpec([1, *spatial, 3], tf.float32, name="maps")]
+            model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
+            for variant in VARIANTS if not suffix else ("float32",):
+                name = f"{stem}_{variant}{suffix}.tflite"
+                content = _convert(saved, variant, calibration_maps)
+                ops = check_builtin_ops(content, name)
+                atomic_write_bytes(out_dir / name, content)
+                record = sidecar(content, name, n, variant, model_path, bool(suffix), ops)
+                atomic_write_json((out_dir / name).with_suffix(".json"), record)
+                written.append(out_dir / name)
+    return written

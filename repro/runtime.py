@@ -1,0 +1,89 @@
+"""The embedded planner: a TFLite model run by the standalone LiteRT runtime, numpy beside it.
+
+It imports only numpy and ``ai_edge_litert`` (plus this package's numpy-only grid and
+reconstruction), never TensorFlow or Keras, so it runs where TensorFlow cannot be installed.
+Encoding (section 2.2), invocation, dequantization, reconstruction (section 2.4), validation.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from repro.grid import check_grid, check_point, encode
+from repro.reconstruct import reconstruct_paths
+
+
+def _interpreter_class():
+    from ai_edge_litert.interpreter import Interpreter
+
+    return Interpreter
+
+
+class LiteRTPlanner:
+    """Plan one path or several with a ``.tflite`` FCN."""
+
+    def __init__(self, model_path, num_threads: int = 1):
+        model_path = Path(model_path)
+        if not model_path.is_file():
+            raise ValueError(f"model file {model_path} does not exist")
+        try:
+            self.interpreter = _interpreter_class()(model_path=str(model_path), num_threads=num_threads)
+        except (ValueError, RuntimeError) as error:
+            raise ValueError(f"{model_path} is not a TFLite model: {str(error).splitlines()[0]}") from None
+        self.path = model_path
+        self.input = self.interpreter.get_input_details()[0]
+        self.output = self.interpreter.get_output_details()[0]
+        if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
+            raise ValueError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
+        self.resizable = bool(
+            (np.asarray(self.input.get("shape_signature", self.input["shape"]))[1:3] < 0).any()
+        )
+        self._shape = None
+
+    @property
+    def map_shape(self) -> tuple[int, int]:
+        return tuple(int(v) for v in self.input["shape"][1:3])
+
+    def _prepare(self, shape: tuple[int, int]) -> None:
+        if self._shape == shape:
+            return
+        if shape != self.map_shape or self._shape is None:
+            if shape != self.map_shape and not self.resizable:
+                raise ValueError(
+                    f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
+                )
+            if shape != self.map_shape:
+                self.interpreter.resize_tensor_input(self.input["index"], [1, *shape, 3])
+            self.interpreter.allocate_tensors()
+            self.input = self.interpreter.get_input_details()[0]
+            self.output = self.interpreter.get_output_details()[0]
+        self._shape = shape
+
+    def infer(self, x: np.ndarray) -> np.ndarray:
+        """One encoded map (n, m, 3) float32 to the output map (n, m), dequantized."""
+        self._prepare(tuple(x.shape[:2]))
+        scale, zero = self.input["quantization"]
+        if self.input["dtype"] != np.float32:
+            info = np.iinfo(self.input["dtype"])
+            x = np.clip(np.round(x / scale) + zero, info.min, info.max)
+        self.interpreter.set_tensor(self.input["index"], x[None].astype(self.input["dtype"]))
+        self.interpreter.invoke()
+        y = self.interpreter.get_tensor(self.output["index"])[0, ..., 0]
+        scale, zero = self.output["quantization"]
+        if self.output["dtype"] != np.float32:
+            y = (y.astype(np.float32) - zero) * scale
+        return y.astype(np.float32)
+
+    def predict_batch(self, x: np.ndarray) -> np.ndarray:
+        """(B, n, m, 3) to (B, n, m), one invocation per map: a predictor for ``repro.evaluate``."""
+        return np.stack([self.infer(sample) for sample in x])
+
+    def plan(self, grid, starts, goal, *, cleanup: bool = False):
+        """Paths from each start to ``goal`` (None where not found) and the output map."""
+        grid = check_grid(grid)
+        starts = [check_point(grid, s, "start") for s in starts]
+        goal = check_point(grid, goal, "goal")
+        prediction = self.infer(encode(grid, starts, goal))
+        return reconstruct_paths(prediction, grid, starts, goal, cleanup=cleanup), prediction

@@ -1,0 +1,122 @@
+"""TFLite export and the LiteRT planner, on a small model."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from repro import dataset
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    from repro.model import build_model
+
+    folder = tmp_path_factory.mktemp("export")
+    model = build_model()
+    # Perturb the batch-norm statistics so the output is not a constant map.
+    rng = np.random.default_rng(0)
+    model.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in model.get_weights()])
+    model.save(folder / "fcn_10.keras")
+    from repro.export import export_model
+
+    files = export_model(folder / "fcn_10.keras", folder, calibration=50)
+    return folder, files
+
+
+@pytest.fixture(scope="module")
+def test_maps():
+    return dataset.build(10, 40, seed=11, workers=1)
+
+
+def test_export_writes_every_variant_with_a_sidecar(exported):
+    folder, files = exported
+    names = sorted(p.name for p in files)
+    assert names == [
+        "fcn_10_float16.tflite",
+        "fcn_10_float32.tflite",
+        "fcn_10_float32_resizable.tflite",
+        "fcn_10_int8.tflite",
+    ]
+    for path in files:
+        record = json.loads(path.with_suffix(".json").read_text())
+        assert record["n"] == 10 and record["channel_order"] == ["obstacles", "start", "goal"]
+        assert record["source"] == "fcn_10.keras" and len(record["sha256"]) == 64
+        assert not any(op.startswith("Flex") for op in record["ops"])
+    int8 = json.loads((folder / "fcn_10_int8.json").read_text())
+    assert int8["input"]["dtype"] == "int8" and int8["output"]["dtype"] == "int8"
+    assert int8["input"]["scale"] > 0 and int8["input"]["shape"] == [1, 10, 10, 3]
+
+
+def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_maps):
+    from repro.evaluate import keras_predictor, score_paths
+    from repro.grid import encode_batch
+    from repro.model import load_model
+    from repro.runtime import LiteRTPlanner
+
+    folder, _ = exported
+    x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
+    keras_out = keras_predictor(load_model(folder / "fcn_10.keras"))(x)
+    lite_out = LiteRTPlanner(folder / "fcn_10_float32.tflite").predict_batch(x)
+    assert np.abs(keras_out - lite_out).max() < 1e-4
+    a, b = score_paths(test_maps, keras_out, 1), score_paths(test_maps, lite_out, 1)
+    assert a["paths"] == b["paths"]
+
+
+def test_int8_output_stays_close_to_float32(exported, test_maps):
+    from repro.grid import encode_batch
+    from repro.runtime import LiteRTPlanner
+
+    folder, _ = exported
+    x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
+    f32 = LiteRTPlanner(folder / "fcn_10_float32.tflite").predict_batch(x)
+    i8 = LiteRTPlanner(folder / "fcn_10_int8.tflite").predict_batch(x)
+    spread = f32.max() - f32.min()
+    assert np.abs(f32 - i8).mean() < 0.1 * spread
+
+
+def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
+    from repro.runtime import LiteRTPlanner
+
+    folder, _ = exported
+    grid = np.zeros((14, 17), np.uint8)
+    paths, prediction = LiteRTPlanner(folder / "fcn_10_float32_resizable.tflite").plan(
+        grid, [(0, 0)], (13, 16)
+    )
+    assert prediction.shape == (14, 17) and len(paths) == 1
+    with pytest.raises(ValueError, match="takes 10x10"):
+        LiteRTPlanner(folder / "fcn_10_float32.tflite").plan(grid, [(0, 0)], (13, 16))
+
+
+def test_not_a_model_is_refused(tmp_path):
+    from repro.runtime import LiteRTPlanner
+
+    bogus = tmp_path / "bogus.tflite"
+    bogus.write_bytes(b"not a flatbuffer at all")
+    with pytest.raises(ValueError, match="not a TFLite model"):
+        LiteRTPlanner(bogus)
+
+
+def test_runtime_plans_where_tensorflow_cannot_be_imported(exported):
+    folder, _ = exported
+    script = f"""
+import sys
+sys.modules["tensorflow"] = None  # any import of tensorflow or keras now fails
+sys.modules["keras"] = None
+import numpy as np
+from repro.runtime import LiteRTPlanner
+planner = LiteRTPlanner({str(folder / "fcn_10_int8.tflite")!r})
+paths, prediction = planner.plan(np.zeros((10, 10), np.uint8), [(0, 0), (9, 0)], (9, 9))
+assert prediction.shape == (10, 10)
+assert "tensorflow" not in [m.split(".")[0] for m in sys.modules if sys.modules[m] is not None]
+print("ok")
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr
