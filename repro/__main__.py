@@ -77,11 +77,48 @@ def _export(args) -> int:
     return 0
 
 
+def _point(text: str) -> tuple[int, int]:
+    try:
+        row, col = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected ROW,COL, got {text!r}") from None
+    return row, col
+
+
+def _plan(args) -> int:
+    import json
+
+    from repro.mapio import read_map
+    from repro.plan import draw, plan, save_png
+
+    grid = read_map(args.map)
+    result = plan(
+        grid,
+        args.start,
+        args.goal,
+        model=args.model,
+        cleanup=args.cleanup,
+        fallback=args.fallback,
+        compare=args.compare,
+    )
+    if args.png:
+        save_png(result, args.png)
+    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result))
+    return 0 if result.complete else 1
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's own errors exit 2 too, with one line instead of the usage text."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message}\n")
+
+
 def parser() -> argparse.ArgumentParser:
     from repro.config import PAPER
 
-    top = argparse.ArgumentParser(prog="python -m repro", description=__doc__.splitlines()[0])
-    sub = top.add_subparsers(dest="stage", required=True)
+    top = _Parser(prog="python -m repro", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
 
     p = sub.add_parser("data", help="generate a dataset (section 2.2)")
     p.add_argument("--size", type=int, required=True, help="map side n")
@@ -126,6 +163,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--calibration", type=int, default=300, help="calibration maps for int8")
     p.set_defaults(func=_export)
 
+    p = sub.add_parser("plan", help="the network's paths on your own map")
+    p.add_argument("--map", required=True, help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy")
+    p.add_argument("--start", type=_point, action="append", required=True, help="ROW,COL (repeatable)")
+    p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
+    p.add_argument("--model", default=None, help=".keras or .tflite (default: shipped, nearest size)")
+    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
+    p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
+    p.add_argument("--png", default=None, help="write a picture of the result")
+    p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
+    p.set_defaults(func=_plan)
+
     p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")
     p.add_argument("--out", default="results")
@@ -135,7 +184,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
+        return int(stop.code or 0)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as error:

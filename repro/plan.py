@@ -1,0 +1,187 @@
+"""Plan on your own map: the trained FCN (sections 2.3-2.4) on any occupancy grid.
+
+``plan(grid, starts, goal, model=...)`` predicts every start's path in one forward pass,
+reconstructs and validates each, and optionally compares with A* or falls back to it. The CLI
+(``python -m repro plan``) is a thin shell over it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from repro.astar import astar, path_length
+from repro.grid import check_grid, check_point, encode
+from repro.reconstruct import reconstruct_paths
+
+EXPORT_DIR = Path(__file__).resolve().parents[1] / "export"
+SHIPPED_SIZES = (10, 15, 20)
+
+
+@dataclass
+class PathResult:
+    start: tuple[int, int]
+    path: list | None  # the returned path, None when not found
+    source: str | None  # "fcn", "astar" (fallback) or None
+    astar_length: float | None = None  # the optimum, when compared or needed for the fallback
+
+    @property
+    def found(self) -> bool:
+        return self.path is not None
+
+    @property
+    def length(self) -> float | None:
+        return path_length(self.path) if self.path else None
+
+    @property
+    def ratio(self) -> float | None:
+        if self.path is None or not self.astar_length:
+            return None
+        return self.length / self.astar_length
+
+
+@dataclass
+class PlanResult:
+    grid: np.ndarray
+    goal: tuple[int, int]
+    paths: list[PathResult]
+    prediction: np.ndarray
+    model: str
+    unreachable: list = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return all(p.found for p in self.paths)
+
+    def to_json(self) -> dict:
+        return {
+            "model": self.model,
+            "shape": list(self.grid.shape),
+            "goal": list(self.goal),
+            "complete": self.complete,
+            "paths": [
+                {
+                    "start": list(p.start),
+                    "found": p.found,
+                    "source": p.source,
+                    "length": p.length,
+                    "steps": len(p.path) - 1 if p.path else None,
+                    "astar_length": None
+                    if p.astar_length is None or math.isinf(p.astar_length)
+                    else p.astar_length,
+                    "ratio": p.ratio,
+                    "path": [list(c) for c in p.path] if p.path else None,
+                }
+                for p in self.paths
+            ],
+        }
+
+
+def default_model(shape, export_dir=EXPORT_DIR) -> Path:
+    """The shipped model trained on the size nearest the map's larger side."""
+    side = max(shape)
+    for n in sorted(SHIPPED_SIZES, key=lambda n: (abs(n - side), -n)):
+        candidate = Path(export_dir) / f"fcn_{n}.keras"
+        if candidate.is_file():
+            return candidate
+    raise ValueError(f"no shipped model fcn_{{10,15,20}}.keras in {export_dir}; pass --model FILE")
+
+
+def load_predictor(model_path):
+    """A callable from one encoded map (n, m, 3) to the output map (n, m)."""
+    model_path = Path(model_path)
+    if not model_path.is_file():
+        raise ValueError(f"model file {model_path} does not exist")
+    if model_path.suffix == ".tflite":
+        from repro.runtime import LiteRTPlanner
+
+        return LiteRTPlanner(model_path).infer
+    if model_path.suffix != ".keras":
+        raise ValueError(f"model file {model_path} must be a .keras or .tflite file")
+    from repro.model import load_model
+
+    try:
+        model = load_model(model_path)
+    except Exception as error:  # Keras raises many kinds for a broken archive
+        raise ValueError(f"{model_path} is not a Keras model: {str(error).splitlines()[0][:120]}") from None
+    shape = model.input_shape
+    if len(shape) != 4 or shape[-1] != 3:
+        raise ValueError(f"{model_path}: input {shape} does not take (n, m, 3) maps")
+
+    def predict(x: np.ndarray) -> np.ndarray:
+        return np.asarray(model(x[None], training=False))[0, ..., 0]
+
+    return predict
+
+
+def plan(grid, starts, goal, *, model=None, cleanup=False, fallback=None, compare=False) -> PlanResult:
+    """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
+    grid = check_grid(grid)
+    if not starts:
+        raise ValueError("give at least one start")
+    starts = [check_point(grid, s, "start") for s in starts]
+    goal = check_point(grid, goal, "goal")
+    for s in starts:
+        if s == goal:
+            raise ValueError(f"start {s} equals the goal")
+    if fallback not in (None, "astar"):
+        raise ValueError(f"fallback must be 'astar', got {fallback!r}")
+    model_path = Path(model) if model else default_model(grid.shape)
+    prediction = load_predictor(model_path)(encode(grid, starts, goal))
+    found = reconstruct_paths(prediction, grid, starts, goal, cleanup=cleanup)
+    results, unreachable = [], []
+    for start, path in zip(starts, found):
+        result = PathResult(start, path, "fcn" if path else None)
+        if compare or (fallback and path is None):
+            optimum = astar(grid, start, goal)
+            result.astar_length = path_length(optimum) if optimum else math.inf
+            if optimum is None:
+                unreachable.append(start)
+            elif path is None and fallback:
+                result.path, result.source = optimum, "astar"
+        results.append(result)
+    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable)
+
+
+def draw(result: PlanResult) -> str:
+    """The map in text: # obstacle, . free, S starts, G goal, 1-9 (or *) the paths."""
+    canvas = [["#" if v else "." for v in row] for row in result.grid]
+    single = len(result.paths) == 1
+    for index, p in enumerate(result.paths, start=1):
+        for r, c in p.path or []:
+            canvas[r][c] = "*" if single else str(index % 10)
+    for p in result.paths:
+        canvas[p.start[0]][p.start[1]] = "S"
+    canvas[result.goal[0]][result.goal[1]] = "G"
+    lines = [" ".join(row) for row in canvas]
+    for index, p in enumerate(result.paths, start=1):
+        label = "*" if single else str(index)
+        if p.found:
+            text = f"path {label} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
+            text += " (A* fallback)" if p.source == "astar" else " (FCN)"
+        else:
+            text = f"path {label} from {p.start}: not found"
+            if p.start in result.unreachable:
+                text += " (the goal is unreachable)"
+        if p.astar_length is not None and not math.isinf(p.astar_length):
+            text += f"; A* optimum {p.astar_length:.3f}"
+            if p.ratio is not None:
+                text += f", ratio {p.ratio:.3f}"
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def save_png(result: PlanResult, path) -> None:
+    """A picture in the style of the paper's figures."""
+    from repro import plots
+    from repro.grid import path_map
+
+    fig, ax = plots.plt.subplots(figsize=(max(3, result.grid.shape[1] / 4), max(3, result.grid.shape[0] / 4)))
+    truth = [path_map(result.grid.shape, p.path) for p in result.paths if p.path]
+    plots.draw_example(
+        ax, result.grid, [p.start for p in result.paths], result.goal, truth, result.prediction
+    )
+    plots.save(fig, path)

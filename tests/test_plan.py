@@ -1,0 +1,248 @@
+"""``python -m repro plan``: map formats, exit codes, bad input, fallback, MovingAI maps."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from repro.__main__ import main
+from repro.astar import astar, path_length
+
+TEXT = """\
+..........
+..##......
+...#......
+...#..#...
+......#...
+..........
+"""
+
+
+@pytest.fixture(scope="module")
+def models(tmp_path_factory):
+    """A copy of the paper's network, and two degenerate models with the right and wrong input."""
+    import keras
+
+    from repro.model import build_model
+
+    folder = tmp_path_factory.mktemp("models")
+    rng = np.random.default_rng(0)
+    fcn = build_model()
+    fcn.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in fcn.get_weights()])
+    fcn.save(folder / "fcn_10.keras")
+    inputs = keras.Input((None, None, 3))
+    blind = keras.layers.Conv2D(
+        1, 1, kernel_initializer="zeros", bias_initializer=keras.initializers.Constant(-1)
+    )
+    keras.Model(inputs, blind(inputs)).save(folder / "blind.keras")  # never finds a path
+    inputs = keras.Input((None, None, 4))
+    keras.Model(inputs, keras.layers.Conv2D(1, 1)(inputs)).save(folder / "four_channels.keras")
+    (folder / "junk.keras").write_bytes(b"not a zip")
+    return folder
+
+
+def run(capsys, *argv):
+    code = main(["plan", *argv])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def write_formats(folder):
+    grid = np.array([[1 if ch == "#" else 0 for ch in line] for line in TEXT.split()], np.uint8)
+    (folder / "map.txt").write_text(TEXT)
+    (folder / "binary.txt").write_text("\n".join(" ".join(str(v) for v in row) for row in grid))
+    np.save(folder / "map.npy", grid)
+    from PIL import Image
+
+    Image.fromarray(((1 - grid) * 255).astype(np.uint8)).save(folder / "map.png")
+    rows = ["".join("@" if v else "." for v in row) for row in grid]
+    (folder / "map.map").write_text(
+        f"type octile\nheight {len(rows)}\nwidth {len(rows[0])}\nmap\n" + "\n".join(rows)
+    )
+    return grid
+
+
+@pytest.mark.parametrize("name", ["map.txt", "binary.txt", "map.npy", "map.png", "map.map"])
+def test_every_map_format_reads_the_same_grid(tmp_path, name):
+    from repro.mapio import read_map
+
+    grid = write_formats(tmp_path)
+    assert (read_map(tmp_path / name) == grid).all()
+
+
+def test_plan_draws_the_paths_and_exits_0_when_all_are_found(tmp_path, models, capsys):
+    write_formats(tmp_path)
+    code, out, _ = run(
+        capsys,
+        "--map",
+        str(tmp_path / "map.txt"),
+        "--start",
+        "0,0",
+        "--start",
+        "5,0",
+        "--goal",
+        "5,9",
+        "--model",
+        str(models / "blind.keras"),
+        "--fallback",
+        "astar",
+        "--compare",
+        "--png",
+        str(tmp_path / "plan.png"),
+    )
+    assert code == 0
+    assert out.splitlines()[0].startswith("S") and "G" in out.splitlines()[5]
+    assert "(A* fallback)" in out and "ratio 1.000" in out
+    assert (tmp_path / "plan.png").stat().st_size > 500
+
+
+def test_a_missed_path_exits_1_and_json_says_why(tmp_path, models, capsys):
+    write_formats(tmp_path)
+    code, out, _ = run(
+        capsys,
+        "--map",
+        str(tmp_path / "map.npy"),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,9",
+        "--model",
+        str(models / "blind.keras"),
+        "--json",
+        "--compare",
+    )
+    assert code == 1
+    record = json.loads(out)
+    assert record["complete"] is False and record["paths"][0]["found"] is False
+    assert record["paths"][0]["astar_length"] == pytest.approx(
+        path_length(astar(np.load(tmp_path / "map.npy"), (0, 0), (5, 9)))
+    )
+
+
+def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, capsys):
+    (tmp_path / "walled.txt").write_text("..#..\n..#..\n..#..\n")
+    code, out, _ = run(
+        capsys,
+        "--map",
+        str(tmp_path / "walled.txt"),
+        "--start",
+        "0,0",
+        "--goal",
+        "2,4",
+        "--model",
+        str(models / "blind.keras"),
+        "--fallback",
+        "astar",
+    )
+    assert code == 1 and "unreachable" in out
+
+
+def test_the_network_model_plans_on_a_movingai_map(tmp_path, models, capsys):
+    rows = ["." * 12 for _ in range(12)]
+    rows[5] = "TTTTTTTTT..."
+    (tmp_path / "room.map").write_text("type octile\nheight 12\nwidth 12\nmap\n" + "\n".join(rows) + "\n")
+    code, out, _ = run(
+        capsys,
+        "--map",
+        str(tmp_path / "room.map"),
+        "--start",
+        "0,0",
+        "--goal",
+        "11,0",
+        "--model",
+        str(models / "fcn_10.keras"),
+        "--fallback",
+        "astar",
+        "--json",
+    )
+    record = json.loads(out)
+    assert code == 0 and record["shape"] == [12, 12] and record["paths"][0]["found"]
+    assert record["paths"][0]["source"] in ("fcn", "astar")
+
+
+def test_the_python_api_gives_one_result_per_start(models):
+    from repro.plan import plan
+
+    result = plan(
+        np.zeros((8, 8), np.uint8), [(0, 0), (7, 0)], (4, 7), model=models / "blind.keras", fallback="astar"
+    )
+    assert [p.source for p in result.paths] == ["astar", "astar"] and result.complete
+
+
+@pytest.mark.parametrize(
+    "content, args, message",
+    [
+        (None, ["--start", "0,0", "--goal", "1,1"], "does not exist"),
+        ("...\n..\n", ["--start", "0,0", "--goal", "1,1"], "ragged"),
+        ("..x\n...\n", ["--start", "0,0", "--goal", "1,1"], "unknown character"),
+        ("...\n...\n", ["--start", "5,0", "--goal", "1,1"], "outside"),
+        ("#..\n...\n", ["--start", "0,0", "--goal", "1,1"], "on an obstacle"),
+        ("...\n..#\n", ["--start", "0,0", "--goal", "1,2"], "on an obstacle"),
+        ("...\n...\n", ["--start", "1,1", "--goal", "1,1"], "equals the goal"),
+        ("...\n...\n", ["--start", "0,0", "--goal", "oops"], "ROW,COL"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, models, capsys, content, args, message):
+    path = tmp_path / "bad.txt"
+    if content is not None:
+        path.write_text(content)
+    code, out, err = run(capsys, "--map", str(path), "--model", str(models / "blind.keras"), *args)
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "name, message",
+    [
+        ("junk.keras", "not a Keras model"),
+        ("four_channels.keras", "does not take"),
+        ("missing.keras", "does not exist"),
+    ],
+)
+def test_a_bad_model_is_one_line_and_exit_2(tmp_path, models, capsys, name, message):
+    (tmp_path / "m.txt").write_text(TEXT)
+    code, _, err = run(
+        capsys,
+        "--map",
+        str(tmp_path / "m.txt"),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,9",
+        "--model",
+        str(models / name),
+    )
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, models, capsys):
+    from repro.export import export_model
+
+    files = export_model(models / "fcn_10.keras", tmp_path, calibration=10)
+    fixed = next(p for p in files if p.name == "fcn_10_float32.tflite")
+    (tmp_path / "m.txt").write_text(TEXT)  # 6 x 10
+    code, _, err = run(
+        capsys, "--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "5,9", "--model", str(fixed)
+    )
+    assert code == 2 and "takes 10x10" in err
+    code, out, _ = run(
+        capsys,
+        "--map",
+        str(tmp_path / "m.txt"),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,9",
+        "--model",
+        str(tmp_path / "fcn_10_float32_resizable.tflite"),
+        "--fallback",
+        "astar",
+    )
+    assert code == 0 and "path * from (0, 0)" in out
+
+
+def test_an_unreadable_image_is_refused(tmp_path, capsys):
+    (tmp_path / "broken.png").write_bytes(b"\x89PNG broken")
+    code, _, err = run(capsys, "--map", str(tmp_path / "broken.png"), "--start", "0,0", "--goal", "1,1")
+    assert code == 2 and "not a readable image" in err
