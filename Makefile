@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data bench-data train evaluate paper clean
+.PHONY: setup test test-slow lint data bench-data bench bench-train train evaluate paper clean
 
 # The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
@@ -46,6 +46,13 @@ bench-data: $(STAMP)
 	@rm -f $(DATASETS)
 	@start=$$(date +%s); $(MAKE) --no-print-directory data; \
 	  echo "built the four paper datasets in $$(( $$(date +%s) - start )) s"
+
+# Benchmarks (print figures, assert nothing).
+bench: $(STAMP)
+	$(PY) -m repro bench latency
+
+bench-train: $(STAMP)
+	$(PY) -m repro bench training --size 10
 
 # Paper protocol for one size: make train SIZE=10 [RUNS=5]
 SIZE ?= 10

@@ -107,6 +107,18 @@ def _plan(args) -> int:
     return 0 if result.complete else 1
 
 
+def _bench(args) -> int:
+    from repro import bench
+
+    if args.what == "training":
+        r = bench.training(args.size, args.samples)
+        print(f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
+              f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f}")
+    else:
+        print(bench.latency_table(bench.latency(repeats=args.repeats)))
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse's own errors exit 2 too, with one line instead of the usage text."""
 
@@ -174,6 +186,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, help="write a picture of the result")
     p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
     p.set_defaults(func=_plan)
+
+    p = sub.add_parser("bench", help="benchmarks that print figures")
+    p.add_argument("what", choices=("training", "latency"))
+    p.add_argument("--size", type=int, default=10)
+    p.add_argument("--samples", type=int, default=2048)
+    p.add_argument("--repeats", type=int, default=200)
+    p.set_defaults(func=_bench)
 
     p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")

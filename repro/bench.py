@@ -1,0 +1,122 @@
+"""Benchmarks that print figures (never timed assertions): training input pipeline and latency.
+
+``training``: our ``train`` path against a bare ``model.fit`` on the same in-memory arrays
+(section 2.3's protocol), as samples per second. ``latency``: single-map latency of Keras, LiteRT
+float32 / float16 / int8 with 1 and 2 threads, and pure-Python A*, at 10, 15 and 20, plus batch
+throughput and file sizes (the deployment path of the export stage).
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import PAPER
+
+
+def training(size: int = 10, samples: int = 2048, epochs: int = 2) -> dict:
+    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data."""
+    from repro import dataset, train
+    from repro.model import build_model, compile_model
+
+    data = dataset.build(size, samples + 256, seed=1)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bench.npz"
+        data.manifest["splits"] = dataset.split_bounds(len(data))
+        dataset.save(data, path)
+        loaded = dataset.load(path)
+        x, y = train.arrays(loaded.split("train"))
+        xv, yv = train.arrays(loaded.split("validation"))
+        train.set_seed(0)
+        model = compile_model(build_model())
+        model.fit(x[:128], y[:128], batch_size=PAPER.batch_size, epochs=1, verbose=0)  # trace once
+        clock = time.perf_counter()
+        model.fit(x, y, batch_size=PAPER.batch_size, epochs=epochs, validation_data=(xv, yv), verbose=0)
+        bare = len(x) * epochs / (time.perf_counter() - clock)
+        clock = time.perf_counter()
+        train.train(path, Path(tmp) / "run", train.TrainOptions(runs=1, epochs=epochs + 1, verbose=0))
+        total = time.perf_counter() - clock
+        history = (Path(tmp) / "run" / "run_0" / "history.csv").read_text().splitlines()[2:]
+        seconds = sum(float(row.split(",")[1]) for row in history)  # epochs after the first (tracing)
+        ours = len(x) * epochs / seconds
+    return {"size": size, "samples": len(x), "bare_fit": bare, "ours": ours, "ratio": ours / bare,
+            "ours_total_seconds": total}
+
+
+def _median_ms(function, repeats: int, warmup: int = 20) -> float:
+    for _ in range(warmup):
+        function()
+    times = []
+    for _ in range(repeats):
+        clock = time.perf_counter()
+        function()
+        times.append(time.perf_counter() - clock)
+    return 1000 * statistics.median(times)
+
+
+def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[dict]:
+    """One row per size: median single-map latency (ms) of every backend."""
+    import keras
+
+    from repro import dataset
+    from repro.astar import astar_search
+    from repro.evaluate import keras_single_predictor
+    from repro.export import export_model
+    from repro.grid import encode_batch
+    from repro.model import build_model, load_model
+    from repro.runtime import LiteRTPlanner
+
+    rows = []
+    for n in sizes:
+        data = dataset.build(n, repeats, seed=123)
+        x = encode_batch(data.maps, data.starts, data.goals)
+        with tempfile.TemporaryDirectory() as tmp:
+            shipped = Path(models_dir) / f"fcn_{n}.keras"
+            source = "shipped" if shipped.is_file() else "untrained"
+            if not shipped.is_file():
+                shipped = Path(tmp) / f"fcn_{n}.keras"
+                build_model().save(shipped)
+            model = load_model(shipped)
+            files = {p.stem.split("_", 2)[-1]: p for p in export_model(shipped, tmp, size=n, calibration=100)}
+            cursor = iter(range(10**9))
+
+            def one():
+                return x[next(cursor) % len(x)][None]
+
+            direct = keras_single_predictor(model)
+            row = {"n": n, "model": source,
+                   "keras_predict": _median_ms(lambda: model.predict(one(), verbose=0), repeats),
+                   "keras_call": _median_ms(lambda: direct(one()), repeats)}
+            for variant in ("float32", "float16", "int8"):
+                for threads in (1, 2):
+                    planner = LiteRTPlanner(files[variant], num_threads=threads)
+                    row[f"litert_{variant}_{threads}t"] = _median_ms(lambda p=planner: p.infer(one()[0]), repeats)
+                row[f"size_{variant}_mb"] = files[variant].stat().st_size / 1e6
+            row["size_keras_mb"] = shipped.stat().st_size / 1e6
+            pairs = [(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])) for i in range(len(data))]
+            row["astar"] = 1000 * statistics.median(astar_search(*p).search_seconds for p in pairs)
+            model.predict(x, batch_size=len(x), verbose=0)  # trace the batch shape first
+            clock = time.perf_counter()
+            model.predict(x, batch_size=len(x), verbose=0)
+            row["keras_batch_maps_per_s"] = len(x) / (time.perf_counter() - clock)
+            planner = LiteRTPlanner(files["int8"], num_threads=2)
+            clock = time.perf_counter()
+            planner.predict_batch(x)
+            row["litert_int8_2t_maps_per_s"] = len(x) / (time.perf_counter() - clock)
+            keras.backend.clear_session()
+        rows.append(row)
+    return rows
+
+
+def latency_table(rows: list[dict]) -> str:
+    keys = [k for k in rows[0] if k not in ("n", "model")]
+    lines = ["| measure | " + " | ".join(f"{r['n']}x{r['n']} ({r['model']})" for r in rows) + " |",
+             "|---|" + "---|" * len(rows)]
+    for key in keys:
+        unit = "" if key.endswith(("_mb", "_per_s")) else " (ms, median)"
+        lines.append(f"| {key}{unit} | " + " | ".join(f"{r[key]:.3f}" for r in rows) + " |")
+    return "\n".join(lines)
