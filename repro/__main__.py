@@ -15,7 +15,9 @@ def _data(args) -> int:
 
     if args.seed is None:
         args.seed = PAPER.multi_seed if args.multi else PAPER.seed_for(args.size)
-    built = dataset.build(args.size, args.samples, args.seed, multi=args.multi, workers=args.workers)
+    built = dataset.build(
+        args.size, args.samples, args.seed, multi=args.multi, workers=args.workers, generator=args.generator
+    )
     manifest = dataset.save(built, args.out)
     print(
         f"wrote {args.out}: {manifest['samples']} maps {args.size}x{args.size}, "
@@ -107,13 +109,37 @@ def _plan(args) -> int:
     return 0 if result.complete else 1
 
 
+def _mapstats(args) -> int:
+    from pathlib import Path
+
+    from repro.dataset import load, read_released
+    from repro.mapstats import map_statistics, statistics_table
+
+    columns = {}
+    for name in args.files:
+        data = read_released(name) if Path(name).is_dir() else load(name)
+        columns[Path(name).name] = map_statistics(data.maps, data.lengths)
+    print(statistics_table(columns))
+    return 0
+
+
+def _fit_released(args) -> int:
+    from repro.released import FIT_FILE, write_fit
+
+    table = write_fit(args.released)
+    print(f"fitted on {table['maps']} maps -> {FIT_FILE}")
+    return 0
+
+
 def _bench(args) -> int:
     from repro import bench
 
     if args.what == "training":
         r = bench.training(args.size, args.samples)
-        print(f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
-              f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f}")
+        print(
+            f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
+            f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f}"
+        )
     else:
         print(bench.latency_table(bench.latency(repeats=args.repeats)))
     return 0
@@ -139,6 +165,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output .npz; a .json manifest is written beside it")
     p.add_argument("--multi", action="store_true", help="fixed corner starts and centre goal")
     p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
+    p.add_argument(
+        "--generator",
+        choices=("text", "released"),
+        default="text",
+        help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps",
+    )
     p.set_defaults(func=_data)
 
     p = sub.add_parser("train", help="train the FCN (section 2.3)")
@@ -186,6 +218,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, help="write a picture of the result")
     p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
     p.set_defaults(func=_plan)
+
+    p = sub.add_parser("mapstats", help="statistics of datasets or of the released map folder")
+    p.add_argument("files", nargs="+", help="dataset .npz files or the released maze_15x15_multi folder")
+    p.set_defaults(func=_mapstats)
+
+    p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
+    p.add_argument("--released", default="../shared/paper-data/maze_15x15_multi")
+    p.set_defaults(func=_fit_released)
 
     p = sub.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("what", choices=("training", "latency"))

@@ -13,8 +13,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from repro.config import PAPER
 
 
@@ -43,8 +41,14 @@ def training(size: int = 10, samples: int = 2048, epochs: int = 2) -> dict:
         history = (Path(tmp) / "run" / "run_0" / "history.csv").read_text().splitlines()[2:]
         seconds = sum(float(row.split(",")[1]) for row in history)  # epochs after the first (tracing)
         ours = len(x) * epochs / seconds
-    return {"size": size, "samples": len(x), "bare_fit": bare, "ours": ours, "ratio": ours / bare,
-            "ours_total_seconds": total}
+    return {
+        "size": size,
+        "samples": len(x),
+        "bare_fit": bare,
+        "ours": ours,
+        "ratio": ours / bare,
+        "ours_total_seconds": total,
+    }
 
 
 def _median_ms(function, repeats: int, warmup: int = 20) -> float:
@@ -88,13 +92,18 @@ def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[
                 return x[next(cursor) % len(x)][None]
 
             direct = keras_single_predictor(model)
-            row = {"n": n, "model": source,
-                   "keras_predict": _median_ms(lambda: model.predict(one(), verbose=0), repeats),
-                   "keras_call": _median_ms(lambda: direct(one()), repeats)}
+            row = {
+                "n": n,
+                "model": source,
+                "keras_predict": _median_ms(lambda: model.predict(one(), verbose=0), repeats),
+                "keras_call": _median_ms(lambda: direct(one()), repeats),
+            }
             for variant in ("float32", "float16", "int8"):
                 for threads in (1, 2):
                     planner = LiteRTPlanner(files[variant], num_threads=threads)
-                    row[f"litert_{variant}_{threads}t"] = _median_ms(lambda p=planner: p.infer(one()[0]), repeats)
+                    row[f"litert_{variant}_{threads}t"] = _median_ms(
+                        lambda p=planner: p.infer(one()[0]), repeats
+                    )
                 row[f"size_{variant}_mb"] = files[variant].stat().st_size / 1e6
             row["size_keras_mb"] = shipped.stat().st_size / 1e6
             pairs = [(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])) for i in range(len(data))]
@@ -114,8 +123,10 @@ def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[
 
 def latency_table(rows: list[dict]) -> str:
     keys = [k for k in rows[0] if k not in ("n", "model")]
-    lines = ["| measure | " + " | ".join(f"{r['n']}x{r['n']} ({r['model']})" for r in rows) + " |",
-             "|---|" + "---|" * len(rows)]
+    lines = [
+        "| measure | " + " | ".join(f"{r['n']}x{r['n']} ({r['model']})" for r in rows) + " |",
+        "|---|" + "---|" * len(rows),
+    ]
     for key in keys:
         unit = "" if key.endswith(("_mb", "_per_s")) else " (ms, median)"
         lines.append(f"| {key}{unit} | " + " | ".join(f"{r[key]:.3f}" for r in rows) + " |")

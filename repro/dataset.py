@@ -66,10 +66,22 @@ def split_bounds(count: int) -> dict[str, tuple[int, int]]:
     }
 
 
-def make_single_sample(size: int, rng: np.random.Generator):
+GENERATORS = ("text", "released")
+
+
+def draw_map(size: int, rng: np.random.Generator, generator: str = "text") -> np.ndarray:
+    """The text's i.i.d. p_o = 0.6 maps (default), or maps fitted to the authors' release."""
+    if generator == "released":
+        from repro.released import released_map
+
+        return released_map(size, rng)
+    return random_map(size, rng)
+
+
+def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text"):
     """One single-path sample: map, start, goal and the A* path (section 2.2)."""
     while True:
-        grid = random_map(size, rng)
+        grid = draw_map(size, rng, generator)
         for _ in range(PAPER.pair_attempts):
             pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
             if pair is None:
@@ -79,13 +91,13 @@ def make_single_sample(size: int, rng: np.random.Generator):
                 return grid, [pair[0]], pair[1], [path]
 
 
-def make_multi_sample(size: int, rng: np.random.Generator):
+def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text"):
     """One multi-path sample: fixed corner starts and centre goal, every start reachable."""
     scale = (size - 1) / (PAPER.multi_size - 1)
     starts = [(round(r * scale), round(c * scale)) for r, c in PAPER.multi_starts]
     goal = (size // 2, size // 2)
     while True:
-        grid = random_map(size, rng)
+        grid = draw_map(size, rng, generator)
         if grid[goal] or any(grid[s] for s in starts):
             continue
         paths = [astar(grid, s, goal) for s in starts]
@@ -94,13 +106,20 @@ def make_multi_sample(size: int, rng: np.random.Generator):
 
 
 def _make_chunk(job):
-    size, multi, seed, indices = job
+    size, multi, seed, indices, generator = job
     maker = make_multi_sample if multi else make_single_sample
-    return [maker(size, np.random.default_rng([seed, i])) for i in indices]
+    return [maker(size, np.random.default_rng([seed, i]), generator) for i in indices]
 
 
 def build(
-    size: int, samples: int, seed: int, *, multi: bool = False, workers: int | None = None, indices=None
+    size: int,
+    samples: int,
+    seed: int,
+    *,
+    multi: bool = False,
+    workers: int | None = None,
+    indices=None,
+    generator: str = "text",
 ) -> Dataset:
     """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
 
@@ -111,10 +130,12 @@ def build(
         raise ValueError(f"size must be at least 5, got {size}")
     if samples < 1:
         raise ValueError(f"samples must be positive, got {samples}")
+    if generator not in GENERATORS:
+        raise ValueError(f"generator must be one of {GENERATORS}, got {generator!r}")
     indices = list(range(samples) if indices is None else indices)
     workers = workers or os.cpu_count() or 1
     chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
-    jobs = [(size, multi, seed, indices[i : i + chunk]) for i in range(0, len(indices), chunk)]
+    jobs = [(size, multi, seed, indices[i : i + chunk], generator) for i in range(0, len(indices), chunk)]
     drawn = []
     with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
         if workers == 1:
@@ -136,6 +157,7 @@ def build(
         "size": size,
         "samples": samples,
         "multi": multi,
+        "generator": generator,
         "starts_per_map": k,
         "obstacle_probability": PAPER.obstacle_probability,
         "min_start_goal_distance": PAPER.min_start_goal_distance,
