@@ -64,6 +64,10 @@ def _median_ms(function, repeats: int, warmup: int = 20) -> float:
 
 def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[dict]:
     """One row per size: median single-map latency (ms) of every backend."""
+    return [_latency_row(n, repeats, Path(models_dir)) for n in sizes]
+
+
+def _latency_row(n: int, repeats: int, models_dir: Path) -> dict:
     import keras
 
     from repro import dataset
@@ -74,51 +78,46 @@ def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[
     from repro.model import build_model, load_model
     from repro.runtime import LiteRTPlanner
 
-    rows = []
-    for n in sizes:
-        data = dataset.build(n, repeats, seed=123)
-        x = encode_batch(data.maps, data.starts, data.goals)
-        with tempfile.TemporaryDirectory() as tmp:
-            shipped = Path(models_dir) / f"fcn_{n}.keras"
-            source = "shipped" if shipped.is_file() else "untrained"
-            if not shipped.is_file():
-                shipped = Path(tmp) / f"fcn_{n}.keras"
-                build_model().save(shipped)
-            model = load_model(shipped)
-            files = {p.stem.split("_", 2)[-1]: p for p in export_model(shipped, tmp, size=n, calibration=100)}
-            cursor = iter(range(10**9))
+    data = dataset.build(n, repeats, seed=123)
+    x = encode_batch(data.maps, data.starts, data.goals)
+    cursor = iter(range(10**9))
 
-            def one():
-                return x[next(cursor) % len(x)][None]
+    def one():
+        return x[next(cursor) % len(x)][None]
 
-            direct = keras_single_predictor(model)
-            row = {
-                "n": n,
-                "model": source,
-                "keras_predict": _median_ms(lambda: model.predict(one(), verbose=0), repeats),
-                "keras_call": _median_ms(lambda: direct(one()), repeats),
-            }
-            for variant in ("float32", "float16", "int8"):
-                for threads in (1, 2):
-                    planner = LiteRTPlanner(files[variant], num_threads=threads)
-                    row[f"litert_{variant}_{threads}t"] = _median_ms(
-                        lambda p=planner: p.infer(one()[0]), repeats
-                    )
-                row[f"size_{variant}_mb"] = files[variant].stat().st_size / 1e6
-            row["size_keras_mb"] = shipped.stat().st_size / 1e6
-            pairs = [(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])) for i in range(len(data))]
-            row["astar"] = 1000 * statistics.median(astar_search(*p).search_seconds for p in pairs)
-            model.predict(x, batch_size=len(x), verbose=0)  # trace the batch shape first
-            clock = time.perf_counter()
-            model.predict(x, batch_size=len(x), verbose=0)
-            row["keras_batch_maps_per_s"] = len(x) / (time.perf_counter() - clock)
-            planner = LiteRTPlanner(files["int8"], num_threads=2)
-            clock = time.perf_counter()
-            planner.predict_batch(x)
-            row["litert_int8_2t_maps_per_s"] = len(x) / (time.perf_counter() - clock)
-            keras.backend.clear_session()
-        rows.append(row)
-    return rows
+    with tempfile.TemporaryDirectory() as tmp:
+        shipped = models_dir / f"fcn_{n}.keras"
+        source = "shipped" if shipped.is_file() else "untrained"
+        if not shipped.is_file():
+            shipped = Path(tmp) / f"fcn_{n}.keras"
+            build_model().save(shipped)
+        model = load_model(shipped)
+        files = {p.stem.split("_", 2)[-1]: p for p in export_model(shipped, tmp, size=n, calibration=100)}
+        direct = keras_single_predictor(model)
+        row = {
+            "n": n,
+            "model": source,
+            "keras_predict": _median_ms(lambda: model.predict(one(), verbose=0), repeats),
+            "keras_call": _median_ms(lambda: direct(one()), repeats),
+        }
+        for variant in ("float32", "float16", "int8"):
+            for threads in (1, 2):
+                planner = LiteRTPlanner(files[variant], num_threads=threads)
+                row[f"litert_{variant}_{threads}t"] = _median_ms(lambda p=planner: p.infer(one()[0]), repeats)
+            row[f"size_{variant}_mb"] = files[variant].stat().st_size / 1e6
+        row["size_keras_mb"] = shipped.stat().st_size / 1e6
+        pairs = [(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])) for i in range(len(data))]
+        row["astar"] = 1000 * statistics.median(astar_search(*p).search_seconds for p in pairs)
+        model.predict(x, batch_size=len(x), verbose=0)  # trace the batch shape first
+        clock = time.perf_counter()
+        model.predict(x, batch_size=len(x), verbose=0)
+        row["keras_batch_maps_per_s"] = len(x) / (time.perf_counter() - clock)
+        planner = LiteRTPlanner(files["int8"], num_threads=2)
+        clock = time.perf_counter()
+        planner.predict_batch(x)
+        row["litert_int8_2t_maps_per_s"] = len(x) / (time.perf_counter() - clock)
+        keras.backend.clear_session()
+    return row
 
 
 def latency_table(rows: list[dict]) -> str:
