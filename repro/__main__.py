@@ -6,7 +6,10 @@ Bad input ends with one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+
+os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
 
 def _data(args) -> int:
@@ -16,7 +19,13 @@ def _data(args) -> int:
     if args.seed is None:
         args.seed = PAPER.multi_seed if args.multi else PAPER.seed_for(args.size)
     built = dataset.build(
-        args.size, args.samples, args.seed, multi=args.multi, workers=args.workers, generator=args.generator
+        args.size,
+        args.samples,
+        args.seed,
+        multi=args.multi,
+        workers=args.workers,
+        generator=args.generator,
+        max_starts=args.max_starts,
     )
     manifest = dataset.save(built, args.out)
     print(
@@ -54,9 +63,13 @@ def _evaluate(args) -> int:
         data = data.split(args.split)
     predict = evaluate.keras_predictor(load_model(args.model))
     if data.starts.shape[1] > 1:
-        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup)["rows"]
+        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup, repredict=args.repredict)[
+            "rows"
+        ]
     else:
-        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup)["summary"]
+        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup, repredict=args.repredict)[
+            "summary"
+        ]
     print(json.dumps(clean(result), indent=2))
     return 0
 
@@ -100,6 +113,7 @@ def _plan(args) -> int:
         args.goal,
         model=args.model,
         cleanup=args.cleanup,
+        repredict=args.repredict,
         fallback=args.fallback,
         compare=args.compare,
     )
@@ -166,6 +180,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--multi", action="store_true", help="fixed corner starts and centre goal")
     p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
     p.add_argument(
+        "--max-starts",
+        type=int,
+        default=1,
+        help="1..K random starts per map, target = union of their paths (section 4; not in the paper)",
+    )
+    p.add_argument(
         "--generator",
         choices=("text", "released"),
         default="text",
@@ -193,6 +213,13 @@ def parser() -> argparse.ArgumentParser:
         help="score only this split (default: the whole file)",
     )
     p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    p.add_argument(
+        "--repredict",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
+    )
     p.set_defaults(func=_evaluate)
 
     p = sub.add_parser("export", help="TFLite float32 / float16 / int8 for LiteRT")
@@ -213,6 +240,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
     p.add_argument("--model", default=None, help=".keras or .tflite (default: shipped, nearest size)")
     p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    p.add_argument(
+        "--repredict",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
+    )
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
     p.add_argument("--png", default=None, help="write a picture of the result")

@@ -105,10 +105,56 @@ def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "tex
             return grid, starts, goal, paths
 
 
+def make_mixed_sample(size: int, rng: np.random.Generator, generator: str = "text", max_starts: int = 3):
+    """1 to ``max_starts`` random starts to one goal (section 4's proposal; not in the paper).
+
+    Starts are distinct free cells at distance >= 5 from the goal, each reaching it; the
+    training target is the union of their A* paths. Unused start slots are (-1, -1).
+    """
+    count = int(rng.integers(1, max_starts + 1))
+    while True:
+        grid = draw_map(size, rng, generator)
+        pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
+        if pair is None:
+            continue
+        goal, starts, paths = pair[1], [pair[0]], []
+        for _ in range(PAPER.pair_attempts):
+            if len(starts) == count:
+                break
+            extra = sample_pair(grid, rng, PAPER.min_start_goal_distance)
+            if (
+                extra
+                and extra[0] not in starts
+                and math.dist(extra[0], goal) >= PAPER.min_start_goal_distance
+            ):
+                starts.append(extra[0])
+        paths = [astar(grid, s, goal) for s in starts]
+        if len(starts) == count and all(p is not None for p in paths):
+            pad = max_starts - count
+            return grid, starts + [(-1, -1)] * pad, goal, paths + [None] * pad
+
+
 def _make_chunk(job):
-    size, multi, seed, indices, generator = job
+    size, multi, seed, indices, generator, max_starts = job
+    if max_starts > 1:
+        return [
+            make_mixed_sample(size, np.random.default_rng([seed, i]), generator, max_starts) for i in indices
+        ]
     maker = make_multi_sample if multi else make_single_sample
     return [maker(size, np.random.default_rng([seed, i]), generator) for i in indices]
+
+
+class _Serial:
+    """A stand-in for ``Pool`` that runs in this process (workers=1)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def imap(self, function, jobs):
+        return map(function, jobs)
 
 
 def build(
@@ -120,6 +166,7 @@ def build(
     workers: int | None = None,
     indices=None,
     generator: str = "text",
+    max_starts: int = 1,
 ) -> Dataset:
     """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
 
@@ -135,29 +182,34 @@ def build(
     indices = list(range(samples) if indices is None else indices)
     workers = workers or os.cpu_count() or 1
     chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
-    jobs = [(size, multi, seed, indices[i : i + chunk], generator) for i in range(0, len(indices), chunk)]
+    if multi and max_starts > 1:
+        raise ValueError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
+    jobs = [
+        (size, multi, seed, indices[i : i + chunk], generator, max_starts)
+        for i in range(0, len(indices), chunk)
+    ]
     drawn = []
     with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
-        if workers == 1:
-            results = map(_make_chunk, jobs)
-            drawn = [s for part in results for s in (bar.update(len(part)) or part)]
-        else:
-            with Pool(workers) as pool:
-                for part in pool.imap(_make_chunk, jobs):
-                    drawn.extend(part)
-                    bar.update(len(part))
+        with Pool(workers) if workers > 1 else _Serial() as pool:
+            for part in pool.imap(_make_chunk, jobs):
+                drawn.extend(part)
+                bar.update(len(part))
     k = len(drawn[0][1])
     maps = np.stack([s[0] for s in drawn]).astype(np.uint8)
     starts = np.array([s[1] for s in drawn], dtype=np.int64).reshape(len(drawn), k, 2)
     goals = np.array([s[2] for s in drawn], dtype=np.int64)
-    paths = np.stack([[path_map((size, size), p) for p in s[3]] for s in drawn]).astype(np.uint8)
-    lengths = np.array([[path_length(p) for p in s[3]] for s in drawn], dtype=np.float64)
+    empty = np.zeros((size, size), np.uint8)
+    paths = np.stack([[path_map((size, size), p) if p else empty for p in s[3]] for s in drawn]).astype(
+        np.uint8
+    )
+    lengths = np.array([[path_length(p) if p else math.nan for p in s[3]] for s in drawn], dtype=np.float64)
     manifest = {
         "seed": seed,
         "size": size,
         "samples": samples,
         "multi": multi,
         "generator": generator,
+        "max_starts": max_starts,
         "starts_per_map": k,
         "obstacle_probability": PAPER.obstacle_probability,
         "min_start_goal_distance": PAPER.min_start_goal_distance,
@@ -170,11 +222,13 @@ def build(
 
 def statistics(dataset: Dataset) -> dict:
     """Obstacle density and path-length figures recorded in the manifest."""
-    steps = dataset.paths.sum(axis=(2, 3)) - 1
+    used = dataset.paths.any(axis=(2, 3))  # padding slots of mixed sets hold no path
+    steps = dataset.paths.sum(axis=(2, 3))[used] - 1
+    lengths = dataset.lengths[used]
     return {
         "obstacle_density": float(dataset.maps.mean()),
-        "path_length_mean": float(dataset.lengths.mean()),
-        "path_length_max": float(dataset.lengths.max()),
+        "path_length_mean": float(lengths.mean()),
+        "path_length_max": float(lengths.max()),
         "path_steps_mean": float(steps.mean()),
         "path_steps_max": int(steps.max()),
     }

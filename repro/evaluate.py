@@ -57,22 +57,26 @@ def score_paths(data: Dataset, predictions: np.ndarray, k: int, cleanup: bool = 
     return {"fcn_lengths": fcn, "astar_lengths": data.lengths[:, :k], "paths": paths}
 
 
-def evaluate_single(predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "") -> dict:
+def evaluate_single(
+    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+) -> dict:
     """SR / OP / LR of one model on one single-path test set."""
     x = encode_batch(data.maps, data.starts[:, :1], data.goals)
     predictions = predict_in_batches(predict, x, desc=desc)
-    scored = score_paths(data, predictions, 1, cleanup)
+    scored = score_paths(data, predictions, 1, cleanup, repredict, predict)
     summary = summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
     return {"summary": summary, "predictions": predictions, **scored}
 
 
-def evaluate_multi(predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "") -> dict:
+def evaluate_multi(
+    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+) -> dict:
     """For 1, 2, 3 searched paths: >=1 / >=2 / 3 found, and OP / LR over every searched path."""
     rows, details = {}, {}
     for k in range(1, data.starts.shape[1] + 1):
         x = encode_batch(data.maps, data.starts[:, :k], data.goals)
         predictions = predict_in_batches(predict, x, desc=f"{desc} {k} path(s)")
-        scored = score_paths(data, predictions, k, cleanup)
+        scored = score_paths(data, predictions, k, cleanup, repredict, predict)
         found = np.isfinite(scored["fcn_lengths"])
         summary = summarize(scored["fcn_lengths"].ravel(), scored["astar_lengths"].ravel())
         summary.update({f"found_at_least_{j}": at_least_found(found, j) for j in range(1, k + 1)})

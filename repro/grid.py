@@ -121,13 +121,17 @@ def encode(grid: np.ndarray, starts, goal) -> np.ndarray:
 
 
 def encode_batch(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2)."""
+    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2).
+
+    A start of (-1, -1) is padding (a map with fewer starts than k) and is left out.
+    """
     count = len(maps)
     x = np.zeros(maps.shape + (3,), dtype=np.float32)
     x[..., 0] = maps
     index = np.arange(count)
     for k in range(starts.shape[1]):
-        x[index, starts[:, k, 0], starts[:, k, 1], 1] = 1.0
+        used = starts[:, k, 0] >= 0
+        x[index[used], starts[used, k, 0], starts[used, k, 1], 1] = 1.0
     x[index, goals[:, 0], goals[:, 1], 2] = 1.0
     return x
 

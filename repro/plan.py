@@ -117,7 +117,9 @@ def load_predictor(model_path):
     return predict
 
 
-def plan(grid, starts, goal, *, model=None, cleanup=False, fallback=None, compare=False) -> PlanResult:
+def plan(
+    grid, starts, goal, *, model=None, cleanup=False, fallback=None, compare=False, repredict: int = 0
+) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
     grid = check_grid(grid)
     if not starts:
@@ -130,8 +132,11 @@ def plan(grid, starts, goal, *, model=None, cleanup=False, fallback=None, compar
     if fallback not in (None, "astar"):
         raise ValueError(f"fallback must be 'astar', got {fallback!r}")
     model_path = Path(model) if model else default_model(grid.shape)
-    prediction = load_predictor(model_path)(encode(grid, starts, goal))
-    found = reconstruct_paths(prediction, grid, starts, goal, cleanup=cleanup)
+    predictor = load_predictor(model_path)
+    prediction = predictor(encode(grid, starts, goal))
+    found = reconstruct_paths(
+        prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=predictor
+    )
     results, unreachable = [], []
     for start, path in zip(starts, found):
         result = PathResult(start, path, "fcn" if path else None)

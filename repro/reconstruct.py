@@ -62,6 +62,11 @@ def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) ->
 
 def bidirectional_walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
     """The raw walk of section 2.4: the joined path, or None when both walks are stuck."""
+    return _walk(prediction, grid, start, goal)[0]
+
+
+def _walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
+    """(joined path or None, forward walk, backward walk)."""
     rows, cols = grid.shape
     masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
     values = masked.tolist()
@@ -70,7 +75,7 @@ def bidirectional_walk(prediction: np.ndarray, grid: np.ndarray, start: Point, g
         values[r][c] = 0.0
     meet = _meeting(grid, forward[0], backward)
     if meet is not None:
-        return forward + backward[meet::-1]
+        return forward + backward[meet::-1], forward, backward
     stuck = [False, False]
     for _ in range(rows * cols):
         for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
@@ -85,11 +90,11 @@ def bidirectional_walk(prediction: np.ndarray, grid: np.ndarray, start: Point, g
             meet = _meeting(grid, nxt, other)
             if meet is not None:
                 if side == 0:  # forward walk reached the backward one
-                    return forward + backward[meet::-1]
-                return forward[: meet + 1] + backward[::-1]
+                    return forward + backward[meet::-1], forward, backward
+                return forward[: meet + 1] + backward[::-1], forward, backward
         if all(stuck):
-            return None
-    return None
+            break
+    return None, forward, backward
 
 
 def remove_loops(path: list[Point]) -> list[Point]:
@@ -119,12 +124,38 @@ def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
     return path
 
 
-def reconstruct_path(prediction, grid, start, goal, *, cleanup: bool = False) -> list[Point] | None:
-    """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found)."""
+def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
+    """Section 4's proposal: where both walks stick, predict again between their two ends.
+
+    The stuck forward end becomes the start and the backward end the goal of a new forward
+    pass; its path is spliced between the two walks. Up to ``rounds`` passes.
+    """
+    from repro.grid import encode
+
+    path, forward, backward = _walk(prediction, grid, start, goal)
+    if path is not None or rounds <= 0:
+        return path
+    head, tail = forward[-1], backward[-1]
+    middle = _repredicted(grid, head, tail, predictor(encode(grid, [head], tail)), predictor, rounds - 1)
+    if middle is None:
+        return None
+    return forward[:-1] + middle + backward[::-1][1:]
+
+
+def reconstruct_path(
+    prediction, grid, start, goal, *, cleanup: bool = False, repredict: int = 0, predictor=None
+) -> list[Point] | None:
+    """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
+
+    ``repredict=K`` with a ``predictor`` (encoded map (n, m, 3) to output (n, m)) retries a
+    broken walk up to K times with a new prediction between the stuck ends (not in the paper).
+    """
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
-    path = bidirectional_walk(prediction, grid, start, goal)
+    if repredict and predictor is None:
+        raise ValueError("repredict needs a predictor")
+    path = _repredicted(grid, start, goal, prediction, predictor, repredict)
     if path is None:
         return None
     if cleanup:
@@ -132,6 +163,11 @@ def reconstruct_path(prediction, grid, start, goal, *, cleanup: bool = False) ->
     return path if validate_path(grid, path, start, goal) else None
 
 
-def reconstruct_paths(prediction, grid, starts, goal, *, cleanup: bool = False) -> list:
+def reconstruct_paths(
+    prediction, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0, predictor=None
+) -> list:
     """One path (or None) per start, each walked on a fresh copy of the same prediction."""
-    return [reconstruct_path(prediction, grid, s, goal, cleanup=cleanup) for s in starts]
+    return [
+        reconstruct_path(prediction, grid, s, goal, cleanup=cleanup, repredict=repredict, predictor=predictor)
+        for s in starts
+    ]

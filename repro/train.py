@@ -16,6 +16,7 @@ Layout of ``out/``::
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -142,7 +143,7 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
     set_seed(state["seed"] + state["epoch"])
     (x_train, y_train), (x_val, y_val) = data
     strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
-    with strategy.scope() if strategy else _null():
+    with strategy.scope() if strategy else contextlib.nullcontext():
         if state["epoch"] > 0 and (run_dir / "checkpoint.keras").exists():
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             trim_history(run_dir / "history.csv", state["epoch"])
@@ -183,14 +184,6 @@ def trim_history(path: Path, epochs: int) -> None:
             writer = csv.DictWriter(handle, fieldnames=list(kept[0]))
             writer.writeheader()
             writer.writerows(kept)
-
-
-class _null:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:

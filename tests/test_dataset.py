@@ -134,3 +134,21 @@ def test_our_astar_is_never_longer_than_the_authors(released_dir):
             longer_theirs += ours < data.lengths[i, k] - 1e-9
     # NOTES.md: their A* is not always optimal, on a small share of maps.
     assert longer_theirs < 0.05 * 3 * len(data)
+
+
+def test_mixed_sets_have_one_to_three_starts_and_a_union_target():
+    from repro.train import arrays
+
+    data = dataset.build(15, 60, seed=8, workers=1, max_starts=3)
+    used = (data.starts[:, :, 0] >= 0).sum(axis=1)
+    assert set(used) == {1, 2, 3}
+    for i in range(len(data)):
+        goal = tuple(data.goals[i])
+        for k in range(used[i]):
+            start = tuple(data.starts[i, k])
+            assert math.dist(start, goal) >= 5
+            assert data.lengths[i, k] == pytest.approx(dijkstra_costs(data.maps[i], start)[goal])
+        assert not data.paths[i, used[i] :].any() and np.isnan(data.lengths[i, used[i] :]).all()
+    x, y = arrays(data)
+    assert (x[..., 1].sum(axis=(1, 2)) == used).all()
+    assert (y[..., 0] == data.paths.max(axis=1)).all()

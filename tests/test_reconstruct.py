@@ -116,3 +116,30 @@ def test_prediction_may_carry_a_channel_axis(shape):
     for i in range(6):
         prediction[i, i] = 1
     assert reconstruct_path(prediction, grid, (0, 0), (5, 5)) == [(i, i) for i in range(6)]
+
+
+def test_repredict_bridges_a_gap_with_a_new_prediction_between_the_stuck_ends():
+    grid = np.zeros((3, 12), np.uint8)
+    broken = np.zeros((3, 12))
+    broken[1, :4] = broken[1, 8:] = 1.0  # the middle of the corridor is missing
+    calls = []
+
+    def predictor(x):
+        calls.append((tuple(np.argwhere(x[..., 1])[0]), tuple(np.argwhere(x[..., 2])[0])))
+        full = np.zeros((3, 12))
+        full[1, :] = 1.0
+        return full
+
+    assert reconstruct_path(broken, grid, (1, 0), (1, 11)) is None
+    path = reconstruct_path(broken, grid, (1, 0), (1, 11), repredict=1, predictor=predictor)
+    assert path == [(1, c) for c in range(12)]
+    assert calls == [((1, 3), (1, 8))]  # the new start and goal are the two stuck ends
+    with pytest.raises(ValueError, match="predictor"):
+        reconstruct_path(broken, grid, (1, 0), (1, 11), repredict=1)
+
+
+def test_repredict_gives_up_after_its_rounds():
+    grid = np.zeros((1, 10), np.uint8)
+    broken = np.zeros((1, 10))
+    path = reconstruct_path(broken, grid, (0, 0), (0, 9), repredict=3, predictor=lambda x: np.zeros((1, 10)))
+    assert path is None
