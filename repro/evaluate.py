@@ -41,14 +41,26 @@ def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc
     return np.concatenate(parts)
 
 
-def score_paths(data: Dataset, predictions: np.ndarray, k: int, cleanup: bool = False) -> dict:
-    """Reconstruct the first ``k`` starts' paths of every map; lengths are inf when not found."""
+def score_paths(
+    data: Dataset, predictions: np.ndarray, k: int, cleanup: bool = False, repredict: int = 0, predict=None
+) -> dict:
+    """Reconstruct the first ``k`` starts' paths of every map; lengths are inf when not found.
+
+    ``repredict`` rounds use ``predict`` (a batch predictor) on the stuck ends (section 4).
+    """
     count = len(data)
     fcn = np.full((count, k), math.inf)
     paths = []
+    one = (lambda x: predict(x[None])[0]) if predict is not None else None
     for i in range(count):
         found = reconstruct_paths(
-            predictions[i], data.maps[i], data.starts[i, :k], data.goals[i], cleanup=cleanup
+            predictions[i],
+            data.maps[i],
+            data.starts[i, :k],
+            data.goals[i],
+            cleanup=cleanup,
+            repredict=repredict,
+            predictor=one,
         )
         paths.append(found)
         for j, path in enumerate(found):
