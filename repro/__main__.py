@@ -145,6 +145,17 @@ def _fit_released(args) -> int:
     return 0
 
 
+def _ship(args) -> int:
+    from repro.ship import ship
+
+    record = ship(args.run, args.out, name=args.name)
+    print(
+        f"shipped {len(record['files'])} files, best run {record['best_run']} of {record['best_of_runs']}, "
+        f"val_accuracy {record['best_val_accuracy']:.5f}"
+    )
+    return 0
+
+
 def _bench(args) -> int:
     from repro import bench
 
@@ -260,6 +271,12 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
     p.add_argument("--released", default="../shared/paper-data/maze_15x15_multi")
     p.set_defaults(func=_fit_released)
+
+    p = sub.add_parser("ship", help="copy a finished run's model to export/ with TFLite and manifest")
+    p.add_argument("--run", required=True, help="a training output folder with summary.json")
+    p.add_argument("--out", default="export")
+    p.add_argument("--name", default=None, help="shipped name (default: fcn_{n})")
+    p.set_defaults(func=_ship)
 
     p = sub.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("what", choices=("training", "latency"))

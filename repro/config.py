@@ -28,6 +28,9 @@ class PaperConfig:
         (20, 20),
     )  # not in the paper: our choice
     multi_seed: int = 150  # not in the paper: our choice, seed of the generated multi-path set
+    released_seed_offset: int = 1000  # not in the paper: our choice, released-style sets use seed n + 1000
+    mixed_seed: int = 315  # not in the paper: our choice, the 1-3 start training set (section 4 proposal)
+    repredict_rounds: int = 3  # not in the paper: our choice, K of the re-prediction variant
     pair_attempts: int = 100  # not in the paper: our choice, start/goal draws per map before a new map
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3

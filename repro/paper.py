@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro import evaluate, plots
+from repro import beyond, evaluate, plots
 from repro.config import PAPER
 from repro.dataset import atomic_write_bytes, build, read_released, split_bounds
 from repro.report import tables_markdown
@@ -72,6 +72,8 @@ def run_paper(
         outcome = evaluate.evaluate_multi(evaluate.keras_predictor(multi_model), data, desc=name)
         results["multi"][name] = outcome["rows"]
         multi_details[name] = (outcome, data)
+    results["released_comparison"] = beyond.released_comparison(models_dir, tests, multi_sets, limit)
+    results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size])
     largest = max(PAPER.sizes)
     timing_model = models.get(largest, multi_model)
     astar_timing = evaluate.time_astar(tests[largest])

@@ -72,6 +72,47 @@ def runtime_table(study: dict) -> str:
     )
 
 
+def _sr_op(s: dict) -> str:
+    return f"{_num(s['sr'])} / {_num(s['op'])}"
+
+
+def released_table(table: dict) -> str:
+    """Text-generator and released-style models on both map families and the multi-path sets."""
+    sets = sorted({name for row in table["multi"].values() for name in row})
+    header = "| model | text maps SR / OP | released-style maps SR / OP |"
+    header += "".join(f" {name}: 1 path SR / OP | {name}: 2 of 2 | {name}: 3 of 3 |" for name in sets)
+    lines = [header, "|---|---|---|" + "---|---|---|" * len(sets)]
+    for model, families in table["single"].items():
+        cells = [_sr_op(families["text"]), _sr_op(families["released-style"])]
+        for name in sets:
+            rows = table["multi"].get(model, {}).get(name)
+            if rows:
+                cells += [
+                    _sr_op(rows["1"]),
+                    _num(rows["2"]["found_at_least_2"]),
+                    _num(rows["3"]["found_at_least_3"]),
+                ]
+            else:
+                cells += ["-", "-", "-"]
+        lines.append(f"| {model} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def beyond_table(table: dict) -> str:
+    sets = sorted({name for row in table["multi"].values() for name in row})
+    header = "| variant | single SR / OP |"
+    header += "".join(f" {name}: 3 searched >=1 / >=2 / 3 found | {name}: OP / LR |" for name in sets)
+    lines = [header, "|---|---|" + "---|---|" * len(sets)]
+    for label, rows in table["multi"].items():
+        cells = [_sr_op(table["single"][label])]
+        for name in sets:
+            r = rows[name]["3"]
+            cells.append(" / ".join(_num(r[f"found_at_least_{j}"]) for j in (1, 2, 3)))
+            cells.append(f"{_num(r['op'])} / {_num(r['lr'], 3)}")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def tables_markdown(results: dict) -> str:
     parts = [
         "# Results",
@@ -98,4 +139,20 @@ def tables_markdown(results: dict) -> str:
         runtime_table(results["runtime"]),
         "",
     ]
+    if results.get("released_comparison"):
+        parts += [
+            "## Released-style maps (models fitted to the authors' maps)",
+            "",
+            released_table(results["released_comparison"]),
+            "",
+        ]
+    if results.get("beyond"):
+        parts += [
+            "## Beyond the paper: multi-path training and re-prediction",
+            "",
+            "Paper: 3 of 3 found 65.4 %, journal 83.9 %; 2 of 2 found 85.7 % / 96.4 %.",
+            "",
+            beyond_table(results["beyond"]),
+            "",
+        ]
     return "\n".join(parts)

@@ -1,0 +1,71 @@
+"""Shipping trained models: ``export/`` holds the final artifacts and ``MANIFEST.json``.
+
+``python -m repro ship --run runs/fcn_10`` copies the run's best model (no optimizer state) to
+``export/fcn_10.keras``, writes its TFLite variants, and records in the manifest the sha256 of
+every shipped file, the dataset's sha256, epochs, best validation accuracy, wall time, hardware,
+and every run the model is the best of.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+from repro.dataset import atomic_write_json, sha256_file
+
+
+def ship(run_dir, export_dir="export", name: str | None = None, calibration: int = 300) -> dict:
+    from repro.export import export_model
+
+    run_dir, export_dir = Path(run_dir), Path(export_dir)
+    summary_file = run_dir / "summary.json"
+    if not summary_file.is_file():
+        raise ValueError(f"{run_dir} has no summary.json: the training has not finished")
+    summary = json.loads(summary_file.read_text())
+    name = name or Path(summary["model"]).stem
+    export_dir.mkdir(parents=True, exist_ok=True)
+    target = export_dir / f"{name}.keras"
+    tmp = target.with_name(f".{target.name}.tmp")
+    shutil.copyfile(run_dir / summary["model"], tmp)
+    tmp.replace(target)
+    # The training record beside the model tells the exporter its size.
+    data = summary.get("dataset")
+    files = export_model(
+        target,
+        export_dir,
+        size=summary["size"],
+        calibration=calibration,
+        data=data if data and Path(data).is_file() else None,
+    )
+    manifest_file = export_dir / "MANIFEST.json"
+    manifest = json.loads(manifest_file.read_text()) if manifest_file.is_file() else {"models": {}}
+    manifest["models"][name] = {
+        "size": summary["size"],
+        "dataset": summary.get("dataset"),
+        "dataset_sha256": summary.get("dataset_sha256"),
+        "best_run": summary["best_run"],
+        "best_of_runs": summary["best_of"],
+        "best_val_accuracy": summary["best_val_accuracy"],
+        "epochs": {str(r["run"]): r["epoch"] for r in summary["runs"]},
+        "best_epochs": {str(r["run"]): r["best_epoch"] for r in summary["runs"]},
+        "stopped_by": {str(r["run"]): r.get("stopped_by") for r in summary["runs"]},
+        "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
+        "hardware": summary.get("hardware"),
+        "files": {p.name: sha256_file(p) for p in [target, *files, *(f.with_suffix(".json") for f in files)]},
+    }
+    atomic_write_json(manifest_file, manifest)
+    return manifest["models"][name]
+
+
+def verify(export_dir="export") -> list[str]:
+    """Names of shipped files whose sha256 differs from the manifest, or that are missing."""
+    export_dir = Path(export_dir)
+    manifest = json.loads((export_dir / "MANIFEST.json").read_text())
+    bad = []
+    for record in manifest["models"].values():
+        for name, digest in record["files"].items():
+            path = export_dir / name
+            if not path.is_file() or sha256_file(path) != digest:
+                bad.append(name)
+    return bad
