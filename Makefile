@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data bench-data bench bench-train train evaluate paper clean
+.PHONY: setup test test-slow lint data bench-data bench bench-train train ship export reproduce evaluate paper clean
 
 # The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
@@ -54,15 +54,36 @@ bench: $(STAMP)
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size 10
 
-# Paper protocol for one size: make train SIZE=10 [RUNS=5]
+# Paper protocol for one size: make train SIZE=10 [RUNS=5]. Rerun the same command to resume.
 SIZE ?= 10
 RUNS ?= 5
 train: data/single_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) --runs $(RUNS) --resume
 
+# Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
+ship: $(STAMP)
+	$(PY) -m repro ship --run runs/fcn_$(SIZE)
+
+# Re-export the TFLite variants of every shipped .keras model.
+export: $(STAMP)
+	@for model in export/fcn_*.keras; do \
+	  [ -f "$$model" ] || { echo "no shipped model in export/"; exit 2; }; \
+	  $(PY) -m repro export --model $$model --out export || exit $$?; \
+	done
+
+# The whole protocol from nothing: data, 5 runs x 3 sizes, ship, paper.
+reproduce: $(STAMP)
+	@echo "make reproduce: on a 2-core CPU about 70 / 150 / 250 s an epoch for 10 / 15 / 20;"
+	@echo "5 runs per size to early stopping is roughly 40-60 hours in all (a GPU: a few hours)."
+	@echo "Every step resumes: rerun make reproduce after an interruption."
+	$(MAKE) --no-print-directory data
+	@for n in $(SIZES); do $(MAKE) --no-print-directory train SIZE=$$n RUNS=5 || exit $$?; done
+	@for n in $(SIZES); do $(MAKE) --no-print-directory ship SIZE=$$n || exit $$?; done
+	$(MAKE) --no-print-directory paper
+
 # The main job: every table and figure of section 3 from the shipped models in export/.
 paper: $(STAMP)
-	$(PY) -m repro paper --models export --out results
+	$(PY) -m repro paper --models export --out results --reproduction REPRODUCTION.md
 
 # The same evaluation on freshly trained models: make evaluate MODELS=runs/all
 MODELS ?= export

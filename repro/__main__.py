@@ -77,7 +77,7 @@ def _evaluate(args) -> int:
 def _paper(args) -> int:
     from repro.paper import run_paper
 
-    run_paper(args.models, args.out, limit=args.limit)
+    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
     print(f"wrote {args.out}/tables.md, {args.out}/results.json and the figures")
     return 0
 
@@ -289,6 +289,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")
     p.add_argument("--out", default="results")
     p.add_argument("--limit", type=int, default=None, help="maps per test set (a quick smoke run)")
+    p.add_argument(
+        "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
+    )
     p.set_defaults(func=_paper)
     return top
 

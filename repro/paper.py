@@ -17,7 +17,7 @@ import numpy as np
 from repro import beyond, evaluate, plots
 from repro.config import PAPER
 from repro.dataset import atomic_write_bytes, build, read_released, split_bounds
-from repro.report import tables_markdown
+from repro.report import tables_markdown, update_reproduction
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 RELEASED_DIR = SHARED / "paper-data" / "maze_15x15_multi"
@@ -40,10 +40,15 @@ def shipped_models(models_dir: Path) -> dict[int, Path]:
 
 
 def run_paper(
-    models_dir="export", out_dir="results", limit: int | None = None, released_dir=RELEASED_DIR
+    models_dir="export",
+    out_dir="results",
+    limit: int | None = None,
+    released_dir=RELEASED_DIR,
+    reproduction=None,
 ) -> dict:
     """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
     from repro.model import load_model
+    from repro.train import hardware
 
     models_dir, out_dir = Path(models_dir), Path(out_dir)
     found = shipped_models(models_dir)
@@ -78,12 +83,14 @@ def run_paper(
     timing_model = models.get(largest, multi_model)
     astar_timing = evaluate.time_astar(tests[largest])
     fcn_seconds = evaluate.time_single_maps(evaluate.keras_single_predictor(timing_model), tests[largest])
-    device = f"CPU ({platform.processor() or platform.machine()}), Keras/TensorFlow"
+    device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(clean(results)).encode())
+    if reproduction:
+        update_reproduction(reproduction, clean(results), out_dir.name)
     return results
 
 

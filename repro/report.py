@@ -156,3 +156,35 @@ def tables_markdown(results: dict) -> str:
             "",
         ]
     return "\n".join(parts)
+
+
+BEGIN, END = "<!-- BEGIN RESULTS: make paper writes this block -->", "<!-- END RESULTS -->"
+FIGURES = [
+    ("Single-path examples (optimal, suboptimal, not found)", "examples_single.png"),
+    ("Single paths: SR, OP, LR with 95% intervals", "bars_single.png"),
+    ("Multiple paths: SR, OP, LR", "bars_multi.png"),
+    ("Multi-path examples, generated set", "examples_multi_generated.png"),
+    ("Multi-path examples, the authors' released set", "examples_multi_released.png"),
+    ("Run time on 20x20", "runtime.png"),
+]
+
+
+def update_reproduction(path, results: dict, results_dir: str = "results") -> None:
+    """Rewrite the generated block of REPRODUCTION.md from ``results``; the prose stays."""
+    from pathlib import Path
+
+    from repro.dataset import atomic_write_bytes
+
+    path = Path(path)
+    text = path.read_text() if path.is_file() else f"# Reproduction\n\n{BEGIN}\n{END}\n"
+    if BEGIN not in text or END not in text:
+        raise ValueError(f"{path} lacks the {BEGIN} ... {END} markers")
+    body = tables_markdown(results).split("\n", 2)[2]  # drop the title line
+    figures = [
+        f"![{title}]({results_dir}/{name})"
+        for title, name in FIGURES
+        if (path.parent / results_dir / name).is_file()
+    ]
+    block = "\n".join([BEGIN, body.strip(), "", "### Figures", "", *figures, END])
+    head, rest = text.split(BEGIN, 1)
+    atomic_write_bytes(path, (head + block + rest.split(END, 1)[1]).encode())

@@ -44,7 +44,14 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
     assert summary["best_val_accuracy"] == max(s["best_val_accuracy"] for s in summary["runs"])
 
     results = tmp_path / "results"
-    run_paper(out, results, limit=12)
+    reproduction = tmp_path / "REPRODUCTION.md"
+    from repro.report import BEGIN, END
+
+    reproduction.write_text(f"# Prose stays\n\n{BEGIN}\nold numbers\n{END}\n\nMore prose.\n")
+    run_paper(out, results, limit=12, reproduction=reproduction)
+    text = reproduction.read_text()
+    assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
+    assert "| 10x10 | 20x20 | 12 |" in text and "](results/bars_single.png)" in text
     table = (results / "tables.md").read_text()
     assert "| 10x10 | 20x20 | 12 |" in table and "Smoke run" in table
     data = json.loads((results / "results.json").read_text())

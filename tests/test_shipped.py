@@ -1,0 +1,54 @@
+"""The shipped models in export/: they match MANIFEST.json, load, and their TFLite matches them."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+
+EXPORT = ROOT / "export"
+MANIFEST = EXPORT / "MANIFEST.json"
+
+
+def shipped_models():
+    if not MANIFEST.is_file():
+        return []
+    return sorted(json.loads(MANIFEST.read_text())["models"])
+
+
+def test_every_shipped_file_matches_the_manifest():
+    if not MANIFEST.is_file():
+        pytest.skip("no model shipped in export/ yet (MANIFEST.json absent)")
+    from repro.ship import verify
+
+    assert verify(EXPORT) == []
+    listed = {
+        name for record in json.loads(MANIFEST.read_text())["models"].values() for name in record["files"]
+    }
+    on_disk = {p.name for p in EXPORT.iterdir() if p.suffix in (".keras", ".tflite", ".json")} - {
+        "MANIFEST.json"
+    }
+    assert on_disk == listed, "export/ holds files the manifest does not list, or the reverse"
+
+
+@pytest.mark.parametrize(
+    "name", shipped_models() or [pytest.param("none", marks=pytest.mark.skip("none shipped"))]
+)
+def test_shipped_model_loads_and_its_float32_tflite_matches(name):
+    from repro import dataset
+    from repro.evaluate import keras_predictor
+    from repro.grid import encode_batch
+    from repro.model import load_model
+    from repro.runtime import LiteRTPlanner
+
+    record = json.loads(MANIFEST.read_text())["models"][name]
+    model = load_model(EXPORT / f"{name}.keras")
+    assert model.count_params() == 709_125 and not model.optimizer
+    data = dataset.build(record["size"], 20, seed=99, workers=1)
+    x = encode_batch(data.maps, data.starts, data.goals)
+    keras_out = keras_predictor(model)(x)
+    lite_out = LiteRTPlanner(EXPORT / f"{name}_float32.tflite").predict_batch(x)
+    assert np.abs(keras_out - lite_out).max() < 1e-4
