@@ -17,6 +17,7 @@ import numpy as np
 from repro import beyond, evaluate, plots
 from repro.config import PAPER
 from repro.dataset import atomic_write_bytes, build, read_released, split_bounds
+from repro.mapstats import map_statistics
 from repro.report import tables_markdown, update_reproduction
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
@@ -77,6 +78,15 @@ def run_paper(
         outcome = evaluate.evaluate_multi(evaluate.keras_predictor(multi_model), data, desc=name)
         results["multi"][name] = outcome["rows"]
         multi_details[name] = (outcome, data)
+    if "released" in multi_sets:
+        results["released_astar"] = compare_released_astar(multi_sets["released"])
+        results["map_statistics"] = {
+            "authors' released": map_statistics(multi_sets["released"].maps, multi_sets["released"].lengths),
+            "ours, text generator (15x15 test)": map_statistics(tests[15].maps, tests[15].lengths),
+            "ours, fitted generator (15x15 test)": map_statistics(
+                *(lambda d: (d.maps, d.lengths))(beyond.released_test_split(15, limit))
+            ),
+        }
     results["released_comparison"] = beyond.released_comparison(models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size])
     largest = max(PAPER.sizes)
@@ -92,6 +102,29 @@ def run_paper(
     if reproduction:
         update_reproduction(reproduction, clean(results), out_dir.name)
     return results
+
+
+def compare_released_astar(released) -> dict:
+    """Our A* against the authors' paths on their released maps (NOTES.md: theirs is not always optimal)."""
+    from repro.astar import astar, path_length
+
+    ours = np.array(
+        [
+            [
+                path_length(astar(released.maps[i], tuple(s), tuple(released.goals[i])))
+                for s in released.starts[i]
+            ]
+            for i in range(len(released))
+        ]
+    )
+    excess = released.lengths - ours
+    return {
+        "paths": int(excess.size),
+        "ours_longer": int((excess < -1e-9).sum()),
+        "theirs_longer": int((excess > 1e-9).sum()),
+        "maps_affected": int((excess > 1e-9).any(axis=1).sum()),
+        "max_excess": float(excess.max()),
+    }
 
 
 def write_figures(out_dir: Path, tests, details, multi_details, results, astar_timing, fcn_seconds) -> None:

@@ -139,6 +139,20 @@ def tables_markdown(results: dict) -> str:
         runtime_table(results["runtime"]),
         "",
     ]
+    if results.get("released_astar"):
+        r = results["released_astar"]
+        parts += [
+            "## A* on the authors' released maps",
+            "",
+            f"Of their {r['paths']} released paths, our A* is longer on {r['ours_longer']}; "
+            f"theirs is longer on {r['theirs_longer']} (on {r['maps_affected']} maps), "
+            f"by at most {r['max_excess']:.3f}.",
+            "",
+        ]
+    if results.get("map_statistics"):
+        from repro.mapstats import statistics_table
+
+        parts += ["## Map statistics", "", statistics_table(results["map_statistics"]), ""]
     if results.get("released_comparison"):
         parts += [
             "## Released-style maps (models fitted to the authors' maps)",
