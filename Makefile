@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data bench-data bench bench-train train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint data bench-data bench bench-train parity train ship export reproduce evaluate paper clean
 
 # The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
@@ -50,6 +50,10 @@ bench-data: $(STAMP)
 # Benchmarks (print figures, assert nothing).
 bench: $(STAMP)
 	$(PY) -m repro bench latency
+
+# LiteRT variants against Keras on 500 test maps per shipped size.
+parity: $(STAMP)
+	$(PY) -m repro bench parity --samples 500
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size 10

@@ -165,6 +165,9 @@ def _bench(args) -> int:
             f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
             f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f}"
         )
+    elif args.what == "parity":
+        rows = bench.parity(maps=args.samples)
+        print(bench.parity_table(rows) if rows else "no shipped model in export/")
     else:
         print(bench.latency_table(bench.latency(repeats=args.repeats)))
     return 0
@@ -279,7 +282,7 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_ship)
 
     p = sub.add_parser("bench", help="benchmarks that print figures")
-    p.add_argument("what", choices=("training", "latency"))
+    p.add_argument("what", choices=("training", "latency", "parity"))
     p.add_argument("--size", type=int, default=10)
     p.add_argument("--samples", type=int, default=2048)
     p.add_argument("--repeats", type=int, default=200)

@@ -13,6 +13,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from repro.config import PAPER
 
 
@@ -129,4 +131,55 @@ def latency_table(rows: list[dict]) -> str:
     for key in keys:
         unit = "" if key.endswith(("_mb", "_per_s")) else " (ms, median)"
         lines.append(f"| {key}{unit} | " + " | ".join(f"{r[key]:.3f}" for r in rows) + " |")
+    return "\n".join(lines)
+
+
+def parity(models_dir="export", maps: int = 500) -> list[dict]:
+    """LiteRT float32 / float16 / int8 against Keras on ``maps`` test maps per shipped size."""
+    from repro.evaluate import keras_predictor, score_paths
+    from repro.grid import encode_batch
+    from repro.metrics import summarize
+    from repro.model import load_model
+    from repro.paper import test_split
+    from repro.runtime import LiteRTPlanner
+
+    rows = []
+    for n in PAPER.sizes:
+        source = Path(models_dir) / f"fcn_{n}.keras"
+        if not source.is_file():
+            continue
+        data = test_split(n, maps)
+        x = encode_batch(data.maps, data.starts, data.goals)
+        reference = keras_predictor(load_model(source))(x)
+        keras_paths = score_paths(data, reference, 1)
+        for variant in ("float32", "float16", "int8"):
+            output = LiteRTPlanner(Path(models_dir) / f"fcn_{n}_{variant}.tflite").predict_batch(x)
+            scored = score_paths(data, output, 1)
+            summary = summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
+            rows.append(
+                {
+                    "n": n,
+                    "variant": variant,
+                    "max_abs_error": float(np.abs(output - reference).max()),
+                    "mean_abs_error": float(np.abs(output - reference).mean()),
+                    "same_paths": float(
+                        np.mean([a == b for a, b in zip(scored["paths"], keras_paths["paths"])])
+                    ),
+                    "sr": summary["sr"],
+                    "op": summary["op"],
+                }
+            )
+    return rows
+
+
+def parity_table(rows: list[dict]) -> str:
+    lines = [
+        "| n | variant | max abs error vs Keras | mean abs error | same path as Keras % | SR % | OP % |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['n']} | {r['variant']} | {r['max_abs_error']:.2e} | {r['mean_abs_error']:.2e} "
+            f"| {100 * r['same_paths']:.1f} | {r['sr']:.2f} | {r['op']:.2f} |"
+        )
     return "\n".join(lines)
