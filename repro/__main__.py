@@ -180,6 +180,18 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {message}\n")
 
 
+def _reconstruction_options(p: argparse.ArgumentParser) -> None:
+    """The options of section 2.4's reconstruction, shared by evaluate and plan."""
+    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    p.add_argument(
+        "--repredict",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
+    )
+
+
 def parser() -> argparse.ArgumentParser:
     from repro.config import PAPER
 
@@ -226,14 +238,7 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="score only this split (default: the whole file)",
     )
-    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
-    p.add_argument(
-        "--repredict",
-        type=int,
-        default=0,
-        metavar="K",
-        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
-    )
+    _reconstruction_options(p)
     p.set_defaults(func=_evaluate)
 
     p = sub.add_parser("export", help="TFLite float32 / float16 / int8 for LiteRT")
@@ -253,14 +258,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--start", type=_point, action="append", required=True, help="ROW,COL (repeatable)")
     p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
     p.add_argument("--model", default=None, help=".keras or .tflite (default: shipped, nearest size)")
-    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
-    p.add_argument(
-        "--repredict",
-        type=int,
-        default=0,
-        metavar="K",
-        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
-    )
+    _reconstruction_options(p)
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
     p.add_argument("--png", default=None, help="write a picture of the result")

@@ -48,15 +48,19 @@ def parse_text_grid(text: str, origin="text") -> np.ndarray:
     rows = [row for row in rows if row]
     if not rows:
         raise ValueError(f"{origin}: the map is empty")
-    width = len(rows[0])
+    return _cells(rows, len(rows[0]), TEXT_BLOCKED, TEXT_FREE, origin, "row 1 has {width} (ragged rows)")
+
+
+def _cells(rows, width: int, blocked, free, origin, width_note: str) -> np.ndarray:
+    """Rows of characters to a 0/1 grid; every row ``width`` long, every character known."""
     grid = np.zeros((len(rows), width), dtype=np.uint8)
     for r, row in enumerate(rows):
         if len(row) != width:
-            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, row 1 has {width} (ragged rows)")
+            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, " + width_note.format(width=width))
         for c, ch in enumerate(row):
-            if ch in TEXT_BLOCKED:
+            if ch in blocked:
                 grid[r, c] = 1
-            elif ch not in TEXT_FREE:
+            elif ch not in free:
                 raise ValueError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
     return grid
 
@@ -80,17 +84,8 @@ def parse_movingai(text: str, origin="map") -> np.ndarray:
     body = [row for row in body if row.strip()]
     if len(body) != height:
         raise ValueError(f"{origin}: header says height {height}, found {len(body)} rows")
-    grid = np.zeros((height, width), dtype=np.uint8)
-    for r, row in enumerate(body):
-        row = row.rstrip("\r\n")
-        if len(row) != width:
-            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, header says width {width}")
-        for c, ch in enumerate(row):
-            if ch in MOVINGAI_BLOCKED:
-                grid[r, c] = 1
-            elif ch not in MOVINGAI_FREE:
-                raise ValueError(f"{origin}: unknown MovingAI terrain {ch!r} at row {r + 1}, column {c + 1}")
-    return grid
+    rows = [row.rstrip("\r\n") for row in body]
+    return _cells(rows, width, MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, "header says width {width}")
 
 
 def read_image(path: Path, threshold: int = 128) -> np.ndarray:
