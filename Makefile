@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data bench-data bench bench-train parity train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint data data-extra train-released train-multi bench-data bench bench-train parity train ship export reproduce evaluate paper clean
 
 # The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
@@ -41,6 +41,15 @@ data/single_%.npz: | $(STAMP)
 data/multi_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi --out $@
 
+# Beyond the paper: maps fitted to the authors' release, and 1-3 starts per map.
+data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz
+
+data/released_%.npz: | $(STAMP)
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --out $@
+
+data/mixed_15.npz: | $(STAMP)
+	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --out $@
+
 # Benchmark (prints a figure, asserts nothing): build the four paper datasets from scratch.
 bench-data: $(STAMP)
 	@rm -f $(DATASETS)
@@ -64,9 +73,18 @@ RUNS ?= 5
 train: data/single_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) --runs $(RUNS) --resume
 
+# Released-style models (make train-released SIZE=10) and the multi-path model (make train-multi).
+train-released: data/released_$(SIZE).npz
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released --runs $(RUNS) --resume
+
+train-multi: data/mixed_15.npz
+	$(PY) -m repro train --data $< --out runs/fcn_15_multi --runs $(RUNS) --resume
+
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
+# make ship SIZE=10 [VARIANT=_released|_multi]
+VARIANT ?=
 ship: $(STAMP)
-	$(PY) -m repro ship --run runs/fcn_$(SIZE)
+	$(PY) -m repro ship --run runs/fcn_$(SIZE)$(VARIANT) --name fcn_$(SIZE)$(VARIANT)
 
 # Re-export the TFLite variants of every shipped .keras model.
 export: $(STAMP)

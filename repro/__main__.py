@@ -14,10 +14,9 @@ os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chat
 
 def _data(args) -> int:
     from repro import dataset
-    from repro.config import PAPER
 
     if args.seed is None:
-        args.seed = PAPER.multi_seed if args.multi else PAPER.seed_for(args.size)
+        args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts)
     built = dataset.build(
         args.size,
         args.samples,

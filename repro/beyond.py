@@ -13,13 +13,13 @@ from pathlib import Path
 
 from repro import evaluate
 from repro.config import PAPER
-from repro.dataset import build, split_bounds
+from repro.dataset import build, default_seed, split_bounds
 
 
 def released_test_split(size: int, limit: int | None = None):
     low, high = split_bounds(PAPER.samples)["test"]
     high = low + limit if limit else high
-    seed = size + PAPER.released_seed_offset
+    seed = default_seed(size, generator="released")
     return build(size, PAPER.samples, seed, indices=range(low, high), generator="released")
 
 

@@ -144,6 +144,16 @@ def _make_chunk(job):
     return [maker(size, np.random.default_rng([seed, i]), generator) for i in indices]
 
 
+def default_seed(size: int, multi: bool = False, generator: str = "text", max_starts: int = 1) -> int:
+    """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
+    if multi:
+        return PAPER.multi_seed
+    if max_starts > 1:
+        return PAPER.mixed_seed
+    seed = PAPER.seed_for(size)
+    return seed + PAPER.released_seed_offset if generator == "released" else seed
+
+
 class _Serial:
     """A stand-in for ``Pool`` that runs in this process (workers=1)."""
 

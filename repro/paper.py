@@ -80,13 +80,15 @@ def run_paper(
         multi_details[name] = (outcome, data)
     if "released" in multi_sets:
         results["released_astar"] = compare_released_astar(multi_sets["released"])
-        results["map_statistics"] = {
-            "authors' released": map_statistics(multi_sets["released"].maps, multi_sets["released"].lengths),
-            "ours, text generator (15x15 test)": map_statistics(tests[15].maps, tests[15].lengths),
-            "ours, fitted generator (15x15 test)": map_statistics(
-                *(lambda d: (d.maps, d.lengths))(beyond.released_test_split(15, limit))
-            ),
+        families = {
+            "authors' released": multi_sets["released"],
+            "ours, text generator (15x15 test)": tests[15],
+            "ours, fitted generator (15x15 test)": beyond.released_test_split(15, limit),
         }
+        results["map_statistics"] = {name: map_statistics(d.maps, d.lengths) for name, d in families.items()}
+        plots.map_families(
+            {name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png"
+        )
     results["released_comparison"] = beyond.released_comparison(models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size])
     largest = max(PAPER.sizes)

@@ -127,3 +127,20 @@ def save(fig, path) -> None:
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
     tmp.replace(path)
+
+
+def map_families(families: dict[str, np.ndarray], path, per_family: int = 5) -> None:
+    """Example maps side by side, one row per family (the fitted generator against the release)."""
+    fig, axes = plt.subplots(
+        len(families), per_family, figsize=(2 * per_family, 2.1 * len(families)), squeeze=False
+    )
+    for row, (name, maps) in enumerate(families.items()):
+        for col in range(per_family):
+            ax = axes[row, col]
+            ax.imshow(1 - maps[col], cmap="gray", vmin=0, vmax=1)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if col == 0:
+                ax.set_ylabel(name, fontsize=8)
+    fig.tight_layout()
+    save(fig, path)

@@ -180,6 +180,7 @@ FIGURES = [
     ("Multi-path examples, generated set", "examples_multi_generated.png"),
     ("Multi-path examples, the authors' released set", "examples_multi_released.png"),
     ("Run time on 20x20", "runtime.png"),
+    ("Example maps: the authors' release, the text's generator, our fitted generator", "maps.png"),
 ]
 
 
