@@ -125,8 +125,9 @@ def _plan(args) -> int:
 def _mapstats(args) -> int:
     from pathlib import Path
 
-    from repro.dataset import load, read_released
+    from repro.dataset import load
     from repro.mapstats import map_statistics, statistics_table
+    from repro.released_set import read_released
 
     columns = {}
     for name in args.files:

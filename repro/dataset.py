@@ -24,6 +24,7 @@ from tqdm import tqdm
 from repro import __version__
 from repro.astar import astar, path_length
 from repro.config import PAPER
+from repro.files import atomic_write_bytes, atomic_write_json, sha256_file
 from repro.grid import path_map, random_map, sample_pair
 
 ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
@@ -244,33 +245,6 @@ def statistics(dataset: Dataset) -> dict:
     }
 
 
-def sha256_file(path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write to a temporary file beside ``path``, then rename: no half-written ``path`` ever."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
-def atomic_write_json(path, obj) -> None:
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
-
-
 def manifest_path(path) -> Path:
     return Path(path).with_suffix(".json")
 
@@ -329,43 +303,3 @@ def check_shapes(arrays: dict, origin) -> None:
     for name, shape in expected.items():
         if arrays[name].shape != shape:
             raise ValueError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")
-
-
-# --- The authors' released multi-path test set (NOTES.md) ---------------------------------------
-
-RELEASED_FILES = ("outputs.dat", "outputs_2.dat", "outputs_3.dat")
-RELEASED_STARTS = ((0, 0), (14, 0), (0, 14))  # the order of the three outputs files
-RELEASED_GOAL = (7, 7)
-
-
-def read_released(directory) -> Dataset:
-    """The authors' 1000 15x15 maps and their A* path maps, as a ``Dataset``.
-
-    Their files hold path maps, not sequences; a path's length is the shortest route that stays
-    on its own path cells, which is the length of the path the map draws.
-    """
-    directory = Path(directory)
-    if not (directory / "inputs.dat").is_file():
-        raise ValueError(f"{directory} holds no inputs.dat: not the released multi-path set")
-    maps = _read_dat(directory / "inputs.dat")
-    count, n = len(maps), maps.shape[1]
-    paths = np.stack([_read_dat(directory / name) for name in RELEASED_FILES], axis=1)
-    starts = np.tile(np.array(RELEASED_STARTS, dtype=np.int64), (count, 1, 1))
-    goals = np.tile(np.array(RELEASED_GOAL, dtype=np.int64), (count, 1))
-    lengths = np.empty((count, len(RELEASED_FILES)))
-    for i in range(count):
-        for k, start in enumerate(RELEASED_STARTS):
-            own = astar(1 - paths[i, k], start, RELEASED_GOAL, corner_cutting="any")
-            lengths[i, k] = path_length(own) if own is not None else math.nan
-    manifest = {"source": "authors' release", "size": n, "samples": count, "multi": True}
-    dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
-    dataset.manifest.update(statistics(dataset))
-    return dataset
-
-
-def _read_dat(path) -> np.ndarray:
-    values = np.loadtxt(path, dtype=np.float64, ndmin=2)
-    side = math.isqrt(values.shape[1])
-    if side * side != values.shape[1]:
-        raise ValueError(f"{path}: rows of {values.shape[1]} numbers are not square maps")
-    return values.reshape(len(values), side, side).astype(np.uint8)

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.dataset import atomic_write_bytes, atomic_write_json, load
+from repro.dataset import load
+from repro.files import atomic_write_bytes, atomic_write_json
 from repro.grid import encode, encode_batch, random_map, sample_pair
 
 VARIANTS = ("float32", "float16", "int8")

@@ -16,8 +16,10 @@ import numpy as np
 
 from repro import beyond, evaluate, plots
 from repro.config import PAPER
-from repro.dataset import atomic_write_bytes, build, read_released, split_bounds
+from repro.dataset import build, split_bounds
+from repro.files import atomic_write_bytes
 from repro.mapstats import map_statistics
+from repro.released_set import read_released
 from repro.report import tables_markdown, update_reproduction
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"

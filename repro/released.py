@@ -100,7 +100,8 @@ def released_map(n: int, rng: np.random.Generator, table: np.ndarray | None = No
 
 def write_fit(released_dir, path=FIT_FILE) -> dict:
     """Fit on the released set and write the table (``python -m repro fit-released``)."""
-    from repro.dataset import atomic_write_json, read_released
+    from repro.files import atomic_write_json
+    from repro.released_set import read_released
 
     table = fit(read_released(released_dir).maps)
     atomic_write_json(path, table)

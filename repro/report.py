@@ -188,7 +188,7 @@ def update_reproduction(path, results: dict, results_dir: str = "results") -> No
     """Rewrite the generated block of REPRODUCTION.md from ``results``; the prose stays."""
     from pathlib import Path
 
-    from repro.dataset import atomic_write_bytes
+    from repro.files import atomic_write_bytes
 
     path = Path(path)
     text = path.read_text() if path.is_file() else f"# Reproduction\n\n{BEGIN}\n{END}\n"

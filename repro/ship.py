@@ -12,7 +12,7 @@ import json
 import shutil
 from pathlib import Path
 
-from repro.dataset import atomic_write_json, sha256_file
+from repro.files import atomic_write_json, sha256_file
 
 
 def ship(run_dir, export_dir="export", name: str | None = None, calibration: int = 300) -> dict:

@@ -29,7 +29,8 @@ import numpy as np
 import tensorflow as tf
 
 from repro.config import PAPER
-from repro.dataset import Dataset, atomic_write_json, load
+from repro.dataset import Dataset, load
+from repro.files import atomic_write_json
 from repro.grid import encode_batch
 from repro.model import build_model, compile_model, strip_optimizer
 

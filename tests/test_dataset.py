@@ -12,6 +12,7 @@ from oracle import dijkstra_costs
 from repro import dataset
 from repro.astar import astar, path_length
 from repro.grid import forbidden_windows
+from repro.released_set import read_released
 
 
 @pytest.fixture(scope="module")
@@ -116,7 +117,7 @@ def test_multi_samples_have_three_reachable_corner_starts():
 
 
 def test_released_set_reads_into_the_same_structure(released_dir):
-    data = dataset.read_released(released_dir)
+    data = read_released(released_dir)
     assert data.maps.shape == (1000, 15, 15) and data.paths.shape == (1000, 3, 15, 15)
     assert 0.30 < data.maps.mean() < 0.36  # NOTES.md: about 33% obstacles
     assert not any(forbidden_windows(m).any() for m in data.maps)
@@ -124,7 +125,7 @@ def test_released_set_reads_into_the_same_structure(released_dir):
 
 
 def test_our_astar_is_never_longer_than_the_authors(released_dir):
-    data = dataset.read_released(released_dir)
+    data = read_released(released_dir)
     longer_theirs = 0
     for i in range(len(data)):
         for k in range(3):

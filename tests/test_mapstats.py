@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from repro import released
-from repro.dataset import read_released
 from repro.grid import forbidden_windows
 from repro.mapstats import SHAPES, compare, map_statistics, run_lengths, total_variation, window_patterns
+from repro.released_set import read_released
 
 HAND = np.array(
     [
