@@ -120,3 +120,16 @@ print("ok")
         [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
     )
     assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr
+
+
+def test_map_size_comes_from_flag_then_training_record_then_name(tmp_path):
+    from repro.export import model_size
+
+    model = tmp_path / "best.keras"
+    model.write_bytes(b"")
+    assert model_size(model, 12) == 12
+    (tmp_path / "summary.json").write_text(json.dumps({"model": "best.keras", "size": 15}))
+    assert model_size(model) == 15
+    assert model_size(tmp_path / "fcn_20_released.keras") == 20
+    with pytest.raises(ValueError, match="--size"):
+        model_size(tmp_path / "mystery.keras")
