@@ -11,6 +11,28 @@ import sys
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
+# Stages that load TensorFlow; its C++ start-up log lines ignore TF_CPP_MIN_LOG_LEVEL.
+TENSORFLOW_STAGES = {"train", "evaluate", "export", "paper", "ship", "bench"}
+
+
+def _quiet_tensorflow_start() -> None:
+    """Import TensorFlow and probe its devices with file descriptor 2 pointed at /dev/null.
+
+    Its start-up lines (oneDNN, CUDA probing) would otherwise bury the one-line errors and the
+    progress bars this command prints; errors raised later still reach stderr.
+    """
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            import tensorflow as tf
+
+            tf.config.list_physical_devices("GPU")
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
 
 def _data(args) -> int:
     from repro import dataset
@@ -282,7 +304,7 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("what", choices=("training", "latency", "parity"))
     p.add_argument("--size", type=int, default=10)
-    p.add_argument("--samples", type=int, default=2048)
+    p.add_argument("--samples", type=int, default=4096)
     p.add_argument("--repeats", type=int, default=200)
     p.set_defaults(func=_bench)
 
@@ -302,6 +324,8 @@ def main(argv=None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
+    if args.stage in TENSORFLOW_STAGES or (args.stage == "plan" and not str(args.model).endswith(".tflite")):
+        _quiet_tensorflow_start()
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError) as error:

@@ -18,39 +18,31 @@ import numpy as np
 from repro.config import PAPER
 
 
-def training(size: int = 10, samples: int = 2048, epochs: int = 2) -> dict:
-    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data."""
+def training(size: int = 10, samples: int = 4096, epochs: int = 3) -> dict:
+    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data, wall clock.
+
+    Both are timed whole: model building, graph tracing, every epoch with validation; ours also
+    loads and checks the dataset file, encodes it, checkpoints every epoch and saves the result.
+    """
     from repro import dataset, train
     from repro.model import build_model, compile_model
 
-    data = dataset.build(size, samples + 256, seed=1)
+    data = dataset.build(size, samples + samples // 13, seed=1)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.npz"
-        data.manifest["splits"] = dataset.split_bounds(len(data))
         dataset.save(data, path)
         loaded = dataset.load(path)
         x, y = train.arrays(loaded.split("train"))
         xv, yv = train.arrays(loaded.split("validation"))
         train.set_seed(0)
-        model = compile_model(build_model())
-        model.fit(x[:128], y[:128], batch_size=PAPER.batch_size, epochs=1, verbose=0)  # trace once
         clock = time.perf_counter()
+        model = compile_model(build_model())
         model.fit(x, y, batch_size=PAPER.batch_size, epochs=epochs, validation_data=(xv, yv), verbose=0)
         bare = len(x) * epochs / (time.perf_counter() - clock)
         clock = time.perf_counter()
-        train.train(path, Path(tmp) / "run", train.TrainOptions(runs=1, epochs=epochs + 1, verbose=0))
-        total = time.perf_counter() - clock
-        history = (Path(tmp) / "run" / "run_0" / "history.csv").read_text().splitlines()[2:]
-        seconds = sum(float(row.split(",")[1]) for row in history)  # epochs after the first (tracing)
-        ours = len(x) * epochs / seconds
-    return {
-        "size": size,
-        "samples": len(x),
-        "bare_fit": bare,
-        "ours": ours,
-        "ratio": ours / bare,
-        "ours_total_seconds": total,
-    }
+        train.train(path, Path(tmp) / "run", train.TrainOptions(runs=1, epochs=epochs, verbose=0))
+        ours = len(x) * epochs / (time.perf_counter() - clock)
+    return {"size": size, "samples": len(x), "bare_fit": bare, "ours": ours, "ratio": ours / bare}
 
 
 def _median_ms(function, repeats: int, warmup: int = 20) -> float:

@@ -9,6 +9,9 @@ import pytest
 
 from repro.__main__ import main
 from repro.astar import astar, path_length
+from tests.conftest import ROOT
+
+ROOT_MAPS = ROOT / "tests" / "maps"
 
 TEXT = """\
 ..........
@@ -246,3 +249,39 @@ def test_an_unreadable_image_is_refused(tmp_path, capsys):
     (tmp_path / "broken.png").write_bytes(b"\x89PNG broken")
     code, _, err = run(capsys, "--map", str(tmp_path / "broken.png"), "--start", "0,0", "--goal", "1,1")
     assert code == 2 and "not a readable image" in err
+
+
+def test_the_real_command_prints_one_stderr_line_for_a_broken_model(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.conftest import ROOT
+
+    (tmp_path / "junk.keras").write_bytes(b"junk")
+    command = [
+        sys.executable,
+        "-m",
+        "repro",
+        "plan",
+        "--map",
+        str(ROOT / "tests" / "maps" / "rooms.txt"),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,4",
+        "--model",
+        str(tmp_path / "junk.keras"),
+    ]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stdout == ""
+    assert len(done.stderr.strip().splitlines()) == 1 and "not a Keras model" in done.stderr
+
+
+def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
+    from repro.mapio import read_map
+
+    grid = read_map(ROOT_MAPS / "rooms.txt")
+    assert grid.shape == (10, 10) and grid[5, 4] == 0
+    # (9,0) -> (9,1) -> (9,2) -> (9,3) -> (8,4) -> (7,4)... hand count: 3 straight, then a diagonal
+    # to (8,4), up to (7,4), diagonal to (6,5), diagonal to (5,4): 4 + 3 * sqrt(2) = 8.243
+    assert path_length(astar(grid, (9, 0), (5, 4))) == pytest.approx(4 + 3 * 2**0.5)
