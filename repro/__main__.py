@@ -185,7 +185,9 @@ def _bench(args) -> int:
         r = bench.training(args.size, args.samples)
         print(
             f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
-            f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f}"
+            f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
+            f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
+            f"ratio {r['wall_ratio']:.3f})"
         )
     elif args.what == "parity":
         rows = bench.parity(maps=args.samples)

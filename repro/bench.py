@@ -18,12 +18,15 @@ import numpy as np
 from repro.config import PAPER
 
 
-def training(size: int = 10, samples: int = 4096, epochs: int = 3) -> dict:
-    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data, wall clock.
+def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
+    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data.
 
-    Both are timed whole: model building, graph tracing, every epoch with validation; ours also
-    loads and checks the dataset file, encodes it, checkpoints every epoch and saves the result.
+    Steady state: the epochs after the first (which traces the graph), each timed from the end
+    of the previous epoch, so ours includes its per-epoch checkpoint. ``*_wall`` are whole runs,
+    ours with its fixed costs (loading and checking the file, the final save).
     """
+    import keras
+
     from repro import dataset, train
     from repro.model import build_model, compile_model
 
@@ -35,14 +38,38 @@ def training(size: int = 10, samples: int = 4096, epochs: int = 3) -> dict:
         x, y = train.arrays(loaded.split("train"))
         xv, yv = train.arrays(loaded.split("validation"))
         train.set_seed(0)
+        ends = []
         clock = time.perf_counter()
         model = compile_model(build_model())
-        model.fit(x, y, batch_size=PAPER.batch_size, epochs=epochs, validation_data=(xv, yv), verbose=0)
-        bare = len(x) * epochs / (time.perf_counter() - clock)
+        mark = keras.callbacks.LambdaCallback(
+            on_epoch_end=lambda epoch, logs: ends.append(time.perf_counter())
+        )
+        model.fit(
+            x,
+            y,
+            batch_size=PAPER.batch_size,
+            epochs=epochs,
+            validation_data=(xv, yv),
+            verbose=0,
+            callbacks=[mark],
+        )
+        bare_wall = len(x) * epochs / (time.perf_counter() - clock)
+        bare = len(x) * (epochs - 1) / (ends[-1] - ends[0])
         clock = time.perf_counter()
         train.train(path, Path(tmp) / "run", train.TrainOptions(runs=1, epochs=epochs, verbose=0))
-        ours = len(x) * epochs / (time.perf_counter() - clock)
-    return {"size": size, "samples": len(x), "bare_fit": bare, "ours": ours, "ratio": ours / bare}
+        ours_wall = len(x) * epochs / (time.perf_counter() - clock)
+        rows = (Path(tmp) / "run" / "run_0" / "history.csv").read_text().splitlines()[2:]
+        ours = len(x) * (epochs - 1) / sum(float(row.split(",")[1]) for row in rows)
+    return {
+        "size": size,
+        "samples": len(x),
+        "bare_fit": bare,
+        "ours": ours,
+        "ratio": ours / bare,
+        "bare_wall": bare_wall,
+        "ours_wall": ours_wall,
+        "wall_ratio": ours_wall / bare_wall,
+    }
 
 
 def _median_ms(function, repeats: int, warmup: int = 20) -> float:

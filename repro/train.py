@@ -71,12 +71,14 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         self.run_dir, self.patience, self.state = run_dir, patience, state
         self.clock = time.perf_counter()
 
-    def on_epoch_begin(self, epoch, logs=None):
+    def on_train_begin(self, logs=None):
         self.clock = time.perf_counter()
 
     def on_epoch_end(self, epoch, logs=None):
         logs = logs or {}
-        seconds = time.perf_counter() - self.clock
+        # Epoch to epoch: each epoch's seconds include the previous epoch's checkpoint.
+        now = time.perf_counter()
+        seconds, self.clock = now - self.clock, now
         accuracy = float(logs["val_accuracy"])
         state = self.state
         row = {"epoch": epoch + 1, "seconds": round(seconds, 2), **{k: float(v) for k, v in logs.items()}}
