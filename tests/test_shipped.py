@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pytest
@@ -46,7 +47,11 @@ def test_shipped_model_loads_and_its_float32_tflite_matches(name):
 
     record = json.loads(MANIFEST.read_text())["models"][name]
     model = load_model(EXPORT / f"{name}.keras")
-    assert model.count_params() == 709_125 and not model.optimizer
+    assert model.count_params() == 709_125
+    with zipfile.ZipFile(EXPORT / f"{name}.keras") as archive:  # shipped without optimizer state
+        assert not json.loads(archive.read("config.json")).get("compile_config")
+        weights = archive.read("model.weights.h5")
+    assert len(weights) < 1.1 * 4 * 709_125  # float32 weights alone; Adam's state would triple it
     data = dataset.build(record["size"], 20, seed=99, workers=1)
     x = encode_batch(data.maps, data.starts, data.goals)
     keras_out = keras_predictor(model)(x)
