@@ -52,6 +52,23 @@ def run(capsys, *argv):
     return code, captured.out, captured.err
 
 
+def run_on_text(capsys, folder, model, *extra):
+    """``plan`` on TEXT from (0,0) to (5,9) with ``model``."""
+    (folder / "m.txt").write_text(TEXT)
+    return run(
+        capsys,
+        "--map",
+        str(folder / "m.txt"),
+        "--start",
+        "0,0",
+        "--goal",
+        "5,9",
+        "--model",
+        str(model),
+        *extra,
+    )
+
+
 def write_formats(folder):
     grid = np.array([[1 if ch == "#" else 0 for ch in line] for line in TEXT.split()], np.uint8)
     (folder / "map.txt").write_text(TEXT)
@@ -204,18 +221,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, models, capsys, content, arg
     ],
 )
 def test_a_bad_model_is_one_line_and_exit_2(tmp_path, models, capsys, name, message):
-    (tmp_path / "m.txt").write_text(TEXT)
-    code, _, err = run(
-        capsys,
-        "--map",
-        str(tmp_path / "m.txt"),
-        "--start",
-        "0,0",
-        "--goal",
-        "5,9",
-        "--model",
-        str(models / name),
-    )
+    code, _, err = run_on_text(capsys, tmp_path, models / name)
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
@@ -224,23 +230,10 @@ def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, model
 
     files = export_model(models / "fcn_10.keras", tmp_path, calibration=10)
     fixed = next(p for p in files if p.name == "fcn_10_float32.tflite")
-    (tmp_path / "m.txt").write_text(TEXT)  # 6 x 10
-    code, _, err = run(
-        capsys, "--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "5,9", "--model", str(fixed)
-    )
+    code, _, err = run_on_text(capsys, tmp_path, fixed)  # TEXT is 6 x 10
     assert code == 2 and "takes 10x10" in err
-    code, out, _ = run(
-        capsys,
-        "--map",
-        str(tmp_path / "m.txt"),
-        "--start",
-        "0,0",
-        "--goal",
-        "5,9",
-        "--model",
-        str(tmp_path / "fcn_10_float32_resizable.tflite"),
-        "--fallback",
-        "astar",
+    code, out, _ = run_on_text(
+        capsys, tmp_path, tmp_path / "fcn_10_float32_resizable.tflite", "--fallback", "astar"
     )
     assert code == 0 and "path * from (0, 0)" in out
 
