@@ -62,6 +62,9 @@ def run_paper(
     tests = {n: test_split(n, limit) for n in PAPER.sizes}
     models = {n: load_model(path) for n, path in found.items()}
     results = {"models": {n: str(p) for n, p in found.items()}, "limit": limit, "single": {}, "multi": {}}
+    manifest = models_dir / "MANIFEST.json"
+    if manifest.is_file():
+        results["manifest"] = json.loads(manifest.read_text())["models"]
     details = {}
     for trained, model in models.items():
         predict = evaluate.keras_predictor(model)

@@ -18,6 +18,20 @@ def _ci(summary: dict, key: str, digits: int = 1) -> str:
     return f"{value:.{digits}f} [{interval[0]:.{digits}f}, {interval[1]:.{digits}f}]"
 
 
+def models_table(manifest: dict) -> str:
+    lines = [
+        "| model | best of runs | epochs per run | best epoch | best val. accuracy | hours | hardware |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, m in sorted(manifest.items()):
+        epochs = ", ".join(str(v) for v in m["epochs"].values())
+        lines.append(
+            f"| {name} | {m['best_of_runs']} | {epochs} | {m['best_epochs'][str(m['best_run'])]} "
+            f"| {m['best_val_accuracy']:.5f} | {m['wall_seconds'] / 3600:.2f} | {m['hardware']} |"
+        )
+    return "\n".join(lines)
+
+
 def single_table(single: dict) -> str:
     lines = [
         "| trained | tested | maps | SR % ours [95% CI] | SR % paper | OP % ours [95% CI] | OP % paper "
@@ -122,6 +136,8 @@ def tables_markdown(results: dict) -> str:
     ]
     if results.get("limit"):
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
+    if results.get("manifest"):
+        parts += ["## Shipped models (export/MANIFEST.json)", "", models_table(results["manifest"]), ""]
     parts += ["## Single paths", "", single_table(results["single"]), ""]
     for name, rows in results["multi"].items():
         parts += [
