@@ -96,7 +96,8 @@ export: $(STAMP)
 # The whole protocol from nothing: data, 5 runs x 3 sizes, ship, paper.
 reproduce: $(STAMP)
 	@echo "make reproduce: on a 2-core CPU about 70 / 150 / 250 s an epoch for 10 / 15 / 20;"
-	@echo "5 runs per size to early stopping is roughly 40-60 hours in all (a GPU: a few hours)."
+	@echo "one 10x10 run to early stopping took 1.3 hours here (export/MANIFEST.json); 5 runs per size"
+	@echo "for 10, 15 and 20 is roughly 35 hours in all (a GPU: a few hours)."
 	@echo "Every step resumes: rerun make reproduce after an interruption."
 	$(MAKE) --no-print-directory data
 	@for n in $(SIZES); do $(MAKE) --no-print-directory train SIZE=$$n RUNS=5 || exit $$?; done
