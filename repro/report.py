@@ -115,12 +115,15 @@ def released_table(table: dict) -> str:
 def beyond_table(table: dict) -> str:
     sets = sorted({name for row in table["multi"].values() for name in row})
     header = "| variant | single SR / OP |"
-    header += "".join(f" {name}: 3 searched >=1 / >=2 / 3 found | {name}: OP / LR |" for name in sets)
-    lines = [header, "|---|---|" + "---|---|" * len(sets)]
+    header += "".join(
+        f" {name}: 2 of 2 | {name}: 3 searched >=1 / >=2 / 3 found | {name}: OP / LR |" for name in sets
+    )
+    lines = [header, "|---|---|" + "---|---|---|" * len(sets)]
     for label, rows in table["multi"].items():
         cells = [_sr_op(table["single"][label])]
         for name in sets:
             r = rows[name]["3"]
+            cells.append(_num(rows[name]["2"]["found_at_least_2"]))
             cells.append(" / ".join(_num(r[f"found_at_least_{j}"]) for j in (1, 2, 3)))
             cells.append(f"{_num(r['op'])} / {_num(r['lr'], 3)}")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")

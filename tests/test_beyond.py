@@ -1,0 +1,50 @@
+"""The extra tables of ``make paper`` (issue 7's released-style comparison, section 4's proposals).
+
+They only appear once their models are shipped, so without this test a broken table would first
+show up after hours of training. Untrained models stand in: the plumbing, not the numbers, is
+what is checked here.
+"""
+
+from __future__ import annotations
+
+import json
+
+
+def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_path):
+    from repro.model import build_model
+    from repro.paper import run_paper
+    from repro.report import BEGIN, END
+
+    models = tmp_path / "export"
+    models.mkdir()
+    model = build_model()
+    for name in ("fcn_10", "fcn_10_released", "fcn_15", "fcn_15_multi"):
+        model.save(models / f"{name}.keras")
+    reproduction = tmp_path / "REPRODUCTION.md"
+    reproduction.write_text(f"{BEGIN}\n{END}\n")
+
+    results = run_paper(
+        models, tmp_path / "results", limit=4, released_dir=tmp_path / "absent", reproduction=reproduction
+    )
+
+    released = results["released_comparison"]
+    assert set(released["single"]) == {"fcn_10", "fcn_10_released"}
+    assert set(released["single"]["fcn_10_released"]) == {"text", "released-style"}
+    assert released["single"]["fcn_10"]["released-style"]["paths"] == 4
+    # Only the 15x15 models meet the multi-path set; no fcn_15_released is shipped here.
+    assert released["multi"] == {}
+
+    beyond = results["beyond"]
+    assert list(beyond["multi"]) == [
+        "paper model",
+        "paper model + re-prediction (K=3)",
+        "multi-trained model",
+        "multi-trained + re-prediction (K=3)",
+    ]
+    assert set(beyond["multi"]["multi-trained model"]) == {"generated"}
+    assert beyond["single"]["paper model"]["paths"] == 4
+
+    text = reproduction.read_text()
+    assert "## Released-style maps" in text and "| fcn_10_released |" in text
+    assert "## Beyond the paper" in text and "| multi-trained + re-prediction (K=3) |" in text
+    assert json.loads((tmp_path / "results" / "results.json").read_text())["beyond"]["single"]
