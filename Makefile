@@ -65,20 +65,24 @@ parity: $(STAMP)
 	$(PY) -m repro bench parity --samples 500
 
 bench-train: $(STAMP)
-	$(PY) -m repro bench training --size 10
+	$(PY) -m repro bench training --size $(SIZE)
 
 # Paper protocol for one size: make train SIZE=10 [RUNS=5]. Rerun the same command to resume.
+# PRECISION=mixed_bfloat16 (our choice, not the paper's) trains about 1.4-1.7x faster on CPUs
+# with bfloat16 units; a resumed run keeps its precision unless PRECISION names another.
 SIZE ?= 10
 RUNS ?= 5
+PRECISION ?=
+TRAIN_FLAGS = --runs $(RUNS) --resume $(if $(PRECISION),--precision $(PRECISION))
 train: data/single_$(SIZE).npz
-	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) --runs $(RUNS) --resume
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) $(TRAIN_FLAGS)
 
 # Released-style models (make train-released SIZE=10) and the multi-path model (make train-multi).
 train-released: data/released_$(SIZE).npz
-	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released --runs $(RUNS) --resume
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released $(TRAIN_FLAGS)
 
 train-multi: data/mixed_15.npz
-	$(PY) -m repro train --data $< --out runs/fcn_15_multi --runs $(RUNS) --resume
+	$(PY) -m repro train --data $< --out runs/fcn_15_multi $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi]

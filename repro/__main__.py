@@ -61,7 +61,12 @@ def _train(args) -> int:
     from repro import train
 
     options = train.TrainOptions(
-        runs=args.runs, epochs=args.epochs, seed=args.seed, resume=args.resume, verbose=args.verbose
+        runs=args.runs,
+        epochs=args.epochs,
+        seed=args.seed,
+        resume=args.resume,
+        verbose=args.verbose,
+        precision=args.precision,
     )
     summary = train.train(args.data, args.out, options)
     print(
@@ -187,7 +192,8 @@ def _bench(args) -> int:
             f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
             f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
             f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
-            f"ratio {r['wall_ratio']:.3f})"
+            f"ratio {r['wall_ratio']:.3f}); repro train --precision mixed_bfloat16 "
+            f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
         )
     elif args.what == "parity":
         rows = bench.parity(maps=args.samples)
@@ -251,6 +257,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument("--verbose", type=int, default=1 if sys.stdout.isatty() else 2)
+    p.add_argument(
+        "--precision",
+        choices=("float32", "mixed_bfloat16"),
+        default=None,
+        help="arithmetic of the hidden layers (default: float32 for a new run, a resumed run keeps its own); "
+        "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json",
+    )
     p.set_defaults(func=_train)
 
     p = sub.add_parser("evaluate", help="score one model on one dataset (section 2.5)")

@@ -1,7 +1,8 @@
 """Benchmarks that print figures (never timed assertions): training input pipeline and latency.
 
 ``training``: our ``train`` path against a bare ``model.fit`` on the same in-memory arrays
-(section 2.3's protocol), as samples per second. ``latency``: single-map latency of Keras, LiteRT
+(section 2.3's protocol), as samples per second, and our path with ``--precision
+mixed_bfloat16``. ``latency``: single-map latency of Keras, LiteRT
 float32 / float16 / int8 with 1 and 2 threads, and pure-Python A*, at 10, 15 and 20, plus batch
 throughput and file sizes (the deployment path of the export stage).
 """
@@ -58,8 +59,10 @@ def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
         clock = time.perf_counter()
         train.train(path, Path(tmp) / "run", train.TrainOptions(runs=1, epochs=epochs, verbose=0))
         ours_wall = len(x) * epochs / (time.perf_counter() - clock)
-        rows = (Path(tmp) / "run" / "run_0" / "history.csv").read_text().splitlines()[2:]
-        ours = len(x) * (epochs - 1) / sum(float(row.split(",")[1]) for row in rows)
+        ours = steady_rate(Path(tmp) / "run", len(x), epochs)
+        options = train.TrainOptions(runs=1, epochs=epochs, verbose=0, precision="mixed_bfloat16")
+        train.train(path, Path(tmp) / "bf16", options)
+        bfloat16 = steady_rate(Path(tmp) / "bf16", len(x), epochs)
     return {
         "size": size,
         "samples": len(x),
@@ -69,7 +72,15 @@ def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
         "bare_wall": bare_wall,
         "ours_wall": ours_wall,
         "wall_ratio": ours_wall / bare_wall,
+        "ours_mixed_bfloat16": bfloat16,
+        "bfloat16_speedup": bfloat16 / ours,
     }
+
+
+def steady_rate(run_dir: Path, samples: int, epochs: int) -> float:
+    """Samples/s over the epochs after the first, from a run's history."""
+    rows = (run_dir / "run_0" / "history.csv").read_text().splitlines()[2:]
+    return samples * (epochs - 1) / sum(float(row.split(",")[1]) for row in rows)
 
 
 def _median_ms(function, repeats: int, warmup: int = 20) -> float:

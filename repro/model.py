@@ -4,6 +4,11 @@
 'same' with sigmoid, BatchNormalization and Dropout(0.1). No layer fixes the spatial size, so
 one set of weights runs on any n x m map. The orthogonal kernel initializer is the authors'
 release; the paper is silent on it.
+
+``precision="mixed_bfloat16"`` (not in the paper: our choice, for training on CPUs with bfloat16
+matrix units) computes the 20 hidden blocks in bfloat16 over float32 weights; the output head
+stays float32 so that the sigmoid map the walk reads keeps full resolution. The weights are the
+same variables either way, so a model trained that way loads into the float32 network.
 """
 
 from __future__ import annotations
@@ -12,9 +17,13 @@ import keras
 
 from repro.config import PAPER, PaperConfig
 
+PRECISIONS = ("float32", "mixed_bfloat16")
 
-def build_model(config: PaperConfig = PAPER) -> keras.Model:
+
+def build_model(config: PaperConfig = PAPER, precision: str = "float32") -> keras.Model:
     """The paper's FCN as a Functional model: input (None, None, 3), output (None, None, 1)."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {precision!r}")
     inputs = keras.Input(shape=(None, None, 3), name="maps")
     x = inputs
     for index in range(1, config.conv_layers + 1):
@@ -26,8 +35,9 @@ def build_model(config: PaperConfig = PAPER) -> keras.Model:
             activation="relu",
             kernel_initializer=config.kernel_initializer,
             name=f"conv_{index}",
+            dtype=precision,
         )(x)
-        x = keras.layers.BatchNormalization(name=f"batch_norm_{index}")(x)
+        x = keras.layers.BatchNormalization(name=f"batch_norm_{index}", dtype=precision)(x)
     x = keras.layers.Conv2DTranspose(
         1,
         config.kernel_size,
@@ -35,6 +45,7 @@ def build_model(config: PaperConfig = PAPER) -> keras.Model:
         activation="sigmoid",
         kernel_initializer=config.kernel_initializer,
         name="deconv",
+        dtype="float32",
     )(x)
     x = keras.layers.BatchNormalization(name="batch_norm_out")(x)
     outputs = keras.layers.Dropout(config.dropout, name="dropout")(x)

@@ -18,16 +18,29 @@ def _ci(summary: dict, key: str, digits: int = 1) -> str:
     return f"{value:.{digits}f} [{interval[0]:.{digits}f}, {interval[1]:.{digits}f}]"
 
 
+def precision_text(segments: list, epochs: int) -> str:
+    """``[[1, "float32"], [11, "mixed_bfloat16"]]`` over 40 epochs -> "float32 1-10, mixed_bfloat16 11-40"."""
+    if len(segments) == 1:
+        return segments[0][1]
+    ends = [start - 1 for start, _ in segments[1:]] + [epochs]
+    return ", ".join(f"{policy} {start}-{end}" for (start, policy), end in zip(segments, ends, strict=True))
+
+
 def models_table(manifest: dict) -> str:
     lines = [
-        "| model | best of runs | epochs per run | best epoch | best val. accuracy | hours | hardware |",
-        "|---|---|---|---|---|---|---|",
+        "| model | best of runs | epochs per run | best epoch | best val. accuracy | hours | hardware "
+        "| arithmetic |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, m in sorted(manifest.items()):
         epochs = ", ".join(str(v) for v in m["epochs"].values())
+        # Models shipped before the precision record all trained in float32.
+        precision = m.get("precision") or {run: [[1, "float32"]] for run in m["epochs"]}
+        arithmetic = "; ".join(precision_text(precision[run], m["epochs"][run]) for run in m["epochs"])
         lines.append(
             f"| {name} | {m['best_of_runs']} | {epochs} | {m['best_epochs'][str(m['best_run'])]} "
-            f"| {m['best_val_accuracy']:.5f} | {m['wall_seconds'] / 3600:.2f} | {m['hardware']} |"
+            f"| {m['best_val_accuracy']:.5f} | {m['wall_seconds'] / 3600:.2f} | {m['hardware']} "
+            f"| {arithmetic} |"
         )
     return "\n".join(lines)
 

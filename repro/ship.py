@@ -50,6 +50,8 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
         "epochs": {str(r["run"]): r["epoch"] for r in summary["runs"]},
         "best_epochs": {str(r["run"]): r["best_epoch"] for r in summary["runs"]},
         "stopped_by": {str(r["run"]): r.get("stopped_by") for r in summary["runs"]},
+        # [first epoch, policy] segments; runs from before the record computed in float32.
+        "precision": {str(r["run"]): r.get("precision", [[1, "float32"]]) for r in summary["runs"]},
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
         "files": {p.name: sha256_file(p) for p in [target, *files, *(f.with_suffix(".json") for f in files)]},

@@ -7,7 +7,7 @@ keeps the weights of its best validation-accuracy epoch; the best run becomes ``
 Layout of ``out/``::
 
     run_{r}/checkpoint.keras   last finished epoch, with optimizer state (removed when done)
-    run_{r}/state.json         epoch, early-stopping state, finished flag
+    run_{r}/state.json         epoch, early-stopping state, precision by epoch, finished flag
     run_{r}/best.weights.h5    weights of the best epoch so far
     run_{r}/history.csv        one row per epoch
     summary.json               every run, and which one is best
@@ -32,7 +32,7 @@ from repro.config import PAPER
 from repro.dataset import Dataset, load
 from repro.files import atomic_write_json
 from repro.grid import encode_batch
-from repro.model import build_model, compile_model, strip_optimizer
+from repro.model import PRECISIONS, build_model, compile_model, strip_optimizer
 
 
 def set_seed(seed: int) -> None:
@@ -114,6 +114,10 @@ class TrainOptions:
     epochs: int = PAPER.max_epochs  # not in the paper: our cap
     seed: int = 0  # run r uses seed + r
     resume: bool = False
+    # None: a new run computes in float32 and a resumed run keeps its precision. A name switches
+    # a resumed run from its next epoch on (state.json records from which epoch), weights and
+    # Adam state carried over; "mixed_bfloat16" is not in the paper: our choice for CPU time.
+    precision: str | None = None
     verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
 
 
@@ -127,7 +131,23 @@ def new_state(run: int, seed: int) -> dict:
         "wait": 0,
         "seconds": 0.0,
         "finished": False,
+        "precision": [[1, "float32"]],
     }
+
+
+def run_precision(state: dict) -> str:
+    """The precision the run computes in now; runs from before the record were float32."""
+    return state.get("precision", [[1, "float32"]])[-1][1]
+
+
+def switch_precision(saved: keras.Model, precision: str) -> keras.Model:
+    """The saved model's weights and optimizer state in a network computing at ``precision``."""
+    model = compile_model(build_model(precision=precision))
+    model.set_weights(saved.get_weights())
+    model.optimizer.build(model.trainable_variables)
+    for target, source in zip(model.optimizer.variables, saved.optimizer.variables, strict=True):
+        target.assign(source)
+    return model
 
 
 def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
@@ -143,6 +163,8 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
             return state
     else:
         state = new_state(run, options.seed + run)
+    if options.precision is not None and options.precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     set_seed(state["seed"] + state["epoch"])
     (x_train, y_train), (x_val, y_val) = data
     strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
@@ -151,10 +173,16 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             trim_history(run_dir / "history.csv", state["epoch"])
             print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
+            state.setdefault("precision", [[1, "float32"]])
+            if options.precision not in (None, run_precision(state)):
+                model = switch_precision(model, options.precision)
+                state["precision"].append([state["epoch"] + 1, options.precision])
+                print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
             state = new_state(run, options.seed + run)
+            state["precision"] = [[1, options.precision or "float32"]]
             (run_dir / "history.csv").unlink(missing_ok=True)
-            model = compile_model(build_model())
+            model = compile_model(build_model(precision=run_precision(state)))
     stopper = ResumableEarlyStopping(run_dir, PAPER.patience, state)
     if state["wait"] < PAPER.patience and state["epoch"] < options.epochs:
         model.fit(

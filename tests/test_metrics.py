@@ -67,3 +67,26 @@ def test_at_least_k_found_over_maps():
     assert at_least_found(found, 1) == 75.0
     assert at_least_found(found, 2) == 50.0
     assert at_least_found(found, 3) == 25.0
+
+
+def test_models_table_names_the_arithmetic_of_each_epoch_range():
+    from repro.report import models_table, precision_text
+
+    assert precision_text([[1, "float32"]], 40) == "float32"
+    switched = [[1, "float32"], [11, "mixed_bfloat16"]]
+    assert precision_text(switched, 40) == "float32 1-10, mixed_bfloat16 11-40"
+    record = {
+        "best_of_runs": 2,
+        "best_run": 1,
+        "epochs": {"0": 30, "1": 40},
+        "best_epochs": {"0": 20, "1": 31},
+        "best_val_accuracy": 0.99,
+        "wall_seconds": 7200.0,
+        "hardware": "CPU, 2 cores",
+        "precision": {"0": [[1, "float32"]], "1": [[1, "float32"], [11, "mixed_bfloat16"]]},
+    }
+    row = models_table({"fcn_20": record}).splitlines()[-1]
+    assert row.startswith("| fcn_20 | 2 | 30, 40 | 31 | 0.99000 | 2.00 |")
+    assert row.endswith("| float32; float32 1-10, mixed_bfloat16 11-40 |")
+    del record["precision"]
+    assert models_table({"fcn_20": record}).endswith("| float32; float32 |")

@@ -109,3 +109,50 @@ def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
     state = json.loads(state_file.read_text())
     assert state["finished"] and state["epoch"] == 5
     assert history(tmp_path / "run_0") == [1, 2, 3, 4, 5]
+
+
+def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
+    import numpy as np
+
+    from repro.model import build_model, compile_model
+    from repro.train import arrays, switch_precision
+
+    x, y = arrays(dataset.load(tiny_data).split("train"))
+    saved = compile_model(build_model())
+    saved.fit(x[:64], y[:64], batch_size=32, epochs=1, verbose=0)
+    switched = switch_precision(saved, "mixed_bfloat16")
+    assert switched.get_layer("conv_1").compute_dtype == "bfloat16"
+    assert switched.get_layer("deconv").compute_dtype == "float32"
+    assert int(switched.optimizer.iterations.numpy()) == 2
+    for a, b in zip(switched.optimizer.variables, saved.optimizer.variables, strict=True):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    for a, b in zip(switched.get_weights(), saved.get_weights(), strict=True):
+        np.testing.assert_array_equal(a, b)
+    # bfloat16 keeps about three significant digits through 20 blocks: close, not equal.
+    full, half = saved.predict(x[:8], verbose=0), switched.predict(x[:8], verbose=0)
+    assert switched.output.dtype == "float32" and 0 < np.abs(full - half).max() < 0.05
+
+
+def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path):
+    from repro.model import build_model, compile_model, load_model
+    from repro.train import TrainOptions, arrays, train
+
+    # A run killed after epoch 1 by a version that kept no precision record.
+    run_dir = tmp_path / "run_0"
+    run_dir.mkdir()
+    x, y = arrays(dataset.load(tiny_data).split("train"))
+    model = compile_model(build_model())
+    model.fit(x[:64], y[:64], batch_size=64, epochs=1, verbose=0)
+    model.save(run_dir / "checkpoint.keras")
+    model.save_weights(run_dir / "best.weights.h5")
+    state = {"run": 0, "seed": 0, "epoch": 1, "best_val_accuracy": 0.5, "best_epoch": 1, "wait": 0}
+    (run_dir / "state.json").write_text(json.dumps({**state, "seconds": 1.0, "finished": False}))
+
+    options = TrainOptions(runs=1, epochs=3, resume=True, verbose=0, precision="mixed_bfloat16")
+    summary = train(tiny_data, tmp_path, options)
+    record = summary["runs"][0]
+    assert record["epoch"] == 3 and record["precision"] == [[1, "float32"], [2, "mixed_bfloat16"]]
+    shipped = load_model(tmp_path / "fcn_10.keras")
+    assert shipped.get_layer("conv_1").compute_dtype == "float32"
+    with pytest.raises(ValueError, match="precision"):
+        train(tiny_data, tmp_path / "other", TrainOptions(runs=1, epochs=1, precision="float16"))
