@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data data-extra train-released train-multi bench-data bench bench-train parity train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint data data-extra train-released train-multi train-multi-released bench-data bench bench-train parity train ship export reproduce evaluate paper clean
 
 # The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
 
@@ -42,13 +42,16 @@ data/multi_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi --out $@
 
 # Beyond the paper: maps fitted to the authors' release, and 1-3 starts per map.
-data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz
+data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mixed_released_15.npz
 
 data/released_%.npz: | $(STAMP)
 	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --out $@
 
 data/mixed_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --out $@
+
+data/mixed_released_15.npz: | $(STAMP)
+	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --generator released --out $@
 
 # Benchmark (prints a figure, asserts nothing): build the four paper datasets from scratch.
 bench-data: $(STAMP)
@@ -84,6 +87,10 @@ train-released: data/released_$(SIZE).npz
 train-multi: data/mixed_15.npz
 	$(PY) -m repro train --data $< --out runs/fcn_15_multi $(TRAIN_FLAGS)
 
+# The same on released-style maps: make ship SIZE=15 VARIANT=_multi_released
+train-multi-released: data/mixed_released_15.npz
+	$(PY) -m repro train --data $< --out runs/fcn_15_multi_released $(TRAIN_FLAGS)
+
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi]
 VARIANT ?=
@@ -102,6 +109,7 @@ reproduce: $(STAMP)
 	@echo "make reproduce: on a 2-core CPU about 70 / 150 / 250 s an epoch for 10 / 15 / 20;"
 	@echo "one 10x10 run to early stopping took 1.3 hours here (export/MANIFEST.json); 5 runs per size"
 	@echo "for 10, 15 and 20 is roughly 35 hours in all (a GPU: a few hours)."
+	@echo "PRECISION=mixed_bfloat16 trains faster on CPUs with bfloat16 units (make bench-train)."
 	@echo "Every step resumes: rerun make reproduce after an interruption."
 	$(MAKE) --no-print-directory data
 	@for n in $(SIZES); do $(MAKE) --no-print-directory train SIZE=$$n RUNS=5 || exit $$?; done

@@ -51,21 +51,32 @@ def released_comparison(models_dir: Path, text_tests: dict, multi_sets: dict, li
     return table
 
 
-def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test) -> dict | None:
-    """Paper model, + re-prediction, multi-trained model, + both; multi and single paths."""
+def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test, limit=None) -> dict | None:
+    """Paper model, + re-prediction, multi-trained model, + both; multi and single paths.
+
+    The text-generator pair (``fcn_15``, ``fcn_15_multi``) is the table; where the released-style
+    pair (``fcn_15_released``, ``fcn_15_multi_released``) is shipped too, its four variants follow,
+    their single paths scored on released-style test maps (each family on its own maps).
+    """
     from repro.model import load_model
 
-    paper_path, multi_path = models_dir / "fcn_15.keras", models_dir / "fcn_15_multi.keras"
-    if not (paper_path.is_file() and multi_path.is_file()):
+    n, k = PAPER.multi_size, PAPER.repredict_rounds
+    families = [("", "paper model", "multi-trained", lambda: single_test)]
+    families.append(("_released", "released-style model", "released-style multi-trained", None))
+    variants, singles = {}, {}
+    for suffix, base, multi, single in families:
+        base_path = models_dir / f"fcn_{n}{suffix}.keras"
+        multi_path = models_dir / f"fcn_{n}_multi{suffix}.keras"
+        if not (base_path.is_file() and multi_path.is_file()):
+            continue
+        variants[base] = (base_path, 0)
+        variants[f"{base} + re-prediction (K={k})"] = (base_path, k)
+        variants[f"{multi} model"] = (multi_path, 0)
+        variants[f"{multi} + re-prediction (K={k})"] = (multi_path, k)
+        singles[base_path] = singles[multi_path] = single() if single else released_test_split(n, limit)
+    if "paper model" not in variants:
         return None
-    k = PAPER.repredict_rounds
-    variants = {
-        "paper model": (paper_path, 0),
-        f"paper model + re-prediction (K={k})": (paper_path, k),
-        "multi-trained model": (multi_path, 0),
-        f"multi-trained + re-prediction (K={k})": (multi_path, k),
-    }
-    models = {path: evaluate.keras_predictor(load_model(path)) for path in (paper_path, multi_path)}
+    models = {path: evaluate.keras_predictor(load_model(path)) for path, _ in variants.values()}
     table = {"multi": {}, "single": {}}
     for label, (path, rounds) in variants.items():
         predict = models[path]
@@ -73,5 +84,5 @@ def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test) -> dict | 
             name: evaluate.evaluate_multi(predict, data, repredict=rounds, desc=label)["rows"]
             for name, data in multi_sets.items()
         }
-        table["single"][label] = evaluate.evaluate_single(predict, single_test, repredict=rounds)["summary"]
+        table["single"][label] = evaluate.evaluate_single(predict, singles[path], repredict=rounds)["summary"]
     return table

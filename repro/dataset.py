@@ -149,10 +149,10 @@ def default_seed(size: int, multi: bool = False, generator: str = "text", max_st
     """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
     if multi:
         return PAPER.multi_seed
+    offset = PAPER.released_seed_offset if generator == "released" else 0
     if max_starts > 1:
-        return PAPER.mixed_seed
-    seed = PAPER.seed_for(size)
-    return seed + PAPER.released_seed_offset if generator == "released" else seed
+        return PAPER.mixed_seed + offset
+    return PAPER.seed_for(size) + offset
 
 
 class _Serial:

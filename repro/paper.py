@@ -95,7 +95,7 @@ def run_paper(
             {name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png"
         )
     results["released_comparison"] = beyond.released_comparison(models_dir, tests, multi_sets, limit)
-    results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size])
+    results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size], limit)
     largest = max(PAPER.sizes)
     timing_model = models.get(largest, multi_model)
     astar_timing = evaluate.time_astar(tests[largest])

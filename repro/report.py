@@ -196,7 +196,9 @@ def tables_markdown(results: dict) -> str:
         parts += [
             "## Beyond the paper: multi-path training and re-prediction",
             "",
-            "Paper: 3 of 3 found 65.4 %, journal 83.9 %; 2 of 2 found 85.7 % / 96.4 %.",
+            "Paper: 3 of 3 found 65.4 %, journal 83.9 %; 2 of 2 found 85.7 % / 96.4 %. "
+            "Single SR / OP: 15x15 single-path test maps of the model's own family "
+            "(text generator, or released-style for the released-style models).",
             "",
             beyond_table(results["beyond"]),
             "",

@@ -18,7 +18,8 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     models = tmp_path / "export"
     models.mkdir()
     model = build_model()
-    for name in ("fcn_10", "fcn_10_released", "fcn_15", "fcn_15_multi"):
+    shipped = ["fcn_10", "fcn_10_released", "fcn_15", "fcn_15_released"]
+    for name in shipped + ["fcn_15_multi", "fcn_15_multi_released"]:
         model.save(models / f"{name}.keras")
     reproduction = tmp_path / "REPRODUCTION.md"
     reproduction.write_text(f"{BEGIN}\n{END}\n")
@@ -28,11 +29,11 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     )
 
     released = results["released_comparison"]
-    assert set(released["single"]) == {"fcn_10", "fcn_10_released"}
+    assert set(released["single"]) == {"fcn_10", "fcn_10_released", "fcn_15", "fcn_15_released"}
     assert set(released["single"]["fcn_10_released"]) == {"text", "released-style"}
     assert released["single"]["fcn_10"]["released-style"]["paths"] == 4
-    # Only the 15x15 models meet the multi-path set; no fcn_15_released is shipped here.
-    assert released["multi"] == {}
+    # Only the 15x15 models meet the multi-path sets.
+    assert set(released["multi"]) == {"fcn_15", "fcn_15_released"}
 
     beyond = results["beyond"]
     assert list(beyond["multi"]) == [
@@ -40,9 +41,14 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
         "paper model + re-prediction (K=3)",
         "multi-trained model",
         "multi-trained + re-prediction (K=3)",
+        "released-style model",
+        "released-style model + re-prediction (K=3)",
+        "released-style multi-trained model",
+        "released-style multi-trained + re-prediction (K=3)",
     ]
     assert set(beyond["multi"]["multi-trained model"]) == {"generated"}
     assert beyond["single"]["paper model"]["paths"] == 4
+    assert beyond["single"]["released-style multi-trained model"]["paths"] == 4
 
     text = reproduction.read_text()
     assert "## Released-style maps" in text and "| fcn_10_released |" in text
