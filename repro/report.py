@@ -82,6 +82,19 @@ def multi_table(rows: dict) -> str:
     return "\n".join(lines)
 
 
+def polynomial(coefficients, digits) -> str:
+    """Highest power first: ([1.3e-4, 8.7e-3, -0.025], [5, 5, 4]) -> "0.00013 s^2 + 0.00870 s - 0.0250"."""
+    terms = []
+    for index, (value, places) in enumerate(zip(coefficients, digits, strict=True)):
+        power = len(coefficients) - 1 - index
+        term = f"{abs(value):.{places}f}" + ("" if power == 0 else " s" if power == 1 else f" s^{power}")
+        if index == 0:
+            terms.append(f"-{term}" if value < 0 else term)
+        else:
+            terms.append(f"{'-' if value < 0 else '+'} {term}")
+    return " ".join(terms)
+
+
 def runtime_table(study: dict) -> str:
     a, f = study["astar_fit"], study["fcn_fit"]
     crossing = study["crossing_steps"]
@@ -92,8 +105,8 @@ def runtime_table(study: dict) -> str:
             f"| device | {study['device']}, {study['threads']} threads | {paper_numbers.PAPER_HARDWARE} |",
             f"| A* search, median ms | {study['astar_median_ms']:.3f} | - |",
             f"| FCN prediction, median ms | {study['fcn_median_ms']:.3f} | - |",
-            f"| A* fit (ms), 2nd order | {1e3 * a[0]:.5f} s^2 + {1e3 * a[1]:.5f} s + {1e3 * a[2]:.4f} | - |",
-            f"| FCN fit (ms), 1st order | {1e3 * f[0]:.5f} s + {1e3 * f[1]:.4f} | - |",
+            f"| A* fit (ms), 2nd order | {polynomial([1e3 * c for c in a], [5, 5, 4])} | - |",
+            f"| FCN fit (ms), 1st order | {polynomial([1e3 * c for c in f], [5, 4])} | - |",
             f"| fits cross at (steps) | {_num(crossing)} | about {paper_numbers.RUNTIME_CROSSING_STEPS} |",
         ]
     )

@@ -90,3 +90,10 @@ def test_models_table_names_the_arithmetic_of_each_epoch_range():
     assert row.endswith("| float32; float32 1-10, mixed_bfloat16 11-40 |")
     del record["precision"]
     assert models_table({"fcn_20": record}).endswith("| float32; float32 |")
+
+
+def test_fitted_polynomials_print_their_signs_once():
+    from repro.report import polynomial
+
+    assert polynomial([1.3e-4, 8.7e-3, -0.025], [5, 5, 4]) == "0.00013 s^2 + 0.00870 s - 0.0250"
+    assert polynomial([-0.00321, 6.6738], [5, 4]) == "-0.00321 s + 6.6738"
