@@ -71,8 +71,9 @@ bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)
 
 # Paper protocol for one size: make train SIZE=10 [RUNS=5]. Rerun the same command to resume.
-# PRECISION=mixed_bfloat16 (our choice, not the paper's) trains about 1.4-1.7x faster on CPUs
-# with bfloat16 units; a resumed run keeps its precision unless PRECISION names another.
+# PRECISION=mixed_bfloat16 (our choice, not the paper's) trains faster on CPUs with bfloat16
+# units (make bench-train prints by how much); a resumed run keeps its precision unless
+# PRECISION names another.
 SIZE ?= 10
 RUNS ?= 5
 PRECISION ?=

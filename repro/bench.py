@@ -2,9 +2,9 @@
 
 ``training``: our ``train`` path against a bare ``model.fit`` on the same in-memory arrays
 (section 2.3's protocol), as samples per second, and our path with ``--precision
-mixed_bfloat16``. ``latency``: single-map latency of Keras, LiteRT
-float32 / float16 / int8 with 1 and 2 threads, and pure-Python A*, at 10, 15 and 20, plus batch
-throughput and file sizes (the deployment path of the export stage).
+mixed_bfloat16``. ``latency``: single-map latency of Keras, LiteRT float32 / float16 / int8 with
+1 and 2 threads, and pure-Python A*, at 10, 15 and 20, plus batch throughput and file sizes (the
+deployment path of the export stage).
 """
 
 from __future__ import annotations

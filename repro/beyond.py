@@ -61,10 +61,12 @@ def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test, limit=None
     from repro.model import load_model
 
     n, k = PAPER.multi_size, PAPER.repredict_rounds
-    families = [("", "paper model", "multi-trained", lambda: single_test)]
-    families.append(("_released", "released-style model", "released-style multi-trained", None))
+    families = {
+        "": ("paper model", "multi-trained"),
+        "_released": ("released-style model", "released-style multi-trained"),
+    }
     variants, singles = {}, {}
-    for suffix, base, multi, single in families:
+    for suffix, (base, multi) in families.items():
         base_path = models_dir / f"fcn_{n}{suffix}.keras"
         multi_path = models_dir / f"fcn_{n}_multi{suffix}.keras"
         if not (base_path.is_file() and multi_path.is_file()):
@@ -73,7 +75,7 @@ def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test, limit=None
         variants[f"{base} + re-prediction (K={k})"] = (base_path, k)
         variants[f"{multi} model"] = (multi_path, 0)
         variants[f"{multi} + re-prediction (K={k})"] = (multi_path, k)
-        singles[base_path] = singles[multi_path] = single() if single else released_test_split(n, limit)
+        singles[base_path] = singles[multi_path] = released_test_split(n, limit) if suffix else single_test
     if "paper model" not in variants:
         return None
     models = {path: evaluate.keras_predictor(load_model(path)) for path, _ in variants.values()}

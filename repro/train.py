@@ -121,7 +121,7 @@ class TrainOptions:
     verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
 
 
-def new_state(run: int, seed: int) -> dict:
+def new_state(run: int, seed: int, precision: str = "float32") -> dict:
     return {
         "run": run,
         "seed": seed,
@@ -131,13 +131,8 @@ def new_state(run: int, seed: int) -> dict:
         "wait": 0,
         "seconds": 0.0,
         "finished": False,
-        "precision": [[1, "float32"]],
+        "precision": [[1, precision]],  # [first epoch, policy] segments
     }
-
-
-def run_precision(state: dict) -> str:
-    """The precision the run computes in now; runs from before the record were float32."""
-    return state.get("precision", [[1, "float32"]])[-1][1]
 
 
 def switch_precision(saved: keras.Model, precision: str) -> keras.Model:
@@ -158,13 +153,12 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
         if not options.resume:
             raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it")
         state = json.loads(state_file.read_text())
+        state.setdefault("precision", [[1, "float32"]])  # runs from before the record
         if state["finished"]:
             print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
             return state
     else:
         state = new_state(run, options.seed + run)
-    if options.precision is not None and options.precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     set_seed(state["seed"] + state["epoch"])
     (x_train, y_train), (x_val, y_val) = data
     strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
@@ -173,16 +167,14 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             trim_history(run_dir / "history.csv", state["epoch"])
             print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
-            state.setdefault("precision", [[1, "float32"]])
-            if options.precision not in (None, run_precision(state)):
+            if options.precision not in (None, state["precision"][-1][1]):
                 model = switch_precision(model, options.precision)
                 state["precision"].append([state["epoch"] + 1, options.precision])
                 print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
-            state = new_state(run, options.seed + run)
-            state["precision"] = [[1, options.precision or "float32"]]
+            state = new_state(run, options.seed + run, options.precision or "float32")
             (run_dir / "history.csv").unlink(missing_ok=True)
-            model = compile_model(build_model(precision=run_precision(state)))
+            model = compile_model(build_model(precision=state["precision"][0][1]))
     stopper = ResumableEarlyStopping(run_dir, PAPER.patience, state)
     if state["wait"] < PAPER.patience and state["epoch"] < options.epochs:
         model.fit(
@@ -221,6 +213,8 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:
     """Run ``options.runs`` runs on a dataset file; write the best as ``fcn_{n}.keras``."""
     if options.runs < 1 or options.epochs < 1:
         raise ValueError("runs and epochs must be positive")
+    if options.precision not in (None, *PRECISIONS):
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     dataset = load(data_path)
     size = dataset.maps.shape[1]
     out_dir = Path(out_dir)
