@@ -76,17 +76,30 @@ def _train(args) -> int:
     return 0
 
 
+def _read_data(name: str):
+    """A dataset ``.npz`` file, or the authors' released multi-path folder."""
+    from pathlib import Path
+
+    from repro.dataset import load
+    from repro.released_set import read_released
+
+    return read_released(name) if Path(name).is_dir() else load(name)
+
+
 def _evaluate(args) -> int:
     import json
 
     from repro import evaluate
-    from repro.dataset import load
     from repro.model import load_model
     from repro.paper import clean
 
-    data = load(args.data)
+    data = _read_data(args.data)
     if args.split:
         data = data.split(args.split)
+    if args.limit is not None:
+        if args.limit < 1:
+            raise ValueError(f"--limit must be at least 1, got {args.limit}")
+        data = data.subset(slice(0, args.limit))
     predict = evaluate.keras_predictor(load_model(args.model))
     if data.starts.shape[1] > 1:
         result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup, repredict=args.repredict)[
@@ -152,13 +165,11 @@ def _plan(args) -> int:
 def _mapstats(args) -> int:
     from pathlib import Path
 
-    from repro.dataset import load
     from repro.mapstats import map_statistics, statistics_table
-    from repro.released_set import read_released
 
     columns = {}
     for name in args.files:
-        data = read_released(name) if Path(name).is_dir() else load(name)
+        data = _read_data(name)
         columns[Path(name).name] = map_statistics(data.maps, data.lengths)
     print(statistics_table(columns))
     return 0
@@ -268,13 +279,18 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("evaluate", help="score one model on one dataset (section 2.5)")
     p.add_argument("--model", required=True, help="a .keras model")
-    p.add_argument("--data", required=True, help="dataset .npz (single or multi-path)")
+    p.add_argument(
+        "--data",
+        required=True,
+        help="dataset .npz (single or multi-path), or the released maze_15x15_multi folder",
+    )
     p.add_argument(
         "--split",
         choices=("train", "validation", "test"),
         default=None,
         help="score only this split (default: the whole file)",
     )
+    p.add_argument("--limit", type=int, default=None, help="score only the first N maps (of the split)")
     _reconstruction_options(p)
     p.set_defaults(func=_evaluate)
 

@@ -1,0 +1,69 @@
+"""``python -m repro evaluate``: dataset files and the authors' released folder, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from repro import dataset
+from repro.__main__ import main
+
+
+@pytest.fixture(scope="module")
+def blind_model(tmp_path_factory):
+    """A model whose output is below 0.5 everywhere: the walk never leaves the start."""
+    import keras
+
+    inputs = keras.Input((None, None, 3))
+    layer = keras.layers.Conv2D(
+        1, 1, kernel_initializer="zeros", bias_initializer=keras.initializers.Constant(-1)
+    )
+    path = tmp_path_factory.mktemp("models") / "blind.keras"
+    keras.Model(inputs, layer(inputs)).save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("data") / "tiny.npz"
+    dataset.save(dataset.build(10, 60, seed=1, workers=1), path)
+    return path
+
+
+def evaluate(capsys, *argv):
+    code = main(["evaluate", *argv])
+    captured = capsys.readouterr()
+    return code, captured
+
+
+def test_evaluate_scores_the_released_folder_with_a_limit(released_dir, blind_model, capsys):
+    code, captured = evaluate(
+        capsys, "--model", str(blind_model), "--data", str(released_dir), "--limit", "4"
+    )
+    assert code == 0
+    rows = json.loads(captured.out)
+    assert set(rows) == {"1", "2", "3"}
+    assert rows["3"]["paths"] == 12 and rows["3"]["found_at_least_1"] == 0.0
+    assert rows["1"]["sr"] == 0.0 and rows["1"]["found"] == 0
+
+
+def test_evaluate_limits_a_split_of_a_dataset_file(tiny_file, blind_model, capsys):
+    code, captured = evaluate(
+        capsys, "--model", str(blind_model), "--data", str(tiny_file), "--split", "test", "--limit", "3"
+    )
+    assert code == 0 and json.loads(captured.out)["paths"] == 3
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--data", "no_such.npz"], "no_such.npz"),
+        (["--limit", "0"], "--limit must be at least 1"),
+    ],
+)
+def test_bad_evaluate_input_is_one_line_and_exit_2(tiny_file, blind_model, capsys, args, message):
+    argv = ["--model", str(blind_model), "--data", str(tiny_file), *args]
+    code, captured = evaluate(capsys, *argv)
+    lines = captured.err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and message in lines[0]
