@@ -1,10 +1,11 @@
-"""Extra tables of ``make paper`` once their models are shipped (not in the paper's results).
+"""Extra tables of ``make paper`` beyond the paper's results (section 4's proposals, issue 7's maps).
 
 * Released-style maps: models trained on maps fitted to the authors' release
   (``fcn_{n}_released.keras``) beside the text-generator models, on both map families and on
   the authors' released multi-path set.
-* Section 4's two proposals: a model trained on 1-3 starts (``fcn_15_multi.keras``) and
-  iterative re-prediction, four variants on the multi-path sets.
+* Section 4's two proposals: iterative re-prediction, from the paper's 15x15 model on, and a
+  model trained on 1-3 starts (``fcn_15_multi.keras``) once shipped: up to four variants per
+  map family on the multi-path sets.
 """
 
 from __future__ import annotations
@@ -54,28 +55,37 @@ def released_comparison(models_dir: Path, text_tests: dict, multi_sets: dict, li
 def beyond_the_paper(models_dir: Path, multi_sets: dict, single_test, limit=None) -> dict | None:
     """Paper model, + re-prediction, multi-trained model, + both; multi and single paths.
 
-    The text-generator pair (``fcn_15``, ``fcn_15_multi``) is the table; where the released-style
-    pair (``fcn_15_released``, ``fcn_15_multi_released``) is shipped too, its four variants follow,
-    their single paths scored on released-style test maps (each family on its own maps).
+    The text-generator pair (``fcn_15``, ``fcn_15_multi``) comes first, then the released-style
+    pair (``fcn_15_released``, ``fcn_15_multi_released``), whose single paths are scored on
+    released-style test maps (each family on its own maps). Each shipped model gives two rows,
+    without and with re-prediction; the paper model alone already shows what re-prediction does.
     """
     from repro.model import load_model
 
     n, k = PAPER.multi_size, PAPER.repredict_rounds
-    families = {
-        "": ("paper model", "multi-trained"),
-        "_released": ("released-style model", "released-style multi-trained"),
-    }
+    # (suffix of the model family, model name, its row label, label stem of its re-prediction row)
+    rows = [
+        ("", "", "paper model", "paper model"),
+        ("", "_multi", "multi-trained model", "multi-trained"),
+        ("_released", "_released", "released-style model", "released-style model"),
+        (
+            "_released",
+            "_multi_released",
+            "released-style multi-trained model",
+            "released-style multi-trained",
+        ),
+    ]
+    tests = {"": single_test}
     variants, singles = {}, {}
-    for suffix, (base, multi) in families.items():
-        base_path = models_dir / f"fcn_{n}{suffix}.keras"
-        multi_path = models_dir / f"fcn_{n}_multi{suffix}.keras"
-        if not (base_path.is_file() and multi_path.is_file()):
+    for family, name, label, stem in rows:
+        path = models_dir / f"fcn_{n}{name}.keras"
+        if not path.is_file():
             continue
-        variants[base] = (base_path, 0)
-        variants[f"{base} + re-prediction (K={k})"] = (base_path, k)
-        variants[f"{multi} model"] = (multi_path, 0)
-        variants[f"{multi} + re-prediction (K={k})"] = (multi_path, k)
-        singles[base_path] = singles[multi_path] = released_test_split(n, limit) if suffix else single_test
+        if family not in tests:
+            tests[family] = released_test_split(n, limit)
+        variants[label] = (path, 0)
+        variants[f"{stem} + re-prediction (K={k})"] = (path, k)
+        singles[path] = tests[family]
     if "paper model" not in variants:
         return None
     models = {path: evaluate.keras_predictor(load_model(path)) for path, _ in variants.values()}

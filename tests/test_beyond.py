@@ -54,3 +54,15 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     assert "## Released-style maps" in text and "| fcn_10_released |" in text
     assert "## Beyond the paper" in text and "| multi-trained + re-prediction (K=3) |" in text
     assert json.loads((tmp_path / "results" / "results.json").read_text())["beyond"]["single"]
+
+
+def test_beyond_table_shows_re_prediction_with_the_paper_model_alone(tmp_path):
+    from repro.beyond import beyond_the_paper
+    from repro.model import build_model
+    from repro.paper import multi_set, test_split
+
+    build_model().save(tmp_path / "fcn_15.keras")
+    table = beyond_the_paper(tmp_path, {"generated": multi_set(3)}, test_split(15, 3), limit=3)
+    assert list(table["multi"]) == ["paper model", "paper model + re-prediction (K=3)"]
+    assert table["single"]["paper model + re-prediction (K=3)"]["paths"] == 3
+    assert beyond_the_paper(tmp_path / "absent", {}, None) is None
