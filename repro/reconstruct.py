@@ -128,7 +128,9 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     """Section 4's proposal: where both walks stick, predict again between their two ends.
 
     The stuck forward end becomes the start and the backward end the goal of a new forward
-    pass; its path is spliced between the two walks. Up to ``rounds`` passes.
+    pass; its path is spliced between the two walks. Up to ``rounds`` passes. A walk often
+    sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
+    cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
     """
     from repro.grid import encode
 
@@ -139,7 +141,7 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     middle = _repredicted(grid, head, tail, predictor(encode(grid, [head], tail)), predictor, rounds - 1)
     if middle is None:
         return None
-    return forward[:-1] + middle + backward[::-1][1:]
+    return remove_loops(forward[:-1] + middle + backward[::-1][1:])
 
 
 def reconstruct_path(

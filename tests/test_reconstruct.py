@@ -143,3 +143,19 @@ def test_repredict_gives_up_after_its_rounds():
     broken = np.zeros((1, 10))
     path = reconstruct_path(broken, grid, (0, 0), (0, 9), repredict=3, predictor=lambda x: np.zeros((1, 10)))
     assert path is None
+
+
+def test_repredict_splice_cuts_the_dead_end_it_backs_out_of():
+    grid = np.zeros((3, 12), np.uint8)
+    broken = np.zeros((3, 12))
+    broken[1, :4] = broken[1, 8:] = 1.0
+    broken[0, 4] = 0.9  # the forward walk sticks in (0, 4) after (1, 3)
+
+    def predictor(x):
+        bridge = np.zeros((3, 12))
+        bridge[1, 3:9] = 1.0
+        bridge[1, 3] = 2.0  # the new walk leaves (0, 4) back through (1, 3)
+        return bridge
+
+    path = reconstruct_path(broken, grid, (1, 0), (1, 11), repredict=1, predictor=predictor)
+    assert path == [(1, c) for c in range(12)]  # not ... (1, 3), (0, 4), (1, 3) ...
