@@ -5,9 +5,10 @@ Bad input ends with one line on stderr and exit code 2.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
+
+from repro.cli import parser
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -131,14 +132,6 @@ def _export(args) -> int:
     return 0
 
 
-def _point(text: str) -> tuple[int, int]:
-    try:
-        row, col = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected ROW,COL, got {text!r}") from None
-    return row, col
-
-
 def _plan(args) -> int:
     import json
 
@@ -214,140 +207,19 @@ def _bench(args) -> int:
     return 0
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse's own errors exit 2 too, with one line instead of the usage text."""
-
-    def error(self, message):
-        self.exit(2, f"error: {message}\n")
-
-
-def _reconstruction_options(p: argparse.ArgumentParser) -> None:
-    """The options of section 2.4's reconstruction, shared by evaluate and plan."""
-    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
-    p.add_argument(
-        "--repredict",
-        type=int,
-        default=0,
-        metavar="K",
-        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
-    )
-
-
-def parser() -> argparse.ArgumentParser:
-    from repro.config import PAPER
-
-    top = _Parser(prog="python -m repro", description=__doc__.splitlines()[0])
-    sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
-
-    p = sub.add_parser("data", help="generate a dataset (section 2.2)")
-    p.add_argument("--size", type=int, required=True, help="map side n")
-    p.add_argument("--samples", type=int, default=PAPER.samples)
-    p.add_argument("--seed", type=int, default=None, help="default: the paper dataset's seed for --size")
-    p.add_argument("--out", required=True, help="output .npz; a .json manifest is written beside it")
-    p.add_argument("--multi", action="store_true", help="fixed corner starts and centre goal")
-    p.add_argument("--workers", type=int, default=None, help="processes (default: every core)")
-    p.add_argument(
-        "--max-starts",
-        type=int,
-        default=1,
-        help="1..K random starts per map, target = union of their paths (section 4; not in the paper)",
-    )
-    p.add_argument(
-        "--generator",
-        choices=("text", "released"),
-        default="text",
-        help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps",
-    )
-    p.set_defaults(func=_data)
-
-    p = sub.add_parser("train", help="train the FCN (section 2.3)")
-    p.add_argument("--data", required=True, help="dataset .npz")
-    p.add_argument("--out", required=True, help="run directory")
-    p.add_argument("--runs", type=int, default=PAPER.runs)
-    p.add_argument("--epochs", type=int, default=PAPER.max_epochs, help="epoch cap (default 200)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
-    p.add_argument("--verbose", type=int, default=1 if sys.stdout.isatty() else 2)
-    p.add_argument(
-        "--precision",
-        choices=("float32", "mixed_bfloat16"),
-        default=None,
-        help="arithmetic of the hidden layers (default: float32 for a new run, a resumed run keeps its own); "
-        "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json",
-    )
-    p.set_defaults(func=_train)
-
-    p = sub.add_parser("evaluate", help="score one model on one dataset (section 2.5)")
-    p.add_argument("--model", required=True, help="a .keras model")
-    p.add_argument(
-        "--data",
-        required=True,
-        help="dataset .npz (single or multi-path), or the released maze_15x15_multi folder",
-    )
-    p.add_argument(
-        "--split",
-        choices=("train", "validation", "test"),
-        default=None,
-        help="score only this split (default: the whole file)",
-    )
-    p.add_argument("--limit", type=int, default=None, help="score only the first N maps (of the split)")
-    _reconstruction_options(p)
-    p.set_defaults(func=_evaluate)
-
-    p = sub.add_parser("export", help="TFLite float32 / float16 / int8 for LiteRT")
-    p.add_argument("--model", required=True, help="a .keras model")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument(
-        "--size", type=int, default=None, help="map side n (default: from the training record or name)"
-    )
-    p.add_argument(
-        "--data", default=None, help="dataset whose train maps calibrate int8 (default: generated)"
-    )
-    p.add_argument("--calibration", type=int, default=300, help="calibration maps for int8")
-    p.set_defaults(func=_export)
-
-    p = sub.add_parser("plan", help="the network's paths on your own map")
-    p.add_argument("--map", required=True, help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy")
-    p.add_argument("--start", type=_point, action="append", required=True, help="ROW,COL (repeatable)")
-    p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
-    p.add_argument("--model", default=None, help=".keras or .tflite (default: shipped, nearest size)")
-    _reconstruction_options(p)
-    p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
-    p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
-    p.add_argument("--png", default=None, help="write a picture of the result")
-    p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
-    p.set_defaults(func=_plan)
-
-    p = sub.add_parser("mapstats", help="statistics of datasets or of the released map folder")
-    p.add_argument("files", nargs="+", help="dataset .npz files or the released maze_15x15_multi folder")
-    p.set_defaults(func=_mapstats)
-
-    p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
-    p.add_argument("--released", default="../shared/paper-data/maze_15x15_multi")
-    p.set_defaults(func=_fit_released)
-
-    p = sub.add_parser("ship", help="copy a finished run's model to export/ with TFLite and manifest")
-    p.add_argument("--run", required=True, help="a training output folder with summary.json")
-    p.add_argument("--out", default="export")
-    p.add_argument("--name", default=None, help="shipped name (default: fcn_{n})")
-    p.set_defaults(func=_ship)
-
-    p = sub.add_parser("bench", help="benchmarks that print figures")
-    p.add_argument("what", choices=("training", "latency", "parity"))
-    p.add_argument("--size", type=int, default=10)
-    p.add_argument("--samples", type=int, default=4096)
-    p.add_argument("--repeats", type=int, default=200)
-    p.set_defaults(func=_bench)
-
-    p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
-    p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")
-    p.add_argument("--out", default="results")
-    p.add_argument("--limit", type=int, default=None, help="maps per test set (a quick smoke run)")
-    p.add_argument(
-        "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
-    )
-    p.set_defaults(func=_paper)
-    return top
+# One function per stage, in the order of the pipeline.
+STAGES = {
+    "data": _data,
+    "train": _train,
+    "evaluate": _evaluate,
+    "export": _export,
+    "plan": _plan,
+    "mapstats": _mapstats,
+    "fit-released": _fit_released,
+    "ship": _ship,
+    "bench": _bench,
+    "paper": _paper,
+}
 
 
 def main(argv=None) -> int:
@@ -358,7 +230,7 @@ def main(argv=None) -> int:
     if args.stage in TENSORFLOW_STAGES or (args.stage == "plan" and not str(args.model).endswith(".tflite")):
         _quiet_tensorflow_start()
     try:
-        return args.func(args)
+        return STAGES[args.stage](args)
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -1,4 +1,4 @@
-"""``python -m repro evaluate``: dataset files and the authors' released folder, bad input."""
+"""``python -m repro``: its stages, the released folder in evaluate, and bad input."""
 
 from __future__ import annotations
 
@@ -67,3 +67,18 @@ def test_bad_evaluate_input_is_one_line_and_exit_2(tiny_file, blind_model, capsy
     code, captured = evaluate(capsys, *argv)
     lines = captured.err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and message in lines[0]
+
+
+def test_every_sub_command_has_a_stage_function():
+    from repro.__main__ import STAGES
+    from repro.cli import parser
+
+    choices = parser()._subparsers._group_actions[0].choices
+    assert set(choices) == set(STAGES)
+
+
+def test_unknown_stage_and_bad_point_exit_2_with_one_line(capsys):
+    assert main(["fly"]) == 2
+    assert main(["plan", "--map", "m.txt", "--start", "1;2", "--goal", "3,4"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 2 and "expected ROW,COL" in lines[1]
