@@ -63,7 +63,7 @@ bench-data: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m repro bench latency
 
-# LiteRT variants against Keras on 500 test maps per shipped size.
+# LiteRT variants against Keras on 500 test maps per shipped model.
 parity: $(STAMP)
 	$(PY) -m repro bench parity --samples 500
 

@@ -123,11 +123,9 @@ def _paper(args) -> int:
 
 
 def _export(args) -> int:
-    from repro.export import export_model
+    from repro.ship import reexport
 
-    for path in export_model(
-        args.model, args.out, size=args.size, data=args.data, calibration=args.calibration
-    ):
+    for path in reexport(args.model, args.out, size=args.size, data=args.data, calibration=args.calibration):
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 

@@ -165,29 +165,39 @@ def latency_table(rows: list[dict]) -> str:
 
 
 def parity(models_dir="export", maps: int = 500) -> list[dict]:
-    """LiteRT float32 / float16 / int8 against Keras on ``maps`` test maps per shipped size."""
+    """LiteRT float32 / float16 / int8 against Keras on ``maps`` test maps, per shipped model.
+
+    Every ``fcn_*.keras`` with its TFLite variants counts, the models beyond the paper too: a
+    robot runs whichever it was given. Each is scored on the text generator's test maps of its
+    size, since the question is whether LiteRT reproduces Keras, not how good the model is.
+    """
     from repro.evaluate import keras_predictor, score_paths
+    from repro.export import model_size
     from repro.grid import encode_batch
     from repro.metrics import summarize
     from repro.model import load_model
     from repro.paper import test_split
     from repro.runtime import LiteRTPlanner
 
-    rows = []
-    for n in PAPER.sizes:
-        source = Path(models_dir) / f"fcn_{n}.keras"
-        if not source.is_file():
+    rows, tests = [], {}
+    for source in sorted(Path(models_dir).glob("fcn_*.keras")):
+        lite = {v: source.with_name(f"{source.stem}_{v}.tflite") for v in ("float32", "float16", "int8")}
+        if not all(path.is_file() for path in lite.values()):
             continue
-        data = test_split(n, maps)
+        n = model_size(source)
+        if n not in tests:
+            tests[n] = test_split(n, maps)
+        data = tests[n]
         x = encode_batch(data.maps, data.starts, data.goals)
         reference = keras_predictor(load_model(source))(x)
         keras_paths = score_paths(data, reference, 1)
-        for variant in ("float32", "float16", "int8"):
-            output = LiteRTPlanner(Path(models_dir) / f"fcn_{n}_{variant}.tflite").predict_batch(x)
+        for variant, path in lite.items():
+            output = LiteRTPlanner(path).predict_batch(x)
             scored = score_paths(data, output, 1)
             summary = summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
             rows.append(
                 {
+                    "model": source.stem,
                     "n": n,
                     "variant": variant,
                     "max_abs_error": float(np.abs(output - reference).max()),
@@ -204,12 +214,14 @@ def parity(models_dir="export", maps: int = 500) -> list[dict]:
 
 def parity_table(rows: list[dict]) -> str:
     lines = [
-        "| n | variant | max abs error vs Keras | mean abs error | same path as Keras % | SR % | OP % |",
-        "|---|---|---|---|---|---|---|",
+        "| model | n | variant | max abs error vs Keras | mean abs error | same path as Keras % "
+        "| SR % | OP % |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['n']} | {r['variant']} | {r['max_abs_error']:.2e} | {r['mean_abs_error']:.2e} "
+            f"| {r['model']} | {r['n']} | {r['variant']} "
+            f"| {r['max_abs_error']:.2e} | {r['mean_abs_error']:.2e} "
             f"| {100 * r['same_paths']:.1f} | {r['sr']:.2f} | {r['op']:.2f} |"
         )
     return "\n".join(lines)

@@ -104,7 +104,9 @@ def parser() -> argparse.ArgumentParser:
         "--size", type=int, default=None, help="map side n (default: from the training record or name)"
     )
     p.add_argument(
-        "--data", default=None, help="dataset whose train maps calibrate int8 (default: generated)"
+        "--data",
+        default=None,
+        help="dataset whose train maps calibrate int8 (default: a shipped model's own, else generated maps)",
     )
     p.add_argument("--calibration", type=int, default=300, help="calibration maps for int8")
 

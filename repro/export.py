@@ -59,7 +59,32 @@ def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> 
     return np.stack(out)
 
 
-def _convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> bytes:
+def float_head(float_content: bytes) -> list[str]:
+    """Output tensor names of the ops int8 keeps float: the last conv block and the output head.
+
+    The head's sigmoid works in its saturated tail (path cells sit near logit -3, free cells far
+    below) and the batch norm after it multiplies by about 20, so int8 ruins it twice: the logits
+    span hundreds, too wide for 256 levels, and an int8 sigmoid has a fixed step of 1/256. The
+    last block's activations have the heaviest tail (a few calibration maps reach ten times the
+    usual peak), so its int8 scale is too coarse for the rest. Measured on the shipped fcn_15,
+    full int8 found 63% of the paths; with the head in float, still 63% when calibrated on its
+    training maps; with the last block too, 100%, at a fraction of float32's latency.
+    """
+    from ai_edge_litert.interpreter import Interpreter
+
+    interpreter = Interpreter(model_content=float_content)
+    names = {t["index"]: t["name"] for t in interpreter.get_tensor_details()}
+    ops = [op for op in interpreter._get_ops_details() if op["op_name"] != "DELEGATE"]
+    last_block = max(i for i, op in enumerate(ops) if op["op_name"] == "CONV_2D")
+    return [names[op["outputs"][0]] for op in ops[last_block:]]
+
+
+# The head's own op types, kept float by type too: the quantizer renames some fused tensors, so
+# names alone can miss them. Neither type occurs in the 20 blocks.
+HEAD_OPS = ["TRANSPOSE_CONV", "LOGISTIC"]
+
+
+def _convert(saved_model: str, variant: str, calibration: np.ndarray | None, head=()) -> bytes:
     import tensorflow as tf
 
     converter = tf.lite.TFLiteConverter.from_saved_model(saved_model)
@@ -69,11 +94,18 @@ def _convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> 
         converter.optimizations = [tf.lite.Optimize.DEFAULT]
         converter.target_spec.supported_types = [tf.float16]
     elif variant == "int8":
+        # int8 input, output and body; the nodes named in ``head`` stay float (see float_head).
         converter.optimizations = [tf.lite.Optimize.DEFAULT]
         converter.representative_dataset = lambda: ([x[None]] for x in calibration)
-        converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS_INT8]
-        converter.inference_input_type = tf.int8
-        converter.inference_output_type = tf.int8
+        options = tf.lite.experimental.QuantizationDebugOptions(
+            denylisted_ops=HEAD_OPS, denylisted_nodes=list(head), fully_quantize=True
+        )
+        debugger = tf.lite.experimental.QuantizationDebugger(
+            converter=converter,
+            debug_dataset=lambda: ([x[None]] for x in calibration[:8]),
+            debug_options=options,
+        )
+        return debugger.get_nondebug_quantized_model()
     return converter.convert()
 
 
@@ -136,9 +168,12 @@ def export_model(model_path, out_dir, *, size=None, data=None, calibration: int 
             saved = str(Path(tmp) / f"saved{suffix}")
             signature = [tf.TensorSpec([1, *spatial, 3], tf.float32, name="maps")]
             model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
+            head = ()
             for variant in VARIANTS if not suffix else ("float32",):
                 name = f"{stem}_{variant}{suffix}.tflite"
-                content = _convert(saved, variant, calibration_maps)
+                content = _convert(saved, variant, calibration_maps, head)
+                if variant == "float32":
+                    head = float_head(content)
                 ops = check_builtin_ops(content, name)
                 atomic_write_bytes(out_dir / name, content)
                 record = sidecar(content, name, n, variant, model_path, bool(suffix), ops)

@@ -60,6 +60,31 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
     return manifest["models"][name]
 
 
+def reexport(model_path, out_dir, *, size=None, data=None, calibration: int = 300) -> list[Path]:
+    """Export one model's TFLite variants again; a shipped model's manifest entry follows.
+
+    int8 calibrates on the dataset the manifest names, as at shipping, unless ``data`` says
+    otherwise, so a re-export of a shipped model reproduces what ``ship`` wrote.
+    """
+    from repro.export import export_model
+
+    model_path, out_dir = Path(model_path), Path(out_dir)
+    manifest_file = out_dir / "MANIFEST.json"
+    manifest = json.loads(manifest_file.read_text()) if manifest_file.is_file() else {"models": {}}
+    record = manifest["models"].get(model_path.stem)
+    shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
+    if shipped and data is None and record.get("dataset") and Path(record["dataset"]).is_file():
+        data = record["dataset"]
+    files = export_model(
+        model_path, out_dir, size=size or (record or {}).get("size"), data=data, calibration=calibration
+    )
+    if shipped:
+        for path in [*files, *(f.with_suffix(".json") for f in files)]:
+            record["files"][path.name] = sha256_file(path)
+        atomic_write_json(manifest_file, manifest)
+    return files
+
+
 def verify(export_dir="export") -> list[str]:
     """Names of shipped files whose sha256 differs from the manifest, or that are missing."""
     export_dir = Path(export_dir)

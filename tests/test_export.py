@@ -133,3 +133,52 @@ def test_map_size_comes_from_flag_then_training_record_then_name(tmp_path):
     assert model_size(tmp_path / "fcn_20_released.keras") == 20
     with pytest.raises(ValueError, match="--size"):
         model_size(tmp_path / "mystery.keras")
+
+
+def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported, tmp_path):
+    import shutil
+
+    from repro.bench import parity
+
+    folder, _ = exported
+    for path in folder.glob("fcn_10*"):
+        shutil.copy(path, tmp_path / path.name)
+        shutil.copy(path, tmp_path / path.name.replace("fcn_10", "fcn_10_multi"))
+    shutil.copy(folder / "fcn_10.keras", tmp_path / "fcn_10_released.keras")  # no TFLite files
+    rows = parity(tmp_path, maps=4)
+    assert [(r["model"], r["variant"]) for r in rows] == [
+        (model, variant) for model in ("fcn_10", "fcn_10_multi") for variant in ("float32", "float16", "int8")
+    ]
+    for row in rows:
+        assert row["n"] == 10
+        if row["variant"] == "float32":
+            assert row["max_abs_error"] < 1e-4 and row["same_paths"] == 1.0
+
+
+def test_int8_body_is_integer_and_the_last_block_and_head_stay_float(exported):
+    from ai_edge_litert.interpreter import Interpreter
+
+    folder, _ = exported
+    interpreter = Interpreter(model_path=str(folder / "fcn_10_int8.tflite"))
+    dtypes = {t["index"]: t["dtype"] for t in interpreter.get_tensor_details()}
+    ops = [op for op in interpreter._get_ops_details() if op["op_name"] != "DELEGATE"]
+    kinds = {(op["op_name"], np.dtype(dtypes[op["outputs"][0]]).name) for op in ops}
+    convs = [np.dtype(dtypes[op["outputs"][0]]).name for op in ops if op["op_name"] == "CONV_2D"]
+    assert convs == ["int8"] * 19 + ["float32"]  # the last block stays float (export.float_head)
+    assert ("LOGISTIC", "float32") in kinds and ("TRANSPOSE_CONV", "float32") in kinds
+    assert interpreter.get_input_details()[0]["dtype"] == np.int8
+    assert interpreter.get_output_details()[0]["dtype"] == np.int8
+
+
+def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
+    from repro.files import atomic_write_json, sha256_file
+    from repro.ship import reexport, verify
+
+    folder, files = exported
+    names = ["fcn_10.keras", *(p.name for p in files), *(p.with_suffix(".json").name for p in files)]
+    record = {"size": 10, "dataset": None, "files": {name: sha256_file(folder / name) for name in names}}
+    record["files"]["fcn_10_int8.tflite"] = "0" * 64  # as if an older exporter had written it
+    atomic_write_json(folder / "MANIFEST.json", {"models": {"fcn_10": record}})
+    assert verify(folder) == ["fcn_10_int8.tflite"]
+    reexport(folder / "fcn_10.keras", folder, calibration=50)
+    assert verify(folder) == []
