@@ -1,7 +1,8 @@
 """Export to TFLite for LiteRT (deployment of the section 2.3 network).
 
 For ``fcn_{n}.keras`` it writes ``fcn_{n}_float32.tflite``, ``fcn_{n}_float16.tflite`` and
-``fcn_{n}_int8.tflite`` (full-integer post-training quantization, int8 input and output), each
+``fcn_{n}_int8.tflite`` (post-training quantization: int8 input, output and 19 of the 20 blocks;
+the last block and the output head stay float, see ``float_head``), each
 with a fixed input ``[1, n, n, 3]``, plus ``fcn_{n}_float32_resizable.tflite`` whose spatial size
 is resized at run time. Each file gets a JSON sidecar. Only TFLite builtin ops are allowed: a
 Select-TF (Flex) op fails the export, because standalone LiteRT cannot run it.
