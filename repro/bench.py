@@ -172,23 +172,23 @@ def parity(models_dir="export", maps: int = 500) -> list[dict]:
     size, since the question is whether LiteRT reproduces Keras, not how good the model is.
     """
     from repro.evaluate import keras_predictor, score_paths
-    from repro.export import model_size
+    from repro.export import VARIANTS, model_size
     from repro.grid import encode_batch
     from repro.metrics import summarize
     from repro.model import load_model
     from repro.paper import test_split
     from repro.runtime import LiteRTPlanner
 
-    rows, tests = [], {}
+    rows, tests = [], {}  # tests: n -> (test maps, their encoding), shared by the models of one size
     for source in sorted(Path(models_dir).glob("fcn_*.keras")):
-        lite = {v: source.with_name(f"{source.stem}_{v}.tflite") for v in ("float32", "float16", "int8")}
+        lite = {v: source.with_name(f"{source.stem}_{v}.tflite") for v in VARIANTS}
         if not all(path.is_file() for path in lite.values()):
             continue
         n = model_size(source)
         if n not in tests:
-            tests[n] = test_split(n, maps)
-        data = tests[n]
-        x = encode_batch(data.maps, data.starts, data.goals)
+            data = test_split(n, maps)
+            tests[n] = data, encode_batch(data.maps, data.starts, data.goals)
+        data, x = tests[n]
         reference = keras_predictor(load_model(source))(x)
         keras_paths = score_paths(data, reference, 1)
         for variant, path in lite.items():

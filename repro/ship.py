@@ -54,7 +54,7 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
         "precision": {str(r["run"]): r.get("precision", [[1, "float32"]]) for r in summary["runs"]},
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
-        "files": {p.name: sha256_file(p) for p in [target, *files, *(f.with_suffix(".json") for f in files)]},
+        "files": _hashes([target, *files]),
     }
     atomic_write_json(manifest_file, manifest)
     return manifest["models"][name]
@@ -75,14 +75,19 @@ def reexport(model_path, out_dir, *, size=None, data=None, calibration: int = 30
     shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
     if shipped and data is None and record.get("dataset") and Path(record["dataset"]).is_file():
         data = record["dataset"]
-    files = export_model(
-        model_path, out_dir, size=size or (record or {}).get("size"), data=data, calibration=calibration
-    )
+    if shipped and size is None:
+        size = record.get("size")
+    files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
     if shipped:
-        for path in [*files, *(f.with_suffix(".json") for f in files)]:
-            record["files"][path.name] = sha256_file(path)
+        record["files"].update(_hashes(files))
         atomic_write_json(manifest_file, manifest)
     return files
+
+
+def _hashes(files: list[Path]) -> dict:
+    """sha256 of each file, and of the JSON sidecar beside each TFLite file."""
+    paths = [*files, *(f.with_suffix(".json") for f in files if f.suffix == ".tflite")]
+    return {p.name: sha256_file(p) for p in paths}
 
 
 def verify(export_dir="export") -> list[str]:
