@@ -9,6 +9,7 @@ deployment path of the export stage).
 
 from __future__ import annotations
 
+import json
 import statistics
 import tempfile
 import time
@@ -79,8 +80,8 @@ def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
 
 def steady_rate(run_dir: Path, samples: int, epochs: int) -> float:
     """Samples/s over the epochs after the first, from a run's history."""
-    rows = (run_dir / "run_0" / "history.csv").read_text().splitlines()[2:]
-    return samples * (epochs - 1) / sum(float(row.split(",")[1]) for row in rows)
+    rows = json.loads((run_dir / "run_0" / "state.json").read_text())["history"][1:]
+    return samples * (epochs - 1) / sum(row["seconds"] for row in rows)
 
 
 def _median_ms(function, repeats: int, warmup: int = 20) -> float:

@@ -70,26 +70,39 @@ def split_bounds(count: int) -> dict[str, tuple[int, int]]:
 GENERATORS = ("text", "released")
 
 
-def draw_map(size: int, rng: np.random.Generator, generator: str = "text") -> np.ndarray:
-    """The text's i.i.d. p_o = 0.6 maps (default), or maps fitted to the authors' release."""
+def draw_map(size: int, rng: np.random.Generator, generator: str = "text", table: str = "multi") -> np.ndarray:
+    """The text's i.i.d. p_o = 0.6 maps (default), or maps fitted to the authors' ``table`` set."""
     if generator == "released":
         from repro.released import released_map
 
-        return released_map(size, rng)
+        return released_map(size, rng, table)
     return random_map(size, rng)
 
 
 def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text"):
-    """One single-path sample: map, start, goal and the A* path (section 2.2)."""
+    """One single-path sample: map, start, goal and the A* path (section 2.2).
+
+    The text's generator draws start and goal uniformly; the released-style one draws maps and
+    pairs like the authors' 10x10 test maps (``repro.placement``).
+    """
     while True:
-        grid = draw_map(size, rng, generator)
+        grid = draw_map(size, rng, generator, table="single")
         for _ in range(PAPER.pair_attempts):
-            pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
+            pair = _draw_pair(grid, rng, generator)
             if pair is None:
                 continue
             path = astar(grid, *pair)
             if path is not None:
                 return grid, [pair[0]], pair[1], [path]
+
+
+def _draw_pair(grid: np.ndarray, rng: np.random.Generator, generator: str):
+    if generator == "released":
+        from repro.placement import draw_pair
+        from repro.released import load_fit
+
+        return draw_pair(grid, rng, load_fit()["placement"], PAPER.min_start_goal_distance)
+    return sample_pair(grid, rng, PAPER.min_start_goal_distance)
 
 
 def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text"):

@@ -7,7 +7,8 @@ obstacle with a probability that depends on its left, upper-left, upper and uppe
 neighbours and on whether its row and column are the first, second, middle, second-to-last or
 last. Three of those neighbours and the cell form a 2x2 window, so the mesh reproduces the 2x2
 window statistics, and the two forbidden diagonal patterns, which never occur in the released
-maps, are never drawn. ``repro/released_fit.json`` holds the fitted table.
+maps, are never drawn. ``repro/released_fit.json`` holds the fitted tables, and the start/goal
+placement of single-path maps (``repro.placement``).
 """
 
 from __future__ import annotations
@@ -75,20 +76,31 @@ def probabilities(table: dict) -> np.ndarray:
     return p
 
 
-def load_table(path=FIT_FILE) -> np.ndarray:
-    return probabilities(json.loads(Path(path).read_text()))
+# The two obstacle tables: "multi" is fitted on the authors' multi-path set (its three corner
+# starts are always free, so its corners never hold an obstacle), "single" on their 10x10
+# single-path maps, whose border and corner cells are blocked as often as in their generator.
+TABLES = ("single", "multi")
 
 
-_TABLE: np.ndarray | None = None
+def load_fit(path=FIT_FILE) -> dict:
+    return json.loads(Path(path).read_text())
 
 
-def released_map(n: int, rng: np.random.Generator, table: np.ndarray | None = None) -> np.ndarray:
-    """An n x n map drawn like the authors' released maps."""
-    global _TABLE
-    if table is None:
-        if _TABLE is None:
-            _TABLE = load_table()
-        table = _TABLE
+_TABLES: dict[str, np.ndarray] = {}
+
+
+def table_for(kind: str) -> np.ndarray:
+    if kind not in TABLES:
+        raise ValueError(f"released table must be one of {TABLES}, got {kind!r}")
+    if kind not in _TABLES:
+        _TABLES[kind] = probabilities(load_fit()[kind])
+    return _TABLES[kind]
+
+
+def released_map(n: int, rng: np.random.Generator, table: np.ndarray | str = "multi") -> np.ndarray:
+    """An n x n map drawn like the authors' maps, with the ``"single"`` or ``"multi"`` table."""
+    if isinstance(table, str):
+        table = table_for(table)
     grid = np.zeros((n, n), dtype=np.uint8)
     draws = rng.random((n, n))
     for r in range(n):
@@ -98,11 +110,24 @@ def released_map(n: int, rng: np.random.Generator, table: np.ndarray | None = No
     return grid
 
 
-def write_fit(released_dir, path=FIT_FILE) -> dict:
-    """Fit on the released set and write the table (``python -m repro fit-released``)."""
-    from repro.files import atomic_write_json
-    from repro.released_set import read_released
+def fit_all(authors_dir) -> dict:
+    """Both obstacle tables and the start/goal placement, from the authors' sets in ``authors_dir``."""
+    from repro import placement
+    from repro.authors import figure_set, multi_set
 
-    table = fit(read_released(released_dir).maps)
+    figures, _ = figure_set(authors_dir)
+    return {
+        "multi": fit(multi_set(authors_dir).maps),
+        "single": fit(figures.maps),
+        "placement": placement.fit(figures.maps, figures.starts[:, 0], figures.goals),
+    }
+
+
+def write_fit(authors_dir, path=FIT_FILE) -> dict:
+    """Refit on the authors' sets and write the table (``python -m repro fit-released``)."""
+    from repro.files import atomic_write_json
+
+    table = fit_all(authors_dir)
     atomic_write_json(path, table)
+    _TABLES.clear()
     return table

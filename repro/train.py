@@ -1,15 +1,15 @@
 """The learning procedure of section 2.3: MSE, Adam defaults, batch 64, early stopping, 5 runs.
 
-Every epoch ends with an atomic checkpoint (model + optimizer state + early-stopping state), so
-``--resume`` continues a killed run at its last finished epoch and skips finished runs. Each run
+Every epoch ends with an atomic checkpoint (model + optimizer state), then one commit point:
+``state.json`` (epoch, early-stopping state, history, precision by epoch), written last, so
+``--resume`` continues a killed run at its last committed epoch and skips finished runs. Each run
 keeps the weights of its best validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
 
 Layout of ``out/``::
 
     run_{r}/checkpoint.keras   last finished epoch, with optimizer state (removed when done)
-    run_{r}/state.json         epoch, early-stopping state, precision by epoch, finished flag
-    run_{r}/best.weights.h5    weights of the best epoch so far
-    run_{r}/history.csv        one row per epoch
+    run_{r}/state.json         the commit point: epoch, early stopping, history, precision
+    run_{r}/best.weights.npz   layer weights of the best epoch so far, no optimizer state
     summary.json               every run, and which one is best
     fcn_{n}.keras              the best run's best weights, without optimizer state
 """
@@ -17,7 +17,7 @@ Layout of ``out/``::
 from __future__ import annotations
 
 import contextlib
-import csv
+import io
 import json
 import os
 import time
@@ -30,7 +30,7 @@ import tensorflow as tf
 
 from repro.config import PAPER
 from repro.dataset import Dataset, load
-from repro.files import atomic_write_json
+from repro.files import atomic_write_bytes, atomic_write_json
 from repro.grid import encode_batch
 from repro.model import PRECISIONS, build_model, compile_model, strip_optimizer
 
@@ -53,10 +53,16 @@ def atomic_save_model(model: keras.Model, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def atomic_save_weights(model: keras.Model, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.weights.h5")
-    model.save_weights(tmp)
-    os.replace(tmp, path)
+def save_best_weights(model: keras.Model, path: Path) -> None:
+    """Layer weights only (2.8 MB): Keras' ``save_weights`` would add 5.7 MB of Adam state."""
+    buffer = io.BytesIO()
+    np.savez(buffer, *model.get_weights())
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_best_weights(model: keras.Model, path: Path) -> None:
+    with np.load(path, allow_pickle=False) as archive:
+        model.set_weights([archive[f"arr_{i}"] for i in range(len(archive.files))])
 
 
 class ResumableEarlyStopping(keras.callbacks.Callback):
@@ -82,21 +88,16 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         accuracy = float(logs["val_accuracy"])
         state = self.state
         row = {"epoch": epoch + 1, "seconds": round(seconds, 2), **{k: float(v) for k, v in logs.items()}}
-        history = self.run_dir / "history.csv"
-        write_header = not history.exists()
-        with open(history, "a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(row))
-            if write_header:
-                writer.writeheader()
-            writer.writerow(row)
+        state["history"].append(row)
         if accuracy > state["best_val_accuracy"]:
             state.update(best_val_accuracy=accuracy, best_epoch=epoch + 1, wait=0)
-            atomic_save_weights(self.model, self.run_dir / "best.weights.h5")
+            save_best_weights(self.model, self.run_dir / BEST_WEIGHTS)
         else:
             state["wait"] += 1
         state["epoch"] = epoch + 1
-        state["seconds"] = state.get("seconds", 0.0) + seconds
+        state["seconds"] = state["seconds"] + seconds
         atomic_save_model(self.model, self.run_dir / "checkpoint.keras")
+        # The commit point: a kill before this line replays the epoch from the last state.json.
         atomic_write_json(self.run_dir / "state.json", state)
         print(
             f"run {state['run']} epoch {epoch + 1}: val_accuracy {accuracy:.5f} "
@@ -121,10 +122,15 @@ class TrainOptions:
     verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
 
 
-def new_state(run: int, seed: int, precision: str = "float32") -> dict:
+BEST_WEIGHTS = "best.weights.npz"
+
+
+def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -> dict:
     return {
         "run": run,
         "seed": seed,
+        "dataset_sha256": dataset_sha256,
+        "history": [],  # one row per finished epoch
         "epoch": 0,
         "best_val_accuracy": -1.0,
         "best_epoch": 0,
@@ -145,35 +151,42 @@ def switch_precision(saved: keras.Model, precision: str) -> keras.Model:
     return model
 
 
-def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
+def read_state(state_file: Path) -> dict:
+    try:
+        return json.loads(state_file.read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise ValueError(f"{state_file} is not a readable training state: {error}") from None
+
+
+def train_run(run_dir: Path, run: int, data, options: TrainOptions, dataset_sha256: str | None) -> dict:
     """Train (or resume) one run to early stopping; return its final state."""
     run_dir.mkdir(parents=True, exist_ok=True)
     state_file = run_dir / "state.json"
+    state = None
     if state_file.exists():
         if not options.resume:
             raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it")
-        state = json.loads(state_file.read_text())
-        state.setdefault("precision", [[1, "float32"]])  # runs from before the record
+        state = read_state(state_file)
+        if state.get("dataset_sha256") != dataset_sha256:
+            raise ValueError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
         if state["finished"]:
             print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
             return state
-    else:
-        state = new_state(run, options.seed + run)
-    set_seed(state["seed"] + state["epoch"])
+        if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
+            raise ValueError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
+    set_seed((state or {}).get("seed", options.seed + run) + (state or {}).get("epoch", 0))
     (x_train, y_train), (x_val, y_val) = data
     strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
     with strategy.scope() if strategy else contextlib.nullcontext():
-        if state["epoch"] > 0 and (run_dir / "checkpoint.keras").exists():
+        if state is not None and state["epoch"] > 0:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
-            trim_history(run_dir / "history.csv", state["epoch"])
             print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
             if options.precision not in (None, state["precision"][-1][1]):
                 model = switch_precision(model, options.precision)
                 state["precision"].append([state["epoch"] + 1, options.precision])
                 print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
-            state = new_state(run, options.seed + run, options.precision or "float32")
-            (run_dir / "history.csv").unlink(missing_ok=True)
+            state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
             model = compile_model(build_model(precision=state["precision"][0][1]))
     stopper = ResumableEarlyStopping(run_dir, PAPER.patience, state)
     if state["wait"] < PAPER.patience and state["epoch"] < options.epochs:
@@ -195,20 +208,6 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions) -> dict:
     return state
 
 
-def trim_history(path: Path, epochs: int) -> None:
-    """Drop rows past the checkpointed epoch: a kill can land between the row and the checkpoint."""
-    if not path.exists():
-        return
-    with open(path, newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    kept = [row for row in rows if int(row["epoch"]) <= epochs]
-    if len(kept) != len(rows) and kept:
-        with open(path, "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(kept[0]))
-            writer.writeheader()
-            writer.writerows(kept)
-
-
 def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:
     """Run ``options.runs`` runs on a dataset file; write the best as ``fcn_{n}.keras``."""
     if options.runs < 1 or options.epochs < 1:
@@ -219,10 +218,11 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:
     size = dataset.maps.shape[1]
     out_dir = Path(out_dir)
     data = (arrays(dataset.split("train")), arrays(dataset.split("validation")))
-    states = [train_run(out_dir / f"run_{r}", r, data, options) for r in range(options.runs)]
+    digest = dataset.manifest.get("sha256")
+    states = [train_run(out_dir / f"run_{r}", r, data, options, digest) for r in range(options.runs)]
     best = max(states, key=lambda s: s["best_val_accuracy"])
     model = build_model()
-    model.load_weights(out_dir / f"run_{best['run']}" / "best.weights.h5")
+    load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
     final = out_dir / f"fcn_{size}.keras"
     atomic_save_model(strip_optimizer(model), final)
     summary = {

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import signal
@@ -24,8 +23,7 @@ def tiny_data(tmp_path_factory):
 
 
 def history(run_dir):
-    with open(run_dir / "history.csv", newline="") as handle:
-        return [int(row["epoch"]) for row in csv.DictReader(handle)]
+    return [row["epoch"] for row in json.loads((run_dir / "state.json").read_text())["history"]]
 
 
 def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
@@ -135,18 +133,20 @@ def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
 
 def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path):
     from repro.model import build_model, compile_model, load_model
-    from repro.train import TrainOptions, arrays, train
+    from repro.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, save_best_weights, train
 
-    # A run killed after epoch 1 by a version that kept no precision record.
+    # A float32 run killed after epoch 1.
     run_dir = tmp_path / "run_0"
     run_dir.mkdir()
-    x, y = arrays(dataset.load(tiny_data).split("train"))
+    data = dataset.load(tiny_data)
+    x, y = arrays(data.split("train"))
     model = compile_model(build_model())
     model.fit(x[:64], y[:64], batch_size=64, epochs=1, verbose=0)
     model.save(run_dir / "checkpoint.keras")
-    model.save_weights(run_dir / "best.weights.h5")
-    state = {"run": 0, "seed": 0, "epoch": 1, "best_val_accuracy": 0.5, "best_epoch": 1, "wait": 0}
-    (run_dir / "state.json").write_text(json.dumps({**state, "seconds": 1.0, "finished": False}))
+    save_best_weights(model, run_dir / BEST_WEIGHTS)
+    state = new_state(0, 0, "float32", data.manifest["sha256"])
+    state.update(epoch=1, best_val_accuracy=0.5, best_epoch=1, history=[{"epoch": 1}])
+    (run_dir / "state.json").write_text(json.dumps(state))
 
     options = TrainOptions(runs=1, epochs=3, resume=True, verbose=0, precision="mixed_bfloat16")
     summary = train(tiny_data, tmp_path, options)
@@ -156,3 +156,21 @@ def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path)
     assert shipped.get_layer("conv_1").compute_dtype == "float32"
     with pytest.raises(ValueError, match="precision"):
         train(tiny_data, tmp_path / "other", TrainOptions(runs=1, epochs=1, precision="float16"))
+
+
+def test_resume_refuses_another_dataset_and_a_missing_checkpoint(tiny_data, tmp_path):
+    from repro.train import TrainOptions, train
+
+    other = tmp_path / "other_12.npz"
+    dataset.save(dataset.build(12, 60, seed=4, workers=1), other)
+    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
+    with pytest.raises(ValueError, match="another dataset"):
+        train(other, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+    state_file = tmp_path / "out" / "run_0" / "state.json"
+    state = json.loads(state_file.read_text())
+    state_file.write_text(json.dumps(dict(state, finished=False)))
+    with pytest.raises(ValueError, match="no checkpoint"):
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+    state_file.write_text("{not json")
+    with pytest.raises(ValueError, match="state.json"):
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
