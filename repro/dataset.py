@@ -99,9 +99,9 @@ def make_single_sample(size: int, rng: np.random.Generator, generator: str = "te
 def _draw_pair(grid: np.ndarray, rng: np.random.Generator, generator: str):
     if generator == "released":
         from repro.placement import draw_pair
-        from repro.released import load_fit
+        from repro.released import placement_table
 
-        return draw_pair(grid, rng, load_fit()["placement"], PAPER.min_start_goal_distance)
+        return draw_pair(grid, rng, placement_table(), PAPER.min_start_goal_distance)
     return sample_pair(grid, rng, PAPER.min_start_goal_distance)
 
 

@@ -86,7 +86,7 @@ def load_fit(path=FIT_FILE) -> dict:
     return json.loads(Path(path).read_text())
 
 
-_TABLES: dict[str, np.ndarray] = {}
+_TABLES: dict = {}
 
 
 def table_for(kind: str) -> np.ndarray:
@@ -95,6 +95,13 @@ def table_for(kind: str) -> np.ndarray:
     if kind not in _TABLES:
         _TABLES[kind] = probabilities(load_fit()[kind])
     return _TABLES[kind]
+
+
+def placement_table() -> dict:
+    """The start/goal placement of single-path maps (``repro.placement``), read once."""
+    if "placement" not in _TABLES:
+        _TABLES["placement"] = load_fit()["placement"]
+    return _TABLES["placement"]
 
 
 def released_map(n: int, rng: np.random.Generator, table: np.ndarray | str = "multi") -> np.ndarray:
