@@ -1,14 +1,19 @@
 """Command line: ``python -m repro <stage>``, a thin shell over one function per stage.
 
-Bad input ends with one line on stderr and exit code 2.
+Bad input (an ``InputError``) ends with one line on stderr and exit code 2; any other exception
+is a bug and shows its traceback. Each stage imports its modules when it runs, so that ``plan``
+with a ``.tflite`` model and the data stages never load TensorFlow.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
+from pathlib import Path
 
 from repro.cli import parser
+from repro.files import InputError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -36,8 +41,9 @@ def _quiet_tensorflow_start() -> None:
 
 
 def _data(args) -> int:
-    from repro import dataset
+    from repro.data import dataset
 
+    dataset.check_dataset_path(args.out)  # before the work, so a bad name loses nothing
     if args.seed is None:
         args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts)
     built = dataset.build(
@@ -59,7 +65,7 @@ def _data(args) -> int:
 
 
 def _train(args) -> int:
-    from repro import train
+    from repro.nn import train
 
     options = train.TrainOptions(
         runs=args.runs,
@@ -77,45 +83,35 @@ def _train(args) -> int:
     return 0
 
 
-def _read_data(name: str):
-    """A dataset ``.npz`` file, or the authors' released multi-path folder."""
-    from pathlib import Path
-
-    from repro.dataset import load
-    from repro.released_set import read_released
-
-    return read_released(name) if Path(name).is_dir() else load(name)
-
-
 def _evaluate(args) -> int:
-    import json
+    from repro.data.authors import read_any
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
+    from repro.paper import evaluate
+    from repro.paper.job import clean
 
-    from repro import evaluate
-    from repro.model import load_model
-    from repro.paper import clean
-
-    data = _read_data(args.data)
+    data = read_any(args.data)
     if args.split:
         data = data.split(args.split)
     if args.limit is not None:
         if args.limit < 1:
-            raise ValueError(f"--limit must be at least 1, got {args.limit}")
+            raise InputError(f"--limit must be at least 1, got {args.limit}")
         data = data.subset(slice(0, args.limit))
-    predict = evaluate.keras_predictor(load_model(args.model))
+    if len(data) == 0:
+        raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
+    predict = keras_predictor(load_model(args.model))
     if data.starts.shape[1] > 1:
-        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup, repredict=args.repredict)[
-            "rows"
-        ]
+        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup, repredict=args.repredict)
+        result = result["rows"]
     else:
-        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup, repredict=args.repredict)[
-            "summary"
-        ]
+        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup, repredict=args.repredict)
+        result = result["summary"]
     print(json.dumps(clean(result), indent=2))
     return 0
 
 
 def _paper(args) -> int:
-    from repro.paper import run_paper
+    from repro.paper.job import run_paper
 
     run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
     print(f"wrote {args.out}/tables.md, {args.out}/results.json and the figures")
@@ -123,7 +119,7 @@ def _paper(args) -> int:
 
 
 def _export(args) -> int:
-    from repro.ship import reexport
+    from repro.nn.ship import reexport
 
     for path in reexport(args.model, args.out, size=args.size, data=args.data, calibration=args.calibration):
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
@@ -131,9 +127,7 @@ def _export(args) -> int:
 
 
 def _plan(args) -> int:
-    import json
-
-    from repro.mapio import read_map
+    from repro.data.mapio import read_map
     from repro.plan import draw, plan, save_png
 
     grid = read_map(args.map)
@@ -154,28 +148,40 @@ def _plan(args) -> int:
 
 
 def _mapstats(args) -> int:
-    from pathlib import Path
-
-    from repro.mapstats import map_statistics, statistics_table
+    from repro.data.authors import read_any
+    from repro.data.mapstats import map_statistics
+    from repro.paper.report import statistics_table
 
     columns = {}
     for name in args.files:
-        data = _read_data(name)
-        columns[Path(name).name] = map_statistics(data.maps, data.lengths)
+        data = read_any(name)
+        columns[Path(name).name] = map_statistics(data.maps, data.lengths, data.starts, data.goals)
     print(statistics_table(columns))
     return 0
 
 
 def _fit_released(args) -> int:
-    from repro.released import FIT_FILE, write_fit
+    from repro.data.fit import write_fit
+    from repro.data.released import FIT_FILE
 
-    table = write_fit(args.released)
-    print(f"fitted on {table['maps']} maps -> {FIT_FILE}")
+    table = write_fit(args.authors)
+    print(
+        f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps "
+        f"-> {FIT_FILE.name}"
+    )
+    return 0
+
+
+def _authors(args) -> int:
+    from repro.data.authors import pack
+
+    for path in pack(args.paper_data, args.out):
+        print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB)")
     return 0
 
 
 def _ship(args) -> int:
-    from repro.ship import ship
+    from repro.nn.ship import ship
 
     record = ship(args.run, args.out, name=args.name)
     print(
@@ -214,6 +220,7 @@ STAGES = {
     "plan": _plan,
     "mapstats": _mapstats,
     "fit-released": _fit_released,
+    "authors": _authors,
     "ship": _ship,
     "bench": _bench,
     "paper": _paper,
@@ -229,11 +236,12 @@ def main(argv=None) -> int:
         _quiet_tensorflow_start()
     try:
         return STAGES[args.stage](args)
-    except (ValueError, FileNotFoundError) as error:
+    except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("interrupted; rerun with --resume to continue", file=sys.stderr)
+        hint = "; rerun the same command with --resume to continue" if args.stage == "train" else ""
+        print(f"interrupted{hint}", file=sys.stderr)
         return 130
 
 

@@ -15,9 +15,22 @@ import tempfile
 import time
 from pathlib import Path
 
+import keras
 import numpy as np
 
-from repro.config import PAPER
+from repro.config import PAPER, VARIANTS
+from repro.core.astar import astar_search
+from repro.core.grid import encode_batch
+from repro.core.metrics import summarize
+from repro.core.runtime import LiteRTPlanner
+from repro.data import dataset
+from repro.data.dataset import test_split
+from repro.nn import train
+from repro.nn.export import export_model, model_size
+from repro.nn.model import build_model, compile_model, load_model
+from repro.nn.predict import keras_predictor
+from repro.paper.evaluate import score_paths
+from repro.paper.report import markdown_table
 
 
 def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
@@ -27,10 +40,6 @@ def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
     of the previous epoch, so ours includes its per-epoch checkpoint. ``*_wall`` are whole runs,
     ours with its fixed costs (loading and checking the file, the final save).
     """
-    import keras
-
-    from repro import dataset, train
-    from repro.model import build_model, compile_model
 
     data = dataset.build(size, samples + samples // 13, seed=1)
     with tempfile.TemporaryDirectory() as tmp:
@@ -101,15 +110,6 @@ def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> list[
 
 
 def _latency_row(n: int, repeats: int, models_dir: Path) -> dict:
-    import keras
-
-    from repro import dataset
-    from repro.astar import astar_search
-    from repro.evaluate import keras_single_predictor
-    from repro.export import export_model
-    from repro.grid import encode_batch
-    from repro.model import build_model, load_model
-    from repro.runtime import LiteRTPlanner
 
     data = dataset.build(n, repeats, seed=123)
     x = encode_batch(data.maps, data.starts, data.goals)
@@ -126,7 +126,7 @@ def _latency_row(n: int, repeats: int, models_dir: Path) -> dict:
             build_model().save(shipped)
         model = load_model(shipped)
         files = {p.stem.split("_", 2)[-1]: p for p in export_model(shipped, tmp, size=n, calibration=100)}
-        direct = keras_single_predictor(model)
+        direct = keras_predictor(model)
         row = {
             "n": n,
             "model": source,
@@ -155,14 +155,12 @@ def _latency_row(n: int, repeats: int, models_dir: Path) -> dict:
 
 def latency_table(rows: list[dict]) -> str:
     keys = [k for k in rows[0] if k not in ("n", "model")]
-    lines = [
-        "| measure | " + " | ".join(f"{r['n']}x{r['n']} ({r['model']})" for r in rows) + " |",
-        "|---|" + "---|" * len(rows),
-    ]
+    header = ["measure", *(f"{r['n']}x{r['n']} ({r['model']})" for r in rows)]
+    lines = []
     for key in keys:
         unit = "" if key.endswith(("_mb", "_per_s")) else " (ms, median)"
-        lines.append(f"| {key}{unit} | " + " | ".join(f"{r[key]:.3f}" for r in rows) + " |")
-    return "\n".join(lines)
+        lines.append([f"{key}{unit}", *(f"{r[key]:.3f}" for r in rows)])
+    return markdown_table(header, lines)
 
 
 def parity(models_dir="export", maps: int = 500) -> list[dict]:
@@ -172,13 +170,6 @@ def parity(models_dir="export", maps: int = 500) -> list[dict]:
     robot runs whichever it was given. Each is scored on the text generator's test maps of its
     size, since the question is whether LiteRT reproduces Keras, not how good the model is.
     """
-    from repro.evaluate import keras_predictor, score_paths
-    from repro.export import VARIANTS, model_size
-    from repro.grid import encode_batch
-    from repro.metrics import summarize
-    from repro.model import load_model
-    from repro.paper import test_split
-    from repro.runtime import LiteRTPlanner
 
     rows, tests = [], {}  # tests: n -> (test maps, their encoding), shared by the models of one size
     for source in sorted(Path(models_dir).glob("fcn_*.keras")):
@@ -187,7 +178,7 @@ def parity(models_dir="export", maps: int = 500) -> list[dict]:
             continue
         n = model_size(source)
         if n not in tests:
-            data = test_split(n, maps)
+            data = test_split(n, limit=maps)
             tests[n] = data, encode_batch(data.maps, data.starts, data.goals)
         data, x = tests[n]
         reference = keras_predictor(load_model(source))(x)
@@ -214,15 +205,18 @@ def parity(models_dir="export", maps: int = 500) -> list[dict]:
 
 
 def parity_table(rows: list[dict]) -> str:
+    header = ["model", "n", "variant", "max abs error vs Keras", "mean abs error", "same path as Keras %"]
     lines = [
-        "| model | n | variant | max abs error vs Keras | mean abs error | same path as Keras % "
-        "| SR % | OP % |",
-        "|---|---|---|---|---|---|---|---|",
+        [
+            r["model"],
+            r["n"],
+            r["variant"],
+            f"{r['max_abs_error']:.2e}",
+            f"{r['mean_abs_error']:.2e}",
+            f"{100 * r['same_paths']:.1f}",
+            f"{r['sr']:.2f}",
+            f"{r['op']:.2f}",
+        ]
+        for r in rows
     ]
-    for r in rows:
-        lines.append(
-            f"| {r['model']} | {r['n']} | {r['variant']} "
-            f"| {r['max_abs_error']:.2e} | {r['mean_abs_error']:.2e} "
-            f"| {100 * r['same_paths']:.1f} | {r['sr']:.2f} | {r['op']:.2f} |"
-        )
-    return "\n".join(lines)
+    return markdown_table(header + ["SR %", "OP %"], lines)

@@ -9,6 +9,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from repro.config import GENERATORS, OURS, PAPER, PRECISIONS, SPLITS
+from repro.data.authors import AUTHORS_DIR
+from repro.data.dataset import MAX_STARTS
+
+BENCHMARKS = ("training", "latency", "parity")
+
 DESCRIPTION = "Command line: python -m repro <stage>, a thin shell over one function per stage."
 
 
@@ -40,8 +46,6 @@ def _reconstruction_options(p: argparse.ArgumentParser) -> None:
 
 
 def parser() -> argparse.ArgumentParser:
-    from repro.config import PAPER
-
     top = _Parser(prog="python -m repro", description=DESCRIPTION)
     sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
 
@@ -56,11 +60,12 @@ def parser() -> argparse.ArgumentParser:
         "--max-starts",
         type=int,
         default=1,
-        help="1..K random starts per map, target = union of their paths (section 4; not in the paper)",
+        help=f"1..K random starts per map, K <= {MAX_STARTS}; the target is the union of their paths "
+        "(section 4; not in the paper)",
     )
     p.add_argument(
         "--generator",
-        choices=("text", "released"),
+        choices=GENERATORS,
         default="text",
         help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps",
     )
@@ -69,13 +74,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--data", required=True, help="dataset .npz")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--runs", type=int, default=PAPER.runs)
-    p.add_argument("--epochs", type=int, default=PAPER.max_epochs, help="epoch cap (default 200)")
+    p.add_argument(
+        "--epochs", type=int, default=OURS.max_epochs, help=f"epoch cap (default {OURS.max_epochs})"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument("--verbose", type=int, default=1 if sys.stdout.isatty() else 2)
     p.add_argument(
         "--precision",
-        choices=("float32", "mixed_bfloat16"),
+        choices=PRECISIONS,
         default=None,
         help="arithmetic of the hidden layers (default: float32 for a new run, a resumed run keeps its own); "
         "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json",
@@ -86,11 +93,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--data",
         required=True,
-        help="dataset .npz (single or multi-path), or the released maze_15x15_multi folder",
+        help="dataset .npz (single or multi-path), or one of the authors' sets in data/authors/",
     )
     p.add_argument(
         "--split",
-        choices=("train", "validation", "test"),
+        choices=SPLITS,
         default=None,
         help="score only this split (default: the whole file)",
     )
@@ -108,7 +115,7 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help="dataset whose train maps calibrate int8 (default: a shipped model's own, else generated maps)",
     )
-    p.add_argument("--calibration", type=int, default=300, help="calibration maps for int8")
+    p.add_argument("--calibration", type=int, default=OURS.calibration_maps, help="calibration maps for int8")
 
     p = sub.add_parser("plan", help="the network's paths on your own map")
     p.add_argument("--map", required=True, help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy")
@@ -121,11 +128,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--png", default=None, help="write a picture of the result")
     p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
 
-    p = sub.add_parser("mapstats", help="statistics of datasets or of the released map folder")
-    p.add_argument("files", nargs="+", help="dataset .npz files or the released maze_15x15_multi folder")
+    p = sub.add_parser("mapstats", help="statistics of datasets and of the authors' sets")
+    p.add_argument("files", nargs="+", help="dataset .npz files or data/authors/*.npz")
 
     p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
-    p.add_argument("--released", default="../shared/paper-data/maze_15x15_multi")
+    p.add_argument("--authors", default=str(AUTHORS_DIR), help="folder of the authors' packed sets")
+
+    p = sub.add_parser("authors", help="pack the authors' test sets from the workspace into data/authors")
+    p.add_argument("--paper-data", default="../shared/paper-data", help="the workspace's paper-data folder")
+    p.add_argument("--out", default=str(AUTHORS_DIR))
 
     p = sub.add_parser("ship", help="copy a finished run's model to export/ with TFLite and manifest")
     p.add_argument("--run", required=True, help="a training output folder with summary.json")
@@ -133,7 +144,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--name", default=None, help="shipped name (default: fcn_{n})")
 
     p = sub.add_parser("bench", help="benchmarks that print figures")
-    p.add_argument("what", choices=("training", "latency", "parity"))
+    p.add_argument("what", choices=BENCHMARKS)
     p.add_argument("--size", type=int, default=10)
     p.add_argument("--samples", type=int, default=4096)
     p.add_argument("--repeats", type=int, default=200)

@@ -1,7 +1,9 @@
-"""The paper's hyper-parameters in one place (Kulvicius et al., sections 2.2-2.5).
+"""The paper's hyper-parameters, and our own choices, each in one frozen dataclass (sections 2.2-2.5).
 
-Every field says where it comes from: a section of the paper, the authors' release
-(see ``../shared/paper/NOTES.md``), or our own choice where both are silent.
+``PAPER`` holds what Kulvicius et al. fix: every field cites its section, or says "not in the
+paper: the authors' release" (see ``../shared/paper/NOTES.md``). ``OURS`` holds what both are
+silent on and we had to choose. The names the command line offers live here too, so a module
+and the CLI never disagree on them.
 """
 
 from __future__ import annotations
@@ -21,17 +23,6 @@ class PaperConfig:
     multi_size: int = 15  # section 2.2: multi-path grid size
     multi_samples: int = 1000  # section 2.2: multi-path test maps
     multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (0, 14), (14, 0))  # section 2.2, zero-indexed
-    multi_goal: tuple[int, int] = (7, 7)  # section 2.2: {8,8} one-indexed
-    dataset_seeds: tuple[tuple[int, int], ...] = (
-        (10, 10),
-        (15, 15),
-        (20, 20),
-    )  # not in the paper: our choice
-    multi_seed: int = 150  # not in the paper: our choice, seed of the generated multi-path set
-    released_seed_offset: int = 1000  # not in the paper: our choice, released-style sets use seed n + 1000
-    mixed_seed: int = 315  # not in the paper: our choice, the 1-3 start training set (section 4 proposal)
-    repredict_rounds: int = 3  # not in the paper: our choice, K of the re-prediction variant
-    pair_attempts: int = 100  # not in the paper: our choice, start/goal draws per map before a new map
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3
     filters: int = 64  # section 2.3
@@ -42,16 +33,32 @@ class PaperConfig:
     batch_size: int = 64  # section 2.3
     patience: int = 10  # section 2.3: early stopping on validation accuracy
     runs: int = 5  # section 2.3: five runs, keep the best on validation accuracy
-    max_epochs: int = 200  # not in the paper: our choice, a cap that early stopping normally beats
     accuracy_threshold: float = 0.5  # not in the paper: the authors' release (Keras 'accuracy')
     # --- Evaluation (section 2.5) ---------------------------------------------------------
-    test_samples: int = 2000  # section 2.5: test maps per cell
     confidence: float = 0.95  # section 3: confidence interval of the mean LR
-    length_tolerance: float = 1e-6  # not in the paper: our choice, L_FCN == L_A* up to rounding
+
+
+@dataclass(frozen=True)
+class Choices:
+    max_epochs: int = 200  # a cap that early stopping normally beats
+    multi_seed: int = 150  # seed of the generated multi-path set
+    released_seed_offset: int = 1000  # released-style sets use seed n + 1000
+    mixed_seed: int = 315  # the 1-3 start training set (section 4's proposal)
+    pair_attempts: int = 100  # start/goal draws per map before a new map
+    repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
+    length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
+    calibration_maps: int = 300  # int8 calibration maps, from the model's own training split
 
     def seed_for(self, size: int) -> int:
-        """The seed of the paper dataset of side ``size`` (what ``make data`` builds)."""
-        return dict(self.dataset_seeds).get(size, size)
+        """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""
+        return size
 
 
 PAPER = PaperConfig()
+OURS = Choices()
+
+# Names offered on the command line, defined once.
+GENERATORS = ("text", "released")  # section 2.2's i.i.d. maps, or maps fitted to the authors' maps
+SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
+PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
+VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model

@@ -13,12 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.astar import astar, path_length
-from repro.grid import check_grid, check_point, encode
-from repro.reconstruct import reconstruct_paths
+from repro.config import PAPER
+from repro.core.astar import astar, path_length
+from repro.core.grid import check_grid, check_point, encode, path_map
+from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.files import InputError
 
 EXPORT_DIR = Path(__file__).resolve().parents[1] / "export"
-SHIPPED_SIZES = (10, 15, 20)
 
 
 @dataclass
@@ -83,38 +84,29 @@ class PlanResult:
 def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     """The shipped model trained on the size nearest the map's larger side."""
     side = max(shape)
-    for n in sorted(SHIPPED_SIZES, key=lambda n: (abs(n - side), -n)):
+    for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
         candidate = Path(export_dir) / f"fcn_{n}.keras"
         if candidate.is_file():
             return candidate
-    raise ValueError(f"no shipped model fcn_{{10,15,20}}.keras in {export_dir}; pass --model FILE")
+    raise InputError(f"no shipped model fcn_{{10,15,20}}.keras in {export_dir}; pass --model FILE")
 
 
-def load_predictor(model_path):
-    """A callable from one encoded map (n, m, 3) to the output map (n, m)."""
+def load_predictor(model_path) -> Predictor:
+    """A ``Predictor`` for a ``.tflite`` file (LiteRT, no TensorFlow) or a ``.keras`` model."""
     model_path = Path(model_path)
     if not model_path.is_file():
-        raise ValueError(f"model file {model_path} does not exist")
+        raise InputError(f"model file {model_path} does not exist")
     if model_path.suffix == ".tflite":
-        from repro.runtime import LiteRTPlanner
+        from repro.core.runtime import LiteRTPlanner
 
-        return LiteRTPlanner(model_path).infer
+        return LiteRTPlanner(model_path).predict_batch
     if model_path.suffix != ".keras":
-        raise ValueError(f"model file {model_path} must be a .keras or .tflite file")
-    from repro.model import load_model
+        raise InputError(f"model file {model_path} must be a .keras or .tflite file")
+    # TensorFlow loads only here: planning with a .tflite file never imports it.
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
 
-    try:
-        model = load_model(model_path)
-    except Exception as error:  # Keras raises many kinds for a broken archive
-        raise ValueError(f"{model_path} is not a Keras model: {str(error).splitlines()[0][:120]}") from None
-    shape = model.input_shape
-    if len(shape) != 4 or shape[-1] != 3:
-        raise ValueError(f"{model_path}: input {shape} does not take (n, m, 3) maps")
-
-    def predict(x: np.ndarray) -> np.ndarray:
-        return np.asarray(model(x[None], training=False))[0, ..., 0]
-
-    return predict
+    return keras_predictor(load_model(model_path))
 
 
 def plan(
@@ -123,17 +115,17 @@ def plan(
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
     grid = check_grid(grid)
     if not starts:
-        raise ValueError("give at least one start")
+        raise InputError("give at least one start")
     starts = [check_point(grid, s, "start") for s in starts]
     goal = check_point(grid, goal, "goal")
     for s in starts:
         if s == goal:
-            raise ValueError(f"start {s} equals the goal")
+            raise InputError(f"start {s} equals the goal")
     if fallback not in (None, "astar"):
-        raise ValueError(f"fallback must be 'astar', got {fallback!r}")
+        raise InputError(f"fallback must be 'astar', got {fallback!r}")
     model_path = Path(model) if model else default_model(grid.shape)
     predictor = load_predictor(model_path)
-    prediction = predictor(encode(grid, starts, goal))
+    prediction = predictor(encode(grid, starts, goal)[None])[0]
     found = reconstruct_paths(
         prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=predictor
     )
@@ -181,8 +173,7 @@ def draw(result: PlanResult) -> str:
 
 def save_png(result: PlanResult, path) -> None:
     """A picture in the style of the paper's figures."""
-    from repro import plots
-    from repro.grid import path_map
+    from repro.paper import plots  # matplotlib loads only when a picture is asked for
 
     fig, ax = plots.plt.subplots(figsize=(max(3, result.grid.shape[1] / 4), max(3, result.grid.shape[0] / 4)))
     truth = [path_map(result.grid.shape, p.path) for p in result.paths if p.path]

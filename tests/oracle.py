@@ -1,4 +1,7 @@
-"""An independent shortest-path solver for the tests: scipy's Dijkstra on the grid graph."""
+"""Independent oracles for the tests: scipy's Dijkstra on the grid graph, and a path checker.
+
+Neither uses the package's own movement rule or validation, so a bug there cannot hide itself.
+"""
 
 from __future__ import annotations
 
@@ -30,3 +33,20 @@ def dijkstra_costs(grid: np.ndarray, start, corner_cutting: str = "paper") -> np
     graph = coo_matrix((weights, (sources, targets)), shape=(rows * cols, rows * cols)).tocsr()
     costs = dijkstra(graph, directed=False, indices=index[start])
     return costs.reshape(rows, cols)
+
+
+def is_legal_path(grid: np.ndarray, path, start, goal) -> bool:
+    """Written from section 2.2 alone: right ends, king steps on free cells, no diagonal squeeze."""
+    rows, cols = len(grid), len(grid[0])
+    cells = [(int(r), int(c)) for r, c in path]
+    if not cells or cells[0] != tuple(start) or cells[-1] != tuple(goal):
+        return False
+    if any(not (0 <= r < rows and 0 <= c < cols) or grid[r][c] for r, c in cells):
+        return False
+    for (r0, c0), (r1, c1) in zip(cells, cells[1:]):
+        dr, dc = r1 - r0, c1 - c0
+        if (dr, dc) == (0, 0) or abs(dr) > 1 or abs(dc) > 1:
+            return False
+        if dr and dc and grid[r0][c1] and grid[r1][c0]:  # between two diagonal obstacles
+            return False
+    return True

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from oracle import dijkstra_costs
 
-from repro.astar import astar, astar_search, path_length
-from repro.grid import move_allowed, random_map
+from repro.core.astar import astar, astar_search, path_length
+from repro.core.grid import move_allowed, random_map
 
 SQRT2 = math.sqrt(2)
 
@@ -57,7 +57,7 @@ def test_squeeze_between_two_diagonal_obstacles_is_refused():
         """
     )
     assert astar(grid, (0, 0), (1, 1)) is None
-    assert astar(grid, (0, 0), (1, 1), corner_cutting="none") is None
+    assert astar(grid, (0, 0), (1, 1), movement="none") is None
 
 
 def test_single_corner_is_cut_under_paper_rule_only():
@@ -69,7 +69,7 @@ def test_single_corner_is_cut_under_paper_rule_only():
     )
     paper = astar(grid, (0, 0), (1, 1))
     assert paper == [(0, 0), (1, 1)]
-    strict = astar(grid, (0, 0), (1, 1), corner_cutting="none")
+    strict = astar(grid, (0, 0), (1, 1), movement="none")
     assert path_length(strict) == pytest.approx(2.0)
 
 
@@ -111,14 +111,17 @@ def test_bad_input_raises_value_error_naming_the_problem(grid, start, goal, mess
 
 
 def test_unknown_corner_rule_is_refused():
-    with pytest.raises(ValueError, match="corner_cutting"):
-        astar(np.zeros((3, 3)), (0, 0), (2, 2), corner_cutting="sometimes")
+    with pytest.raises(ValueError, match="movement rule"):
+        astar(np.zeros((3, 3)), (0, 0), (2, 2), movement="sometimes")
 
 
-def test_ties_are_broken_the_same_way_every_time():
-    grid = np.zeros((6, 6), np.uint8)
-    paths = {tuple(astar(grid, (0, 0), (5, 2))) for _ in range(5)}
-    assert len(paths) == 1
+def test_ties_between_optimal_paths_follow_the_documented_order():
+    # Ten optimal paths lead from (0, 0) to (5, 2); A* expands the lowest f first. South first:
+    # f = 1 + sqrt(20) = 5.47 beats south-east's sqrt(2) + sqrt(17) = 5.54; each later tie
+    # between a straight and a diagonal step is decided the same way, by f, then by h.
+    path = astar(np.zeros((6, 6), np.uint8), (0, 0), (5, 2))
+    assert path == [(0, 0), (1, 0), (2, 1), (3, 1), (4, 2), (5, 2)]
+    assert path_length(path) == pytest.approx(3 + 2 * SQRT2)
 
 
 @pytest.mark.parametrize("size", [10, 15, 20])
@@ -131,7 +134,7 @@ def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule):
         free = np.argwhere(grid == 0)
         start, goal = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
         expected = dijkstra_costs(grid, start, rule)[goal]
-        path = astar(grid, start, goal, corner_cutting=rule)
+        path = astar(grid, start, goal, movement=rule)
         if math.isinf(expected):
             assert path is None
             continue
@@ -142,12 +145,12 @@ def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule):
 
 
 def test_movingai_arena_optimal_lengths_under_no_corner_cutting(movingai_dir):
-    from repro.mapio import read_map, read_scenarios
+    from repro.data.mapio import read_map, read_scenarios
 
     grid = read_map(movingai_dir / "arena.map")
     scenarios = read_scenarios(movingai_dir / "arena.map.scen")
     assert grid.shape == (49, 49) and len(scenarios) == 130
     for scenario in scenarios:
-        path = astar(grid, scenario.start, scenario.goal, corner_cutting="none")
+        path = astar(grid, scenario.start, scenario.goal, movement="none")
         assert_valid(grid, path, scenario.start, scenario.goal, "none")
         assert path_length(path) == pytest.approx(scenario.optimal_length, abs=1e-6)

@@ -11,9 +11,9 @@ import json
 
 
 def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_path):
-    from repro.model import build_model
-    from repro.paper import run_paper
-    from repro.report import BEGIN, END
+    from repro.nn.model import build_model
+    from repro.paper.job import run_paper
+    from repro.paper.report import BEGIN, END
 
     models = tmp_path / "export"
     models.mkdir()
@@ -22,11 +22,9 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     for name in shipped + ["fcn_15_multi", "fcn_15_multi_released"]:
         model.save(models / f"{name}.keras")
     reproduction = tmp_path / "REPRODUCTION.md"
-    reproduction.write_text(f"{BEGIN}\n{END}\n")
+    reproduction.write_text(f"# Prose stays\n\n{BEGIN}\nold numbers\n{END}\n\nMore prose.\n")
 
-    results = run_paper(
-        models, tmp_path / "results", limit=4, released_dir=tmp_path / "absent", reproduction=reproduction
-    )
+    results = run_paper(models, tmp_path / "results", limit=4, reproduction=reproduction)
 
     released = results["released_comparison"]
     assert set(released["single"]) == {"fcn_10", "fcn_10_released", "fcn_15", "fcn_15_released"}
@@ -46,23 +44,53 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
         "released-style multi-trained model",
         "released-style multi-trained + re-prediction (K=3)",
     ]
-    assert set(beyond["multi"]["multi-trained model"]) == {"generated"}
+    assert set(beyond["multi"]["multi-trained model"]) == {"generated", "released"}
     assert beyond["single"]["paper model"]["paths"] == 4
     assert beyond["single"]["released-style multi-trained model"]["paths"] == 4
 
     text = reproduction.read_text()
+    assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
+    assert "| 10x10 | 20x20 | 4 |" in text and "](results/bars_single.png)" in text
+    for figure in (
+        "examples_single",
+        "bars_single",
+        "bars_multi",
+        "runtime",
+        "examples_multi_generated",
+        "maps",
+    ):
+        assert (tmp_path / "results" / f"{figure}.png").stat().st_size > 1000
     assert "## Released-style maps" in text and "| fcn_10_released |" in text
     assert "## Beyond the paper" in text and "| multi-trained + re-prediction (K=3) |" in text
     assert json.loads((tmp_path / "results" / "results.json").read_text())["beyond"]["single"]
 
 
 def test_beyond_table_shows_re_prediction_with_the_paper_model_alone(tmp_path):
-    from repro.beyond import beyond_the_paper
-    from repro.model import build_model
-    from repro.paper import multi_set, test_split
+    from repro.data.dataset import multi_set, test_split
+    from repro.nn.model import build_model
+    from repro.paper.beyond import beyond_the_paper
+    from repro.paper.scoring import Scorer
 
     build_model().save(tmp_path / "fcn_15.keras")
-    table = beyond_the_paper(tmp_path, {"generated": multi_set(3)}, test_split(15, 3), limit=3)
+    scorer = Scorer()
+    table = beyond_the_paper(scorer, tmp_path, {"generated": multi_set(3)}, test_split(15, limit=3), limit=3)
     assert list(table["multi"]) == ["paper model", "paper model + re-prediction (K=3)"]
     assert table["single"]["paper model + re-prediction (K=3)"]["paths"] == 3
-    assert beyond_the_paper(tmp_path / "absent", {}, None) is None
+    assert beyond_the_paper(scorer, tmp_path / "absent", {}, None) is None
+
+
+def test_the_scorer_scores_each_model_set_and_variant_once(tmp_path, monkeypatch):
+    from repro.data.dataset import test_split
+    from repro.nn.model import build_model
+    from repro.paper import evaluate
+    from repro.paper.scoring import Scorer
+
+    build_model().save(tmp_path / "fcn_10.keras")
+    calls = []
+    real = evaluate.evaluate_single
+    monkeypatch.setattr(evaluate, "evaluate_single", lambda *a, **k: calls.append(k) or real(*a, **k))
+    scorer, data = Scorer(), test_split(10, limit=2)
+    first = scorer.single(tmp_path / "fcn_10.keras", "text 10", data)
+    assert scorer.single(tmp_path / "fcn_10.keras", "text 10", data) is first
+    scorer.single(tmp_path / "fcn_10.keras", "text 10", data, repredict=3)
+    assert len(calls) == 2 and scorer.evaluations == 2

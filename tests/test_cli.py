@@ -1,4 +1,4 @@
-"""``python -m repro``: its stages, the released folder in evaluate, and bad input."""
+"""``python -m repro``: its stages through ``main``, the authors' sets in evaluate, and bad input."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from repro import dataset
 from repro.__main__ import main
+from repro.data import dataset
 
 
 @pytest.fixture(scope="module")
@@ -37,9 +37,11 @@ def evaluate(capsys, *argv):
     return code, captured
 
 
-def test_evaluate_scores_the_released_folder_with_a_limit(released_dir, blind_model, capsys):
+def test_evaluate_scores_the_authors_multi_path_set_with_a_limit(blind_model, capsys):
+    from repro.data.authors import AUTHORS_DIR, MULTI_FILE
+
     code, captured = evaluate(
-        capsys, "--model", str(blind_model), "--data", str(released_dir), "--limit", "4"
+        capsys, "--model", str(blind_model), "--data", str(AUTHORS_DIR / MULTI_FILE), "--limit", "4"
     )
     assert code == 0
     rows = json.loads(captured.out)

@@ -7,12 +7,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import shared_path
 from oracle import dijkstra_costs
 
-from repro import dataset
-from repro.astar import astar, path_length
-from repro.grid import forbidden_windows
-from repro.released_set import read_released
+from repro.core.astar import astar, path_length
+from repro.core.grid import forbidden_windows
+from repro.data import authors, dataset
+from repro.files import InputError
 
 
 @pytest.fixture(scope="module")
@@ -116,16 +117,16 @@ def test_multi_samples_have_three_reachable_corner_starts():
     assert np.isfinite(data.lengths).all()
 
 
-def test_released_set_reads_into_the_same_structure(released_dir):
-    data = read_released(released_dir)
+def test_released_set_reads_into_the_same_structure():
+    data = authors.multi_set()
     assert data.maps.shape == (1000, 15, 15) and data.paths.shape == (1000, 3, 15, 15)
     assert 0.30 < data.maps.mean() < 0.36  # NOTES.md: about 33% obstacles
     assert not any(forbidden_windows(m).any() for m in data.maps)
     assert np.isfinite(data.lengths).all()
 
 
-def test_our_astar_is_never_longer_than_the_authors(released_dir):
-    data = read_released(released_dir)
+def test_our_astar_is_never_longer_than_the_authors():
+    data = authors.multi_set()
     longer_theirs = 0
     for i in range(len(data)):
         for k in range(3):
@@ -138,7 +139,7 @@ def test_our_astar_is_never_longer_than_the_authors(released_dir):
 
 
 def test_mixed_sets_have_one_to_three_starts_and_a_union_target():
-    from repro.train import arrays
+    from repro.nn.train import arrays
 
     data = dataset.build(15, 60, seed=8, workers=1, max_starts=3)
     used = (data.starts[:, :, 0] >= 0).sum(axis=1)
@@ -153,3 +154,38 @@ def test_mixed_sets_have_one_to_three_starts_and_a_union_target():
     x, y = arrays(data)
     assert (x[..., 1].sum(axis=(1, 2)) == used).all()
     assert (y[..., 0] == data.paths.max(axis=1)).all()
+
+
+def test_the_packed_authors_sets_equal_the_workspace_originals(tmp_path):
+    paper_data = shared_path("paper-data")
+    authors.pack(paper_data, tmp_path)
+    for name in (authors.MULTI_FILE, authors.FIGURES_FILE):
+        with np.load(tmp_path / name) as fresh, np.load(authors.AUTHORS_DIR / name) as shipped:
+            assert sorted(fresh.files) == sorted(shipped.files)
+            for key in fresh.files:
+                np.testing.assert_array_equal(fresh[key], shipped[key])
+
+
+def test_figure_maps_read_as_a_single_path_set_with_the_authors_output():
+    data, output = authors.figure_set()
+    assert data.maps.shape == (1000, 10, 10) and data.starts.shape == (1000, 1, 2)
+    assert output.shape == (1000, 10, 10) and np.isnan(output[0][tuple(data.starts[0, 0])])
+    # The README's facts: every pair at least 5 apart; 1986 of 2000 ground truths are optimal.
+    assert (np.hypot(*(data.starts[:, 0] - data.goals).T) >= 5).all()
+    ours = np.array(
+        [path_length(astar(m, tuple(s[0]), tuple(g))) for m, s, g in zip(data.maps, data.starts, data.goals)]
+    )
+    assert (ours <= data.lengths[:, 0] + 1e-9).all() and (ours < data.lengths[:, 0] - 1e-9).sum() < 20
+
+
+@pytest.mark.parametrize("name, message", [("x.json", "ends in .npz"), ("x.npz/", "directory")])
+def test_dataset_names_that_would_lose_data_are_refused(tmp_path, name, message):
+    (tmp_path / "x.npz").mkdir()
+    with pytest.raises(InputError, match=message):
+        dataset.check_dataset_path(tmp_path / name)
+
+
+def test_start_counts_and_workers_out_of_range_are_refused():
+    for bad in ({"max_starts": 0}, {"max_starts": dataset.MAX_STARTS + 1}, {"workers": -1}):
+        with pytest.raises(InputError):
+            dataset.build(10, 2, seed=1, **bad)

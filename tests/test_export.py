@@ -9,13 +9,13 @@ import sys
 import numpy as np
 import pytest
 
-from repro import dataset
+from repro.data import dataset
 from tests.conftest import ROOT
 
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    from repro.model import build_model
+    from repro.nn.model import build_model
 
     folder = tmp_path_factory.mktemp("export")
     model = build_model()
@@ -23,7 +23,7 @@ def exported(tmp_path_factory):
     rng = np.random.default_rng(0)
     model.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in model.get_weights()])
     model.save(folder / "fcn_10.keras")
-    from repro.export import export_model
+    from repro.nn.export import export_model
 
     files = export_model(folder / "fcn_10.keras", folder, calibration=50)
     return folder, files
@@ -54,10 +54,11 @@ def test_export_writes_every_variant_with_a_sidecar(exported):
 
 
 def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_maps):
-    from repro.evaluate import keras_predictor, score_paths
-    from repro.grid import encode_batch
-    from repro.model import load_model
-    from repro.runtime import LiteRTPlanner
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPlanner
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
+    from repro.paper.evaluate import score_paths
 
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
@@ -69,8 +70,8 @@ def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_ma
 
 
 def test_int8_output_stays_close_to_float32(exported, test_maps):
-    from repro.grid import encode_batch
-    from repro.runtime import LiteRTPlanner
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPlanner
 
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
@@ -81,7 +82,7 @@ def test_int8_output_stays_close_to_float32(exported, test_maps):
 
 
 def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
-    from repro.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPlanner
 
     folder, _ = exported
     grid = np.zeros((14, 17), np.uint8)
@@ -94,7 +95,7 @@ def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
 
 
 def test_not_a_model_is_refused(tmp_path):
-    from repro.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPlanner
 
     bogus = tmp_path / "bogus.tflite"
     bogus.write_bytes(b"not a flatbuffer at all")
@@ -102,14 +103,18 @@ def test_not_a_model_is_refused(tmp_path):
         LiteRTPlanner(bogus)
 
 
-def test_runtime_plans_where_tensorflow_cannot_be_imported(exported):
+def test_the_device_layer_plans_where_tensorflow_cannot_be_imported(exported):
     folder, _ = exported
     script = f"""
 import sys
 sys.modules["tensorflow"] = None  # any import of tensorflow or keras now fails
 sys.modules["keras"] = None
+import importlib, pkgutil
 import numpy as np
-from repro.runtime import LiteRTPlanner
+import repro.core
+for module in pkgutil.iter_modules(repro.core.__path__):
+    importlib.import_module(f"repro.core.{{module.name}}")  # the whole device layer
+from repro.core.runtime import LiteRTPlanner
 planner = LiteRTPlanner({str(folder / "fcn_10_int8.tflite")!r})
 paths, prediction = planner.plan(np.zeros((10, 10), np.uint8), [(0, 0), (9, 0)], (9, 9))
 assert prediction.shape == (10, 10)
@@ -123,7 +128,7 @@ print("ok")
 
 
 def test_map_size_comes_from_flag_then_training_record_then_name(tmp_path):
-    from repro.export import model_size
+    from repro.nn.export import model_size
 
     model = tmp_path / "best.keras"
     model.write_bytes(b"")
@@ -172,7 +177,7 @@ def test_int8_body_is_integer_and_the_last_block_and_head_stay_float(exported):
 
 def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
     from repro.files import atomic_write_json, sha256_file
-    from repro.ship import reexport, verify
+    from repro.nn.ship import reexport, verify
 
     folder, files = exported
     names = ["fcn_10.keras", *(p.name for p in files), *(p.with_suffix(".json").name for p in files)]

@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from repro import released
-from repro.grid import forbidden_windows
-from repro.mapstats import SHAPES, compare, map_statistics, run_lengths, total_variation, window_patterns
-from repro.released_set import read_released
+from repro.core.grid import forbidden_windows
+from repro.data import authors, placement, released
+from repro.data.dataset import build
+from repro.data.mapstats import SHAPES, compare, map_statistics, run_lengths, total_variation, window_patterns
 
 HAND = np.array(
     [
@@ -57,8 +57,8 @@ def test_fitted_generator_never_draws_a_forbidden_pattern():
         assert not any(forbidden_windows(released.released_map(n, rng)).any() for _ in range(100))
 
 
-def test_fitted_generator_matches_the_released_maps_within_tolerance(released_dir):
-    reference = map_statistics(read_released(released_dir).maps)
+def test_fitted_generator_matches_the_released_maps_within_tolerance():
+    reference = map_statistics(authors.multi_set().maps)
     rng = np.random.default_rng(1)
     drawn = map_statistics(np.stack([released.released_map(15, rng) for _ in range(1000)]))
     distance = compare(reference, drawn)
@@ -69,16 +69,53 @@ def test_fitted_generator_matches_the_released_maps_within_tolerance(released_di
     assert abs(reference["row_density"][-1] - drawn["row_density"][-1]) <= 0.03
 
 
-def test_the_shipped_fit_is_what_the_released_maps_give(released_dir):
-    refit = released.fit(read_released(released_dir).maps)
+def test_the_shipped_obstacle_fits_are_what_the_authors_maps_give():
     shipped = json.loads(released.FIT_FILE.read_text())
-    assert refit["hits"] == shipped["hits"] and refit["seen"] == shipped["seen"]
+    for name, maps in (("multi", authors.multi_set().maps), ("single", authors.figure_set()[0].maps)):
+        refit = released.fit(maps)
+        assert refit["hits"] == shipped[name]["hits"] and refit["seen"] == shipped[name]["seen"]
 
 
-def test_text_generator_is_a_distribution_shift_from_the_released_maps(released_dir):
-    from repro.grid import random_map
+@pytest.mark.slow
+def test_the_shipped_placement_fit_is_what_the_authors_pairs_give():
+    figures, _ = authors.figure_set()
+    refit = placement.fit(figures.maps, figures.starts[:, 0], figures.goals)
+    shipped = json.loads(released.FIT_FILE.read_text())["placement"]
+    for name in placement.FACTORS:
+        np.testing.assert_allclose(refit["factors"][name], shipped["factors"][name], rtol=1e-9)
 
-    reference = map_statistics(read_released(released_dir).maps)
+
+def test_released_style_single_path_maps_place_start_and_goal_like_the_authors():
+    figures, _ = authors.figure_set()
+    theirs = placement.placement_statistics(figures.maps, figures.starts[:, 0], figures.goals)
+    ours_data = build(10, 1000, seed=77, generator="released", workers=1)
+    ours = placement.placement_statistics(ours_data.maps, ours_data.starts[:, 0], ours_data.goals)
+    uniform_data = build(10, 1000, seed=77, workers=1)
+    uniform = placement.placement_statistics(uniform_data.maps, uniform_data.starts[:, 0], uniform_data.goals)
+    assert abs(ours["distance_mean"] - theirs["distance_mean"]) < 0.25  # 8.9 for theirs
+    assert uniform["distance_mean"] < theirs["distance_mean"] - 1.0  # the shift the fit removes
+    for key in ("start_border", "start_corner", "goal_border", "goal_corner"):
+        assert abs(ours[key] - theirs[key]) < 0.05, key
+    # Corner cells hold obstacles as often as on the authors' maps (the multi-path fit never
+    # blocks one: its three corners are the fixed starts).
+    corners = (slice(None), [0, 0, -1, -1], [0, -1, 0, -1])
+    assert abs(ours_data.maps[corners].mean() - figures.maps[corners].mean()) < 0.05
+
+
+def test_placement_weights_follow_the_fitted_factors():
+    table = {name: np.ones(placement.LEVELS[name]) for name in placement.FACTORS}
+    table["distance"] = np.arange(placement.DISTANCE_BINS, dtype=float)
+    features = placement.pair_features(np.array([[0, 0], [4, 4]]), np.array([[9, 9], [4, 9]]), 10)
+    # (0,0)-(9,9): 12.73 apart, the last bin; (4,4)-(4,9): 5 apart, bin 1.
+    assert features["distance"].tolist() == [8, 1] and features["corner_start"].tolist() == [1, 0]
+    assert features["ring_start"].tolist() == [0, 3] and features["ring_goal"].tolist() == [0, 0]
+    assert placement.weights(features, table).tolist() == [8.0, 1.0]
+
+
+def test_text_generator_is_a_distribution_shift_from_the_released_maps():
+    from repro.core.grid import random_map
+
+    reference = map_statistics(authors.multi_set().maps)
     rng = np.random.default_rng(2)
     text = map_statistics(np.stack([random_map(15, rng) for _ in range(300)]))
     assert compare(reference, text)["density_difference"] > 0.1

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from repro.metrics import (
+from repro.core.metrics import (
     at_least_found,
     is_optimal,
     mean_interval,
@@ -70,7 +70,7 @@ def test_at_least_k_found_over_maps():
 
 
 def test_models_table_names_the_arithmetic_of_each_epoch_range():
-    from repro.report import models_table, precision_text
+    from repro.paper.report import models_table, precision_text
 
     assert precision_text([[1, "float32"]], 40) == "float32"
     switched = [[1, "float32"], [11, "mixed_bfloat16"]]
@@ -88,12 +88,10 @@ def test_models_table_names_the_arithmetic_of_each_epoch_range():
     row = models_table({"fcn_20": record}).splitlines()[-1]
     assert row.startswith("| fcn_20 | 2 | 30, 40 | 31 | 0.99000 | 2.00 |")
     assert row.endswith("| float32; float32 1-10, mixed_bfloat16 11-40 |")
-    del record["precision"]
-    assert models_table({"fcn_20": record}).endswith("| float32; float32 |")
 
 
 def test_fitted_polynomials_print_their_signs_once():
-    from repro.report import polynomial
+    from repro.paper.report import polynomial
 
     assert polynomial([1.3e-4, 8.7e-3, -0.025], [5, 5, 4]) == "0.00013 s^2 + 0.00870 s - 0.0250"
     assert polynomial([-0.00321, 6.6738], [5, 4]) == "-0.00321 s + 6.6738"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repro.model import build_model
+from repro.nn.model import build_model
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from repro.__main__ import main
-from repro.astar import astar, path_length
+from repro.core.astar import astar, path_length
 from tests.conftest import ROOT
 
 ROOT_MAPS = ROOT / "tests" / "maps"
@@ -28,7 +28,7 @@ def models(tmp_path_factory):
     """A copy of the paper's network, and two degenerate models with the right and wrong input."""
     import keras
 
-    from repro.model import build_model
+    from repro.nn.model import build_model
 
     folder = tmp_path_factory.mktemp("models")
     rng = np.random.default_rng(0)
@@ -86,7 +86,7 @@ def write_formats(folder):
 
 @pytest.mark.parametrize("name", ["map.txt", "binary.txt", "map.npy", "map.png", "map.map"])
 def test_every_map_format_reads_the_same_grid(tmp_path, name):
-    from repro.mapio import read_map
+    from repro.data.mapio import read_map
 
     grid = write_formats(tmp_path)
     assert (read_map(tmp_path / name) == grid).all()
@@ -159,27 +159,19 @@ def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, ca
     assert code == 1 and "unreachable" in out
 
 
-def test_the_network_model_plans_on_a_movingai_map(tmp_path, models, capsys):
+@pytest.mark.parametrize("model", ["fcn_10.keras", "fcn_10_float32_resizable.tflite"])
+def test_the_shipped_network_finds_the_path_itself_on_a_movingai_map(tmp_path, capsys, model):
     rows = ["." * 12 for _ in range(12)]
     rows[5] = "TTTTTTTTT..."
     (tmp_path / "room.map").write_text("type octile\nheight 12\nwidth 12\nmap\n" + "\n".join(rows) + "\n")
-    code, out, _ = run(
-        capsys,
-        "--map",
-        str(tmp_path / "room.map"),
-        "--start",
-        "0,0",
-        "--goal",
-        "11,0",
-        "--model",
-        str(models / "fcn_10.keras"),
-        "--fallback",
-        "astar",
-        "--json",
-    )
+    argv = ["--map", str(tmp_path / "room.map"), "--start", "0,0", "--goal", "11,0"]
+    code, out, _ = run(capsys, *argv, "--model", str(ROOT / "export" / model), "--json", "--compare")
     record = json.loads(out)
-    assert code == 0 and record["shape"] == [12, 12] and record["paths"][0]["found"]
-    assert record["paths"][0]["source"] in ("fcn", "astar")
+    path = record["paths"][0]
+    assert code == 0 and record["shape"] == [12, 12] and path["source"] == "fcn"  # no fallback given
+    assert path["path"][0] == [0, 0] and path["path"][-1] == [11, 0]
+    assert all(cell[0] != 5 or cell[1] >= 9 for cell in path["path"])  # through the gap in the wall
+    assert path["length"] >= path["astar_length"] - 1e-9
 
 
 def test_the_python_api_gives_one_result_per_start(models):
@@ -226,7 +218,7 @@ def test_a_bad_model_is_one_line_and_exit_2(tmp_path, models, capsys, name, mess
 
 
 def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, models, capsys):
-    from repro.export import export_model
+    from repro.nn.export import export_model
 
     files = export_model(models / "fcn_10.keras", tmp_path, calibration=10)
     fixed = next(p for p in files if p.name == "fcn_10_float32.tflite")
@@ -271,7 +263,7 @@ def test_the_real_command_prints_one_stderr_line_for_a_broken_model(tmp_path):
 
 
 def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
-    from repro.mapio import read_map
+    from repro.data.mapio import read_map
 
     grid = read_map(ROOT_MAPS / "rooms.txt")
     assert grid.shape == (10, 10) and grid[5, 4] == 0

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from oracle import is_legal_path
 
-from repro.astar import astar
-from repro.grid import path_map, random_map, sample_pair
-from repro.reconstruct import (
+from repro.core.astar import astar
+from repro.core.grid import path_map, random_map, sample_pair
+from repro.core.reconstruct import (
     reconstruct_path,
     reconstruct_paths,
     remove_loops,
@@ -78,7 +79,7 @@ def test_random_noise_never_yields_an_invalid_path():
         for cleanup in (False, True):
             path = reconstruct_path(rng.normal(0.3, 0.4, grid.shape), grid, *pair, cleanup=cleanup)
             if path is not None:
-                assert validate_path(grid, path, *pair)
+                assert is_legal_path(grid, path, *pair)
                 found += 1
     assert found > 0
 
@@ -124,10 +125,10 @@ def test_repredict_bridges_a_gap_with_a_new_prediction_between_the_stuck_ends():
     broken[1, :4] = broken[1, 8:] = 1.0  # the middle of the corridor is missing
     calls = []
 
-    def predictor(x):
-        calls.append((tuple(np.argwhere(x[..., 1])[0]), tuple(np.argwhere(x[..., 2])[0])))
-        full = np.zeros((3, 12))
-        full[1, :] = 1.0
+    def predictor(x):  # the batch convention: (1, n, m, 3) in, (1, n, m) out
+        calls.append((tuple(np.argwhere(x[0, ..., 1])[0]), tuple(np.argwhere(x[0, ..., 2])[0])))
+        full = np.zeros((1, 3, 12))
+        full[0, 1, :] = 1.0
         return full
 
     assert reconstruct_path(broken, grid, (1, 0), (1, 11)) is None
@@ -141,7 +142,9 @@ def test_repredict_bridges_a_gap_with_a_new_prediction_between_the_stuck_ends():
 def test_repredict_gives_up_after_its_rounds():
     grid = np.zeros((1, 10), np.uint8)
     broken = np.zeros((1, 10))
-    path = reconstruct_path(broken, grid, (0, 0), (0, 9), repredict=3, predictor=lambda x: np.zeros((1, 10)))
+    path = reconstruct_path(
+        broken, grid, (0, 0), (0, 9), repredict=3, predictor=lambda x: np.zeros((1, 1, 10))
+    )
     assert path is None
 
 
@@ -152,9 +155,9 @@ def test_repredict_splice_cuts_the_dead_end_it_backs_out_of():
     broken[0, 4] = 0.9  # the forward walk sticks in (0, 4) after (1, 3)
 
     def predictor(x):
-        bridge = np.zeros((3, 12))
-        bridge[1, 3:9] = 1.0
-        bridge[1, 3] = 2.0  # the new walk leaves (0, 4) back through (1, 3)
+        bridge = np.zeros((1, 3, 12))
+        bridge[0, 1, 3:9] = 1.0
+        bridge[0, 1, 3] = 2.0  # the new walk leaves (0, 4) back through (1, 3)
         return bridge
 
     path = reconstruct_path(broken, grid, (1, 0), (1, 11), repredict=1, predictor=predictor)

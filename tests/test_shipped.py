@@ -23,7 +23,7 @@ def shipped_models():
 def test_every_shipped_file_matches_the_manifest():
     if not MANIFEST.is_file():
         pytest.skip("no model shipped in export/ yet (MANIFEST.json absent)")
-    from repro.ship import verify
+    from repro.nn.ship import verify
 
     assert verify(EXPORT) == []
     listed = {
@@ -39,11 +39,11 @@ def test_every_shipped_file_matches_the_manifest():
     "name", shipped_models() or [pytest.param("none", marks=pytest.mark.skip("none shipped"))]
 )
 def test_shipped_model_loads_and_its_float32_tflite_matches(name):
-    from repro import dataset
-    from repro.evaluate import keras_predictor
-    from repro.grid import encode_batch
-    from repro.model import load_model
-    from repro.runtime import LiteRTPlanner
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPlanner
+    from repro.data import dataset
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
 
     record = json.loads(MANIFEST.read_text())["models"][name]
     model = load_model(EXPORT / f"{name}.keras")

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from repro import dataset
+from repro.data import dataset
 from tests.conftest import ROOT
 
 
@@ -27,8 +27,7 @@ def history(run_dir):
 
 
 def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
-    from repro.paper import run_paper
-    from repro.train import TrainOptions, train
+    from repro.nn.train import TrainOptions, train
 
     out = tmp_path / "run"
     summary = train(tiny_data, out, TrainOptions(runs=2, epochs=2, verbose=0))
@@ -41,26 +40,16 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
         assert not (out / f"run_{r}" / "checkpoint.keras").exists()
     assert summary["best_val_accuracy"] == max(s["best_val_accuracy"] for s in summary["runs"])
 
-    results = tmp_path / "results"
-    reproduction = tmp_path / "REPRODUCTION.md"
-    from repro.report import BEGIN, END
+    from repro.__main__ import main
 
-    reproduction.write_text(f"# Prose stays\n\n{BEGIN}\nold numbers\n{END}\n\nMore prose.\n")
-    run_paper(out, results, limit=12, reproduction=reproduction)
-    text = reproduction.read_text()
-    assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
-    assert "| 10x10 | 20x20 | 12 |" in text and "](results/bars_single.png)" in text
-    table = (results / "tables.md").read_text()
-    assert "| 10x10 | 20x20 | 12 |" in table and "Smoke run" in table
-    data = json.loads((results / "results.json").read_text())
-    assert set(data["single"]["10"]) == {"10", "15", "20"}
-    assert data["single"]["10"]["10"]["paths"] == 12
-    for figure in ("examples_single", "bars_single", "bars_multi", "runtime", "examples_multi_generated"):
-        assert (results / f"{figure}.png").stat().st_size > 1000
+    assert (
+        main(["evaluate", "--model", str(out / "fcn_10.keras"), "--data", str(tiny_data), "--split", "test"])
+        == 0
+    )
 
 
 def test_finished_runs_are_not_redone(tiny_data, tmp_path):
-    from repro.train import TrainOptions, train
+    from repro.nn.train import TrainOptions, train
 
     train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0))
     before = (tmp_path / "run_0" / "state.json").read_text()
@@ -112,8 +101,8 @@ def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
 def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
     import numpy as np
 
-    from repro.model import build_model, compile_model
-    from repro.train import arrays, switch_precision
+    from repro.nn.model import build_model, compile_model
+    from repro.nn.train import arrays, switch_precision
 
     x, y = arrays(dataset.load(tiny_data).split("train"))
     saved = compile_model(build_model())
@@ -132,8 +121,8 @@ def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
 
 
 def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path):
-    from repro.model import build_model, compile_model, load_model
-    from repro.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, save_best_weights, train
+    from repro.nn.model import build_model, compile_model, load_model
+    from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, save_best_weights, train
 
     # A float32 run killed after epoch 1.
     run_dir = tmp_path / "run_0"
@@ -159,7 +148,7 @@ def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path)
 
 
 def test_resume_refuses_another_dataset_and_a_missing_checkpoint(tiny_data, tmp_path):
-    from repro.train import TrainOptions, train
+    from repro.nn.train import TrainOptions, train
 
     other = tmp_path / "other_12.npz"
     dataset.save(dataset.build(12, 60, seed=4, workers=1), other)

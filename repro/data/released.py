@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.files import InputError
+
 FIT_FILE = Path(__file__).with_name("released_fit.json")
 CLASSES = 5  # first, second, middle, second-to-last, last
 MIN_COUNT = 20  # below this many observations a context falls back to the position-free table
@@ -91,10 +93,15 @@ _TABLES: dict = {}
 
 def table_for(kind: str) -> np.ndarray:
     if kind not in TABLES:
-        raise ValueError(f"released table must be one of {TABLES}, got {kind!r}")
+        raise InputError(f"released table must be one of {TABLES}, got {kind!r}")
     if kind not in _TABLES:
         _TABLES[kind] = probabilities(load_fit()[kind])
     return _TABLES[kind]
+
+
+def forget_tables() -> None:
+    """Drop the tables read so far (after a refit)."""
+    _TABLES.clear()
 
 
 def placement_table() -> dict:
@@ -115,26 +122,3 @@ def released_map(n: int, rng: np.random.Generator, table: np.ndarray | str = "mu
         for c in range(n):
             grid[r, c] = draws[r, c] < table[rc, position_class(c, n), _context(grid, r, c)]
     return grid
-
-
-def fit_all(authors_dir) -> dict:
-    """Both obstacle tables and the start/goal placement, from the authors' sets in ``authors_dir``."""
-    from repro import placement
-    from repro.authors import figure_set, multi_set
-
-    figures, _ = figure_set(authors_dir)
-    return {
-        "multi": fit(multi_set(authors_dir).maps),
-        "single": fit(figures.maps),
-        "placement": placement.fit(figures.maps, figures.starts[:, 0], figures.goals),
-    }
-
-
-def write_fit(authors_dir, path=FIT_FILE) -> dict:
-    """Refit on the authors' sets and write the table (``python -m repro fit-released``)."""
-    from repro.files import atomic_write_json
-
-    table = fit_all(authors_dir)
-    atomic_write_json(path, table)
-    _TABLES.clear()
-    return table

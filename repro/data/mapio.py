@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.files import InputError
+
 MOVINGAI_FREE = set(".GS")
 MOVINGAI_BLOCKED = set("@OTW")
 TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
@@ -21,7 +23,7 @@ def read_map(path) -> np.ndarray:
     """Read any supported map file, chosen by its suffix (and header for ``.map``)."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"map file {path} does not exist")
+        raise InputError(f"map file {path} does not exist")
     suffix = path.suffix.lower()
     if suffix == ".npy":
         return read_npy(path)
@@ -37,9 +39,9 @@ def _read_text(path: Path) -> str:
     try:
         return path.read_text()
     except UnicodeDecodeError:
-        raise ValueError(f"map file {path} is not text") from None
+        raise InputError(f"map file {path} is not text") from None
     except OSError as error:
-        raise ValueError(f"map file {path} cannot be read: {error.strerror}") from None
+        raise InputError(f"map file {path} cannot be read: {error.strerror}") from None
 
 
 def parse_text_grid(text: str, origin="text") -> np.ndarray:
@@ -47,7 +49,7 @@ def parse_text_grid(text: str, origin="text") -> np.ndarray:
     rows = [line.replace(" ", "").replace("\t", "") for line in text.splitlines()]
     rows = [row for row in rows if row]
     if not rows:
-        raise ValueError(f"{origin}: the map is empty")
+        raise InputError(f"{origin}: the map is empty")
     return _cells(rows, len(rows[0]), TEXT_BLOCKED, TEXT_FREE, origin, "row 1 has {width} (ragged rows)")
 
 
@@ -56,12 +58,12 @@ def _cells(rows, width: int, blocked, free, origin, width_note: str) -> np.ndarr
     grid = np.zeros((len(rows), width), dtype=np.uint8)
     for r, row in enumerate(rows):
         if len(row) != width:
-            raise ValueError(f"{origin}: row {r + 1} has {len(row)} cells, " + width_note.format(width=width))
+            raise InputError(f"{origin}: row {r + 1} has {len(row)} cells, " + width_note.format(width=width))
         for c, ch in enumerate(row):
             if ch in blocked:
                 grid[r, c] = 1
             elif ch not in free:
-                raise ValueError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
+                raise InputError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
     return grid
 
 
@@ -76,14 +78,14 @@ def parse_movingai(text: str, origin="map") -> np.ndarray:
         key, _, value = line.partition(" ")
         header[key] = value.strip()
     else:
-        raise ValueError(f"{origin}: MovingAI map has no 'map' line")
+        raise InputError(f"{origin}: MovingAI map has no 'map' line")
     try:
         height, width = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
-        raise ValueError(f"{origin}: MovingAI map needs integer 'height' and 'width' lines") from None
+        raise InputError(f"{origin}: MovingAI map needs integer 'height' and 'width' lines") from None
     body = [row for row in body if row.strip()]
     if len(body) != height:
-        raise ValueError(f"{origin}: header says height {height}, found {len(body)} rows")
+        raise InputError(f"{origin}: header says height {height}, found {len(body)} rows")
     rows = [row.rstrip("\r\n") for row in body]
     return _cells(rows, width, MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, "header says width {width}")
 
@@ -96,7 +98,7 @@ def read_image(path: Path, threshold: int = 128) -> np.ndarray:
         with Image.open(path) as image:
             grey = np.asarray(image.convert("L"))
     except (UnidentifiedImageError, OSError):
-        raise ValueError(f"map file {path} is not a readable image") from None
+        raise InputError(f"map file {path} is not a readable image") from None
     return (grey < threshold).astype(np.uint8)
 
 
@@ -104,11 +106,11 @@ def read_npy(path: Path) -> np.ndarray:
     try:
         array = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError):
-        raise ValueError(f"map file {path} is not a readable .npy array") from None
+        raise InputError(f"map file {path} is not a readable .npy array") from None
     if array.ndim != 2:
-        raise ValueError(f"map file {path}: array must be 2-D, got shape {array.shape}")
+        raise InputError(f"map file {path}: array must be 2-D, got shape {array.shape}")
     if not np.isin(array, (0, 1)).all():
-        raise ValueError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
+        raise InputError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8)
 
 
@@ -127,14 +129,14 @@ def read_scenarios(path) -> list[Scenario]:
     """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
     lines = Path(path).read_text().splitlines()
     if not lines or not lines[0].startswith("version"):
-        raise ValueError(f"{path}: a .scen file starts with a 'version' line")
+        raise InputError(f"{path}: a .scen file starts with a 'version' line")
     scenarios = []
     for number, line in enumerate(lines[1:], start=2):
         fields = line.split("\t")
         if not line.strip():
             continue
         if len(fields) != 9:
-            raise ValueError(f"{path}: line {number} has {len(fields)} fields, expected 9")
+            raise InputError(f"{path}: line {number} has {len(fields)} fields, expected 9")
         bucket, name, _, _, sx, sy, gx, gy, optimal = fields
         scenarios.append(Scenario(int(bucket), name, (int(sy), int(sx)), (int(gy), int(gx)), float(optimal)))
     return scenarios

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.astar import astar, path_length
-from repro.dataset import Dataset, statistics
-from repro.files import atomic_write_bytes
+from repro.core.astar import astar, path_length
+from repro.data.dataset import Dataset, statistics
+from repro.files import InputError, atomic_write_bytes
 
-AUTHORS_DIR = Path(__file__).resolve().parents[1] / "data" / "authors"
+AUTHORS_DIR = Path(__file__).resolve().parents[2] / "data" / "authors"
 MULTI_FILE = "maze_15x15_multi.npz"
 FIGURES_FILE = "maze_10x10_figures.npz"
 RELEASED_FILES = ("outputs.dat", "outputs_2.dat", "outputs_3.dat")
@@ -32,7 +32,7 @@ RELEASED_GOAL = (7, 7)
 
 def drawn_length(path_cells: np.ndarray, start, goal) -> float:
     """Length of the path a path map draws: the shortest route that stays on its own cells."""
-    own = astar(1 - path_cells, tuple(start), tuple(goal), corner_cutting="any")
+    own = astar(1 - path_cells, tuple(start), tuple(goal), movement="any")
     return path_length(own) if own is not None else math.nan
 
 
@@ -43,8 +43,12 @@ def multi_set(directory=AUTHORS_DIR) -> Dataset:
     count = len(maps)
     starts = np.tile(np.array(RELEASED_STARTS, dtype=np.int64), (count, 1, 1))
     goals = np.tile(np.array(RELEASED_GOAL, dtype=np.int64), (count, 1))
-    lengths = np.array([[drawn_length(paths[i, k], s, RELEASED_GOAL) for k, s in enumerate(RELEASED_STARTS)]
-                        for i in range(count)])
+    lengths = np.array(
+        [
+            [drawn_length(paths[i, k], s, RELEASED_GOAL) for k, s in enumerate(RELEASED_STARTS)]
+            for i in range(count)
+        ]
+    )
     return _dataset(maps, starts, goals, paths, lengths, "authors' released multi-path set")
 
 
@@ -64,6 +68,18 @@ def figure_set(directory=AUTHORS_DIR) -> tuple[Dataset, np.ndarray]:
     return data, output.astype(np.float32)
 
 
+def read_any(path) -> Dataset:
+    """A dataset ``.npz`` of ours, or one of the authors' packed sets (by its file name)."""
+    from repro.data.dataset import load
+
+    path = Path(path)
+    if path.name == MULTI_FILE:
+        return multi_set(path.parent)
+    if path.name == FIGURES_FILE:
+        return figure_set(path.parent)[0]
+    return load(path)
+
+
 def _dataset(maps, starts, goals, paths, lengths, source) -> Dataset:
     manifest = {"source": source, "size": int(maps.shape[1]), "samples": len(maps)}
     data = Dataset(maps.astype(np.uint8), starts, goals, paths.astype(np.uint8), lengths, manifest)
@@ -73,7 +89,7 @@ def _dataset(maps, starts, goals, paths, lengths, source) -> Dataset:
 
 def _open(path: Path):
     if not path.is_file():
-        raise ValueError(f"{path} is missing: the authors' sets ship in data/authors/ (see data/README.md)")
+        raise InputError(f"{path} is missing: the authors' sets ship in data/authors/ (see data/README.md)")
     return np.load(path, allow_pickle=False)
 
 
@@ -82,13 +98,15 @@ def pack(paper_data, out=AUTHORS_DIR) -> list[Path]:
     paper_data, out = Path(paper_data), Path(out)
     released = paper_data / "maze_15x15_multi"
     if not (released / "inputs.dat").is_file():
-        raise ValueError(f"{released} holds no inputs.dat: not the authors' released multi-path set")
+        raise InputError(f"{released} holds no inputs.dat: not the authors' released multi-path set")
     maps = _read_dat(released / "inputs.dat")
     paths = np.stack([_read_dat(released / name) for name in RELEASED_FILES], axis=1)
     written = [_write(out / MULTI_FILE, maps=maps, paths=paths)]
     figures = paper_data / "maze_10x10_figures" / "test_maps_0001-1000.npz"
     with _open(figures) as archive:
-        arrays = {name: archive[name] for name in ("maps", "starts", "goals", "authors_path", "authors_output")}
+        arrays = {
+            name: archive[name] for name in ("maps", "starts", "goals", "authors_path", "authors_output")
+        }
     written.append(_write(out / FIGURES_FILE, **arrays))
     return written
 
@@ -104,5 +122,5 @@ def _read_dat(path) -> np.ndarray:
     values = np.loadtxt(path, dtype=np.float64, ndmin=2)
     side = math.isqrt(values.shape[1])
     if side * side != values.shape[1]:
-        raise ValueError(f"{path}: rows of {values.shape[1]} numbers are not square maps")
+        raise InputError(f"{path}: rows of {values.shape[1]} numbers are not square maps")
     return values.reshape(len(values), side, side).astype(np.uint8)

@@ -1,7 +1,7 @@
 """Evaluation measures of section 2.5: success rate, optimal paths, length ratio, steps.
 
 Pure functions over per-path records, numpy only (a device can score itself). Percentages are
-0-100. ``L_FCN == L_A*`` is tested up to ``PAPER.length_tolerance``: lengths are sums of 1 and
+0-100. ``L_FCN == L_A*`` is tested up to ``OURS.length_tolerance``: lengths are sums of 1 and
 sqrt(2), and two equal sums can differ in the last bits.
 """
 
@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from repro.config import PAPER
+from repro.config import OURS, PAPER
 
 Z95 = 1.959963984540054  # the 97.5% normal quantile
 
@@ -45,7 +45,7 @@ def mean_interval(values, confidence: float = PAPER.confidence) -> tuple[float, 
     return (mean, mean - half, mean + half)
 
 
-def is_optimal(fcn_lengths, astar_lengths, tolerance: float = PAPER.length_tolerance) -> np.ndarray:
+def is_optimal(fcn_lengths, astar_lengths, tolerance: float = OURS.length_tolerance) -> np.ndarray:
     """Per path: found (finite length) and no longer than A*."""
     fcn, best = np.asarray(fcn_lengths, float), np.asarray(astar_lengths, float)
     return np.isfinite(fcn) & (fcn <= best + tolerance)

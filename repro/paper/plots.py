@@ -8,7 +8,6 @@ its 2nd-order (A*) and 1st-order (FCN) fits.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import matplotlib
 
@@ -16,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from repro.metrics import is_optimal  # noqa: E402
+from repro.core.metrics import is_optimal  # noqa: E402
+from repro.files import atomic_path  # noqa: E402
 
 
 def draw_example(ax, grid, starts, goal, astar_maps, prediction, title="") -> None:
@@ -121,16 +121,16 @@ def runtime_figure(steps, astar_seconds, fcn_seconds, study: dict, path) -> None
 
 
 def save(fig, path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def map_families(families: dict[str, np.ndarray], path, per_family: int = 5) -> None:
     """Example maps side by side, one row per family (the fitted generator against the release)."""
+    per_family = min(per_family, *(len(maps) for maps in families.values()))
     fig, axes = plt.subplots(
         len(families), per_family, figsize=(2 * per_family, 2.1 * len(families)), squeeze=False
     )

@@ -13,17 +13,18 @@ same variables either way, so a model trained that way loads into the float32 ne
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import keras
 
-from repro.config import PAPER, PaperConfig
-
-PRECISIONS = ("float32", "mixed_bfloat16")
+from repro.config import PAPER, PRECISIONS, PaperConfig
+from repro.files import InputError
 
 
 def build_model(config: PaperConfig = PAPER, precision: str = "float32") -> keras.Model:
     """The paper's FCN as a Functional model: input (None, None, 3), output (None, None, 1)."""
     if precision not in PRECISIONS:
-        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {precision!r}")
+        raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {precision!r}")
     inputs = keras.Input(shape=(None, None, 3), name="maps")
     x = inputs
     for index in range(1, config.conv_layers + 1):
@@ -52,23 +53,35 @@ def build_model(config: PaperConfig = PAPER, precision: str = "float32") -> kera
     return keras.Model(inputs, outputs, name="fcn")
 
 
-def compile_model(model: keras.Model) -> keras.Model:
+def compile_model(model: keras.Model, config: PaperConfig = PAPER) -> keras.Model:
     """MSE loss, Adam with Keras defaults, per-cell binary accuracy at 0.5 (section 2.3)."""
     model.compile(
         optimizer=keras.optimizers.Adam(),
         loss="mse",
-        metrics=[keras.metrics.BinaryAccuracy(name="accuracy", threshold=PAPER.accuracy_threshold)],
+        metrics=[keras.metrics.BinaryAccuracy(name="accuracy", threshold=config.accuracy_threshold)],
     )
     return model
 
 
 def load_model(path) -> keras.Model:
-    """Load a saved FCN without compiling it (inference only)."""
-    return keras.saving.load_model(path, compile=False)
+    """Load a saved FCN without compiling it (inference only); a broken file is an InputError."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"model file {path} does not exist")
+    if path.suffix != ".keras":
+        raise InputError(f"model file {path} must be a .keras file")
+    try:
+        model = keras.saving.load_model(path, compile=False)
+    except Exception as error:  # Keras raises many kinds for a broken archive
+        raise InputError(f"{path} is not a Keras model: {str(error).splitlines()[0][:120]}") from None
+    shape = model.input_shape
+    if not isinstance(shape, tuple) or len(shape) != 4 or shape[-1] != 3:
+        raise InputError(f"{path}: input {shape} does not take (n, m, 3) maps")
+    return model
 
 
-def strip_optimizer(model: keras.Model) -> keras.Model:
+def strip_optimizer(model: keras.Model, config: PaperConfig = PAPER) -> keras.Model:
     """A fresh uncompiled copy with the same weights: saves without optimizer state."""
-    clean = build_model()
+    clean = build_model(config)
     clean.set_weights(model.get_weights())
     return clean

@@ -17,9 +17,7 @@ import math
 import time
 from dataclasses import dataclass
 
-import numpy as np
-
-from repro.grid import CORNER_RULES, MOVES, Point, check_grid, check_point
+from repro.core.grid import MOVES, Movement, Point, check_grid, check_point
 
 SQRT2 = math.sqrt(2.0)
 # Costs are sums of 1 and sqrt(2); a route must be cheaper by more than rounding to win.
@@ -46,17 +44,12 @@ class SearchResult:
     search_seconds: float  # the search alone, path reconstruction excluded (section 2.5)
 
 
-def astar_search(grid, start, goal, *, corner_cutting: str = "paper") -> SearchResult:
+def astar_search(grid, start, goal, *, movement: Movement | str = Movement.PAPER) -> SearchResult:
     """A* from ``start`` to ``goal`` with the statistics the run-time study needs."""
     grid = check_grid(grid)
     start = check_point(grid, start, "start")
     goal = check_point(grid, goal, "goal")
-    if corner_cutting not in CORNER_RULES:
-        raise ValueError(f"corner_cutting must be one of {CORNER_RULES}, got {corner_cutting!r}")
-    # Which side cells refuse a diagonal: both ("paper"), either ("none"), or never ("any").
-    refuse = {"paper": lambda a, b: a and b, "none": lambda a, b: a or b, "any": lambda a, b: False}[
-        corner_cutting
-    ]
+    allows = Movement.parse(movement).allows  # bound once: the loop below is the hot path
     rows, cols = grid.shape
     blocked = grid.tolist()  # list indexing is several times faster than numpy scalars
     clock = time.perf_counter()
@@ -85,7 +78,7 @@ def astar_search(grid, start, goal, *, corner_cutting: str = "paper") -> SearchR
             if not (0 <= nr < rows and 0 <= nc < cols) or blocked[nr][nc]:
                 continue
             if dr and dc:
-                if refuse(blocked[r][nc], blocked[nr][c]):
+                if not allows(blocked[r][nc], blocked[nr][c]):
                     continue
                 step = SQRT2
             else:
@@ -110,11 +103,6 @@ def astar_search(grid, start, goal, *, corner_cutting: str = "paper") -> SearchR
     return SearchResult(path, g[goal], expanded, seconds)
 
 
-def astar(grid, start, goal, *, corner_cutting: str = "paper") -> list[Point] | None:
+def astar(grid, start, goal, *, movement: Movement | str = Movement.PAPER) -> list[Point] | None:
     """The shortest path from ``start`` to ``goal`` inclusive, or None when unreachable."""
-    return astar_search(grid, start, goal, corner_cutting=corner_cutting).path
-
-
-def reachable(grid: np.ndarray, start: Point, goal: Point, corner_cutting: str = "paper") -> bool:
-    """Whether ``goal`` can be reached from ``start``."""
-    return astar(grid, start, goal, corner_cutting=corner_cutting) is not None
+    return astar_search(grid, start, goal, movement=movement).path

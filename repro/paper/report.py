@@ -1,8 +1,24 @@
-"""Markdown tables of section 3, ours beside the paper's (``repro.paper_numbers``)."""
+"""Markdown tables of section 3, ours beside the paper's (``repro.paper.numbers``).
+
+Every table of the project, ``make paper``'s and the benchmarks', is drawn by ``markdown_table``.
+"""
 
 from __future__ import annotations
 
-from repro import paper_numbers
+from pathlib import Path
+
+from repro.data.mapstats import LENGTH_BINS, SHAPES
+from repro.files import InputError, atomic_write_bytes
+from repro.paper import numbers as paper_numbers
+
+
+def markdown_table(header: list[str], rows: list[list]) -> str:
+    """A GitHub markdown table: one header row, a rule, then one line per row of cells."""
+
+    def line(cells) -> str:
+        return "|" + "|".join(f" {cell} " if str(cell) else " " for cell in cells) + "|"
+
+    return "\n".join([line(header), "|" + "---|" * len(header), *(line(row) for row in rows)])
 
 
 def _num(value, digits: int = 1) -> str:
@@ -27,46 +43,50 @@ def precision_text(segments: list, epochs: int) -> str:
 
 
 def models_table(manifest: dict) -> str:
-    lines = [
-        "| model | best of runs | epochs per run | best epoch | best val. accuracy | hours | hardware "
-        "| arithmetic |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+    rows = []
     for name, m in sorted(manifest.items()):
         epochs = ", ".join(str(v) for v in m["epochs"].values())
-        # Models shipped before the precision record all trained in float32.
-        precision = m.get("precision") or {run: [[1, "float32"]] for run in m["epochs"]}
-        arithmetic = "; ".join(precision_text(precision[run], m["epochs"][run]) for run in m["epochs"])
-        lines.append(
-            f"| {name} | {m['best_of_runs']} | {epochs} | {m['best_epochs'][str(m['best_run'])]} "
-            f"| {m['best_val_accuracy']:.5f} | {m['wall_seconds'] / 3600:.2f} | {m['hardware']} "
-            f"| {arithmetic} |"
+        arithmetic = "; ".join(precision_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"])
+        rows.append(
+            [
+                name,
+                m["best_of_runs"],
+                epochs,
+                m["best_epochs"][str(m["best_run"])],
+                f"{m['best_val_accuracy']:.5f}",
+                f"{m['wall_seconds'] / 3600:.2f}",
+                m["hardware"],
+                arithmetic,
+            ]
         )
-    return "\n".join(lines)
+    header = ["model", "best of runs", "epochs per run", "best epoch", "best val. accuracy", "hours"]
+    return markdown_table(header + ["hardware", "arithmetic"], rows)
 
 
 def single_table(single: dict) -> str:
-    lines = [
-        "| trained | tested | maps | SR % ours [95% CI] | SR % paper | OP % ours [95% CI] | OP % paper "
-        "| LR ours [95% CI] | LR paper |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
+    rows = []
     for trained, row in sorted(single.items(), key=lambda kv: int(kv[0])):
         for tested, s in sorted(row.items(), key=lambda kv: int(kv[0])):
             sr, op, lr = paper_numbers.SINGLE.get(int(trained), {}).get(int(tested), (None, None, None))
-            lines.append(
-                f"| {trained}x{trained} | {tested}x{tested} | {s['paths']} | {_ci(s, 'sr')} | {_num(sr)} "
-                f"| {_ci(s, 'op')} | {_num(op)} | {_ci(s, 'lr', 3)} | {_num(lr, 2)} |"
+            rows.append(
+                [
+                    f"{trained}x{trained}",
+                    f"{tested}x{tested}",
+                    s["paths"],
+                    _ci(s, "sr"),
+                    _num(sr),
+                    _ci(s, "op"),
+                    _num(op),
+                    _ci(s, "lr", 3),
+                    _num(lr, 2),
+                ]
             )
-    return "\n".join(lines)
+    header = ["trained", "tested", "maps", "SR % ours [95% CI]", "SR % paper", "OP % ours [95% CI]"]
+    return markdown_table(header + ["OP % paper", "LR ours [95% CI]", "LR paper"], rows)
 
 
 def multi_table(rows: dict) -> str:
-    lines = [
-        "| searched | maps | >=1 found % ours / paper | >=2 found % ours / paper | 3 found % ours / paper "
-        "| OP % ours / paper | LR ours / paper |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    lines = []
     for k, s in sorted(rows.items(), key=lambda kv: int(kv[0])):
         k = int(k)
         paper = paper_numbers.MULTI[k]
@@ -74,12 +94,10 @@ def multi_table(rows: dict) -> str:
         for j in range(1, 4):
             ours = s.get(f"found_at_least_{j}")
             cells.append(f"{_num(ours)} / {_num(paper[j - 1])}" if ours is not None else "-")
-        maps = s["paths"] // k
-        lines.append(
-            f"| {k} | {maps} | {' | '.join(cells)} | {_ci(s, 'op')} / {_num(paper[3])} "
-            f"| {_ci(s, 'lr', 3)} / {_num(paper[4], 2)} |"
-        )
-    return "\n".join(lines)
+        ratio = f"{_ci(s, 'lr', 3)} / {_num(paper[4], 2)}"
+        lines.append([k, s["paths"] // k, *cells, f"{_ci(s, 'op')} / {_num(paper[3])}", ratio])
+    header = ["searched", "maps", ">=1 found % ours / paper", ">=2 found % ours / paper"]
+    return markdown_table(header + ["3 found % ours / paper", "OP % ours / paper", "LR ours / paper"], lines)
 
 
 def polynomial(coefficients, digits) -> str:
@@ -98,18 +116,15 @@ def polynomial(coefficients, digits) -> str:
 def runtime_table(study: dict) -> str:
     a, f = study["astar_fit"], study["fcn_fit"]
     crossing = study["crossing_steps"]
-    return "\n".join(
-        [
-            "| | ours | paper |",
-            "|---|---|---|",
-            f"| device | {study['device']}, {study['threads']} threads | {paper_numbers.PAPER_HARDWARE} |",
-            f"| A* search, median ms | {study['astar_median_ms']:.3f} | - |",
-            f"| FCN prediction, median ms | {study['fcn_median_ms']:.3f} | - |",
-            f"| A* fit (ms), 2nd order | {polynomial([1e3 * c for c in a], [5, 5, 4])} | - |",
-            f"| FCN fit (ms), 1st order | {polynomial([1e3 * c for c in f], [5, 4])} | - |",
-            f"| fits cross at (steps) | {_num(crossing)} | about {paper_numbers.RUNTIME_CROSSING_STEPS} |",
-        ]
-    )
+    rows = [
+        ["device", f"{study['device']}, {study['threads']} threads", paper_numbers.PAPER_HARDWARE],
+        ["A* search, median ms", f"{study['astar_median_ms']:.3f}", "-"],
+        ["FCN prediction, median ms", f"{study['fcn_median_ms']:.3f}", "-"],
+        ["A* fit (ms), 2nd order", polynomial([1e3 * c for c in a], [5, 5, 4]), "-"],
+        ["FCN fit (ms), 1st order", polynomial([1e3 * c for c in f], [5, 4]), "-"],
+        ["fits cross at (steps)", _num(crossing), f"about {paper_numbers.RUNTIME_CROSSING_STEPS}"],
+    ]
+    return markdown_table(["", "ours", "paper"], rows)
 
 
 def _sr_op(s: dict) -> str:
@@ -119,11 +134,12 @@ def _sr_op(s: dict) -> str:
 def released_table(table: dict) -> str:
     """Text-generator and released-style models on both map families and the multi-path sets."""
     sets = sorted({name for row in table["multi"].values() for name in row})
-    header = "| model | text maps SR / OP | released-style maps SR / OP |"
-    header += "".join(f" {name}: 1 path SR / OP | {name}: 2 of 2 | {name}: 3 of 3 |" for name in sets)
-    lines = [header, "|---|---|---|" + "---|---|---|" * len(sets)]
+    header = ["model", "text maps SR / OP", "released-style maps SR / OP"]
+    for name in sets:
+        header += [f"{name}: 1 path SR / OP", f"{name}: 2 of 2", f"{name}: 3 of 3"]
+    lines = []
     for model, families in table["single"].items():
-        cells = [_sr_op(families["text"]), _sr_op(families["released-style"])]
+        cells = [model, _sr_op(families["text"]), _sr_op(families["released-style"])]
         for name in sets:
             rows = table["multi"].get(model, {}).get(name)
             if rows:
@@ -134,26 +150,77 @@ def released_table(table: dict) -> str:
                 ]
             else:
                 cells += ["-", "-", "-"]
-        lines.append(f"| {model} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        lines.append(cells)
+    return markdown_table(header, lines)
 
 
 def beyond_table(table: dict) -> str:
     sets = sorted({name for row in table["multi"].values() for name in row})
-    header = "| variant | single SR / OP |"
-    header += "".join(
-        f" {name}: 2 of 2 | {name}: 3 searched >=1 / >=2 / 3 found | {name}: OP / LR |" for name in sets
-    )
-    lines = [header, "|---|---|" + "---|---|---|" * len(sets)]
+    header = ["variant", "single SR / OP"]
+    for name in sets:
+        header += [f"{name}: 2 of 2", f"{name}: 3 searched >=1 / >=2 / 3 found", f"{name}: OP / LR"]
+    lines = []
     for label, rows in table["multi"].items():
-        cells = [_sr_op(table["single"][label])]
+        cells = [label, _sr_op(table["single"][label])]
         for name in sets:
             r = rows[name]["3"]
             cells.append(_num(rows[name]["2"]["found_at_least_2"]))
             cells.append(" / ".join(_num(r[f"found_at_least_{j}"]) for j in (1, 2, 3)))
             cells.append(f"{_num(r['op'])} / {_num(r['lr'], 3)}")
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
+        lines.append(cells)
+    return markdown_table(header, lines)
+
+
+def _placement(stats: dict, key: str, digits: int = 2) -> str:
+    """A start/goal placement figure; "-" for multi-path sets, whose starts are fixed."""
+    return f"{stats['placement'][key]:.{digits}f}" if "placement" in stats else "-"
+
+
+def statistics_table(columns: dict[str, dict]) -> str:
+    """One column per named ``repro.data.mapstats.map_statistics`` record."""
+    names = list(columns)
+    rows = [
+        ("obstacle density", lambda s: f"{s['density']:.3f}"),
+        (
+            "first / second / last row density",
+            lambda s: f"{s['row_density'][0]:.2f} / {s['row_density'][1]:.2f} / {s['row_density'][-1]:.2f}",
+        ),
+        (
+            "first / second / last column density",
+            lambda s: (
+                f"{s['column_density'][0]:.2f} / {s['column_density'][1]:.2f} / {s['column_density'][-1]:.2f}"
+            ),
+        ),
+        *[(f"components: {shape}", lambda s, k=shape: f"{s['shapes'][k]:.3f}") for shape in SHAPES],
+        ("run lengths 1/2/3/4/5+", lambda s: " / ".join(f"{v:.2f}" for v in s["run_lengths"].values())),
+        (
+            "P(obst. given left / up / up-left obst.)",
+            lambda s: " / ".join(f"{s['conditional'][k]:.2f}" for k in ("left", "up", "up_left")),
+        ),
+        ("window: free top-left, 3 blocked", lambda s: f"{s['windows'][7]:.4f}"),
+        ("free space in largest component", lambda s: f"{s['free_space']['largest_component_share']:.3f}"),
+        ("A* path length mean", lambda s: f"{s['path_length']['mean']:.2f}" if "path_length" in s else "-"),
+        (
+            "A* path length " + " / ".join(LENGTH_BINS),
+            lambda s: (
+                " / ".join(f"{v:.2f}" for v in s["path_length"]["bins"].values())
+                if "path_length" in s
+                else "-"
+            ),
+        ),
+        ("start-goal distance mean", lambda s: _placement(s, "distance_mean", 2)),
+        (
+            "start on border / in corner",
+            lambda s: _placement(s, "start_border") + " / " + _placement(s, "start_corner"),
+        ),
+        (
+            "goal on border / in corner",
+            lambda s: _placement(s, "goal_border") + " / " + _placement(s, "goal_corner"),
+        ),
+    ]
+    return markdown_table(
+        ["statistic", *names], [[label, *(cell(columns[n]) for n in names)] for label, cell in rows]
+    )
 
 
 def tables_markdown(results: dict) -> str:
@@ -195,8 +262,6 @@ def tables_markdown(results: dict) -> str:
             "",
         ]
     if results.get("map_statistics"):
-        from repro.mapstats import statistics_table
-
         parts += ["## Map statistics", "", statistics_table(results["map_statistics"]), ""]
     if results.get("released_comparison"):
         parts += [
@@ -233,14 +298,10 @@ FIGURES = [
 
 def update_reproduction(path, results: dict, results_dir: str = "results") -> None:
     """Rewrite the generated block of REPRODUCTION.md from ``results``; the prose stays."""
-    from pathlib import Path
-
-    from repro.files import atomic_write_bytes
-
     path = Path(path)
     text = path.read_text() if path.is_file() else f"# Reproduction\n\n{BEGIN}\n{END}\n"
     if BEGIN not in text or END not in text:
-        raise ValueError(f"{path} lacks the {BEGIN} ... {END} markers")
+        raise InputError(f"{path} lacks the {BEGIN} ... {END} markers")
     body = tables_markdown(results).split("\n", 2)[2]  # drop the title line
     figures = [
         f"![{title}]({results_dir}/{name})"

@@ -101,7 +101,17 @@ def total_variation(p, q) -> float:
     return float(0.5 * np.abs(p - q).sum())
 
 
-def map_statistics(maps: np.ndarray, lengths: np.ndarray | None = None) -> dict:
+# A* path length bins (10x10 units) of the per-length tables: optimality falls with length.
+LENGTH_EDGES = (7, 9, 11, 13, 15)
+LENGTH_BINS = ("<7", "7-9", "9-11", "11-13", "13-15", ">=15")
+
+
+def length_bin(lengths) -> np.ndarray:
+    """Index into ``LENGTH_BINS`` of each path length."""
+    return np.searchsorted(LENGTH_EDGES, np.asarray(lengths, float), side="right")
+
+
+def map_statistics(maps: np.ndarray, lengths=None, starts=None, goals=None) -> dict:
     maps = np.asarray(maps, dtype=np.uint8)
     stats = {
         "maps": len(maps),
@@ -118,11 +128,17 @@ def map_statistics(maps: np.ndarray, lengths: np.ndarray | None = None) -> dict:
     if lengths is not None:
         finite = np.asarray(lengths, float)
         finite = finite[np.isfinite(finite)]
+        shares = np.bincount(length_bin(finite), minlength=len(LENGTH_BINS)) / max(1, finite.size)
         stats["path_length"] = {
             "mean": float(finite.mean()),
             "quartiles": np.percentile(finite, [25, 50, 75]).round(3).tolist(),
             "max": float(finite.max()),
+            "bins": dict(zip(LENGTH_BINS, shares.round(4).tolist(), strict=True)),
         }
+    if starts is not None and np.asarray(starts).shape[1] == 1:
+        from repro.data.placement import placement_statistics
+
+        stats["placement"] = placement_statistics(maps, np.asarray(starts)[:, 0], goals)
     return stats
 
 
@@ -135,34 +151,3 @@ def compare(reference: dict, other: dict) -> dict:
         "window_tv": total_variation(reference["windows"], other["windows"]),
         "single_cell_share_difference": abs(reference["shapes"][SHAPES[0]] - other["shapes"][SHAPES[0]]),
     }
-
-
-def statistics_table(columns: dict[str, dict]) -> str:
-    """Markdown table with one column per named statistics record."""
-    names = list(columns)
-    rows = [
-        ("obstacle density", lambda s: f"{s['density']:.3f}"),
-        (
-            "first / second / last row density",
-            lambda s: f"{s['row_density'][0]:.2f} / {s['row_density'][1]:.2f} / {s['row_density'][-1]:.2f}",
-        ),
-        (
-            "first / second / last column density",
-            lambda s: (
-                f"{s['column_density'][0]:.2f} / {s['column_density'][1]:.2f} / {s['column_density'][-1]:.2f}"
-            ),
-        ),
-        *[(f"components: {shape}", lambda s, k=shape: f"{s['shapes'][k]:.3f}") for shape in SHAPES],
-        ("run lengths 1/2/3/4/5+", lambda s: " / ".join(f"{v:.2f}" for v in s["run_lengths"].values())),
-        (
-            "P(obst. given left / up / up-left obst.)",
-            lambda s: " / ".join(f"{s['conditional'][k]:.2f}" for k in ("left", "up", "up_left")),
-        ),
-        ("window: free top-left, 3 blocked", lambda s: f"{s['windows'][7]:.4f}"),
-        ("free space in largest component", lambda s: f"{s['free_space']['largest_component_share']:.3f}"),
-        ("A* path length mean", lambda s: f"{s['path_length']['mean']:.2f}" if "path_length" in s else "-"),
-    ]
-    lines = ["| statistic | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
-    for label, cell in rows:
-        lines.append(f"| {label} | " + " | ".join(cell(columns[n]) for n in names) + " |")
-    return "\n".join(lines)

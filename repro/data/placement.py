@@ -18,7 +18,6 @@ each factor's expected share under ``w`` equal its share in their pairs. Numpy o
 
 from __future__ import annotations
 
-
 import numpy as np
 from scipy import ndimage
 

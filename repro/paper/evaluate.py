@@ -2,8 +2,8 @@
 
 Single paths: each trained model on each test size (SR, OP, LR). Multiple paths: 1, 2 and 3
 searched paths on 15x15, on our generated set and on the authors' released one. Run time: A*
-search against FCN prediction on the 20x20 test maps. A predictor is any callable from inputs
-(B, n, m, 3) to outputs (B, n, m), so Keras and LiteRT models are scored by the same code.
+search against FCN prediction on the 20x20 test maps. A predictor follows the one convention
+(``repro.core.reconstruct.Predictor``), so Keras and LiteRT models are scored by the same code.
 """
 
 from __future__ import annotations
@@ -11,27 +11,15 @@ from __future__ import annotations
 import math
 import os
 import time
-from collections.abc import Callable
 
 import numpy as np
 from tqdm import tqdm
 
-from repro.astar import astar_search, path_length
-from repro.dataset import Dataset
-from repro.grid import encode_batch
-from repro.metrics import at_least_found, path_steps, summarize
-from repro.reconstruct import reconstruct_paths
-
-Predictor = Callable[[np.ndarray], np.ndarray]
-
-
-def keras_predictor(model, batch_size: int = 256) -> Predictor:
-    """Batched inference with a Keras model; returns (B, n, m)."""
-
-    def predict(x: np.ndarray) -> np.ndarray:
-        return np.asarray(model.predict(x, batch_size=batch_size, verbose=0))[..., 0]
-
-    return predict
+from repro.core.astar import astar_search, path_length
+from repro.core.grid import encode_batch
+from repro.core.metrics import at_least_found, path_steps, summarize
+from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.data.dataset import Dataset
 
 
 def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc: str = "") -> np.ndarray:
@@ -51,7 +39,6 @@ def score_paths(
     count = len(data)
     fcn = np.full((count, k), math.inf)
     paths = []
-    one = (lambda x: predict(x[None])[0]) if predict is not None else None
     for i in range(count):
         found = reconstruct_paths(
             predictions[i],
@@ -60,7 +47,7 @@ def score_paths(
             data.goals[i],
             cleanup=cleanup,
             repredict=repredict,
-            predictor=one,
+            predictor=predict,
         )
         paths.append(found)
         for j, path in enumerate(found):
@@ -108,15 +95,15 @@ def time_astar(data: Dataset) -> dict:
     return {"seconds": np.array(seconds), "steps": np.array(steps), "expanded": np.array(expanded)}
 
 
-def time_single_maps(predict_one: Predictor, data: Dataset, warmup: int = 20) -> np.ndarray:
+def time_single_maps(predict: Predictor, data: Dataset, warmup: int = 20) -> np.ndarray:
     """Seconds per single-map prediction (batch of one), after ``warmup`` calls."""
     x = encode_batch(data.maps, data.starts[:, :1], data.goals)
     for i in range(min(warmup, len(x))):
-        predict_one(x[i : i + 1])
+        predict(x[i : i + 1])
     seconds = np.empty(len(x))
     for i in tqdm(range(len(x)), desc="FCN timing", unit="map", leave=False):
         clock = time.perf_counter()
-        predict_one(x[i : i + 1])
+        predict(x[i : i + 1])
         seconds[i] = time.perf_counter() - clock
     return seconds
 
@@ -144,17 +131,3 @@ def crossing(quadratic, linear) -> float | None:
     roots = [r.real for r in np.roots(difference) if abs(r.imag) < 1e-12 and r.real > 0]
     rising = [r for r in sorted(roots) if np.polyval(np.polyder(difference), r) > 0]
     return float(rising[0]) if rising else None
-
-
-def keras_single_predictor(model) -> Predictor:
-    """A traced single-map call, the network time alone (no Keras ``predict`` loop overhead)."""
-    import tensorflow as tf
-
-    @tf.function(input_signature=[tf.TensorSpec([None, None, None, 3], tf.float32)], reduce_retracing=True)
-    def call(x):
-        return model(x, training=False)
-
-    def predict(x: np.ndarray) -> np.ndarray:
-        return call(x).numpy()[..., 0]
-
-    return predict

@@ -8,27 +8,27 @@ and every run the model is the best of.
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
-from repro.files import atomic_write_json, sha256_file
+from repro.config import OURS
+from repro.files import InputError, atomic_path, atomic_write_json, read_json, sha256_file
+from repro.nn.export import export_model
 
 
-def ship(run_dir, export_dir="export", name: str | None = None, calibration: int = 300) -> dict:
-    from repro.export import export_model
-
+def ship(
+    run_dir, export_dir="export", name: str | None = None, calibration: int = OURS.calibration_maps
+) -> dict:
+    """Copy a finished run's model into ``export_dir`` with its TFLite variants and manifest entry."""
     run_dir, export_dir = Path(run_dir), Path(export_dir)
     summary_file = run_dir / "summary.json"
     if not summary_file.is_file():
-        raise ValueError(f"{run_dir} has no summary.json: the training has not finished")
-    summary = json.loads(summary_file.read_text())
+        raise InputError(f"{run_dir} has no summary.json: the training has not finished")
+    summary = read_json(summary_file, "training summary")
     name = name or Path(summary["model"]).stem
-    export_dir.mkdir(parents=True, exist_ok=True)
     target = export_dir / f"{name}.keras"
-    tmp = target.with_name(f".{target.name}.tmp")
-    shutil.copyfile(run_dir / summary["model"], tmp)
-    tmp.replace(target)
+    with atomic_path(target) as tmp:
+        shutil.copyfile(run_dir / summary["model"], tmp)
     # The training record beside the model tells the exporter its size.
     data = summary.get("dataset")
     files = export_model(
@@ -39,7 +39,7 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
         data=data if data and Path(data).is_file() else None,
     )
     manifest_file = export_dir / "MANIFEST.json"
-    manifest = json.loads(manifest_file.read_text()) if manifest_file.is_file() else {"models": {}}
+    manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
     manifest["models"][name] = {
         "size": summary["size"],
         "dataset": summary.get("dataset"),
@@ -50,8 +50,7 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
         "epochs": {str(r["run"]): r["epoch"] for r in summary["runs"]},
         "best_epochs": {str(r["run"]): r["best_epoch"] for r in summary["runs"]},
         "stopped_by": {str(r["run"]): r.get("stopped_by") for r in summary["runs"]},
-        # [first epoch, policy] segments; runs from before the record computed in float32.
-        "precision": {str(r["run"]): r.get("precision", [[1, "float32"]]) for r in summary["runs"]},
+        "precision": {str(r["run"]): r["precision"] for r in summary["runs"]},  # [first epoch, policy]
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
         "files": _hashes([target, *files]),
@@ -60,17 +59,17 @@ def ship(run_dir, export_dir="export", name: str | None = None, calibration: int
     return manifest["models"][name]
 
 
-def reexport(model_path, out_dir, *, size=None, data=None, calibration: int = 300) -> list[Path]:
+def reexport(
+    model_path, out_dir, *, size=None, data=None, calibration: int = OURS.calibration_maps
+) -> list[Path]:
     """Export one model's TFLite variants again; a shipped model's manifest entry follows.
 
     int8 calibrates on the dataset the manifest names, as at shipping, unless ``data`` says
     otherwise, so a re-export of a shipped model reproduces what ``ship`` wrote.
     """
-    from repro.export import export_model
-
     model_path, out_dir = Path(model_path), Path(out_dir)
     manifest_file = out_dir / "MANIFEST.json"
-    manifest = json.loads(manifest_file.read_text()) if manifest_file.is_file() else {"models": {}}
+    manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
     record = manifest["models"].get(model_path.stem)
     shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
     if shipped and data is None and record.get("dataset") and Path(record["dataset"]).is_file():
@@ -93,7 +92,7 @@ def _hashes(files: list[Path]) -> dict:
 def verify(export_dir="export") -> list[str]:
     """Names of shipped files whose sha256 differs from the manifest, or that are missing."""
     export_dir = Path(export_dir)
-    manifest = json.loads((export_dir / "MANIFEST.json").read_text())
+    manifest = read_json(export_dir / "MANIFEST.json", "manifest")
     bad = []
     for record in manifest["models"].values():
         for name, digest in record["files"].items():

@@ -8,9 +8,9 @@ then validation, then test (26000 / 2000 / 2000 of 30000, the authors' split).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
-import json
 import math
 import os
 import zipfile
@@ -22,13 +22,16 @@ import numpy as np
 from tqdm import tqdm
 
 from repro import __version__
-from repro.astar import astar, path_length
-from repro.config import PAPER
-from repro.files import atomic_write_bytes, atomic_write_json, sha256_file
-from repro.grid import path_map, random_map, sample_pair
+from repro.config import GENERATORS, OURS, PAPER, SPLITS
+from repro.core.astar import path_length
+from repro.core.grid import path_map
+from repro.data.generators import make_chunk
+from repro.files import InputError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
 
+# Not in the paper: our cap. Distinct starts at distance >= 5 from one goal get rare fast on a
+# small map; past a handful, drawing them stalls.
+MAX_STARTS = 5
 ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
-SPLITS = ("train", "validation", "test")
 
 
 @dataclass
@@ -51,7 +54,7 @@ class Dataset:
     def split(self, name: str) -> Dataset:
         """The ``train``, ``validation`` or ``test`` part, by position (section 2.3)."""
         if name not in SPLITS:
-            raise ValueError(f"split must be one of {SPLITS}, got {name!r}")
+            raise InputError(f"split must be one of {SPLITS}, got {name!r}")
         bounds = split_bounds(len(self))
         return self.subset(slice(*bounds[name]))
 
@@ -67,105 +70,33 @@ def split_bounds(count: int) -> dict[str, tuple[int, int]]:
     }
 
 
-GENERATORS = ("text", "released")
-
-
-def draw_map(size: int, rng: np.random.Generator, generator: str = "text", table: str = "multi") -> np.ndarray:
-    """The text's i.i.d. p_o = 0.6 maps (default), or maps fitted to the authors' ``table`` set."""
-    if generator == "released":
-        from repro.released import released_map
-
-        return released_map(size, rng, table)
-    return random_map(size, rng)
-
-
-def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text"):
-    """One single-path sample: map, start, goal and the A* path (section 2.2).
-
-    The text's generator draws start and goal uniformly; the released-style one draws maps and
-    pairs like the authors' 10x10 test maps (``repro.placement``).
-    """
-    while True:
-        grid = draw_map(size, rng, generator, table="single")
-        for _ in range(PAPER.pair_attempts):
-            pair = _draw_pair(grid, rng, generator)
-            if pair is None:
-                continue
-            path = astar(grid, *pair)
-            if path is not None:
-                return grid, [pair[0]], pair[1], [path]
-
-
-def _draw_pair(grid: np.ndarray, rng: np.random.Generator, generator: str):
-    if generator == "released":
-        from repro.placement import draw_pair
-        from repro.released import placement_table
-
-        return draw_pair(grid, rng, placement_table(), PAPER.min_start_goal_distance)
-    return sample_pair(grid, rng, PAPER.min_start_goal_distance)
-
-
-def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text"):
-    """One multi-path sample: fixed corner starts and centre goal, every start reachable."""
-    scale = (size - 1) / (PAPER.multi_size - 1)
-    starts = [(round(r * scale), round(c * scale)) for r, c in PAPER.multi_starts]
-    goal = (size // 2, size // 2)
-    while True:
-        grid = draw_map(size, rng, generator)
-        if grid[goal] or any(grid[s] for s in starts):
-            continue
-        paths = [astar(grid, s, goal) for s in starts]
-        if all(p is not None for p in paths):
-            return grid, starts, goal, paths
-
-
-def make_mixed_sample(size: int, rng: np.random.Generator, generator: str = "text", max_starts: int = 3):
-    """1 to ``max_starts`` random starts to one goal (section 4's proposal; not in the paper).
-
-    Starts are distinct free cells at distance >= 5 from the goal, each reaching it; the
-    training target is the union of their A* paths. Unused start slots are (-1, -1).
-    """
-    count = int(rng.integers(1, max_starts + 1))
-    while True:
-        grid = draw_map(size, rng, generator)
-        pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
-        if pair is None:
-            continue
-        goal, starts, paths = pair[1], [pair[0]], []
-        for _ in range(PAPER.pair_attempts):
-            if len(starts) == count:
-                break
-            extra = sample_pair(grid, rng, PAPER.min_start_goal_distance)
-            if (
-                extra
-                and extra[0] not in starts
-                and math.dist(extra[0], goal) >= PAPER.min_start_goal_distance
-            ):
-                starts.append(extra[0])
-        paths = [astar(grid, s, goal) for s in starts]
-        if len(starts) == count and all(p is not None for p in paths):
-            pad = max_starts - count
-            return grid, starts + [(-1, -1)] * pad, goal, paths + [None] * pad
-
-
-def _make_chunk(job):
-    size, multi, seed, indices, generator, max_starts = job
-    if max_starts > 1:
-        return [
-            make_mixed_sample(size, np.random.default_rng([seed, i]), generator, max_starts) for i in indices
-        ]
-    maker = make_multi_sample if multi else make_single_sample
-    return [maker(size, np.random.default_rng([seed, i]), generator) for i in indices]
-
-
 def default_seed(size: int, multi: bool = False, generator: str = "text", max_starts: int = 1) -> int:
     """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
     if multi:
-        return PAPER.multi_seed
-    offset = PAPER.released_seed_offset if generator == "released" else 0
+        return OURS.multi_seed
+    offset = OURS.released_seed_offset if generator == "released" else 0
     if max_starts > 1:
-        return PAPER.mixed_seed + offset
-    return PAPER.seed_for(size) + offset
+        return OURS.mixed_seed + offset
+    return OURS.seed_for(size) + offset
+
+
+@functools.cache
+def test_split(size: int, generator: str = "text", limit: int | None = None) -> Dataset:
+    """The test split of the single-path set ``make data`` builds for ``size`` and ``generator``.
+
+    Sample i depends on (seed, i) alone, so the 2000 test maps are drawn without the 28000
+    before them; ``limit`` keeps the first maps of the split (smoke runs).
+    """
+    low, high = split_bounds(PAPER.samples)["test"]
+    high = low + limit if limit else high
+    seed = default_seed(size, generator=generator)
+    return build(size, PAPER.samples, seed, indices=range(low, high), generator=generator)
+
+
+def multi_set(limit: int | None = None) -> Dataset:
+    """The generated multi-path test set (section 2.2's second dataset), or its first maps."""
+    count = limit or PAPER.multi_samples
+    return build(PAPER.multi_size, PAPER.multi_samples, OURS.multi_seed, multi=True, indices=range(count))
 
 
 class _Serial:
@@ -198,16 +129,20 @@ def build(
     the same positions of the whole file, since sample i depends on (seed, i) alone.
     """
     if size < 5:
-        raise ValueError(f"size must be at least 5, got {size}")
+        raise InputError(f"size must be at least 5, got {size}")
     if samples < 1:
-        raise ValueError(f"samples must be positive, got {samples}")
+        raise InputError(f"samples must be positive, got {samples}")
     if generator not in GENERATORS:
-        raise ValueError(f"generator must be one of {GENERATORS}, got {generator!r}")
+        raise InputError(f"generator must be one of {GENERATORS}, got {generator!r}")
+    if not 1 <= max_starts <= MAX_STARTS:
+        raise InputError(f"--max-starts must be 1 to {MAX_STARTS}, got {max_starts}")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1, got {workers}")
     indices = list(range(samples) if indices is None else indices)
     workers = workers or os.cpu_count() or 1
     chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
     if multi and max_starts > 1:
-        raise ValueError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
+        raise InputError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
     jobs = [
         (size, multi, seed, indices[i : i + chunk], generator, max_starts)
         for i in range(0, len(indices), chunk)
@@ -215,7 +150,7 @@ def build(
     drawn = []
     with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
         with Pool(workers) if workers > 1 else _Serial() as pool:
-            for part in pool.imap(_make_chunk, jobs):
+            for part in pool.imap(make_chunk, jobs):
                 drawn.extend(part)
                 bar.update(len(part))
     k = len(drawn[0][1])
@@ -262,8 +197,20 @@ def manifest_path(path) -> Path:
     return Path(path).with_suffix(".json")
 
 
+def check_dataset_path(path) -> None:
+    """A dataset is written as NAME.npz with NAME.json beside it; refuse names that would clash."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise InputError(
+            f"a dataset file name ends in .npz (its manifest is NAME.json beside it), got {path}"
+        )
+    if path.is_dir():
+        raise InputError(f"{path} is a directory, not a dataset file name")
+
+
 def save(dataset: Dataset, path) -> dict:
     """Write the ``.npz`` (no pickles, fixed zip timestamps) and its JSON manifest atomically."""
+    check_dataset_path(path)
     buffer = io.BytesIO()
     # np.savez stamps the current time into the zip; a fixed date keeps files byte-identical.
     with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
@@ -286,20 +233,20 @@ def load(path, *, verify: bool = True) -> Dataset:
     """Read a dataset written by ``save``; check its sha256, keys and shapes."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"dataset {path} does not exist")
+        raise InputError(f"dataset {path} does not exist")
     manifest = {}
     if verify:
         if not manifest_path(path).is_file():
-            raise ValueError(f"dataset {path} has no manifest {manifest_path(path).name}")
-        manifest = json.loads(manifest_path(path).read_text())
+            raise InputError(f"dataset {path} has no manifest {manifest_path(path).name}")
+        manifest = read_json(manifest_path(path), "dataset manifest")
         actual = sha256_file(path)
         if actual != manifest.get("sha256"):
-            raise ValueError(f"dataset {path} sha256 {actual[:12]} does not match its manifest")
+            raise InputError(f"dataset {path} sha256 {actual[:12]} does not match its manifest")
     try:
         with np.load(path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in ARRAYS}
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as error:
-        raise ValueError(f"dataset {path} is truncated or not a dataset: {error}") from None
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as error:  # numpy's many kinds
+        raise InputError(f"dataset {path} is truncated or not a dataset: {error}") from None
     check_shapes(arrays, path)
     return Dataset(**arrays, manifest=manifest)
 
@@ -315,4 +262,4 @@ def check_shapes(arrays: dict, origin) -> None:
     }
     for name, shape in expected.items():
         if arrays[name].shape != shape:
-            raise ValueError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")
+            raise InputError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")

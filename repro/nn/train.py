@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import os
 import time
 from dataclasses import dataclass
@@ -28,11 +27,11 @@ import keras
 import numpy as np
 import tensorflow as tf
 
-from repro.config import PAPER
-from repro.dataset import Dataset, load
-from repro.files import atomic_write_bytes, atomic_write_json
-from repro.grid import encode_batch
-from repro.model import PRECISIONS, build_model, compile_model, strip_optimizer
+from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
+from repro.core.grid import encode_batch
+from repro.data.dataset import Dataset, load
+from repro.files import InputError, atomic_path, atomic_write_bytes, atomic_write_json, read_json
+from repro.nn.model import build_model, compile_model, strip_optimizer
 
 
 def set_seed(seed: int) -> None:
@@ -48,9 +47,8 @@ def arrays(dataset: Dataset) -> tuple[np.ndarray, np.ndarray]:
 
 
 def atomic_save_model(model: keras.Model, path: Path) -> None:
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.keras")
-    model.save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        model.save(tmp)
 
 
 def save_best_weights(model: keras.Model, path: Path) -> None:
@@ -112,7 +110,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
 @dataclass(frozen=True)
 class TrainOptions:
     runs: int = PAPER.runs  # section 2.3: five runs
-    epochs: int = PAPER.max_epochs  # not in the paper: our cap
+    epochs: int = OURS.max_epochs  # not in the paper: our cap
     seed: int = 0  # run r uses seed + r
     resume: bool = False
     # None: a new run computes in float32 and a resumed run keeps its precision. A name switches
@@ -141,9 +139,9 @@ def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -
     }
 
 
-def switch_precision(saved: keras.Model, precision: str) -> keras.Model:
+def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = PAPER) -> keras.Model:
     """The saved model's weights and optimizer state in a network computing at ``precision``."""
-    model = compile_model(build_model(precision=precision))
+    model = compile_model(build_model(config, precision=precision), config)
     model.set_weights(saved.get_weights())
     model.optimizer.build(model.trainable_variables)
     for target, source in zip(model.optimizer.variables, saved.optimizer.variables, strict=True):
@@ -151,29 +149,24 @@ def switch_precision(saved: keras.Model, precision: str) -> keras.Model:
     return model
 
 
-def read_state(state_file: Path) -> dict:
-    try:
-        return json.loads(state_file.read_text())
-    except (OSError, json.JSONDecodeError) as error:
-        raise ValueError(f"{state_file} is not a readable training state: {error}") from None
-
-
-def train_run(run_dir: Path, run: int, data, options: TrainOptions, dataset_sha256: str | None) -> dict:
+def train_run(
+    run_dir: Path, run: int, data, options: TrainOptions, dataset_sha256: str | None, config: PaperConfig
+) -> dict:
     """Train (or resume) one run to early stopping; return its final state."""
     run_dir.mkdir(parents=True, exist_ok=True)
     state_file = run_dir / "state.json"
     state = None
     if state_file.exists():
         if not options.resume:
-            raise ValueError(f"{run_dir} already holds a run; pass --resume to continue it")
-        state = read_state(state_file)
+            raise InputError(f"{run_dir} already holds a run; pass --resume to continue it")
+        state = read_json(state_file, "training state")
         if state.get("dataset_sha256") != dataset_sha256:
-            raise ValueError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
+            raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
         if state["finished"]:
             print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
             return state
         if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
-            raise ValueError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
+            raise InputError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
     set_seed((state or {}).get("seed", options.seed + run) + (state or {}).get("epoch", 0))
     (x_train, y_train), (x_val, y_val) = data
     strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
@@ -182,18 +175,18 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions, dataset_sha2
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
             if options.precision not in (None, state["precision"][-1][1]):
-                model = switch_precision(model, options.precision)
+                model = switch_precision(model, options.precision, config)
                 state["precision"].append([state["epoch"] + 1, options.precision])
                 print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
-            model = compile_model(build_model(precision=state["precision"][0][1]))
-    stopper = ResumableEarlyStopping(run_dir, PAPER.patience, state)
-    if state["wait"] < PAPER.patience and state["epoch"] < options.epochs:
+            model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
+    stopper = ResumableEarlyStopping(run_dir, config.patience, state)
+    if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
             x_train,
             y_train,
-            batch_size=PAPER.batch_size,
+            batch_size=config.batch_size,
             epochs=options.epochs,
             initial_epoch=state["epoch"],
             validation_data=(x_val, y_val),
@@ -202,29 +195,37 @@ def train_run(run_dir: Path, run: int, data, options: TrainOptions, dataset_sha2
             verbose=options.verbose,
         )
     state["finished"] = True
-    state["stopped_by"] = "early stopping" if state["wait"] >= PAPER.patience else "epoch cap"
+    state["stopped_by"] = "early stopping" if state["wait"] >= config.patience else "epoch cap"
     atomic_write_json(state_file, state)
     (run_dir / "checkpoint.keras").unlink(missing_ok=True)
     return state
 
 
-def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:
+def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: PaperConfig = PAPER) -> dict:
     """Run ``options.runs`` runs on a dataset file; write the best as ``fcn_{n}.keras``."""
     if options.runs < 1 or options.epochs < 1:
-        raise ValueError("runs and epochs must be positive")
+        raise InputError("runs and epochs must be positive")
     if options.precision not in (None, *PRECISIONS):
-        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
+        raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     dataset = load(data_path)
     size = dataset.maps.shape[1]
     out_dir = Path(out_dir)
-    data = (arrays(dataset.split("train")), arrays(dataset.split("validation")))
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {out_dir} is a file; training writes a folder")
+    train_split, validation_split = dataset.split("train"), dataset.split("validation")
+    if len(train_split) == 0 or len(validation_split) == 0:
+        raise InputError(
+            f"{data_path} has {len(train_split)} training and {len(validation_split)} validation maps; "
+            "early stopping needs both (use at least 15 samples)"
+        )
+    data = (arrays(train_split), arrays(validation_split))
     digest = dataset.manifest.get("sha256")
-    states = [train_run(out_dir / f"run_{r}", r, data, options, digest) for r in range(options.runs)]
+    states = [train_run(out_dir / f"run_{r}", r, data, options, digest, config) for r in range(options.runs)]
     best = max(states, key=lambda s: s["best_val_accuracy"])
-    model = build_model()
+    model = build_model(config)
     load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
     final = out_dir / f"fcn_{size}.keras"
-    atomic_save_model(strip_optimizer(model), final)
+    atomic_save_model(strip_optimizer(model, config), final)
     summary = {
         "size": size,
         "dataset": str(data_path),
@@ -241,5 +242,6 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions()) -> dict:
 
 
 def hardware() -> str:
+    """What a run or a timing ran on, for the manifest and the run-time table."""
     gpus = tf.config.list_physical_devices("GPU")
     return f"{len(gpus)} GPU" if gpus else f"CPU, {os.cpu_count()} cores"

@@ -1,8 +1,9 @@
 """The main job (``make paper``): every table and figure of section 3 from the shipped models.
 
 It regenerates the test splits from their seeds (sample i depends on (seed, i) alone, so the
-2000 test maps are drawn without the 28000 before them), evaluates each shipped ``fcn_{n}.keras``,
-and writes ``results/results.json``, ``results/tables.md`` and the figures.
+2000 test maps are drawn without the 28000 before them), reads the authors' own test sets from
+``data/authors/``, scores each shipped ``fcn_{n}.keras`` once per set (``Scorer``), and writes
+``results/results.json``, ``results/tables.md`` and the figures.
 """
 
 from __future__ import annotations
@@ -14,28 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from repro import beyond, evaluate, plots
 from repro.config import PAPER
-from repro.dataset import build, split_bounds
-from repro.files import atomic_write_bytes
-from repro.mapstats import map_statistics
-from repro.released_set import read_released
-from repro.report import tables_markdown, update_reproduction
-
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
-RELEASED_DIR = SHARED / "paper-data" / "maze_15x15_multi"
-
-
-def test_split(size: int, limit: int | None = None):
-    """The test split of the paper dataset of side ``size``, regenerated from its seed."""
-    low, high = split_bounds(PAPER.samples)["test"]
-    high = low + limit if limit else high
-    return build(size, PAPER.samples, PAPER.seed_for(size), indices=range(low, high))
-
-
-def multi_set(limit: int | None = None):
-    count = limit or PAPER.multi_samples
-    return build(PAPER.multi_size, PAPER.multi_samples, PAPER.multi_seed, multi=True, indices=range(count))
+from repro.core.astar import astar, path_length
+from repro.data import authors
+from repro.data.dataset import multi_set, test_split
+from repro.data.mapstats import map_statistics
+from repro.files import InputError, atomic_write_bytes
+from repro.paper import beyond, evaluate, plots
+from repro.paper.report import tables_markdown, update_reproduction
+from repro.paper.scoring import Scorer
 
 
 def shipped_models(models_dir: Path) -> dict[int, Path]:
@@ -46,64 +34,64 @@ def run_paper(
     models_dir="export",
     out_dir="results",
     limit: int | None = None,
-    released_dir=RELEASED_DIR,
+    authors_dir=authors.AUTHORS_DIR,
     reproduction=None,
 ) -> dict:
     """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
-    from repro.model import load_model
-    from repro.train import hardware
+    from repro.nn.train import hardware
 
     models_dir, out_dir = Path(models_dir), Path(out_dir)
+    if limit is not None and limit < 1:
+        raise InputError(f"--limit must be at least 1, got {limit}")
     found = shipped_models(models_dir)
     if not found:
-        raise ValueError(
+        raise InputError(
             f"no shipped model fcn_{{10,15,20}}.keras in {models_dir}/: train one with `make train`"
         )
-    tests = {n: test_split(n, limit) for n in PAPER.sizes}
-    models = {n: load_model(path) for n, path in found.items()}
+    scorer = Scorer()
+    tests = {n: test_split(n, limit=limit) for n in PAPER.sizes}
     results = {"models": {n: str(p) for n, p in found.items()}, "limit": limit, "single": {}, "multi": {}}
     manifest = models_dir / "MANIFEST.json"
     if manifest.is_file():
         results["manifest"] = json.loads(manifest.read_text())["models"]
     details = {}
-    for trained, model in models.items():
-        predict = evaluate.keras_predictor(model)
+    for trained, path in found.items():
         for tested, data in tests.items():
-            outcome = evaluate.evaluate_single(predict, data, desc=f"fcn_{trained} on {tested}x{tested}")
+            outcome = scorer.single(path, f"text {tested}", data)
             results["single"].setdefault(trained, {})[tested] = outcome["summary"]
             details[(trained, tested)] = outcome
-    multi_model = models.get(PAPER.multi_size) or models[min(models, key=lambda n: abs(n - PAPER.multi_size))]
-    results["multi_model"] = next(n for n, m in models.items() if m is multi_model)
-    multi_sets = {"generated": multi_set(limit)}
-    if Path(released_dir).is_dir():
-        released = read_released(released_dir)
-        multi_sets["released"] = released.subset(slice(0, limit)) if limit else released
+    multi_size = min(found, key=lambda n: abs(n - PAPER.multi_size))
+    results["multi_model"] = multi_size
+    released = authors.multi_set(authors_dir)
+    multi_sets = {
+        "generated": multi_set(limit),
+        "released": released.subset(slice(0, limit)) if limit else released,
+    }
     multi_details = {}
     for name, data in multi_sets.items():
-        outcome = evaluate.evaluate_multi(evaluate.keras_predictor(multi_model), data, desc=name)
+        outcome = scorer.multi(found[multi_size], f"multi {name}", data)
         results["multi"][name] = outcome["rows"]
         multi_details[name] = (outcome, data)
-    if "released" in multi_sets:
-        results["released_astar"] = compare_released_astar(multi_sets["released"])
-        families = {
-            "authors' released": multi_sets["released"],
-            "ours, text generator (15x15 test)": tests[15],
-            "ours, fitted generator (15x15 test)": beyond.released_test_split(15, limit),
-        }
-        results["map_statistics"] = {name: map_statistics(d.maps, d.lengths) for name, d in families.items()}
-        plots.map_families(
-            {name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png"
-        )
-    results["released_comparison"] = beyond.released_comparison(models_dir, tests, multi_sets, limit)
-    results["beyond"] = beyond.beyond_the_paper(models_dir, multi_sets, tests[PAPER.multi_size], limit)
+    results["released_astar"] = compare_released_astar(multi_sets["released"])
+    families = {
+        "authors' released": multi_sets["released"],
+        "ours, text generator (15x15 test)": tests[15],
+        "ours, fitted generator (15x15 test)": test_split(15, "released", limit),
+    }
+    results["map_statistics"] = {name: map_statistics(d.maps, d.lengths) for name, d in families.items()}
+    plots.map_families({name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png")
+    results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
+    results["beyond"] = beyond.beyond_the_paper(
+        scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit
+    )
     largest = max(PAPER.sizes)
-    timing_model = models.get(largest, multi_model)
+    timing_model = found.get(largest, found[multi_size])
     astar_timing = evaluate.time_astar(tests[largest])
-    fcn_seconds = evaluate.time_single_maps(evaluate.keras_single_predictor(timing_model), tests[largest])
+    fcn_seconds = evaluate.time_single_maps(scorer.predictor(timing_model), tests[largest])
     device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
+    results["evaluations"] = scorer.evaluations
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
-    out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(clean(results)).encode())
     if reproduction:
@@ -113,8 +101,6 @@ def run_paper(
 
 def compare_released_astar(released) -> dict:
     """Our A* against the authors' paths on their released maps (NOTES.md: theirs is not always optimal)."""
-    from repro.astar import astar, path_length
-
     ours = np.array(
         [
             [

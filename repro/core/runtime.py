@@ -10,15 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from ai_edge_litert.interpreter import Interpreter
 
-from repro.grid import check_grid, check_point, encode
-from repro.reconstruct import reconstruct_paths
-
-
-def _interpreter_class():
-    from ai_edge_litert.interpreter import Interpreter
-
-    return Interpreter
+from repro.core.grid import check_grid, check_point, encode
+from repro.core.reconstruct import reconstruct_paths
+from repro.files import InputError
 
 
 class LiteRTPlanner:
@@ -27,16 +23,16 @@ class LiteRTPlanner:
     def __init__(self, model_path, num_threads: int = 1):
         model_path = Path(model_path)
         if not model_path.is_file():
-            raise ValueError(f"model file {model_path} does not exist")
+            raise InputError(f"model file {model_path} does not exist")
         try:
-            self.interpreter = _interpreter_class()(model_path=str(model_path), num_threads=num_threads)
+            self.interpreter = Interpreter(model_path=str(model_path), num_threads=num_threads)
         except (ValueError, RuntimeError) as error:
-            raise ValueError(f"{model_path} is not a TFLite model: {str(error).splitlines()[0]}") from None
+            raise InputError(f"{model_path} is not a TFLite model: {str(error).splitlines()[0]}") from None
         self.path = model_path
         self.input = self.interpreter.get_input_details()[0]
         self.output = self.interpreter.get_output_details()[0]
         if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
-            raise ValueError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
+            raise InputError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
         self.resizable = bool(
             (np.asarray(self.input.get("shape_signature", self.input["shape"]))[1:3] < 0).any()
         )
@@ -51,7 +47,7 @@ class LiteRTPlanner:
             return
         if shape != self.map_shape or self._shape is None:
             if shape != self.map_shape and not self.resizable:
-                raise ValueError(
+                raise InputError(
                     f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
                 )
             if shape != self.map_shape:
@@ -77,13 +73,16 @@ class LiteRTPlanner:
         return y.astype(np.float32)
 
     def predict_batch(self, x: np.ndarray) -> np.ndarray:
-        """(B, n, m, 3) to (B, n, m), one invocation per map: a predictor for ``repro.evaluate``."""
+        """(B, n, m, 3) to (B, n, m), one invocation per map: the ``Predictor`` convention."""
         return np.stack([self.infer(sample) for sample in x])
 
-    def plan(self, grid, starts, goal, *, cleanup: bool = False):
+    def plan(self, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0):
         """Paths from each start to ``goal`` (None where not found) and the output map."""
         grid = check_grid(grid)
         starts = [check_point(grid, s, "start") for s in starts]
         goal = check_point(grid, goal, "goal")
         prediction = self.infer(encode(grid, starts, goal))
-        return reconstruct_paths(prediction, grid, starts, goal, cleanup=cleanup), prediction
+        paths = reconstruct_paths(
+            prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=self.predict_batch
+        )
+        return paths, prediction

@@ -12,12 +12,19 @@ this module runs on a device beside LiteRT, without TensorFlow.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from repro.grid import MOVES, Point, move_allowed
+from repro.core.grid import MOVES, Movement, Point, encode, move_allowed
+from repro.files import InputError
+
+# The one predictor convention: encoded maps (B, n, m, 3) float32 to outputs (B, n, m). Keras
+# (``repro.nn.predict``) and LiteRT (``repro.core.runtime``) models both take this form.
+Predictor = Callable[[np.ndarray], np.ndarray]
 
 
-def validate_path(grid: np.ndarray, path, start: Point, goal: Point, corner_cutting: str = "paper") -> bool:
+def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Movement.PAPER) -> bool:
     """Right ends, 8-connected steps, no obstacle, no squeeze between two diagonal obstacles."""
     if not path or tuple(path[0]) != tuple(start) or tuple(path[-1]) != tuple(goal):
         return False
@@ -26,7 +33,9 @@ def validate_path(grid: np.ndarray, path, start: Point, goal: Point, corner_cutt
         if not (0 <= r < rows and 0 <= c < cols) or grid[r, c]:
             return False
     for a, b in zip(path, path[1:]):
-        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(grid, a, b, corner_cutting):
+        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(
+            grid, a, b, Movement.parse(movement)
+        ):
             return False
     return True
 
@@ -58,11 +67,6 @@ def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) ->
         if value > best_value and move_allowed(grid, here, (nr, nc)):
             best, best_value = (nr, nc), value
     return best
-
-
-def bidirectional_walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
-    """The raw walk of section 2.4: the joined path, or None when both walks are stuck."""
-    return _walk(prediction, grid, start, goal)[0]
 
 
 def _walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
@@ -132,13 +136,13 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
     cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
     """
-    from repro.grid import encode
-
     path, forward, backward = _walk(prediction, grid, start, goal)
     if path is not None or rounds <= 0:
         return path
     head, tail = forward[-1], backward[-1]
-    middle = _repredicted(grid, head, tail, predictor(encode(grid, [head], tail)), predictor, rounds - 1)
+    middle = _repredicted(
+        grid, head, tail, predictor(encode(grid, [head], tail)[None])[0], predictor, rounds - 1
+    )
     if middle is None:
         return None
     return remove_loops(forward[:-1] + middle + backward[::-1][1:])
@@ -149,14 +153,14 @@ def reconstruct_path(
 ) -> list[Point] | None:
     """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
 
-    ``repredict=K`` with a ``predictor`` (encoded map (n, m, 3) to output (n, m)) retries a
+    ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded maps to outputs) retries a
     broken walk up to K times with a new prediction between the stuck ends (not in the paper).
     """
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
     if repredict and predictor is None:
-        raise ValueError("repredict needs a predictor")
+        raise InputError("repredict needs a predictor")
     path = _repredicted(grid, start, goal, prediction, predictor, repredict)
     if path is None:
         return None

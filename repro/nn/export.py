@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.dataset import load
-from repro.files import atomic_write_bytes, atomic_write_json
-from repro.grid import encode, encode_batch, random_map, sample_pair
+from repro.config import OURS, PAPER, VARIANTS
+from repro.core.grid import encode, encode_batch, random_map, sample_pair
+from repro.data.dataset import load
+from repro.files import InputError, atomic_write_bytes, atomic_write_json
 
-VARIANTS = ("float32", "float16", "int8")
 CHANNELS = ["obstacles", "start", "goal"]
 
 
@@ -38,7 +38,7 @@ def model_size(model_path: Path, size: int | None = None) -> int:
     match = re.match(r"fcn_(\d+)", model_path.name)
     if match:
         return int(match.group(1))
-    raise ValueError(f"cannot tell the map size of {model_path.name}: pass --size N")
+    raise InputError(f"cannot tell the map size of {model_path.name}: pass --size N")
 
 
 def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> np.ndarray:
@@ -46,7 +46,7 @@ def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> 
     if data_path:
         data = load(data_path).split("train")
         if data.maps.shape[1] != size:
-            raise ValueError(
+            raise InputError(
                 f"calibration data holds {data.maps.shape[1]}x{data.maps.shape[1]} maps, model is {size}"
             )
         return encode_batch(data.maps[:count], data.starts[:count], data.goals[:count])
@@ -54,7 +54,7 @@ def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> 
     out = []
     while len(out) < count:
         grid = random_map(size, rng)
-        pair = sample_pair(grid, rng, 5.0)
+        pair = sample_pair(grid, rng, PAPER.min_start_goal_distance)
         if pair:
             out.append(encode(grid, [pair[0]], pair[1]))
     return np.stack(out)
@@ -150,15 +150,21 @@ def sidecar(content: bytes, name: str, size: int, variant: str, source: Path, re
     return record
 
 
-def export_model(model_path, out_dir, *, size=None, data=None, calibration: int = 300) -> list[Path]:
+def export_model(
+    model_path, out_dir, *, size=None, data=None, calibration: int = OURS.calibration_maps
+) -> list[Path]:
     """Write the TFLite variants of one ``.keras`` model and their sidecars; return the files."""
     import tensorflow as tf
 
-    from repro.model import load_model
+    from repro.nn.model import load_model
 
     model_path, out_dir = Path(model_path), Path(out_dir)
-    if not model_path.is_file():
-        raise ValueError(f"model file {model_path} does not exist")
+    if calibration < 1:
+        raise InputError(f"--calibration must be at least 1 map, got {calibration}")
+    if size is not None and size < 1:
+        raise InputError(f"--size must be positive, got {size}")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {out_dir} is a file; export writes a folder")
     n = model_size(model_path, size)
     model = load_model(model_path)
     stem = model_path.stem

@@ -7,30 +7,55 @@ This module is numpy only: an embedded planner imports it without TensorFlow.
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 
 import numpy as np
 
 from repro.config import PAPER
+from repro.files import InputError
 
 Point = tuple[int, int]
 
 # The 8-neighbourhood in a fixed order. A* and the reconstruction both iterate in this order,
 # so every tie between equally good moves is broken the same way on every run.
 MOVES: tuple[Point, ...] = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
-# "any" lets a diagonal pass whatever lies beside it; it measures the length of a drawn path
-# map, where every cell off the path counts as blocked.
-CORNER_RULES = ("paper", "none", "any")
+
+
+class Movement(StrEnum):
+    """Which diagonal steps are legal: the one movement rule of A*, the walk and validation."""
+
+    PAPER = "paper"  # section 2.2: refused only in the squeeze between two diagonal obstacles
+    NONE = "none"  # no corner cutting: both side cells free (MovingAI's rule)
+    # Every diagonal: it measures the length of a drawn path map, where every cell off the
+    # path counts as blocked.
+    ANY = "any"
+
+    @classmethod
+    def parse(cls, name) -> Movement:
+        try:
+            return cls(name)
+        except ValueError:
+            names = ", ".join(m.value for m in cls)
+            raise InputError(f"movement rule must be one of {names}, got {name!r}") from None
+
+    def allows(self, side1, side2) -> bool:
+        """Whether a diagonal step is legal given the two cells beside it (1 = obstacle)."""
+        if self is Movement.PAPER:
+            return not (side1 and side2)
+        if self is Movement.NONE:
+            return not (side1 or side2)
+        return True
 
 
 def check_grid(grid) -> np.ndarray:
     """Return ``grid`` as a 2-D uint8 0/1 array, or raise ValueError naming the problem."""
     array = np.asarray(grid)
     if array.ndim != 2:
-        raise ValueError(f"grid must be 2-D, got shape {array.shape}")
+        raise InputError(f"grid must be 2-D, got shape {array.shape}")
     if array.size == 0:
-        raise ValueError("grid is empty")
+        raise InputError("grid is empty")
     if not np.isin(array, (0, 1)).all():
-        raise ValueError("grid must contain only 0 (free) and 1 (obstacle)")
+        raise InputError("grid must contain only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8, copy=False)
 
 
@@ -39,30 +64,22 @@ def check_point(grid: np.ndarray, point, name: str) -> Point:
     try:
         row, col = (int(v) for v in point)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (row, col) pair, got {point!r}") from None
+        raise InputError(f"{name} must be a (row, col) pair, got {point!r}") from None
     rows, cols = grid.shape
     if not (0 <= row < rows and 0 <= col < cols):
-        raise ValueError(f"{name} {(row, col)} is outside the {rows}x{cols} grid")
+        raise InputError(f"{name} {(row, col)} is outside the {rows}x{cols} grid")
     if grid[row, col]:
-        raise ValueError(f"{name} {(row, col)} is on an obstacle")
+        raise InputError(f"{name} {(row, col)} is on an obstacle")
     return row, col
 
 
-def move_allowed(grid: np.ndarray, a: Point, b: Point, corner_cutting: str = "paper") -> bool:
-    """Whether one step from free cell ``a`` to free neighbour ``b`` is legal.
-
-    "paper": a diagonal is refused only when both cells beside it are obstacles (the squeeze
-    between two diagonal obstacles). "none": a diagonal needs both cells beside it free (MovingAI).
-    """
-    dr, dc = b[0] - a[0], b[1] - a[1]
-    if dr == 0 or dc == 0:
+def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Movement.PAPER) -> bool:
+    """Whether one step from free cell ``a`` to free neighbour ``b`` is legal."""
+    if a[0] == b[0] or a[1] == b[1]:
         return True
-    side1, side2 = grid[a[0], b[1]], grid[b[0], a[1]]
-    if corner_cutting == "paper":
-        return not (side1 and side2)
-    if corner_cutting == "any":
-        return True
-    return not (side1 or side2)
+    if movement.__class__ is not Movement:  # a name from a caller; the walk passes the member
+        movement = Movement.parse(movement)
+    return movement.allows(grid[a[0], b[1]], grid[b[0], a[1]])
 
 
 def forbidden_windows(grid: np.ndarray) -> np.ndarray:
