@@ -162,12 +162,11 @@ def _mapstats(args) -> int:
 
 def _fit_released(args) -> int:
     from repro.data.fit import write_fit
-    from repro.data.released import FIT_FILE
 
-    table = write_fit(args.authors)
+    table = write_fit(args.authors, args.out)
     print(
         f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps "
-        f"-> {FIT_FILE.name}"
+        f"-> {args.out}"
     )
     return 0
 
@@ -183,7 +182,7 @@ def _authors(args) -> int:
 def _ship(args) -> int:
     from repro.nn.ship import ship
 
-    record = ship(args.run, args.out, name=args.name)
+    record = ship(args.run, args.out, name=args.name, calibration=args.calibration)
     print(
         f"shipped {len(record['files'])} files, best run {record['best_run']} of {record['best_of_runs']}, "
         f"val_accuracy {record['best_val_accuracy']:.5f}"
@@ -204,10 +203,10 @@ def _bench(args) -> int:
             f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
         )
     elif args.what == "parity":
-        rows = bench.parity(maps=args.samples)
+        rows = bench.parity(args.models, maps=args.samples)
         print(bench.parity_table(rows) if rows else "no shipped model in export/")
     else:
-        print(bench.latency_table(bench.latency(repeats=args.repeats)))
+        print(bench.latency_table(bench.latency(repeats=args.repeats, models_dir=args.models)))
     return 0
 
 

@@ -12,6 +12,7 @@ import sys
 from repro.config import GENERATORS, OURS, PAPER, PRECISIONS, SPLITS
 from repro.data.authors import AUTHORS_DIR
 from repro.data.dataset import MAX_STARTS
+from repro.data.released import FIT_FILE
 
 BENCHMARKS = ("training", "latency", "parity")
 
@@ -133,6 +134,7 @@ def parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
     p.add_argument("--authors", default=str(AUTHORS_DIR), help="folder of the authors' packed sets")
+    p.add_argument("--out", default=str(FIT_FILE), help="the fit file the generator reads")
 
     p = sub.add_parser("authors", help="pack the authors' test sets from the workspace into data/authors")
     p.add_argument("--paper-data", default="../shared/paper-data", help="the workspace's paper-data folder")
@@ -142,12 +144,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--run", required=True, help="a training output folder with summary.json")
     p.add_argument("--out", default="export")
     p.add_argument("--name", default=None, help="shipped name (default: fcn_{n})")
+    p.add_argument("--calibration", type=int, default=OURS.calibration_maps, help="calibration maps for int8")
 
     p = sub.add_parser("bench", help="benchmarks that print figures")
     p.add_argument("what", choices=BENCHMARKS)
     p.add_argument("--size", type=int, default=10)
     p.add_argument("--samples", type=int, default=4096)
     p.add_argument("--repeats", type=int, default=200)
+    p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
 
     p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")

@@ -7,7 +7,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import shared_path
 from oracle import dijkstra_costs
 
 from repro.core.astar import astar, path_length
@@ -154,16 +153,6 @@ def test_mixed_sets_have_one_to_three_starts_and_a_union_target():
     x, y = arrays(data)
     assert (x[..., 1].sum(axis=(1, 2)) == used).all()
     assert (y[..., 0] == data.paths.max(axis=1)).all()
-
-
-def test_the_packed_authors_sets_equal_the_workspace_originals(tmp_path):
-    paper_data = shared_path("paper-data")
-    authors.pack(paper_data, tmp_path)
-    for name in (authors.MULTI_FILE, authors.FIGURES_FILE):
-        with np.load(tmp_path / name) as fresh, np.load(authors.AUTHORS_DIR / name) as shipped:
-            assert sorted(fresh.files) == sorted(shipped.files)
-            for key in fresh.files:
-                np.testing.assert_array_equal(fresh[key], shipped[key])
 
 
 def test_figure_maps_read_as_a_single_path_set_with_the_authors_output():

@@ -15,17 +15,24 @@ from tests.conftest import ROOT
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
+    """A perturbed untrained FCN, shipped through ``python -m repro ship`` like a finished run."""
+    from repro.__main__ import main
     from repro.nn.model import build_model
 
-    folder = tmp_path_factory.mktemp("export")
+    run = tmp_path_factory.mktemp("run")
     model = build_model()
     # Perturb the batch-norm statistics so the output is not a constant map.
     rng = np.random.default_rng(0)
     model.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in model.get_weights()])
-    model.save(folder / "fcn_10.keras")
-    from repro.nn.export import export_model
-
-    files = export_model(folder / "fcn_10.keras", folder, calibration=50)
+    model.save(run / "fcn_10.keras")
+    state = {"run": 0, "epoch": 2, "best_epoch": 1, "stopped_by": "epoch cap", "seconds": 3.0}
+    summary = {"size": 10, "model": "fcn_10.keras", "best_run": 0, "best_val_accuracy": 0.5, "best_of": 1}
+    summary["runs"] = [{**state, "precision": [[1, "float32"]]}]
+    (run / "summary.json").write_text(json.dumps({**summary, "dataset": None, "hardware": "test"}))
+    folder = tmp_path_factory.mktemp("export")
+    assert main(["ship", "--run", str(run), "--out", str(folder), "--calibration", "50"]) == 0
+    manifest = json.loads((folder / "MANIFEST.json").read_text())["models"]["fcn_10"]
+    files = sorted(folder / name for name in manifest["files"] if name.endswith(".tflite"))
     return folder, files
 
 
@@ -138,6 +145,26 @@ def test_map_size_comes_from_flag_then_training_record_then_name(tmp_path):
     assert model_size(tmp_path / "fcn_20_released.keras") == 20
     with pytest.raises(ValueError, match="--size"):
         model_size(tmp_path / "mystery.keras")
+
+
+def test_ship_records_the_run_and_every_file_in_the_manifest(exported):
+    from repro.nn.ship import verify
+
+    folder, files = exported
+    record = json.loads((folder / "MANIFEST.json").read_text())["models"]["fcn_10"]
+    assert (
+        record["best_epochs"] == {"0": 1} and record["epochs"] == {"0": 2} and record["wall_seconds"] == 3.0
+    )
+    assert len(files) == 4 and "fcn_10.keras" in record["files"] and verify(folder) == []
+
+
+def test_bench_parity_runs_through_the_command_line(exported, capsys):
+    from repro.__main__ import main
+
+    folder, _ = exported
+    assert main(["bench", "parity", "--models", str(folder), "--samples", "3"]) == 0
+    table = capsys.readouterr().out
+    assert table.count("| fcn_10 | 10 |") == 3 and "same path as Keras" in table
 
 
 def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported, tmp_path):

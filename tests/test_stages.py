@@ -1,0 +1,60 @@
+"""The data-side stages through ``python -m repro``'s ``main``: data, mapstats, fit-released, authors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from conftest import shared_path
+
+from repro.__main__ import main
+from repro.data import authors, dataset, released
+
+
+def test_data_writes_a_dataset_and_its_manifest(tmp_path, capsys):
+    out = tmp_path / "d.npz"
+    argv = ["data", "--size", "10", "--samples", "12", "--out", str(out), "--workers", "1"]
+    assert main(argv) == 0
+    assert "wrote" in capsys.readouterr().out and len(dataset.load(out)) == 12
+    assert json.loads(out.with_suffix(".json").read_text())["seed"] == 10  # the paper set's seed
+
+
+def test_data_refuses_a_name_its_manifest_would_overwrite_before_any_work(tmp_path, capsys):
+    out = tmp_path / "x.json"
+    assert main(["data", "--size", "10", "--samples", "12", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "ends in .npz" in err[0] and not out.exists()
+
+
+def test_mapstats_compares_the_authors_maps_with_a_generated_set(tmp_path, capsys):
+    generated = tmp_path / "released_10.npz"
+    dataset.save(dataset.build(10, 50, seed=3, generator="released", workers=1), generated)
+    assert main(["mapstats", str(authors.AUTHORS_DIR / authors.FIGURES_FILE), str(generated)]) == 0
+    table = capsys.readouterr().out
+    row = next(line for line in table.splitlines() if line.startswith("| start on border"))
+    theirs = row.split("|")[2].strip()
+    assert theirs == "0.64 / 0.18"  # the README of the figure maps: 64% on the border, 19% corner
+    assert "| A* path length <7 / 7-9" in table
+
+
+def test_fit_released_refits_every_table_from_an_authors_folder(tmp_path, capsys):
+    small = tmp_path / "authors"
+    small.mkdir()
+    for name in (authors.MULTI_FILE, authors.FIGURES_FILE):
+        with np.load(authors.AUTHORS_DIR / name) as archive:
+            np.savez(small / name, **{key: archive[key][:30] for key in archive.files})
+    out = tmp_path / "fit.json"
+    assert main(["fit-released", "--authors", str(small), "--out", str(out)]) == 0
+    assert "fitted on 30 multi-path and 30 single-path maps" in capsys.readouterr().out
+    fit = json.loads(out.read_text())
+    assert set(fit) == {"multi", "single", "placement"} and fit["single"]["maps"] == 30
+    assert fit["single"] != json.loads(released.FIT_FILE.read_text())["single"]  # refitted, not copied
+
+
+def test_authors_stage_packs_the_workspace_sets(tmp_path, capsys):
+    paper_data = shared_path("paper-data")
+    assert main(["authors", "--paper-data", str(paper_data), "--out", str(tmp_path)]) == 0
+    assert capsys.readouterr().out.count("wrote") == 2
+    packed = authors.multi_set(tmp_path)
+    shipped = authors.multi_set()
+    assert (packed.maps == shipped.maps).all() and (packed.paths == shipped.paths).all()
