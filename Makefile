@@ -11,9 +11,9 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint data data-extra train-released train-multi train-multi-released bench-data bench bench-train parity train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-train parity train ship export reproduce evaluate paper clean
 
-# The seeds of the paper datasets live in repro/config.py (dataset_seeds, multi_seed).
+# The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
 setup: $(STAMP)
 
@@ -24,10 +24,10 @@ $(STAMP): requirements.txt
 	touch $@
 
 test: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" --durations=10
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -m slow
+	$(PY) -m pytest -q -m slow --durations=10
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -40,6 +40,14 @@ data/single_%.npz: | $(STAMP)
 
 data/multi_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi --out $@
+
+# The authors' test sets in data/authors/, packed from the workspace's ../shared/paper-data, and
+# the released-style generator refitted on them (repro/data/released_fit.json).
+authors: $(STAMP)
+	$(PY) -m repro authors
+
+fit-released: $(STAMP)
+	$(PY) -m repro fit-released
 
 # Beyond the paper: maps fitted to the authors' release, and 1-3 starts per map.
 data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mixed_released_15.npz

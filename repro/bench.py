@@ -34,7 +34,7 @@ from repro.paper.report import markdown_table
 
 
 def training(size: int = 10, samples: int = 4096, epochs: int = 4) -> dict:
-    """Samples/s of a bare ``model.fit`` and of ``repro.train`` on the same data.
+    """Samples/s of a bare ``model.fit`` and of ``repro.nn.train`` on the same data.
 
     Steady state: the epochs after the first (which traces the graph), each timed from the end
     of the previous epoch, so ours includes its per-epoch checkpoint. ``*_wall`` are whole runs,

@@ -33,6 +33,12 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     # Only the 15x15 models meet the multi-path sets.
     assert set(released["multi"]) == {"fcn_15", "fcn_15_released"}
 
+    from repro.paper.authors10 import AUTHORS_NETWORK
+
+    ten = results["authors_10"]
+    assert ten["rows"][AUTHORS_NETWORK]["paths"] == 4 and ten["rows"]["fcn_15_multi + clean-up"]["paths"] == 4
+    assert set(ten["op_by_length"]) == {ten["best_model"], AUTHORS_NETWORK}
+
     beyond = results["beyond"]
     assert list(beyond["multi"]) == [
         "paper model",
@@ -60,6 +66,7 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
         "maps",
     ):
         assert (tmp_path / "results" / f"{figure}.png").stat().st_size > 1000
+    assert "## The authors' 10x10 test maps" in text and f"| {AUTHORS_NETWORK} | 4 |" in text
     assert "## Released-style maps" in text and "| fcn_10_released |" in text
     assert "## Beyond the paper" in text and "| multi-trained + re-prediction (K=3) |" in text
     assert json.loads((tmp_path / "results" / "results.json").read_text())["beyond"]["single"]

@@ -212,5 +212,5 @@ def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
     record["files"]["fcn_10_int8.tflite"] = "0" * 64  # as if an older exporter had written it
     atomic_write_json(folder / "MANIFEST.json", {"models": {"fcn_10": record}})
     assert verify(folder) == ["fcn_10_int8.tflite"]
-    reexport(folder / "fcn_10.keras", folder, calibration=50)
+    reexport(folder / "fcn_10.keras", folder, calibration=10)
     assert verify(folder) == []

@@ -217,17 +217,12 @@ def test_a_bad_model_is_one_line_and_exit_2(tmp_path, models, capsys, name, mess
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, models, capsys):
-    from repro.nn.export import export_model
-
-    files = export_model(models / "fcn_10.keras", tmp_path, calibration=10)
-    fixed = next(p for p in files if p.name == "fcn_10_float32.tflite")
-    code, _, err = run_on_text(capsys, tmp_path, fixed)  # TEXT is 6 x 10
+def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, capsys):
+    shipped = ROOT / "export"
+    code, _, err = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32.tflite")  # TEXT is 6 x 10
     assert code == 2 and "takes 10x10" in err
-    code, out, _ = run_on_text(
-        capsys, tmp_path, tmp_path / "fcn_10_float32_resizable.tflite", "--fallback", "astar"
-    )
-    assert code == 0 and "path * from (0, 0)" in out
+    code, out, _ = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32_resizable.tflite")
+    assert code == 0 and "path * from (0, 0)" in out and "(FCN)" in out
 
 
 def test_an_unreadable_image_is_refused(tmp_path, capsys):

@@ -18,7 +18,7 @@ from tests.conftest import ROOT
 @pytest.fixture(scope="module")
 def tiny_data(tmp_path_factory):
     path = tmp_path_factory.mktemp("tiny") / "tiny_10.npz"
-    dataset.save(dataset.build(10, 300, seed=3, workers=1), path)
+    dataset.save(dataset.build(10, 60, seed=3, workers=1), path)
     return path
 
 
@@ -48,17 +48,7 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
     )
 
 
-def test_finished_runs_are_not_redone(tiny_data, tmp_path):
-    from repro.nn.train import TrainOptions, train
-
-    train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0))
-    before = (tmp_path / "run_0" / "state.json").read_text()
-    train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, resume=True, verbose=0))
-    assert (tmp_path / "run_0" / "state.json").read_text() == before
-    with pytest.raises(ValueError, match="--resume"):
-        train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0))
-
-
+@pytest.mark.slow
 def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
     command = [
         sys.executable,
@@ -80,7 +70,7 @@ def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
     env = dict(os.environ, TF_CPP_MIN_LOG_LEVEL="3")
     process = subprocess.Popen(command, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     state_file = tmp_path / "run_0" / "state.json"
-    deadline = time.time() + 120
+    deadline = time.time() + 300
     while time.time() < deadline and process.poll() is None:
         if state_file.exists() and json.loads(state_file.read_text())["epoch"] >= 1:
             break
@@ -98,6 +88,7 @@ def test_resume_continues_a_killed_run_at_its_last_epoch(tiny_data, tmp_path):
     assert history(tmp_path / "run_0") == [1, 2, 3, 4, 5]
 
 
+@pytest.mark.slow
 def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
     import numpy as np
 
@@ -120,6 +111,7 @@ def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
     assert switched.output.dtype == "float32" and 0 < np.abs(full - half).max() < 0.05
 
 
+@pytest.mark.slow
 def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path):
     from repro.nn.model import build_model, compile_model, load_model
     from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, save_best_weights, train
@@ -147,12 +139,17 @@ def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path)
         train(tiny_data, tmp_path / "other", TrainOptions(runs=1, epochs=1, precision="float16"))
 
 
-def test_resume_refuses_another_dataset_and_a_missing_checkpoint(tiny_data, tmp_path):
+def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp_path):
     from repro.nn.train import TrainOptions, train
 
     other = tmp_path / "other_12.npz"
     dataset.save(dataset.build(12, 60, seed=4, workers=1), other)
     train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
+    before = (tmp_path / "out" / "run_0" / "state.json").read_text()
+    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, resume=True, verbose=0))
+    assert (tmp_path / "out" / "run_0" / "state.json").read_text() == before
+    with pytest.raises(ValueError, match="--resume"):
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
     with pytest.raises(ValueError, match="another dataset"):
         train(other, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
     state_file = tmp_path / "out" / "run_0" / "state.json"

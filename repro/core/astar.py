@@ -6,7 +6,7 @@ and the ground truth of every training sample. It never imports TensorFlow.
 Tie-breaking (deterministic): the open list is ordered by ``(f, h, insertion count)``. Among
 nodes of equal f we expand the one nearer the goal (smaller h), which reaches the goal sooner;
 remaining ties go first-in, first-out. Neighbours are pushed in the fixed order of
-``repro.grid.MOVES`` (N, NE, E, SE, S, SW, W, NW), and a node's parent changes only when a
+``repro.core.grid.MOVES`` (N, NE, E, SE, S, SW, W, NW), and a node's parent changes only when a
 strictly cheaper route is found.
 """
 

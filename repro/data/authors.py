@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.core.astar import astar, path_length
-from repro.data.dataset import Dataset, statistics
+from repro.data.dataset import Dataset, load, statistics
 from repro.files import InputError, atomic_write_bytes
 
 AUTHORS_DIR = Path(__file__).resolve().parents[2] / "data" / "authors"
@@ -70,8 +70,6 @@ def figure_set(directory=AUTHORS_DIR) -> tuple[Dataset, np.ndarray]:
 
 def read_any(path) -> Dataset:
     """A dataset ``.npz`` of ours, or one of the authors' packed sets (by its file name)."""
-    from repro.data.dataset import load
-
     path = Path(path)
     if path.name == MULTI_FILE:
         return multi_set(path.parent)

@@ -92,7 +92,7 @@ def parse_movingai(text: str, origin="map") -> np.ndarray:
 
 def read_image(path: Path, threshold: int = 128) -> np.ndarray:
     """A picture, one pixel a cell: dark (grey value below ``threshold``) = obstacle."""
-    from PIL import Image, UnidentifiedImageError
+    from PIL import Image, UnidentifiedImageError  # Pillow loads only for picture maps
 
     try:
         with Image.open(path) as image:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from repro.data.placement import placement_statistics
+
 RUN_BINS = ("1", "2", "3", "4", "5+")
 SHAPES = ("single cells", "1 x k segments (k >= 2)", "rectangles (both sides >= 2)", "other shapes")
 
@@ -136,8 +138,6 @@ def map_statistics(maps: np.ndarray, lengths=None, starts=None, goals=None) -> d
             "bins": dict(zip(LENGTH_BINS, shares.round(4).tolist(), strict=True)),
         }
     if starts is not None and np.asarray(starts).shape[1] == 1:
-        from repro.data.placement import placement_statistics
-
         stats["placement"] = placement_statistics(maps, np.asarray(starts)[:, 0], goals)
     return stats
 

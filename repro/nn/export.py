@@ -17,11 +17,14 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import tensorflow as tf
+from ai_edge_litert.interpreter import Interpreter
 
 from repro.config import OURS, PAPER, VARIANTS
 from repro.core.grid import encode, encode_batch, random_map, sample_pair
 from repro.data.dataset import load
 from repro.files import InputError, atomic_write_bytes, atomic_write_json
+from repro.nn.model import load_model
 
 CHANNELS = ["obstacles", "start", "goal"]
 
@@ -71,8 +74,6 @@ def float_head(float_content: bytes) -> list[str]:
     full int8 found 63% of the paths; with the head in float, still 63% when calibrated on its
     training maps; with the last block too, 100%, at a fraction of float32's latency.
     """
-    from ai_edge_litert.interpreter import Interpreter
-
     interpreter = Interpreter(model_content=float_content)
     names = {t["index"]: t["name"] for t in interpreter.get_tensor_details()}
     ops = [op for op in interpreter._get_ops_details() if op["op_name"] != "DELEGATE"]
@@ -86,8 +87,6 @@ HEAD_OPS = ["TRANSPOSE_CONV", "LOGISTIC"]
 
 
 def _convert(saved_model: str, variant: str, calibration: np.ndarray | None, head=()) -> bytes:
-    import tensorflow as tf
-
     converter = tf.lite.TFLiteConverter.from_saved_model(saved_model)
     # Builtins only (the default): an op outside them makes convert() fail rather than emit Flex.
     converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS]
@@ -112,8 +111,6 @@ def _convert(saved_model: str, variant: str, calibration: np.ndarray | None, hea
 
 def check_builtin_ops(content: bytes, name: str) -> list[str]:
     """The op names of a TFLite model; raise if any is a Flex (Select-TF) or custom op."""
-    from ai_edge_litert.interpreter import Interpreter
-
     interpreter = Interpreter(model_content=content)
     ops = sorted({op["op_name"] for op in interpreter._get_ops_details()})
     flex = [op for op in ops if op.startswith("Flex") or op == "CUSTOM"]
@@ -123,8 +120,6 @@ def check_builtin_ops(content: bytes, name: str) -> list[str]:
 
 
 def sidecar(content: bytes, name: str, size: int, variant: str, source: Path, resizable: bool, ops) -> dict:
-    from ai_edge_litert.interpreter import Interpreter
-
     interpreter = Interpreter(model_content=content)
     tensors = {"input": interpreter.get_input_details()[0], "output": interpreter.get_output_details()[0]}
     record = {
@@ -154,10 +149,6 @@ def export_model(
     model_path, out_dir, *, size=None, data=None, calibration: int = OURS.calibration_maps
 ) -> list[Path]:
     """Write the TFLite variants of one ``.keras`` model and their sidecars; return the files."""
-    import tensorflow as tf
-
-    from repro.nn.model import load_model
-
     model_path, out_dir = Path(model_path), Path(out_dir)
     if calibration < 1:
         raise InputError(f"--calibration must be at least 1 map, got {calibration}")

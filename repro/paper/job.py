@@ -21,7 +21,9 @@ from repro.data import authors
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes
+from repro.nn.train import hardware
 from repro.paper import beyond, evaluate, plots
+from repro.paper.authors10 import authors_ten
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
 
@@ -38,8 +40,6 @@ def run_paper(
     reproduction=None,
 ) -> dict:
     """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
-    from repro.nn.train import hardware
-
     models_dir, out_dir = Path(models_dir), Path(out_dir)
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be at least 1, got {limit}")
@@ -80,6 +80,7 @@ def run_paper(
     }
     results["map_statistics"] = {name: map_statistics(d.maps, d.lengths) for name, d in families.items()}
     plots.map_families({name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png")
+    results["authors_10"] = authors_ten(scorer, models_dir, limit, authors_dir)
     results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(
         scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit

@@ -1,6 +1,6 @@
 """The numbers printed in the paper's figures (NOTES.md), for side-by-side tables.
 
-These are the paper's values, not ours: every number of ours comes from ``repro.evaluate``.
+These are the paper's values, not ours: every number of ours comes from ``repro.paper.evaluate``.
 """
 
 from __future__ import annotations

@@ -223,6 +223,24 @@ def statistics_table(columns: dict[str, dict]) -> str:
     )
 
 
+def authors_table(table: dict) -> str:
+    """The authors' 10x10 test maps: every model and their network, beside the paper's numbers."""
+    sr, op, lr = paper_numbers.SINGLE[10][10]
+    rows = [["paper (10x10 model, its own test maps)", "2000", _num(sr), _num(op), _num(lr, 2)]]
+    for name, s in table["rows"].items():
+        rows.append([name, s["paths"], _ci(s, "sr"), _ci(s, "op"), _ci(s, "lr", 3)])
+    return markdown_table(["model", "maps", "SR % [95% CI]", "OP % [95% CI]", "LR [95% CI]"], rows)
+
+
+def length_table(table: dict) -> str:
+    """OP % by A* path length on the authors' 10x10 maps (our best model and their network)."""
+    bins = list(table["maps_per_length"])
+    rows = [["maps", *(table["maps_per_length"][b] for b in bins)]]
+    for name, ops in table["op_by_length"].items():
+        rows.append([f"OP %, {name}", *(_num(ops[b]) for b in bins)])
+    return markdown_table(["A* length", *bins], rows)
+
+
 def tables_markdown(results: dict) -> str:
     parts = [
         "# Results",
@@ -263,6 +281,24 @@ def tables_markdown(results: dict) -> str:
         ]
     if results.get("map_statistics"):
         parts += ["## Map statistics", "", statistics_table(results["map_statistics"]), ""]
+    if results.get("authors_10"):
+        truth = results["authors_10"]["ground_truth"]
+        parts += [
+            "## The authors' 10x10 test maps (1000 of their 2000, read back from their figures)",
+            "",
+            "Every model walked by the same code on the same maps, scored against our A* optimum; "
+            '"+ clean-up" adds the authors\' loop and zig-zag removal.',
+            "",
+            authors_table(results["authors_10"]),
+            "",
+            f"Their A* ground truth is longer than ours on {truth['theirs_longer']} of {truth['maps']} maps "
+            f"(by at most {truth['max_excess']:.3f}) and shorter on {truth['ours_longer']}.",
+            "",
+            "OP by A* path length (no clean-up):",
+            "",
+            length_table(results["authors_10"]),
+            "",
+        ]
     if results.get("released_comparison"):
         parts += [
             "## Released-style maps (models fitted to the authors' maps)",

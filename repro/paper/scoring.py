@@ -11,6 +11,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from repro.data.dataset import Dataset
+from repro.nn.model import load_model
+from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
 
@@ -22,9 +24,6 @@ class Scorer:
         self._outcomes: dict[tuple, dict] = {}
 
     def predictor(self, model_path) -> evaluate.Predictor:
-        from repro.nn.model import load_model
-        from repro.nn.predict import keras_predictor
-
         path = Path(model_path).resolve()
         if path not in self._predictors:
             self._predictors[path] = keras_predictor(load_model(path))

@@ -1,0 +1,26 @@
+"""The repository itself: no training state in git (datasets and checkpoints are regenerated)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import pytest
+
+from tests.conftest import ROOT
+
+
+def tracked(*paths: str) -> list[str]:
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    done = subprocess.run(["git", "ls-files", *paths], cwd=ROOT, capture_output=True, text=True, check=True)
+    return done.stdout.split()
+
+
+def test_nothing_under_runs_is_tracked():
+    assert tracked("runs") == []
+
+
+def test_no_dataset_is_tracked_except_the_authors_test_sets():
+    data = [path for path in tracked("data") if path != "data/README.md"]
+    assert data == ["data/authors/maze_10x10_figures.npz", "data/authors/maze_15x15_multi.npz"]
