@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import PAPER
+from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
 from repro.core.grid import check_grid, check_point, encode, path_map
 from repro.core.reconstruct import Predictor, reconstruct_paths
@@ -114,6 +114,11 @@ def plan(
 ) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
     grid = check_grid(grid)
+    if grid.size > OURS.max_map_cells:
+        raise InputError(
+            f"the map has {grid.shape[0]}x{grid.shape[1]} cells, more than the {OURS.max_map_cells} "
+            "one forward pass can hold in memory here"
+        )
     if not starts:
         raise InputError("give at least one start")
     starts = [check_point(grid, s, "start") for s in starts]

@@ -194,6 +194,7 @@ def test_the_python_api_gives_one_result_per_start(models):
         ("...\n..#\n", ["--start", "0,0", "--goal", "1,2"], "on an obstacle"),
         ("...\n...\n", ["--start", "1,1", "--goal", "1,1"], "equals the goal"),
         ("...\n...\n", ["--start", "0,0", "--goal", "oops"], "ROW,COL"),
+        ("...\n...\n", ["--start", "0,0", "--goal", "1,2", "--repredict", "-1"], "--repredict"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, models, capsys, content, args, message):
@@ -223,6 +224,15 @@ def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, capsy
     assert code == 2 and "takes 10x10" in err
     code, out, _ = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32_resizable.tflite")
     assert code == 0 and "path * from (0, 0)" in out and "(FCN)" in out
+
+
+def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models, capsys):
+    code, _, err = run(capsys, "--map", str(tmp_path), "--start", "0,0", "--goal", "1,1")
+    assert code == 2 and "is a directory" in err
+    np.save(tmp_path / "huge.npy", np.zeros((1025, 1024), np.uint8))
+    argv = ["--map", str(tmp_path / "huge.npy"), "--start", "0,0", "--goal", "9,9"]
+    code, _, err = run(capsys, *argv, "--model", str(models / "blind.keras"))
+    assert code == 2 and "more than the 1048576" in err and len(err.strip().splitlines()) == 1
 
 
 def test_an_unreadable_image_is_refused(tmp_path, capsys):

@@ -160,3 +160,25 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
     state_file.write_text("{not json")
     with pytest.raises(ValueError, match="state.json"):
         train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+
+
+def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(tiny_data, tmp_path):
+    from repro.nn.model import build_model, compile_model
+    from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, train
+
+    run_dir = tmp_path / "run_0"
+    run_dir.mkdir()
+    data = dataset.load(tiny_data)
+    x, y = arrays(data.split("train"))
+    model = compile_model(build_model())
+    model.fit(x, y, batch_size=64, epochs=1, verbose=0)
+    model.save(run_dir / "checkpoint.keras")
+    state = new_state(0, 0, "float32", data.manifest["sha256"])
+    state.update(epoch=1, best_val_accuracy=0.5, best_epoch=0, history=[{"epoch": 1}])
+    (run_dir / "state.json").write_text(json.dumps(state))
+    options = TrainOptions(runs=1, epochs=2, resume=True, verbose=0)
+    with pytest.raises(ValueError, match="best epoch 0 is not the checkpointed epoch 1"):
+        train(tiny_data, tmp_path, options)
+    (run_dir / "state.json").write_text(json.dumps(dict(state, best_epoch=1)))
+    summary = train(tiny_data, tmp_path, options)
+    assert summary["runs"][0]["epoch"] == 2 and (run_dir / BEST_WEIGHTS).is_file()

@@ -159,6 +159,8 @@ def reconstruct_path(
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
+    if repredict < 0:
+        raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
     if repredict and predictor is None:
         raise InputError("repredict needs a predictor")
     path = _repredicted(grid, start, goal, prediction, predictor, repredict)

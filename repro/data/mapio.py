@@ -22,6 +22,8 @@ TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
 def read_map(path) -> np.ndarray:
     """Read any supported map file, chosen by its suffix (and header for ``.map``)."""
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"map file {path} is a directory")
     if not path.is_file():
         raise InputError(f"map file {path} does not exist")
     suffix = path.suffix.lower()

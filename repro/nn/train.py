@@ -174,6 +174,14 @@ def train_run(
         if state is not None and state["epoch"] > 0:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
+            if not (run_dir / BEST_WEIGHTS).is_file():
+                # A run carried as its checkpoint alone: its best epoch must be the last one.
+                if state["best_epoch"] != state["epoch"]:
+                    raise InputError(
+                        f"{run_dir} lacks {BEST_WEIGHTS}, and its best epoch {state['best_epoch']} "
+                        f"is not the checkpointed epoch {state['epoch']}"
+                    )
+                save_best_weights(model, run_dir / BEST_WEIGHTS)
             if options.precision not in (None, state["precision"][-1][1]):
                 model = switch_precision(model, options.precision, config)
                 state["precision"].append([state["epoch"] + 1, options.precision])

@@ -78,8 +78,15 @@ def run_paper(
         "ours, text generator (15x15 test)": tests[15],
         "ours, fitted generator (15x15 test)": test_split(15, "released", limit),
     }
-    results["map_statistics"] = {name: map_statistics(d.maps, d.lengths) for name, d in families.items()}
     plots.map_families({name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png")
+    # The single-path 10x10 families too: their start/goal placement is what the fit reproduces.
+    figures = authors.figure_set(authors_dir)[0]
+    families["authors' 10x10 test maps"] = figures.subset(slice(0, limit)) if limit else figures
+    families["ours, text generator (10x10 test)"] = tests[10]
+    families["ours, fitted generator (10x10 test)"] = test_split(10, "released", limit)
+    results["map_statistics"] = {
+        name: map_statistics(d.maps, d.lengths, d.starts, d.goals) for name, d in families.items()
+    }
     results["authors_10"] = authors_ten(scorer, models_dir, limit, authors_dir)
     results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(
