@@ -110,9 +110,13 @@ def test_bad_input_raises_value_error_naming_the_problem(grid, start, goal, mess
         astar(grid, start, goal)
 
 
-def test_unknown_corner_rule_is_refused():
+def test_unknown_movement_rule_is_refused_everywhere():
     with pytest.raises(ValueError, match="movement rule"):
         astar(np.zeros((3, 3)), (0, 0), (2, 2), movement="sometimes")
+    squeeze = np.array([[0, 1], [1, 0]], np.uint8)
+    with pytest.raises(ValueError, match="movement rule"):
+        move_allowed(squeeze, (0, 0), (1, 1), "Paper")  # once silently the strict rule
+    assert not move_allowed(squeeze, (0, 0), (1, 1), "paper") and move_allowed(squeeze, (0, 0), (1, 1), "any")
 
 
 def test_ties_between_optimal_paths_follow_the_documented_order():
