@@ -162,6 +162,7 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
         train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
 
 
+@pytest.mark.slow
 def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(tiny_data, tmp_path):
     from repro.nn.model import build_model, compile_model
     from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, train
