@@ -7,6 +7,7 @@ with a ``.tflite`` model and the data stages never load TensorFlow.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import sys
@@ -234,7 +235,15 @@ def main(argv=None) -> int:
     if args.stage in TENSORFLOW_STAGES or (args.stage == "plan" and not str(args.model).endswith(".tflite")):
         _quiet_tensorflow_start()
     try:
-        return STAGES[args.stage](args)
+        code = STAGES[args.stage](args)
+        sys.stdout.flush()  # a full disk or a closed pipe shows here, not at interpreter exit
+        return code
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EPIPE):
+            raise
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit, so the exit flush cannot fail
+        print(f"error: cannot write: {error.strerror}", file=sys.stderr)
+        return 2
     except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback
         print(f"error: {error}", file=sys.stderr)
         return 2

@@ -214,3 +214,7 @@ def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
     assert verify(folder) == ["fcn_10_int8.tflite"]
     reexport(folder / "fcn_10.keras", folder, calibration=10)
     assert verify(folder) == []
+    record["dataset"] = "data/absent_10.npz"  # a fresh clone has no generated datasets
+    atomic_write_json(folder / "MANIFEST.json", {"models": {"fcn_10": record}})
+    with pytest.raises(ValueError, match="absent_10.npz, which is missing"):
+        reexport(folder / "fcn_10.keras", folder, calibration=10)

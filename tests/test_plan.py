@@ -235,6 +235,22 @@ def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models
     assert code == 2 and "more than the 1048576" in err and len(err.strip().splitlines()) == 1
 
 
+def test_a_full_disk_on_standard_output_is_one_line_and_exit_2():
+    import os
+    import subprocess
+    import sys
+
+    if not os.path.exists("/dev/full"):
+        pytest.skip("this system has no /dev/full")
+    command = [sys.executable, "-m", "repro", "plan", "--map", str(ROOT_MAPS / "rooms.txt"), "--start", "0,0"]
+    command += ["--goal", "5,4", "--model", str(ROOT / "export" / "fcn_10_float32_resizable.tflite")]
+    with open("/dev/full", "w") as full:
+        done = subprocess.run(command, cwd=ROOT, stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
+    # LiteRT's own C++ start-up line may come first; ours is the one line after it.
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.strip().splitlines()[-1] == "error: cannot write: No space left on device"
+
+
 def test_an_unreadable_image_is_refused(tmp_path, capsys):
     (tmp_path / "broken.png").write_bytes(b"\x89PNG broken")
     code, _, err = run(capsys, "--map", str(tmp_path / "broken.png"), "--start", "0,0", "--goal", "1,1")

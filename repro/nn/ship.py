@@ -72,7 +72,13 @@ def reexport(
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
     record = manifest["models"].get(model_path.stem)
     shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
-    if shipped and data is None and record.get("dataset") and Path(record["dataset"]).is_file():
+    if shipped and data is None and record.get("dataset"):
+        if not Path(record["dataset"]).is_file():
+            # Generated maps would calibrate int8 differently and silently change a shipped file.
+            raise InputError(
+                f"{model_path.name} was calibrated on {record['dataset']}, which is missing: "
+                "build it first (make data or make data-extra) or pass --data"
+            )
         data = record["dataset"]
     if shipped and size is None:
         size = record.get("size")
