@@ -43,6 +43,7 @@ def models(tmp_path_factory):
     inputs = keras.Input((None, None, 4))
     keras.Model(inputs, keras.layers.Conv2D(1, 1)(inputs)).save(folder / "four_channels.keras")
     (folder / "junk.keras").write_bytes(b"not a zip")
+    (folder / "truncated.keras").write_bytes((folder / "fcn_10.keras").read_bytes()[:100000])
     return folder
 
 
@@ -208,7 +209,8 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, models, capsys, content, arg
 @pytest.mark.parametrize(
     "name, message",
     [
-        ("junk.keras", "not a Keras model"),
+        ("junk.keras", "not a complete .keras archive"),
+        ("truncated.keras", "not a complete .keras archive"),
         ("four_channels.keras", "does not take"),
         ("missing.keras", "does not exist"),
     ],

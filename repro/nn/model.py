@@ -13,6 +13,7 @@ same variables either way, so a model trained that way loads into the float32 ne
 
 from __future__ import annotations
 
+import zipfile
 from pathlib import Path
 
 import keras
@@ -70,6 +71,8 @@ def load_model(path) -> keras.Model:
         raise InputError(f"model file {path} does not exist")
     if path.suffix != ".keras":
         raise InputError(f"model file {path} must be a .keras file")
+    if not zipfile.is_zipfile(path):  # Keras would call a truncated archive "File not found"
+        raise InputError(f"{path} is not a Keras model: not a complete .keras archive (truncated?)")
     try:
         model = keras.saving.load_model(path, compile=False)
     except Exception as error:  # Keras raises many kinds for a broken archive
