@@ -237,6 +237,16 @@ def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models
     assert code == 2 and "more than the 1048576" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("target", ["plan.png/", "file.txt/plan.png", "/proc/plan.png"])
+def test_a_png_that_cannot_be_written_is_one_line_and_loses_nothing(tmp_path, models, capsys, target):
+    (tmp_path / "file.txt").write_text("keep me")
+    (tmp_path / "plan.png").mkdir()
+    png = target if target.startswith("/") else str(tmp_path / target)
+    code, _, err = run_on_text(capsys, tmp_path, models / "blind.keras", "--png", png)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert (tmp_path / "file.txt").read_text() == "keep me" and not list(tmp_path.glob(".*tmp*"))
+
+
 def test_a_full_disk_on_standard_output_is_one_line_and_exit_2():
     import os
     import subprocess
