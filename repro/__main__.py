@@ -162,20 +162,23 @@ def _mapstats(args) -> int:
 
 
 def _fit_released(args) -> int:
+    from repro.data.authors import AUTHORS_DIR
     from repro.data.fit import write_fit
+    from repro.data.released import FIT_FILE
 
-    table = write_fit(args.authors, args.out)
+    out = args.out or FIT_FILE
+    table = write_fit(args.authors or AUTHORS_DIR, out)
     print(
         f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps "
-        f"-> {args.out}"
+        f"-> {out}"
     )
     return 0
 
 
 def _authors(args) -> int:
-    from repro.data.authors import pack
+    from repro.data.authors import AUTHORS_DIR, pack
 
-    for path in pack(args.paper_data, args.out):
+    for path in pack(args.paper_data, args.out or AUTHORS_DIR):
         print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB)")
     return 0
 

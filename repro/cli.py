@@ -9,10 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from repro.config import GENERATORS, OURS, PAPER, PRECISIONS, SPLITS
-from repro.data.authors import AUTHORS_DIR
-from repro.data.dataset import MAX_STARTS
-from repro.data.released import FIT_FILE
+from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, PRECISIONS, SPLITS
 
 BENCHMARKS = ("training", "latency", "parity")
 
@@ -133,12 +130,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("files", nargs="+", help="dataset .npz files or data/authors/*.npz")
 
     p = sub.add_parser("fit-released", help="refit the released-style generator on the authors' maps")
-    p.add_argument("--authors", default=str(AUTHORS_DIR), help="folder of the authors' packed sets")
-    p.add_argument("--out", default=str(FIT_FILE), help="the fit file the generator reads")
+    # Path defaults live with their modules (None = theirs), so the parser loads no data layer.
+    p.add_argument("--authors", default=None, help="folder of the authors' packed sets (data/authors)")
+    p.add_argument("--out", default=None, help="the fit file (repro/data/released_fit.json)")
 
     p = sub.add_parser("authors", help="pack the authors' test sets from the workspace into data/authors")
     p.add_argument("--paper-data", default="../shared/paper-data", help="the workspace's paper-data folder")
-    p.add_argument("--out", default=str(AUTHORS_DIR))
+    p.add_argument("--out", default=None, help="default: data/authors")
 
     p = sub.add_parser("ship", help="copy a finished run's model to export/ with TFLite and manifest")
     p.add_argument("--run", required=True, help="a training output folder with summary.json")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from oracle import dijkstra_costs
 
+from repro.config import MAX_STARTS
 from repro.core.astar import astar, path_length
 from repro.core.grid import forbidden_windows
 from repro.data import authors, dataset
@@ -175,6 +176,6 @@ def test_dataset_names_that_would_lose_data_are_refused(tmp_path, name, message)
 
 
 def test_start_counts_and_workers_out_of_range_are_refused():
-    for bad in ({"max_starts": 0}, {"max_starts": dataset.MAX_STARTS + 1}, {"workers": -1}):
+    for bad in ({"max_starts": 0}, {"max_starts": MAX_STARTS + 1}, {"workers": -1}):
         with pytest.raises(InputError):
             dataset.build(10, 2, seed=1, **bad)

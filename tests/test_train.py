@@ -22,6 +22,25 @@ def tiny_data(tmp_path_factory):
     return path
 
 
+def killed_run(run_dir, tiny_data, best_epoch: int, keep_best_weights: bool):
+    """A float32 run killed after epoch 1, written by hand: checkpoint, state and maybe best weights."""
+    from repro.nn.model import build_model, compile_model
+    from repro.nn.train import BEST_WEIGHTS, arrays, new_state, save_best_weights
+
+    run_dir.mkdir()
+    data = dataset.load(tiny_data)
+    x, y = arrays(data.split("train"))
+    model = compile_model(build_model())
+    model.fit(x[:64], y[:64], batch_size=64, epochs=1, verbose=0)
+    model.save(run_dir / "checkpoint.keras")
+    if keep_best_weights:
+        save_best_weights(model, run_dir / BEST_WEIGHTS)
+    state = new_state(0, 0, "float32", data.manifest["sha256"])
+    state.update(epoch=1, best_val_accuracy=0.5, best_epoch=best_epoch, history=[{"epoch": 1}])
+    (run_dir / "state.json").write_text(json.dumps(state))
+    return state
+
+
 def history(run_dir):
     return [row["epoch"] for row in json.loads((run_dir / "state.json").read_text())["history"]]
 
@@ -113,21 +132,10 @@ def test_precision_switch_keeps_weights_and_adam_state(tiny_data):
 
 @pytest.mark.slow
 def test_resumed_run_switches_precision_from_its_next_epoch(tiny_data, tmp_path):
-    from repro.nn.model import build_model, compile_model, load_model
-    from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, save_best_weights, train
+    from repro.nn.model import load_model
+    from repro.nn.train import TrainOptions, train
 
-    # A float32 run killed after epoch 1.
-    run_dir = tmp_path / "run_0"
-    run_dir.mkdir()
-    data = dataset.load(tiny_data)
-    x, y = arrays(data.split("train"))
-    model = compile_model(build_model())
-    model.fit(x[:64], y[:64], batch_size=64, epochs=1, verbose=0)
-    model.save(run_dir / "checkpoint.keras")
-    save_best_weights(model, run_dir / BEST_WEIGHTS)
-    state = new_state(0, 0, "float32", data.manifest["sha256"])
-    state.update(epoch=1, best_val_accuracy=0.5, best_epoch=1, history=[{"epoch": 1}])
-    (run_dir / "state.json").write_text(json.dumps(state))
+    killed_run(tmp_path / "run_0", tiny_data, best_epoch=1, keep_best_weights=True)
 
     options = TrainOptions(runs=1, epochs=3, resume=True, verbose=0, precision="mixed_bfloat16")
     summary = train(tiny_data, tmp_path, options)
@@ -164,19 +172,10 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
 
 @pytest.mark.slow
 def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(tiny_data, tmp_path):
-    from repro.nn.model import build_model, compile_model
-    from repro.nn.train import BEST_WEIGHTS, TrainOptions, arrays, new_state, train
+    from repro.nn.train import BEST_WEIGHTS, TrainOptions, train
 
     run_dir = tmp_path / "run_0"
-    run_dir.mkdir()
-    data = dataset.load(tiny_data)
-    x, y = arrays(data.split("train"))
-    model = compile_model(build_model())
-    model.fit(x, y, batch_size=64, epochs=1, verbose=0)
-    model.save(run_dir / "checkpoint.keras")
-    state = new_state(0, 0, "float32", data.manifest["sha256"])
-    state.update(epoch=1, best_val_accuracy=0.5, best_epoch=0, history=[{"epoch": 1}])
-    (run_dir / "state.json").write_text(json.dumps(state))
+    state = killed_run(run_dir, tiny_data, best_epoch=0, keep_best_weights=False)
     options = TrainOptions(runs=1, epochs=2, resume=True, verbose=0)
     with pytest.raises(ValueError, match="best epoch 0 is not the checkpointed epoch 1"):
         train(tiny_data, tmp_path, options)

@@ -22,15 +22,12 @@ import numpy as np
 from tqdm import tqdm
 
 from repro import __version__
-from repro.config import GENERATORS, OURS, PAPER, SPLITS
+from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS
 from repro.core.astar import path_length
 from repro.core.grid import path_map
 from repro.data.generators import make_chunk
 from repro.files import InputError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
 
-# Not in the paper: our cap. Distinct starts at distance >= 5 from one goal get rare fast on a
-# small map; past a handful, drawing them stalls.
-MAX_STARTS = 5
 ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
 
 

@@ -1,9 +1,9 @@
 """Keras inference in the project's one predictor convention (``repro.core.reconstruct.Predictor``).
 
 Encoded maps (B, n, m, 3) to output maps (B, n, m). The model is called through a traced
-``tf.function``, not ``model.predict``: on one map that is 5-8 ms against 50-150 ms, because
-``predict`` builds a dataset and a loop for every call. Large batches go in chunks, so memory
-stays bounded.
+``tf.function``, not ``model.predict``: on one map that is several times faster (``make bench``
+prints both), because ``predict`` builds a dataset and a loop for every call. Large batches go in
+chunks, so memory stays bounded.
 """
 
 from __future__ import annotations
