@@ -71,9 +71,10 @@ bench-data: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m repro bench latency
 
-# LiteRT variants against Keras on 500 test maps per shipped model.
+# LiteRT variants against Keras on the 2000 test maps per shipped model (and the authors'
+# multi-path set for 15x15), TFLite Micro on 100 of them: about 20 minutes on 2 cores.
 parity: $(STAMP)
-	$(PY) -m repro bench parity --samples 500
+	$(PY) -m repro bench parity --samples 2000
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

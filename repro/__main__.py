@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from repro.cli import parser
-from repro.files import InputError
+from repro.files import InputError, check_output_path
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -97,15 +97,22 @@ def _evaluate(args) -> int:
     if args.limit is not None:
         if args.limit < 1:
             raise InputError(f"--limit must be at least 1, got {args.limit}")
+        if args.limit > len(data):
+            print(
+                f"note: {args.split or 'the whole'} set holds {len(data)} maps, "
+                f"fewer than --limit {args.limit}",
+                file=sys.stderr,
+            )
         data = data.subset(slice(0, args.limit))
     if len(data) == 0:
         raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
+    cleanup = _cleanup(args)
     predict = keras_predictor(load_model(args.model))
     if data.starts.shape[1] > 1:
-        result = evaluate.evaluate_multi(predict, data, cleanup=args.cleanup, repredict=args.repredict)
+        result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["rows"]
     else:
-        result = evaluate.evaluate_single(predict, data, cleanup=args.cleanup, repredict=args.repredict)
+        result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["summary"]
     print(json.dumps(clean(result), indent=2))
     return 0
@@ -131,20 +138,22 @@ def _plan(args) -> int:
     from repro.data.mapio import read_map
     from repro.plan import draw, plan, save_png
 
+    if args.png:
+        check_output_path(args.png, (".png",), "--png")
     grid = read_map(args.map)
     result = plan(
         grid,
         args.start,
         args.goal,
         model=args.model,
-        cleanup=args.cleanup,
+        cleanup=_cleanup(args),
         repredict=args.repredict,
         fallback=args.fallback,
         compare=args.compare,
     )
-    if args.png:
+    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
+    if args.png:  # after the result, so that a failing picture does not hide it
         save_png(result, args.png)
-    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result))
     return 0 if result.complete else 1
 
 
@@ -194,6 +203,13 @@ def _ship(args) -> int:
     return 0
 
 
+def _cleanup(args) -> bool | str:
+    """--cleanup (whole path), --join-cleanup (near the join only) or neither (the paper)."""
+    if args.join_cleanup and args.repredict:
+        raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
+    return "join" if args.join_cleanup else bool(args.cleanup)
+
+
 def _bench(args) -> int:
     from repro import bench
 
@@ -207,10 +223,21 @@ def _bench(args) -> int:
             f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
         )
     elif args.what == "parity":
-        rows = bench.parity(args.models, maps=args.samples)
-        print(bench.parity_table(rows) if rows else "no shipped model in export/")
+        from repro import parity
+
+        if args.samples < 1 or args.micro_maps < 0:
+            raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
+        rows = parity.parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
+        print(
+            parity.parity_table(rows) + "\n\n" + parity.micro_table(rows)
+            if rows
+            else "no shipped model in export/"
+        )
     else:
-        print(bench.latency_table(bench.latency(repeats=args.repeats, models_dir=args.models)))
+        from repro import latency
+
+        rows, peak = latency.latency(repeats=args.repeats, models_dir=args.models)
+        print(latency.latency_table(rows, peak))
     return 0
 
 

@@ -33,7 +33,13 @@ class _Parser(argparse.ArgumentParser):
 
 def _reconstruction_options(p: argparse.ArgumentParser) -> None:
     """The options of section 2.4's reconstruction, shared by evaluate and plan."""
-    p.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    clean = p.add_mutually_exclusive_group()
+    clean.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    clean.add_argument(
+        "--join-cleanup",
+        action="store_true",
+        help="the same removal only near where the two walks meet (not in the paper; not with --repredict)",
+    )
     p.add_argument(
         "--repredict",
         type=int,
@@ -150,6 +156,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=4096)
     p.add_argument("--repeats", type=int, default=200)
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
+    p.add_argument(
+        "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"
+    )
 
     p = sub.add_parser("paper", help="every table and figure of section 3 from the shipped models")
     p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")

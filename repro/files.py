@@ -50,6 +50,23 @@ def atomic_path(path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
+def check_output_path(path, suffixes: tuple[str, ...], option: str) -> Path:
+    """Refuse, before any work, an output path that ``atomic_path`` could not or should not write."""
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{option} {path}: the file name must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise InputError(f"{option} {path} is a directory, not a file name")
+    if path.exists() and not path.is_file():
+        raise InputError(f"{option} {path} is not a regular file; refusing to replace it")
+    folder = path.parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise InputError(f"{option} {path}: cannot write below {folder}")
+    return path
+
+
 def atomic_write_bytes(path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as handle:

@@ -8,6 +8,7 @@ reconstructs and validates each, and optionally compares with A* or falls back t
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
 from repro.core.grid import check_grid, check_point, encode, path_map
 from repro.core.reconstruct import Predictor, reconstruct_paths
-from repro.files import InputError
+from repro.files import InputError, sha256_file
 
 EXPORT_DIR = Path(__file__).resolve().parents[1] / "export"
 
@@ -52,6 +53,7 @@ class PlanResult:
     prediction: np.ndarray
     model: str
     unreachable: list = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)  # "predict" (one forward pass), "reconstruct"
 
     @property
     def complete(self) -> bool:
@@ -60,6 +62,8 @@ class PlanResult:
     def to_json(self) -> dict:
         return {
             "model": self.model,
+            "model_sha256": sha256_file(self.model),
+            "seconds": self.seconds,
             "shape": list(self.grid.shape),
             "goal": list(self.goal),
             "complete": self.complete,
@@ -74,6 +78,8 @@ class PlanResult:
                     if p.astar_length is None or math.isinf(p.astar_length)
                     else p.astar_length,
                     "ratio": p.ratio,
+                    # True / False where A* ran (--compare or the fallback), None where unknown
+                    "unreachable": None if p.astar_length is None else p.start in self.unreachable,
                     "path": [list(c) for c in p.path] if p.path else None,
                 }
                 for p in self.paths
@@ -130,10 +136,14 @@ def plan(
         raise InputError(f"fallback must be 'astar', got {fallback!r}")
     model_path = Path(model) if model else default_model(grid.shape)
     predictor = load_predictor(model_path)
+    clock = time.perf_counter()
     prediction = predictor(encode(grid, starts, goal)[None])[0]
+    seconds = {"predict": time.perf_counter() - clock}
+    clock = time.perf_counter()
     found = reconstruct_paths(
         prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=predictor
     )
+    seconds["reconstruct"] = time.perf_counter() - clock
     results, unreachable = [], []
     for start, path in zip(starts, found):
         result = PathResult(start, path, "fcn" if path else None)
@@ -145,27 +155,42 @@ def plan(
             elif path is None and fallback:
                 result.path, result.source = optimum, "astar"
         results.append(result)
-    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable)
+    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable, seconds)
+
+
+# Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
+LABELS = "123456789abcdefghijklmnopqrstuvwxyz"
+
+
+def label(index: int, single: bool) -> str:
+    """The drawing's mark for path ``index`` (from 1)."""
+    if single:
+        return "*"
+    return LABELS[index - 1] if index <= len(LABELS) else "+"
 
 
 def draw(result: PlanResult) -> str:
-    """The map in text: # obstacle, . free, S starts, G goal, 1-9 (or *) the paths."""
+    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared)."""
     canvas = [["#" if v else "." for v in row] for row in result.grid]
     single = len(result.paths) == 1
     for index, p in enumerate(result.paths, start=1):
         for r, c in p.path or []:
-            canvas[r][c] = "*" if single else str(index % 10)
+            canvas[r][c] = "&" if canvas[r][c] not in ".#" else label(index, single)
     for p in result.paths:
         canvas[p.start[0]][p.start[1]] = "S"
     canvas[result.goal[0]][result.goal[1]] = "G"
     lines = [" ".join(row) for row in canvas]
+    if any(cell == "&" for row in canvas for cell in row):
+        lines.append("& marks a cell on more than one path")
+    if len(result.paths) > len(LABELS):
+        lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
     for index, p in enumerate(result.paths, start=1):
-        label = "*" if single else str(index)
+        mark = label(index, single)
         if p.found:
-            text = f"path {label} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
+            text = f"path {mark} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
             text += " (A* fallback)" if p.source == "astar" else " (FCN)"
         else:
-            text = f"path {label} from {p.start}: not found"
+            text = f"path {mark} from {p.start}: not found"
             if p.start in result.unreachable:
                 text += " (the goal is unreachable)"
         if p.astar_length is not None and not math.isinf(p.astar_length):

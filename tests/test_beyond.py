@@ -70,6 +70,13 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     assert "## Released-style maps" in text and "| fcn_10_released |" in text
     assert "## Beyond the paper" in text and "| multi-trained + re-prediction (K=3) |" in text
     assert json.loads((tmp_path / "results" / "results.json").read_text())["beyond"]["single"]
+    # The join study re-walks every cell scored without clean-up or re-prediction, once each.
+    joins = results["joins"]
+    assert "fcn_10 on text 10" in joins and "fcn_15 on multi released, 3 path(s)" in joins
+    assert f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps" in joins
+    assert not any("re-prediction" in label for label in joins)
+    assert joins["fcn_15 on multi released, 3 path(s)"]["found"] <= 12
+    assert "## Where the walk's non-optimal paths lose length" in text
 
 
 def test_beyond_table_shows_re_prediction_with_the_paper_model_alone(tmp_path):

@@ -55,6 +55,12 @@ def test_evaluate_limits_a_split_of_a_dataset_file(tiny_file, blind_model, capsy
         capsys, "--model", str(blind_model), "--data", str(tiny_file), "--split", "test", "--limit", "3"
     )
     assert code == 0 and json.loads(captured.out)["paths"] == 3
+    code, captured = evaluate(
+        capsys, "--model", str(blind_model), "--data", str(tiny_file), "--split", "test", "--limit", "50"
+    )
+    test_maps = len(dataset.load(tiny_file).split("test"))
+    assert code == 0 and json.loads(captured.out)["paths"] == test_maps < 50
+    assert f"test set holds {test_maps} maps, fewer than --limit 50" in captured.err
 
 
 @pytest.mark.parametrize(
@@ -62,6 +68,8 @@ def test_evaluate_limits_a_split_of_a_dataset_file(tiny_file, blind_model, capsy
     [
         (["--data", "no_such.npz"], "no_such.npz"),
         (["--limit", "0"], "--limit must be at least 1"),
+        (["--cleanup", "--join-cleanup"], "not allowed with argument"),
+        (["--join-cleanup", "--repredict", "2"], "not with --repredict"),
     ],
 )
 def test_bad_evaluate_input_is_one_line_and_exit_2(tiny_file, blind_model, capsys, args, message):
@@ -69,6 +77,11 @@ def test_bad_evaluate_input_is_one_line_and_exit_2(tiny_file, blind_model, capsy
     code, captured = evaluate(capsys, *argv)
     lines = captured.err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and message in lines[0]
+
+
+def test_evaluate_takes_the_join_cleanup(tiny_file, blind_model, capsys):
+    code, captured = evaluate(capsys, "--model", str(blind_model), "--data", str(tiny_file), "--join-cleanup")
+    assert code == 0 and json.loads(captured.out)["paths"] == 60
 
 
 def test_every_sub_command_has_a_stage_function():

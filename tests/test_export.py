@@ -76,16 +76,19 @@ def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_ma
     assert a["paths"] == b["paths"]
 
 
-def test_int8_output_stays_close_to_float32(exported, test_maps):
+def test_int8_output_stays_close_to_the_float_walk_score(exported, test_maps):
     from repro.core.grid import encode_batch
     from repro.core.runtime import LiteRTPlanner
+    from repro.nn.integer import integer_ready
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
 
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
-    f32 = LiteRTPlanner(folder / "fcn_10_float32.tflite").predict_batch(x)
+    score = keras_predictor(integer_ready(load_model(folder / "fcn_10.keras"))[0])(x)
     i8 = LiteRTPlanner(folder / "fcn_10_int8.tflite").predict_batch(x)
-    spread = f32.max() - f32.min()
-    assert np.abs(f32 - i8).mean() < 0.1 * spread
+    spread = score.max() - score.min()
+    assert spread > 0 and np.abs(score - i8).mean() < 0.1 * spread
 
 
 def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
@@ -99,6 +102,20 @@ def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
     assert prediction.shape == (14, 17) and len(paths) == 1
     with pytest.raises(ValueError, match="takes 10x10"):
         LiteRTPlanner(folder / "fcn_10_float32.tflite").plan(grid, [(0, 0)], (13, 16))
+
+
+def test_resizable_variant_predicts_a_batch_in_one_call_like_map_by_map(exported, test_maps):
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPlanner
+
+    folder, _ = exported
+    x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
+    planner = LiteRTPlanner(folder / "fcn_10_float32_resizable.tflite")
+    assert planner.batches and not LiteRTPlanner(folder / "fcn_10_float32.tflite").batches
+    together = planner.predict_batch(x, chunk=16)
+    assert planner._shape == (16 if len(x) % 16 == 0 else len(x) % 16, 10, 10)  # ran in chunks
+    one_by_one = np.stack([planner.infer(sample) for sample in x])
+    assert np.abs(together - one_by_one).max() < 1e-5
 
 
 def test_not_a_model_is_refused(tmp_path):
@@ -125,6 +142,9 @@ from repro.core.runtime import LiteRTPlanner
 planner = LiteRTPlanner({str(folder / "fcn_10_int8.tflite")!r})
 paths, prediction = planner.plan(np.zeros((10, 10), np.uint8), [(0, 0), (9, 0)], (9, 9))
 assert prediction.shape == (10, 10)
+from repro.core.micro import MicroPlanner
+micro = MicroPlanner({str(folder / "fcn_10_int8.tflite")!r})  # TFLite Micro, no TensorFlow either
+assert micro.predict_batch(np.zeros((1, 10, 10, 3), np.float32)).shape == (1, 10, 10)
 assert "tensorflow" not in [m.split(".")[0] for m in sys.modules if sys.modules[m] is not None]
 print("ok")
 """
@@ -162,44 +182,61 @@ def test_bench_parity_runs_through_the_command_line(exported, capsys):
     from repro.__main__ import main
 
     folder, _ = exported
-    assert main(["bench", "parity", "--models", str(folder), "--samples", "3"]) == 0
+    assert main(["bench", "parity", "--models", str(folder), "--samples", "3", "--micro-maps", "2"]) == 0
     table = capsys.readouterr().out
-    assert table.count("| fcn_10 | 10 |") == 3 and "same path as Keras" in table
+    assert (
+        table.count("| fcn_10 | test (3) |") == 4
+        and "| fcn_10 | test (first 2) | TFLite Micro int8 |" in table
+    )
+    assert "RAM (tensor arena bytes)" in table
+    assert main(["bench", "parity", "--models", str(folder), "--micro-maps", "-1"]) == 2
 
 
 def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported, tmp_path):
     import shutil
 
-    from repro.bench import parity
+    from repro.parity import parity
 
     folder, _ = exported
     for path in folder.glob("fcn_10*"):
         shutil.copy(path, tmp_path / path.name)
         shutil.copy(path, tmp_path / path.name.replace("fcn_10", "fcn_10_multi"))
     shutil.copy(folder / "fcn_10.keras", tmp_path / "fcn_10_released.keras")  # no TFLite files
-    rows = parity(tmp_path, maps=4)
-    assert [(r["model"], r["variant"]) for r in rows] == [
-        (model, variant) for model in ("fcn_10", "fcn_10_multi") for variant in ("float32", "float16", "int8")
+    rows = parity(tmp_path, maps=4, micro_maps=3)
+    runtimes = ["Keras", "LiteRT float32", "LiteRT float16", "LiteRT int8", "TFLite Micro int8"]
+    assert [(r["model"], r["runtime"]) for r in rows] == [
+        (model, runtime) for model in ("fcn_10", "fcn_10_multi") for runtime in runtimes
     ]
     for row in rows:
         assert row["n"] == 10
-        if row["variant"] == "float32":
+        if row["runtime"] == "LiteRT float32":
             assert row["max_abs_error"] < 1e-4 and row["same_paths"] == 1.0
+        if row["runtime"] == "LiteRT int8":
+            assert "target_met" in row and row["max_abs_error"] < 1.0  # walk-score units, [0, 6]
+        if row["runtime"] == "TFLite Micro int8":
+            # TFLM's reference kernels are LiteRT's built-in ones: the same int8 outputs.
+            assert row["steps_vs_builtin"] == 0 and row["arena_bytes"] > 10 * 10 * 64
+            assert row["flash_bytes"] == (folder / "fcn_10_int8.tflite").stat().st_size
 
 
-def test_int8_body_is_integer_and_the_last_block_and_head_stay_float(exported):
+def test_int8_is_fully_integer_and_the_check_refuses_a_float_model(exported):
     from ai_edge_litert.interpreter import Interpreter
 
+    from repro.nn.export import check_integer_only
+
     folder, _ = exported
-    interpreter = Interpreter(model_path=str(folder / "fcn_10_int8.tflite"))
-    dtypes = {t["index"]: t["dtype"] for t in interpreter.get_tensor_details()}
-    ops = [op for op in interpreter._get_ops_details() if op["op_name"] != "DELEGATE"]
-    kinds = {(op["op_name"], np.dtype(dtypes[op["outputs"][0]]).name) for op in ops}
-    convs = [np.dtype(dtypes[op["outputs"][0]]).name for op in ops if op["op_name"] == "CONV_2D"]
-    assert convs == ["int8"] * 19 + ["float32"]  # the last block stays float (export.float_head)
-    assert ("LOGISTIC", "float32") in kinds and ("TRANSPOSE_CONV", "float32") in kinds
-    assert interpreter.get_input_details()[0]["dtype"] == np.int8
-    assert interpreter.get_output_details()[0]["dtype"] == np.int8
+    content = (folder / "fcn_10_int8.tflite").read_bytes()
+    interpreter = Interpreter(model_content=content)
+    dtypes = {t["index"]: np.dtype(t["dtype"]).name for t in interpreter.get_tensor_details()}
+    ops = interpreter._get_ops_details()
+    assert [op["op_name"] for op in ops].count("CONV_2D") == 20
+    assert {dtypes[op["outputs"][0]] for op in ops} == {"int8"}
+    assert not {"LOGISTIC", "QUANTIZE", "DEQUANTIZE"} & {op["op_name"] for op in ops}
+    check_integer_only(content, "int8")
+    with pytest.raises(RuntimeError, match="not fully integer"):
+        check_integer_only((folder / "fcn_10_float32.tflite").read_bytes(), "float32")
+    record = json.loads((folder / "fcn_10_int8.json").read_text())
+    assert record["output_meaning"].startswith("walk score") and record["calibration"]["maps"] == 50
 
 
 def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
@@ -218,3 +255,56 @@ def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
     atomic_write_json(folder / "MANIFEST.json", {"models": {"fcn_10": record}})
     with pytest.raises(ValueError, match="absent_10.npz, which is missing"):
         reexport(folder / "fcn_10.keras", folder, calibration=10)
+
+
+def test_reexport_reproduces_int8_byte_for_byte_or_refuses_other_calibration_maps(exported, tmp_path):
+    import shutil
+
+    from repro.files import atomic_write_json, read_json, sha256_file
+    from repro.nn.ship import reexport
+
+    folder, _ = exported
+    work = tmp_path / "export"
+    shutil.copytree(folder, work)
+    data = tmp_path / "single_10.npz"
+    dataset.save(dataset.build(10, 40, seed=3, workers=1), data)
+    manifest = read_json(work / "MANIFEST.json", "manifest")
+    manifest["models"]["fcn_10"]["calibration"] = {"dataset": None}
+    atomic_write_json(work / "MANIFEST.json", manifest)
+    reexport(work / "fcn_10.keras", work, data=data, calibration=20)  # calibrate anew, recorded
+    record = read_json(work / "MANIFEST.json", "manifest")["models"]["fcn_10"]
+    assert record["calibration"] == {"dataset": str(data), "dataset_sha256": sha256_file(data), "maps": 20}
+    first = sha256_file(work / "fcn_10_int8.tflite")
+    reexport(work / "fcn_10.keras", work, calibration=20)  # the recorded dataset again
+    assert sha256_file(work / "fcn_10_int8.tflite") == first == record["files"]["fcn_10_int8.tflite"]
+    dataset.save(dataset.build(10, 40, seed=4, workers=1), data)  # same name, other maps
+    with pytest.raises(ValueError, match="is not the dataset fcn_10.keras was calibrated on"):
+        reexport(work / "fcn_10.keras", work, calibration=20)
+    assert sha256_file(work / "fcn_10_int8.tflite") == first
+
+
+def test_fcn_flops_counts_twenty_convolutions_and_the_head():
+    from repro.latency import fcn_flops
+
+    # 2 x 10 x 10 cells x 9 taps x (3x64 + 19 x 64x64 + 64x1) multiply-adds, by hand
+    assert fcn_flops(10) == 2 * 100 * 9 * (192 + 19 * 4096 + 64) == 140_544_000
+
+
+def test_latency_row_times_the_shipped_files_with_every_measure(exported):
+    from repro.latency import latency_row, latency_table
+
+    folder, _ = exported
+    row = latency_row(10, 4, folder, peak={"float32": 1000.0, "int8": 1000.0})
+    assert row["model"] == "shipped" and row["n"] == 10
+    for key in (
+        "LiteRT int8 invoke, 1 thread",
+        "LiteRTPlanner.plan int8, 1 thread",
+        "pure-Python A*, whole astar() call",
+        "compiled grid A* (tcod), whole call",
+        "3 starts: one LiteRTPlanner.plan, int8",
+        "LiteRT float32 resizable, batch 64, 2 threads (maps/s)",
+    ):
+        assert row[key] > 0, key
+    assert row["pure-Python A*, whole astar() call"] >= row["pure-Python A*, search only"]
+    assert 0 < row["int8: share of measured peak (1 thread), %"] < 100
+    assert "| LiteRT float32 invoke, 1 thread |" in latency_table([row], {"float32": 1.0, "int8": 1.0})

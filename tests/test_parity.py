@@ -1,4 +1,4 @@
-"""Slow: LiteRT against Keras on 500 test maps per shipped model (make test-slow)."""
+"""Slow: LiteRT and TFLite Micro against Keras on 500 test maps per shipped model (make test-slow)."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def rows():
-    from repro.bench import parity
+    from repro.parity import parity
 
-    found = parity(ROOT / "export", maps=500)
+    found = parity(ROOT / "export", maps=500, micro_maps=20)
     if not found:
         pytest.skip("no model shipped in export/ yet")
     return found
@@ -21,12 +21,16 @@ def rows():
 
 def test_float32_litert_agrees_with_keras_on_500_maps_per_shipped_model(rows):
     for row in rows:
-        if row["variant"] == "float32":
+        if row["runtime"] == "LiteRT float32":
             assert row["max_abs_error"] < 1e-4 and row["same_paths"] == 1.0, row
 
 
-def test_int8_success_rate_of_the_paper_models_is_within_a_point_of_float32(rows):
-    sr = {(r["model"], r["variant"]): r["sr"] for r in rows}
-    for model in ("fcn_10", "fcn_15", "fcn_20"):
-        if (model, "int8") in sr:
-            assert sr[(model, "int8")] >= sr[(model, "float32")] - 1.0, model
+def test_fully_integer_models_keep_sr_within_a_point_and_op_within_two_of_float32(rows):
+    for row in rows:
+        if row["runtime"] == "LiteRT int8":
+            assert row["target_met"], row
+
+
+def test_tflite_micro_computes_what_litert_computes(rows):
+    micro = [r for r in rows if r["runtime"] == "TFLite Micro int8"]
+    assert micro and all(r["steps_vs_builtin"] == 0 for r in micro)

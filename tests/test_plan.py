@@ -140,6 +140,11 @@ def test_a_missed_path_exits_1_and_json_says_why(tmp_path, models, capsys):
     assert record["paths"][0]["astar_length"] == pytest.approx(
         path_length(astar(np.load(tmp_path / "map.npy"), (0, 0), (5, 9)))
     )
+    assert record["paths"][0]["unreachable"] is False  # missed, not impossible
+    from repro.files import sha256_file
+
+    assert record["model_sha256"] == sha256_file(models / "blind.keras")
+    assert record["seconds"]["predict"] > 0 and record["seconds"]["reconstruct"] >= 0
 
 
 def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, capsys):
@@ -158,6 +163,11 @@ def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, ca
         "astar",
     )
     assert code == 1 and "unreachable" in out
+    argv = ["--map", str(tmp_path / "walled.txt"), "--start", "0,0", "--goal", "2,4", "--json"]
+    code, out, _ = run(capsys, *argv, "--model", str(models / "blind.keras"), "--compare")
+    assert code == 1 and json.loads(out)["paths"][0]["unreachable"] is True
+    code, out, _ = run(capsys, *argv, "--model", str(models / "blind.keras"))
+    assert json.loads(out)["paths"][0]["unreachable"] is None  # A* did not run: unknown
 
 
 @pytest.mark.parametrize("model", ["fcn_10.keras", "fcn_10_float32_resizable.tflite"])
@@ -237,7 +247,7 @@ def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models
     assert code == 2 and "more than the 1048576" in err and len(err.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("target", ["plan.png/", "file.txt/plan.png", "/proc/plan.png"])
+@pytest.mark.parametrize("target", ["plan.png/", "file.txt/plan.png", "/proc/plan.png", "plan.svg", "plan"])
 def test_a_png_that_cannot_be_written_is_one_line_and_loses_nothing(tmp_path, models, capsys, target):
     (tmp_path / "file.txt").write_text("keep me")
     (tmp_path / "plan.png").mkdir()
@@ -258,9 +268,9 @@ def test_a_full_disk_on_standard_output_is_one_line_and_exit_2():
     command += ["--goal", "5,4", "--model", str(ROOT / "export" / "fcn_10_float32_resizable.tflite")]
     with open("/dev/full", "w") as full:
         done = subprocess.run(command, cwd=ROOT, stdout=full, stderr=subprocess.PIPE, text=True, timeout=120)
-    # LiteRT's own C++ start-up line may come first; ours is the one line after it.
-    assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.strip().splitlines()[-1] == "error: cannot write: No space left on device"
+    # One line: LiteRT's own "Created TensorFlow Lite XNNPACK delegate" is silenced too.
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == ["error: cannot write: No space left on device"]
 
 
 def test_an_unreadable_image_is_refused(tmp_path, capsys):
@@ -303,3 +313,19 @@ def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
     # (9,0) -> (9,1) -> (9,2) -> (9,3) -> (8,4) -> (7,4)... hand count: 3 straight, then a diagonal
     # to (8,4), up to (7,4), diagonal to (6,5), diagonal to (5,4): 4 + 3 * sqrt(2) = 8.243
     assert path_length(astar(grid, (9, 0), (5, 4))) == pytest.approx(4 + 3 * 2**0.5)
+
+
+def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
+    from repro.plan import LABELS, PathResult, PlanResult, draw
+
+    grid = np.zeros((12, 12), np.uint8)
+    goal = (11, 11)
+    paths = [PathResult((r, 0), [(r, 0), (r, 1)], "fcn") for r in range(11)]
+    paths.append(PathResult((0, 5), [(0, 5), (1, 1)], "fcn"))  # (1, 1) is on path 2 too
+    text = draw(PlanResult(grid, goal, paths, np.zeros((12, 12)), "m"))
+    rows = text.splitlines()[:12]
+    assert rows[9].split()[1] == "a" and rows[10].split()[1] == "b"  # paths 10 and 11
+    assert rows[1].split()[1] == "&" and "& marks a cell on more than one path" in text
+    assert "path a from (9, 0)" in text and len(set(LABELS)) == len(LABELS) == 35
+    many = [PathResult((r, c), None, None) for r in range(6) for c in range(6)]
+    assert "paths past the 35th are all drawn as +" in draw(PlanResult(grid, goal, many, grid, "m"))

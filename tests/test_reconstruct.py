@@ -68,14 +68,19 @@ def test_squeeze_between_diagonal_obstacles_is_never_taken():
     assert reconstruct_path(np.ones((2, 2)), grid, (0, 0), (1, 1)) is None
 
 
-def test_random_noise_never_yields_an_invalid_path():
-    rng = np.random.default_rng(1)
-    found = 0
-    for _ in range(300):
+def random_cases(seed: int, count: int = 300):
+    """(rng, grid, (start, goal)) on random 10x10 maps with a reachable pair at least 3 apart."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
         grid = random_map(10, rng, p_obstacle=0.4)
         pair = sample_pair(grid, rng, 3)
-        if pair is None:
-            continue
+        if pair is not None:
+            yield rng, grid, pair
+
+
+def test_random_noise_never_yields_an_invalid_path():
+    found = 0
+    for rng, grid, pair in random_cases(1):
         for cleanup in (False, True):
             path = reconstruct_path(rng.normal(0.3, 0.4, grid.shape), grid, *pair, cleanup=cleanup)
             if path is not None:
@@ -162,3 +167,70 @@ def test_repredict_splice_cuts_the_dead_end_it_backs_out_of():
 
     path = reconstruct_path(broken, grid, (1, 0), (1, 11), repredict=1, predictor=predictor)
     assert path == [(1, c) for c in range(12)]  # not ... (1, 3), (0, 4), (1, 3) ...
+
+
+def test_join_cleanup_shortens_only_near_the_join():
+    from repro.core.reconstruct import cleanup_at_join
+
+    grid = np.zeros((3, 8), np.uint8)
+    # zig-zags at (1, 0), far from the join, and at (1, 5), right after it (join at index 6)
+    path = [(0, 0), (1, 0), (0, 1), (0, 2), (0, 3), (0, 4), (0, 5), (1, 5), (0, 6)]
+    local = cleanup_at_join(path, 6, grid, window=3)
+    from repro.core.astar import path_length
+
+    assert local[:4] == path[:4] and len(local) == len(path) - 1  # the far zig-zag (1, 0) stays
+    assert path_length(local) < path_length(path)
+    assert remove_zigzags(remove_loops(path), grid)[:2] == [(0, 0), (0, 1)]  # the far one goes too
+
+
+def test_join_position_is_the_last_cell_of_the_forward_walk():
+    from repro.core.reconstruct import join_position
+
+    assert join_position([(0, 0), (0, 1), (0, 2), (0, 3)], [(0, 0), (0, 1), (1, 1)]) == 1
+    assert join_position([(0, 0), (0, 1)], [(0, 0), (0, 1)]) == 1
+
+
+def test_join_cleanup_keeps_every_path_valid_and_between_the_walk_and_the_whole_cleanup():
+    from repro.core.astar import path_length
+
+    shortened = 0
+    for rng, grid, pair in random_cases(4):
+        prediction = rng.normal(0.3, 0.4, grid.shape)
+        walked = reconstruct_path(prediction, grid, *pair)
+        joined = reconstruct_path(prediction, grid, *pair, cleanup="join")
+        whole = reconstruct_path(prediction, grid, *pair, cleanup=True)
+        assert (walked is None) == (joined is None) == (whole is None)
+        if walked is not None:
+            assert is_legal_path(grid, joined, *pair)
+            assert is_legal_path(grid, whole, *pair) and path_length(joined) <= path_length(walked) + 1e-9
+            shortened += path_length(joined) < path_length(walked) - 1e-9
+    assert shortened > 0
+
+
+def test_join_cleanup_refuses_repredict_and_unknown_modes():
+    grid = np.zeros((5, 5), np.uint8)
+    with pytest.raises(ValueError, match="not with --repredict"):
+        reconstruct_path(
+            np.ones((5, 5)), grid, (0, 0), (4, 4), cleanup="join", repredict=1, predictor=lambda x: x
+        )
+    with pytest.raises(ValueError, match="cleanup must be"):
+        reconstruct_path(np.ones((5, 5)), grid, (0, 0), (4, 4), cleanup="zigzag")
+
+
+def test_join_study_counts_where_each_non_optimal_path_loses_length():
+    from repro.data.dataset import Dataset
+    from repro.paper.joins import study
+
+    grid = np.zeros((3, 7), np.uint8)
+    # The forward walk steps down to (1, 2) and back up to (0, 2) two cells before it meets the
+    # backward walk at (1, 3), then the two walks' route dips to row 2: 4 + 4 sqrt 2 against 6.
+    prediction = np.array([[3, 2, 2, 1, 1, 0, 0], [0, 0, 3, 2, 3, 2, 2], [3, 2, 2, 2, 2, 3, 1]]) / 3
+    starts, goals = np.array([[[0, 0]]]), np.array([[0, 6]])
+    data = Dataset(grid[None], starts, goals, np.zeros((1, 1, 3, 7), np.uint8), np.array([[6.0]]), {})
+    result = study(data, prediction[None])
+    assert result["found"] == 1 and result["non_optimal"] == 1
+    assert (result["at_the_join"], result["elsewhere"], result["another_route"]) == (1, 0, 1)
+    record = result["maps"][0]
+    assert record["excess"] == pytest.approx(4 * 2**0.5 - 2)
+    assert record["at_the_join"] == pytest.approx(2**0.5)  # (0,1) (1,2) (0,2) becomes (0,1) (0,2)
+    assert result["op"] == {"none": 0.0, "join": 0.0, "whole": 0.0}

@@ -23,6 +23,9 @@ from repro.files import InputError
 # (``repro.nn.predict``) and LiteRT (``repro.core.runtime``) models both take this form.
 Predictor = Callable[[np.ndarray], np.ndarray]
 
+# Cells either side of the join that ``cleanup="join"`` may shorten (our choice, see cleanup_at_join).
+JOIN_WINDOW = 3
+
 
 def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Movement.PAPER) -> bool:
     """Right ends, 8-connected steps, no obstacle, no squeeze between two diagonal obstacles."""
@@ -69,8 +72,8 @@ def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) ->
     return best
 
 
-def _walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
-    """(joined path or None, forward walk, backward walk)."""
+def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
+    """Section 2.4's two greedy walks on one prediction: (joined path or None, forward, backward)."""
     rows, cols = grid.shape
     masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
     values = masked.tolist()
@@ -128,6 +131,27 @@ def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
     return path
 
 
+def join_position(path: list[Point], forward: list[Point]) -> int:
+    """Index in ``path`` of the forward walk's last cell: where the backward part begins after it."""
+    index = 0
+    while index < min(len(path), len(forward)) and path[index] == forward[index]:
+        index += 1
+    return index - 1
+
+
+def cleanup_at_join(path: list[Point], join: int, grid: np.ndarray, window: int = JOIN_WINDOW) -> list[Point]:
+    """The authors' loop and zig-zag removal on the ``window`` cells either side of the join only.
+
+    Not in the paper (an option): where the two walks meet, each head may have stepped past a
+    cell and back (section 2.4 zeroes visited cells, so a greedy head zig-zags along a thick
+    ridge of the output), and the join keeps that detour. The ends of the window stay, so the
+    rest of the path is the paper's walk unchanged.
+    """
+    low, high = max(0, join - window), min(len(path), join + window + 2)
+    middle = remove_zigzags(remove_loops(path[low:high]), grid)
+    return path[:low] + middle + path[high:]
+
+
 def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     """Section 4's proposal: where both walks stick, predict again between their two ends.
 
@@ -136,7 +160,7 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
     cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
     """
-    path, forward, backward = _walk(prediction, grid, start, goal)
+    path, forward, backward = walk(prediction, grid, start, goal)
     if path is not None or rounds <= 0:
         return path
     head, tail = forward[-1], backward[-1]
@@ -149,12 +173,15 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
 
 
 def reconstruct_path(
-    prediction, grid, start, goal, *, cleanup: bool = False, repredict: int = 0, predictor=None
+    prediction, grid, start, goal, *, cleanup: bool | str = False, repredict: int = 0, predictor=None
 ) -> list[Point] | None:
     """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
 
-    ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded maps to outputs) retries a
-    broken walk up to K times with a new prediction between the stuck ends (not in the paper).
+    ``cleanup``: False (the paper), True (the authors' loop and zig-zag removal on the whole
+    path) or ``"join"`` (the same within ``JOIN_WINDOW`` cells of where the walks meet; not with
+    re-prediction). ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded
+    maps to outputs) retries a broken walk up to K times with a new prediction between the
+    stuck ends (not in the paper).
     """
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
@@ -163,11 +190,20 @@ def reconstruct_path(
         raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
     if repredict and predictor is None:
         raise InputError("repredict needs a predictor")
-    path = _repredicted(grid, start, goal, prediction, predictor, repredict)
+    if cleanup not in (False, True, "join"):
+        raise InputError(f"cleanup must be False, True or 'join', not {cleanup!r}")
+    if cleanup == "join" and repredict:
+        raise InputError("the join clean-up works on the single pass of section 2.4, not with --repredict")
+    if cleanup == "join":
+        path, forward, _ = walk(prediction, grid, start, goal)
+        if path is not None:
+            path = cleanup_at_join(path, join_position(path, forward), grid)
+    else:
+        path = _repredicted(grid, start, goal, prediction, predictor, repredict)
+        if path is not None and cleanup:
+            path = remove_zigzags(remove_loops(path), grid)
     if path is None:
         return None
-    if cleanup:
-        path = remove_zigzags(remove_loops(path), grid)
     return path if validate_path(grid, path, start, goal) else None
 
 

@@ -7,6 +7,8 @@ Encoding (section 2.2), invocation, dequantization, reconstruction (section 2.4)
 
 from __future__ import annotations
 
+import contextlib
+import os
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +17,26 @@ from ai_edge_litert.interpreter import Interpreter
 from repro.core.grid import check_grid, check_point, encode
 from repro.core.reconstruct import reconstruct_paths
 from repro.files import InputError
+
+
+@contextlib.contextmanager
+def silenced(*fds: int):
+    """Send what native code writes to these file descriptors to /dev/null meanwhile.
+
+    LiteRT prints "INFO: Created TensorFlow Lite XNNPACK delegate" on stderr at every first
+    allocation, and TFLite Micro each failed allocation on stdout: noise around a one-line CLI.
+    Errors still arrive as exceptions with their messages.
+    """
+    saved = [os.dup(fd) for fd in fds]
+    with open(os.devnull, "wb") as null:
+        try:
+            for fd in fds:
+                os.dup2(null.fileno(), fd)
+            yield
+        finally:
+            for fd, copy in zip(fds, saved, strict=True):
+                os.dup2(copy, fd)
+                os.close(copy)
 
 
 class LiteRTPlanner:
@@ -33,48 +55,56 @@ class LiteRTPlanner:
         self.output = self.interpreter.get_output_details()[0]
         if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
             raise InputError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
-        self.resizable = bool(
-            (np.asarray(self.input.get("shape_signature", self.input["shape"]))[1:3] < 0).any()
-        )
+        signature = np.asarray(self.input.get("shape_signature", self.input["shape"]))
+        self.resizable = bool((signature[1:3] < 0).any())
+        self.batches = bool(signature[0] < 0)  # a resizable batch: predict_batch runs maps together
         self._shape = None
 
     @property
     def map_shape(self) -> tuple[int, int]:
         return tuple(int(v) for v in self.input["shape"][1:3])
 
-    def _prepare(self, shape: tuple[int, int]) -> None:
-        if self._shape == shape:
+    def _prepare(self, shape: tuple[int, int], batch: int = 1) -> None:
+        if self._shape == (batch, *shape):
             return
-        if shape != self.map_shape or self._shape is None:
-            if shape != self.map_shape and not self.resizable:
-                raise InputError(
-                    f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
-                )
-            if shape != self.map_shape:
-                self.interpreter.resize_tensor_input(self.input["index"], [1, *shape, 3])
+        if shape != self.map_shape and not self.resizable:
+            raise InputError(
+                f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
+            )
+        if self._shape is not None or (batch, *shape) != (1, *self.map_shape):
+            self.interpreter.resize_tensor_input(self.input["index"], [batch, *shape, 3])
+        with silenced(2):
             self.interpreter.allocate_tensors()
-            self.input = self.interpreter.get_input_details()[0]
-            self.output = self.interpreter.get_output_details()[0]
-        self._shape = shape
+        self.input = self.interpreter.get_input_details()[0]
+        self.output = self.interpreter.get_output_details()[0]
+        self._shape = (batch, *shape)
 
-    def infer(self, x: np.ndarray) -> np.ndarray:
-        """One encoded map (n, m, 3) float32 to the output map (n, m), dequantized."""
-        self._prepare(tuple(x.shape[:2]))
+    def _run(self, x: np.ndarray) -> np.ndarray:
+        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one invoke."""
+        self._prepare(tuple(x.shape[1:3]), len(x))
         scale, zero = self.input["quantization"]
         if self.input["dtype"] != np.float32:
             info = np.iinfo(self.input["dtype"])
             x = np.clip(np.round(x / scale) + zero, info.min, info.max)
-        self.interpreter.set_tensor(self.input["index"], x[None].astype(self.input["dtype"]))
+        self.interpreter.set_tensor(self.input["index"], x.astype(self.input["dtype"]))
         self.interpreter.invoke()
-        y = self.interpreter.get_tensor(self.output["index"])[0, ..., 0]
+        y = self.interpreter.get_tensor(self.output["index"])[..., 0]
         scale, zero = self.output["quantization"]
         if self.output["dtype"] != np.float32:
             y = (y.astype(np.float32) - zero) * scale
         return y.astype(np.float32)
 
-    def predict_batch(self, x: np.ndarray) -> np.ndarray:
-        """(B, n, m, 3) to (B, n, m), one invocation per map: the ``Predictor`` convention."""
-        return np.stack([self.infer(sample) for sample in x])
+    def infer(self, x: np.ndarray) -> np.ndarray:
+        """One encoded map (n, m, 3) float32 to the output map (n, m), dequantized."""
+        return self._run(x[None])[0]
+
+    def predict_batch(self, x: np.ndarray, chunk: int = 64) -> np.ndarray:
+        """(B, n, m, 3) to (B, n, m): the ``Predictor`` convention. A model with a resizable
+        batch runs ``chunk`` maps per invocation, any other one map at a time."""
+        if not len(x):
+            return np.zeros(x.shape[:3], np.float32)
+        step = chunk if self.batches else 1
+        return np.concatenate([self._run(x[i : i + step]) for i in range(0, len(x), step)])
 
     def plan(self, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0):
         """Paths from each start to ``goal`` (None where not found) and the output map."""

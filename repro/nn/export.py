@@ -1,11 +1,16 @@
 """Export to TFLite for LiteRT (deployment of the section 2.3 network).
 
 For ``fcn_{n}.keras`` it writes ``fcn_{n}_float32.tflite``, ``fcn_{n}_float16.tflite`` and
-``fcn_{n}_int8.tflite`` (post-training quantization: int8 input, output and 19 of the 20 blocks;
-the last block and the output head stay float, see ``float_head``), each
-with a fixed input ``[1, n, n, 3]``, plus ``fcn_{n}_float32_resizable.tflite`` whose spatial size
-is resized at run time. Each file gets a JSON sidecar. Only TFLite builtin ops are allowed: a
-Select-TF (Flex) op fails the export, because standalone LiteRT cannot run it.
+``fcn_{n}_int8.tflite``, each with a fixed input ``[1, n, n, 3]``, plus
+``fcn_{n}_float32_resizable.tflite`` whose batch and spatial size are resized at run time. Each file gets a
+JSON sidecar. Only TFLite builtin ops are allowed: a Select-TF (Flex) op fails the export,
+because standalone LiteRT cannot run it.
+
+int8 is fully integer (post-training quantization of ``repro.nn.integer.integer_ready``: every
+op on int8 tensors, checked by ``check_integer_only``), so NPU delegates and TensorFlow Lite for
+Microcontrollers run it whole. Its output is the walk score of that module, not the paper's
+output map: the walk takes the same steps on it. It calibrates on ``calibration`` encoded maps
+from the train split of ``data`` (the model's training set when shipped), else generated maps.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from ai_edge_litert.interpreter import Interpreter
 from repro.config import OURS, PAPER, VARIANTS
 from repro.core.grid import encode, encode_batch, random_map, sample_pair
 from repro.data.dataset import load
-from repro.files import InputError, atomic_write_bytes, atomic_write_json
+from repro.files import InputError, atomic_write_bytes, atomic_write_json, sha256_file
+from repro.nn.integer import integer_ready
 from repro.nn.model import load_model
 
 CHANNELS = ["obstacles", "start", "goal"]
@@ -63,30 +69,7 @@ def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> 
     return np.stack(out)
 
 
-def float_head(float_content: bytes) -> list[str]:
-    """Output tensor names of the ops int8 keeps float: the last conv block and the output head.
-
-    The head's sigmoid works in its saturated tail (path cells sit near logit -3, free cells far
-    below) and the batch norm after it multiplies by about 20, so int8 ruins it twice: the logits
-    span hundreds, too wide for 256 levels, and an int8 sigmoid has a fixed step of 1/256. The
-    last block's activations have the heaviest tail (a few calibration maps reach ten times the
-    usual peak), so its int8 scale is too coarse for the rest. Measured on the shipped fcn_15,
-    full int8 found 63% of the paths; with the head in float, still 63% when calibrated on its
-    training maps; with the last block too, 100%, at a fraction of float32's latency.
-    """
-    interpreter = Interpreter(model_content=float_content)
-    names = {t["index"]: t["name"] for t in interpreter.get_tensor_details()}
-    ops = [op for op in interpreter._get_ops_details() if op["op_name"] != "DELEGATE"]
-    last_block = max(i for i, op in enumerate(ops) if op["op_name"] == "CONV_2D")
-    return [names[op["outputs"][0]] for op in ops[last_block:]]
-
-
-# The head's own op types, kept float by type too: the quantizer renames some fused tensors, so
-# names alone can miss them. Neither type occurs in the 20 blocks.
-HEAD_OPS = ["TRANSPOSE_CONV", "LOGISTIC"]
-
-
-def _convert(saved_model: str, variant: str, calibration: np.ndarray | None, head=()) -> bytes:
+def _convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> bytes:
     converter = tf.lite.TFLiteConverter.from_saved_model(saved_model)
     # Builtins only (the default): an op outside them makes convert() fail rather than emit Flex.
     converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS]
@@ -94,19 +77,30 @@ def _convert(saved_model: str, variant: str, calibration: np.ndarray | None, hea
         converter.optimizations = [tf.lite.Optimize.DEFAULT]
         converter.target_spec.supported_types = [tf.float16]
     elif variant == "int8":
-        # int8 input, output and body; the nodes named in ``head`` stay float (see float_head).
+        # Fully integer: int8 input, output and every op; convert() fails on an op it cannot
+        # quantize instead of leaving it float. The saved model is the integer-ready copy.
         converter.optimizations = [tf.lite.Optimize.DEFAULT]
         converter.representative_dataset = lambda: ([x[None]] for x in calibration)
-        options = tf.lite.experimental.QuantizationDebugOptions(
-            denylisted_ops=HEAD_OPS, denylisted_nodes=list(head), fully_quantize=True
-        )
-        debugger = tf.lite.experimental.QuantizationDebugger(
-            converter=converter,
-            debug_dataset=lambda: ([x[None]] for x in calibration[:8]),
-            debug_options=options,
-        )
-        return debugger.get_nondebug_quantized_model()
+        converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS_INT8]
+        converter.inference_input_type = tf.int8
+        converter.inference_output_type = tf.int8
     return converter.convert()
+
+
+INTEGER_TYPES = ("int8", "int16", "int32")  # int32: biases and shape tensors
+
+
+def check_integer_only(content: bytes, name: str) -> None:
+    """Raise unless every op reads and writes integer tensors (no float op, no (de)quantize)."""
+    interpreter = Interpreter(model_content=content)
+    dtypes = {t["index"]: np.dtype(t["dtype"]).name for t in interpreter.get_tensor_details()}
+    for op in interpreter._get_ops_details():
+        tensors = [i for i in (*op["inputs"], *op["outputs"]) if i >= 0]
+        floats = sorted({dtypes[i] for i in tensors} - set(INTEGER_TYPES))
+        if floats or op["op_name"] in ("QUANTIZE", "DEQUANTIZE"):
+            raise RuntimeError(
+                f"{name} is not fully integer: {op['op_name']} on {floats or 'a (de)quantize'}"
+            )
 
 
 def check_builtin_ops(content: bytes, name: str) -> list[str]:
@@ -119,7 +113,9 @@ def check_builtin_ops(content: bytes, name: str) -> list[str]:
     return ops
 
 
-def sidecar(content: bytes, name: str, size: int, variant: str, source: Path, resizable: bool, ops) -> dict:
+def sidecar(
+    content: bytes, name: str, size: int, variant: str, source: Path, resizable: bool, ops, extra=None
+) -> dict:
     interpreter = Interpreter(model_content=content)
     tensors = {"input": interpreter.get_input_details()[0], "output": interpreter.get_output_details()[0]}
     record = {
@@ -132,6 +128,7 @@ def sidecar(content: bytes, name: str, size: int, variant: str, source: Path, re
         "source": source.name,
         "source_sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
         "ops": ops,
+        **(extra or {}),
     }
     for role, detail in tensors.items():
         scale, zero = detail["quantization"]
@@ -160,21 +157,42 @@ def export_model(
     model = load_model(model_path)
     stem = model_path.stem
     calibration_maps = calibration_inputs(n, calibration, data)
+    calibration_record = {
+        "calibration": {
+            "maps": len(calibration_maps),
+            "dataset": str(data) if data else "generated (repro.core.grid.random_map, seed 0)",
+            "dataset_sha256": sha256_file(data) if data else None,
+        }
+    }
     written = []
     with tempfile.TemporaryDirectory() as tmp:
         for spatial, suffix in (((n, n), ""), ((None, None), "_resizable")):
             saved = str(Path(tmp) / f"saved{suffix}")
-            signature = [tf.TensorSpec([1, *spatial, 3], tf.float32, name="maps")]
+            integer_saved = str(Path(tmp) / "saved_integer")
+            # The resizable file takes any batch too; the fixed ones are what devices allocate once.
+            batch = 1 if spatial[0] else None
+            signature = [tf.TensorSpec([batch, *spatial, 3], tf.float32, name="maps")]
             model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
-            head = ()
+            if not suffix:
+                integer_model, window = integer_ready(model)
+                integer_model.export(
+                    integer_saved, format="tf_saved_model", input_signature=signature, verbose=False
+                )
             for variant in VARIANTS if not suffix else ("float32",):
                 name = f"{stem}_{variant}{suffix}.tflite"
-                content = _convert(saved, variant, calibration_maps, head)
-                if variant == "float32":
-                    head = float_head(content)
+                content = _convert(integer_saved if variant == "int8" else saved, variant, calibration_maps)
                 ops = check_builtin_ops(content, name)
+                if variant == "int8":
+                    check_integer_only(content, name)
                 atomic_write_bytes(out_dir / name, content)
-                record = sidecar(content, name, n, variant, model_path, bool(suffix), ops)
+                extra = {"output_meaning": "output map (section 2.3)"}
+                if variant == "int8":
+                    extra = {
+                        "output_meaning": "walk score (repro.nn.integer)",
+                        "head_window": window,
+                        **calibration_record,
+                    }
+                record = sidecar(content, name, n, variant, model_path, bool(suffix), ops, extra)
                 atomic_write_json((out_dir / name).with_suffix(".json"), record)
                 written.append(out_dir / name)
     return written

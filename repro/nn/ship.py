@@ -53,6 +53,7 @@ def ship(
         "precision": {str(r["run"]): r["precision"] for r in summary["runs"]},  # [first epoch, policy]
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
+        "calibration": _calibration(data if data and Path(data).is_file() else None, calibration),
         "files": _hashes([target, *files]),
     }
     atomic_write_json(manifest_file, manifest)
@@ -65,28 +66,49 @@ def reexport(
     """Export one model's TFLite variants again; a shipped model's manifest entry follows.
 
     int8 calibrates on the dataset the manifest names, as at shipping, unless ``data`` says
-    otherwise, so a re-export of a shipped model reproduces what ``ship`` wrote.
+    otherwise, so a re-export of a shipped model reproduces what ``ship`` wrote byte for byte.
+    Where that dataset is missing or differs (by sha256), it refuses rather than silently
+    calibrate on other maps.
     """
     model_path, out_dir = Path(model_path), Path(out_dir)
     manifest_file = out_dir / "MANIFEST.json"
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
     record = manifest["models"].get(model_path.stem)
     shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
-    if shipped and data is None and record.get("dataset"):
-        if not Path(record["dataset"]).is_file():
+    known = (record or {}).get("calibration") or {
+        "dataset": (record or {}).get("dataset"),
+        "dataset_sha256": (record or {}).get("dataset_sha256"),
+    }
+    if shipped and data is None and known["dataset"]:
+        if not Path(known["dataset"]).is_file():
             # Generated maps would calibrate int8 differently and silently change a shipped file.
             raise InputError(
-                f"{model_path.name} was calibrated on {record['dataset']}, which is missing: "
+                f"{model_path.name} was calibrated on {known['dataset']}, which is missing: "
                 "build it first (make data or make data-extra) or pass --data"
             )
-        data = record["dataset"]
+        if known.get("dataset_sha256") and sha256_file(known["dataset"]) != known["dataset_sha256"]:
+            raise InputError(
+                f"{known['dataset']} is not the dataset {model_path.name} was calibrated on "
+                f"(sha256 {known['dataset_sha256'][:12]}...): rebuild it, or pass --data to calibrate anew"
+            )
+        data = known["dataset"]
     if shipped and size is None:
         size = record.get("size")
     files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
     if shipped:
+        record["calibration"] = _calibration(data, calibration)
         record["files"].update(_hashes(files))
         atomic_write_json(manifest_file, manifest)
     return files
+
+
+def _calibration(data, maps: int) -> dict:
+    """What int8 was calibrated on: a dataset's train split (with its sha256), or generated maps."""
+    return {
+        "dataset": str(data) if data else None,
+        "dataset_sha256": sha256_file(data) if data else None,
+        "maps": maps,
+    }
 
 
 def _hashes(files: list[Path]) -> dict:

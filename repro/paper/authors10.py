@@ -34,17 +34,25 @@ def optimal_lengths(data: Dataset) -> np.ndarray:
     )
 
 
-def authors_ten(
-    scorer: Scorer, models_dir: Path, limit: int | None = None, authors_dir=authors.AUTHORS_DIR
-) -> dict:
-    """Rows per model and clean-up, the per-length OP, and how often their A* is not optimal."""
+def figure_maps(
+    limit: int | None = None, authors_dir=authors.AUTHORS_DIR
+) -> tuple[Dataset, Dataset, np.ndarray]:
+    """(their maps with our A* optimum as lengths, the same with their A* lengths, their network's output)."""
     theirs, output = authors.figure_set(authors_dir)
     if limit:
         theirs, output = theirs.subset(slice(0, limit)), output[:limit]
     ours = optimal_lengths(theirs)
     data = Dataset(theirs.maps, theirs.starts, theirs.goals, theirs.paths, ours, theirs.manifest)
+    return data, theirs, np.nan_to_num(output, nan=0.0)  # start and goal carry no dot; the walk zeroes them
+
+
+def authors_ten(
+    scorer: Scorer, models_dir: Path, limit: int | None = None, authors_dir=authors.AUTHORS_DIR
+) -> dict:
+    """Rows per model and clean-up, the per-length OP, and how often their A* is not optimal."""
+    data, theirs, network_output = figure_maps(limit, authors_dir)
+    ours = data.lengths
     rows, per_length = {}, {}
-    network_output = np.nan_to_num(output, nan=0.0)  # start and goal carry no dot; the walk zeroes them
     for cleanup in (False, True):
         scored = evaluate.score_paths(data, network_output, 1, cleanup=cleanup)
         label = AUTHORS_NETWORK + (" + clean-up" if cleanup else "")

@@ -22,8 +22,8 @@ from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes
 from repro.nn.train import hardware
-from repro.paper import beyond, evaluate, plots
-from repro.paper.authors10 import authors_ten
+from repro.paper import beyond, evaluate, joins, plots
+from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
 
@@ -98,6 +98,13 @@ def run_paper(
     fcn_seconds = evaluate.time_single_maps(scorer.predictor(timing_model), tests[largest])
     device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
+    figures_data, _, network_output = figure_maps(limit, authors_dir)
+    results["joins"] = joins.join_study(
+        [
+            (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
+            *scorer.walked(),
+        ]
+    )
     results["evaluations"] = scorer.evaluations
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())

@@ -306,6 +306,19 @@ def tables_markdown(results: dict) -> str:
             released_table(results["released_comparison"]),
             "",
         ]
+    if results.get("joins"):
+        parts += [
+            "## Where the walk's non-optimal paths lose length (the join of section 2.4)",
+            "",
+            "Every cell above that the paper's walk scored, re-walked: OP as walked, with the loop and "
+            f"zig-zag removal only within {next(iter(results['joins'].values()))['window']} cells of where "
+            "the two walks meet (`--join-cleanup`), and on the whole path (`--cleanup`). Counts are of "
+            "non-optimal paths; one path may be shortened at the join and elsewhere, and still take "
+            "another route.",
+            "",
+            join_table(results["joins"]),
+            "",
+        ]
     if results.get("beyond"):
         parts += [
             "## Beyond the paper: multi-path training and re-prediction",
@@ -318,6 +331,31 @@ def tables_markdown(results: dict) -> str:
             "",
         ]
     return "\n".join(parts)
+
+
+def join_table(joins: dict) -> str:
+    header = [
+        "walked on",
+        "found",
+        "non-optimal",
+        "shortened at the join",
+        "shortened elsewhere",
+        "another route",
+        "OP % as walked / join clean-up / whole clean-up",
+    ]
+    lines = [
+        [
+            label,
+            r["found"],
+            r["non_optimal"],
+            r["at_the_join"],
+            r["elsewhere"],
+            r["another_route"],
+            " / ".join(_num(r["op"][k]) for k in ("none", "join", "whole")),
+        ]
+        for label, r in joins.items()
+    ]
+    return markdown_table(header, lines)
 
 
 BEGIN, END = "<!-- BEGIN RESULTS: make paper writes this block -->", "<!-- END RESULTS -->"

@@ -22,6 +22,7 @@ class Scorer:
     def __init__(self):
         self._predictors: dict[Path, evaluate.Predictor] = {}
         self._outcomes: dict[tuple, dict] = {}
+        self._sets: dict[tuple, Dataset] = {}
 
     def predictor(self, model_path) -> evaluate.Predictor:
         path = Path(model_path).resolve()
@@ -45,7 +46,21 @@ class Scorer:
             self._outcomes[key] = evaluate_set(
                 self.predictor(model_path), data, cleanup=cleanup, repredict=repredict, desc=desc
             )
+            self._sets[key] = data
         return self._outcomes[key]
+
+    def walked(self):
+        """(label, set, predictions, k) of every cell scored with the paper's walk alone (no
+        clean-up, no re-prediction), multi-path sets once per number of searched paths."""
+        for key, outcome in self._outcomes.items():
+            path, set_name, kind, cleanup, repredict = key
+            if cleanup or repredict:
+                continue
+            if kind == "single":
+                yield f"{path.stem} on {set_name}", self._sets[key], outcome["predictions"], 1
+            else:
+                for k, detail in outcome["details"].items():
+                    yield f"{path.stem} on {set_name}, {k} path(s)", self._sets[key], detail["predictions"], k
 
     @property
     def evaluations(self) -> int:
