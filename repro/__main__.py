@@ -28,23 +28,21 @@ def _quiet_tensorflow_start() -> None:
     Its start-up lines (oneDNN, CUDA probing) would otherwise bury the one-line errors and the
     progress bars this command prints; errors raised later still reach stderr.
     """
-    sys.stderr.flush()
-    saved = os.dup(2)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 2)
-            import tensorflow as tf
+    from repro.core.runtime import silenced
 
-            tf.config.list_physical_devices("GPU")
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
+    sys.stderr.flush()
+    with silenced(2):
+        import tensorflow as tf
+
+        tf.config.list_physical_devices("GPU")
 
 
 def _data(args) -> int:
     from repro.data import dataset
 
     dataset.check_dataset_path(args.out)  # before the work, so a bad name loses nothing
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed must be 0 or more, got {args.seed}")
     if args.seed is None:
         args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts)
     built = dataset.build(
@@ -86,10 +84,9 @@ def _train(args) -> int:
 
 def _evaluate(args) -> int:
     from repro.data.authors import read_any
-    from repro.nn.model import load_model
-    from repro.nn.predict import keras_predictor
     from repro.paper import evaluate
     from repro.paper.job import clean
+    from repro.plan import load_predictor
 
     data = read_any(args.data)
     if args.split:
@@ -107,7 +104,7 @@ def _evaluate(args) -> int:
     if len(data) == 0:
         raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
     cleanup = _cleanup(args)
-    predict = keras_predictor(load_model(args.model))
+    predict = load_predictor(args.model)  # .keras, or .tflite through LiteRT
     if data.starts.shape[1] > 1:
         result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["rows"]
@@ -119,10 +116,18 @@ def _evaluate(args) -> int:
 
 
 def _paper(args) -> int:
+    import time
+
+    from repro.nn.train import hardware
     from repro.paper.job import run_paper
 
+    clock = time.perf_counter()
     run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
-    print(f"wrote {args.out}/tables.md, {args.out}/results.json and the figures")
+    minutes = (time.perf_counter() - clock) / 60
+    print(
+        f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
+        f"in {minutes:.1f} min ({hardware()})"
+    )
     return 0
 
 
@@ -262,7 +267,8 @@ def main(argv=None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
-    if args.stage in TENSORFLOW_STAGES or (args.stage == "plan" and not str(args.model).endswith(".tflite")):
+    keras_plan = args.stage == "plan" and str(args.model).endswith(".keras")  # the default is TFLite
+    if args.stage in TENSORFLOW_STAGES or keras_plan:
         _quiet_tensorflow_start()
     try:
         code = STAGES[args.stage](args)

@@ -88,13 +88,21 @@ class PlanResult:
 
 
 def default_model(shape, export_dir=EXPORT_DIR) -> Path:
-    """The shipped model trained on the size nearest the map's larger side."""
+    """The shipped model trained on the size nearest the map's larger side, as float32 TFLite.
+
+    LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
+    gives Keras's paths (``make parity``): the fixed-size file when the map is n x n, else the
+    resizable one; the ``.keras`` file only where neither is shipped.
+    """
     side = max(shape)
+    export_dir = Path(export_dir)
     for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
-        candidate = Path(export_dir) / f"fcn_{n}.keras"
-        if candidate.is_file():
-            return candidate
-    raise InputError(f"no shipped model fcn_{{10,15,20}}.keras in {export_dir}; pass --model FILE")
+        names = [f"fcn_{n}_float32.tflite"] if tuple(shape) == (n, n) else []
+        names += [f"fcn_{n}_float32_resizable.tflite", f"fcn_{n}.keras"]
+        for name in names:
+            if (export_dir / name).is_file():
+                return export_dir / name
+    raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
 
 
 def load_predictor(model_path) -> Predictor:

@@ -97,3 +97,18 @@ def test_unknown_stage_and_bad_point_exit_2_with_one_line(capsys):
     assert main(["plan", "--map", "m.txt", "--start", "1;2", "--goal", "3,4"]) == 2
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 2 and "expected ROW,COL" in lines[1]
+
+
+def test_every_stage_help_has_a_description_an_example_and_its_defaults(capsys):
+    from repro.__main__ import STAGES
+
+    for stage in STAGES:
+        assert main([stage, "--help"]) == 0
+        text = capsys.readouterr().out
+        assert f"Example: python -m repro {stage}" in text.replace("\n", " "), stage
+        assert text.split("\n\n")[1].strip().endswith("."), stage  # the one-line description
+    main(["plan", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "from 0 at the top left" in text and "Exit codes: 0" in text and "below 128" in text
+    main(["data", "--help"])
+    assert "(default: 30000)" in " ".join(capsys.readouterr().out.split())

@@ -329,3 +329,30 @@ def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
     assert "path a from (9, 0)" in text and len(set(LABELS)) == len(LABELS) == 35
     many = [PathResult((r, c), None, None) for r in range(6) for c in range(6)]
     assert "paths past the 35th are all drawn as +" in draw(PlanResult(grid, goal, many, grid, "m"))
+
+
+def test_the_default_model_is_the_shipped_float32_tflite_of_the_nearest_size(tmp_path):
+    from repro.plan import default_model
+
+    for name in ["fcn_10.keras", "fcn_10_float32.tflite", "fcn_10_float32_resizable.tflite", "fcn_20.keras"]:
+        (tmp_path / name).write_bytes(b"")
+    assert default_model((10, 10), tmp_path).name == "fcn_10_float32.tflite"
+    assert default_model((9, 12), tmp_path).name == "fcn_10_float32_resizable.tflite"
+    assert default_model((19, 21), tmp_path).name == "fcn_20.keras"  # no TFLite shipped for 20
+
+
+def test_planning_a_map_with_the_defaults_never_imports_tensorflow():
+    import subprocess
+    import sys
+
+    script = f"""
+import sys
+sys.modules["tensorflow"] = None
+sys.modules["keras"] = None
+from repro.__main__ import main
+code = main(["plan", "--map", {str(ROOT_MAPS / "rooms.txt")!r}, "--start", "0,0", "--goal", "5,4"])
+assert code in (0, 1), code
+"""
+    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "path * from (0, 0)" in done.stdout and done.stderr == ""

@@ -55,6 +55,8 @@ class LiteRTPlanner:
         self.output = self.interpreter.get_output_details()[0]
         if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
             raise InputError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
+        if len(self.output["shape"]) != 4 or self.output["shape"][-1] != 1:
+            raise InputError(f"{model_path}: output {list(self.output['shape'])} is not one [1, n, m, 1] map")
         signature = np.asarray(self.input.get("shape_signature", self.input["shape"]))
         self.resizable = bool((signature[1:3] < 0).any())
         self.batches = bool(signature[0] < 0)  # a resizable batch: predict_batch runs maps together

@@ -39,7 +39,7 @@ def read_map(path) -> np.ndarray:
 
 def _read_text(path: Path) -> str:
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8-sig")  # a byte-order mark is not a map cell
     except UnicodeDecodeError:
         raise InputError(f"map file {path} is not text") from None
     except OSError as error:
@@ -129,7 +129,7 @@ class Scenario:
 
 def read_scenarios(path) -> list[Scenario]:
     """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
-    lines = Path(path).read_text().splitlines()
+    lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
     if not lines or not lines[0].startswith("version"):
         raise InputError(f"{path}: a .scen file starts with a 'version' line")
     scenarios = []

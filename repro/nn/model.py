@@ -80,6 +80,9 @@ def load_model(path) -> keras.Model:
     shape = model.input_shape
     if not isinstance(shape, tuple) or len(shape) != 4 or shape[-1] != 3:
         raise InputError(f"{path}: input {shape} does not take (n, m, 3) maps")
+    output = model.output_shape
+    if not isinstance(output, tuple) or len(output) != 4 or output[-1] != 1:
+        raise InputError(f"{path}: output {output} is not one (n, m, 1) map")
     return model
 
 
