@@ -289,5 +289,10 @@ def main(argv=None) -> int:
         return 130
 
 
-if __name__ == "__main__":
+def console() -> None:
+    """The ``repro`` command a ``pip install`` puts on the PATH."""
     sys.exit(main())
+
+
+if __name__ == "__main__":
+    console()

@@ -71,7 +71,10 @@ def _stage(sub, name: str, text: str, epilog: str) -> argparse.ArgumentParser:
 
 
 def parser() -> argparse.ArgumentParser:
+    from repro import __version__
+
     top = _Parser(prog="python -m repro", description=DESCRIPTION)
+    top.add_argument("--version", action="version", version=f"repro {__version__}")
     sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
 
     p = _stage(

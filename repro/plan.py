@@ -20,7 +20,11 @@ from repro.core.grid import check_grid, check_point, encode, path_map
 from repro.core.reconstruct import Predictor, reconstruct_paths
 from repro.files import InputError, sha256_file
 
-EXPORT_DIR = Path(__file__).resolve().parents[1] / "export"
+# The shipped models: export/ in a checkout; for an installed package, export/ in the working folder.
+EXPORT_DIR = next(
+    (d for d in (Path(__file__).resolve().parents[1] / "export", Path("export")) if d.is_dir()),
+    Path("export"),
+)
 
 
 @dataclass

@@ -18,8 +18,10 @@ def exported(tmp_path_factory):
     """A perturbed untrained FCN, shipped through ``python -m repro ship`` like a finished run."""
     from repro.__main__ import main
     from repro.nn.model import build_model
+    from repro.nn.train import set_seed
 
     run = tmp_path_factory.mktemp("run")
+    set_seed(0)  # a seeded model: no near tie can flip a path from one run to the next
     model = build_model()
     # Perturb the batch-norm statistics so the output is not a constant map.
     rng = np.random.default_rng(0)

@@ -24,3 +24,18 @@ def test_nothing_under_runs_is_tracked():
 def test_no_dataset_is_tracked_except_the_authors_test_sets():
     data = [path for path in tracked("data") if path != "data/README.md"]
     assert data == ["data/authors/maze_10x10_figures.npz", "data/authors/maze_15x15_multi.npz"]
+
+
+def test_the_package_declares_a_console_script_a_version_and_a_device_only_base(capsys):
+    import importlib
+    import tomllib
+
+    import repro
+    from repro.__main__ import main
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    module, function = project["scripts"]["repro"].split(":")
+    assert callable(getattr(importlib.import_module(module), function))
+    assert sorted(d.split(">")[0] for d in project["dependencies"]) == ["ai-edge-litert", "numpy"]
+    assert "tensorflow>=2.21" in project["optional-dependencies"]["pipeline"]
+    assert main(["--version"]) == 0 and capsys.readouterr().out.strip() == f"repro {repro.__version__}"

@@ -1,0 +1,298 @@
+"""Command line: ``python -m repro <stage>``, a thin shell over one function per stage.
+
+Bad input (an ``InputError``) ends with one line on stderr and exit code 2; any other exception
+is a bug and shows its traceback. Each stage imports its modules when it runs, so that ``plan``
+with a ``.tflite`` model and the data stages never load TensorFlow.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import sys
+from pathlib import Path
+
+from repro.cli import parser
+from repro.files import InputError, check_output_path
+
+os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
+
+# Stages that load TensorFlow; its C++ start-up log lines ignore TF_CPP_MIN_LOG_LEVEL.
+TENSORFLOW_STAGES = {"train", "evaluate", "export", "paper", "ship", "bench"}
+
+
+def _quiet_tensorflow_start() -> None:
+    """Import TensorFlow and probe its devices with file descriptor 2 pointed at /dev/null.
+
+    Its start-up lines (oneDNN, CUDA probing) would otherwise bury the one-line errors and the
+    progress bars this command prints; errors raised later still reach stderr.
+    """
+    from repro.core.runtime import silenced
+
+    sys.stderr.flush()
+    with silenced(2):
+        import tensorflow as tf
+
+        tf.config.list_physical_devices("GPU")
+
+
+def _data(args) -> int:
+    from repro.data import dataset
+
+    dataset.check_dataset_path(args.out)  # before the work, so a bad name loses nothing
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed must be 0 or more, got {args.seed}")
+    if args.seed is None:
+        args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts)
+    built = dataset.build(
+        args.size,
+        args.samples,
+        args.seed,
+        multi=args.multi,
+        workers=args.workers,
+        generator=args.generator,
+        max_starts=args.max_starts,
+    )
+    manifest = dataset.save(built, args.out)
+    print(
+        f"wrote {args.out}: {manifest['samples']} maps {args.size}x{args.size}, "
+        f"obstacle density {manifest['obstacle_density']:.4f}, "
+        f"mean path length {manifest['path_length_mean']:.3f}"
+    )
+    return 0
+
+
+def _train(args) -> int:
+    from repro.nn import train
+
+    options = train.TrainOptions(
+        runs=args.runs,
+        epochs=args.epochs,
+        seed=args.seed,
+        resume=args.resume,
+        verbose=args.verbose,
+        precision=args.precision,
+    )
+    summary = train.train(args.data, args.out, options)
+    print(
+        f"best run {summary['best_run']} of {summary['best_of']}: "
+        f"val_accuracy {summary['best_val_accuracy']:.5f} -> {args.out}/{summary['model']}"
+    )
+    return 0
+
+
+def _evaluate(args) -> int:
+    from repro.data.authors import read_any
+    from repro.paper import evaluate
+    from repro.paper.job import clean
+    from repro.plan import load_predictor
+
+    data = read_any(args.data)
+    if args.split:
+        data = data.split(args.split)
+    if args.limit is not None:
+        if args.limit < 1:
+            raise InputError(f"--limit must be at least 1, got {args.limit}")
+        if args.limit > len(data):
+            print(
+                f"note: {args.split or 'the whole'} set holds {len(data)} maps, "
+                f"fewer than --limit {args.limit}",
+                file=sys.stderr,
+            )
+        data = data.subset(slice(0, args.limit))
+    if len(data) == 0:
+        raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
+    cleanup = _cleanup(args)
+    predict = load_predictor(args.model)  # .keras, or .tflite through LiteRT
+    if data.starts.shape[1] > 1:
+        result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = result["rows"]
+    else:
+        result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = result["summary"]
+    print(json.dumps(clean(result), indent=2))
+    return 0
+
+
+def _paper(args) -> int:
+    import time
+
+    from repro.nn.train import hardware
+    from repro.paper.job import run_paper
+
+    clock = time.perf_counter()
+    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
+    minutes = (time.perf_counter() - clock) / 60
+    print(
+        f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
+        f"in {minutes:.1f} min ({hardware()})"
+    )
+    return 0
+
+
+def _export(args) -> int:
+    from repro.nn.ship import reexport
+
+    for path in reexport(args.model, args.out, size=args.size, data=args.data, calibration=args.calibration):
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def _plan(args) -> int:
+    from repro.data.mapio import read_map
+    from repro.plan import draw, plan, save_png
+
+    if args.png:
+        check_output_path(args.png, (".png",), "--png")
+    grid = read_map(args.map)
+    result = plan(
+        grid,
+        args.start,
+        args.goal,
+        model=args.model,
+        cleanup=_cleanup(args),
+        repredict=args.repredict,
+        fallback=args.fallback,
+        compare=args.compare,
+    )
+    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
+    if args.png:  # after the result, so that a failing picture does not hide it
+        save_png(result, args.png)
+    return 0 if result.complete else 1
+
+
+def _mapstats(args) -> int:
+    from repro.data.authors import read_any
+    from repro.data.mapstats import map_statistics
+    from repro.paper.report import statistics_table
+
+    columns = {}
+    for name in args.files:
+        data = read_any(name)
+        columns[Path(name).name] = map_statistics(data.maps, data.lengths, data.starts, data.goals)
+    print(statistics_table(columns))
+    return 0
+
+
+def _fit_released(args) -> int:
+    from repro.data.authors import AUTHORS_DIR
+    from repro.data.fit import write_fit
+    from repro.data.released import FIT_FILE
+
+    out = args.out or FIT_FILE
+    table = write_fit(args.authors or AUTHORS_DIR, out)
+    print(
+        f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps "
+        f"-> {out}"
+    )
+    return 0
+
+
+def _authors(args) -> int:
+    from repro.data.authors import AUTHORS_DIR, pack
+
+    for path in pack(args.paper_data, args.out or AUTHORS_DIR):
+        print(f"wrote {path} ({path.stat().st_size / 1e3:.0f} kB)")
+    return 0
+
+
+def _ship(args) -> int:
+    from repro.nn.ship import ship
+
+    record = ship(args.run, args.out, name=args.name, calibration=args.calibration)
+    print(
+        f"shipped {len(record['files'])} files, best run {record['best_run']} of {record['best_of_runs']}, "
+        f"val_accuracy {record['best_val_accuracy']:.5f}"
+    )
+    return 0
+
+
+def _cleanup(args) -> bool | str:
+    """--cleanup (whole path), --join-cleanup (near the join only) or neither (the paper)."""
+    if args.join_cleanup and args.repredict:
+        raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
+    return "join" if args.join_cleanup else bool(args.cleanup)
+
+
+def _bench(args) -> int:
+    from repro import bench
+
+    if args.what == "training":
+        r = bench.training(args.size, args.samples)
+        print(
+            f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
+            f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
+            f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
+            f"ratio {r['wall_ratio']:.3f}); repro train --precision mixed_bfloat16 "
+            f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
+        )
+    elif args.what == "parity":
+        from repro import parity
+
+        if args.samples < 1 or args.micro_maps < 0:
+            raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
+        rows = parity.parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
+        print(
+            parity.parity_table(rows) + "\n\n" + parity.micro_table(rows)
+            if rows
+            else "no shipped model in export/"
+        )
+    else:
+        from repro import latency
+
+        rows, peak = latency.latency(repeats=args.repeats, models_dir=args.models)
+        print(latency.latency_table(rows, peak))
+    return 0
+
+
+# One function per stage, in the order of the pipeline.
+STAGES = {
+    "data": _data,
+    "train": _train,
+    "evaluate": _evaluate,
+    "export": _export,
+    "plan": _plan,
+    "mapstats": _mapstats,
+    "fit-released": _fit_released,
+    "authors": _authors,
+    "ship": _ship,
+    "bench": _bench,
+    "paper": _paper,
+}
+
+
+def main(argv=None) -> int:
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
+        return int(stop.code or 0)
+    keras_plan = args.stage == "plan" and str(args.model).endswith(".keras")  # the default is TFLite
+    if args.stage in TENSORFLOW_STAGES or keras_plan:
+        _quiet_tensorflow_start()
+    try:
+        code = STAGES[args.stage](args)
+        sys.stdout.flush()  # a full disk or a closed pipe shows here, not at interpreter exit
+        return code
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EPIPE):
+            raise
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit, so the exit flush cannot fail
+        print(f"error: cannot write: {error.strerror}", file=sys.stderr)
+        return 2
+    except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        hint = "; rerun the same command with --resume to continue" if args.stage == "train" else ""
+        print(f"interrupted{hint}", file=sys.stderr)
+        return 130
+
+
+def console() -> None:
+    """The ``repro`` command a ``pip install`` puts on the PATH."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    console()

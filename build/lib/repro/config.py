@@ -1,0 +1,70 @@
+"""The paper's hyper-parameters, and our own choices, each in one frozen dataclass (sections 2.2-2.5).
+
+``PAPER`` holds what Kulvicius et al. fix: every field cites its section, or says "not in the
+paper: the authors' release" (see ``../shared/paper/NOTES.md``). ``OURS`` holds what both are
+silent on and we had to choose. The names the command line offers live here too, so a module
+and the CLI never disagree on them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PaperConfig:
+    # --- Data (section 2.2) -------------------------------------------------------------
+    obstacle_probability: float = 0.6  # section 2.2: p_o, each cell i.i.d.
+    min_start_goal_distance: float = 5.0  # section 2.2: minimum Euclidean start-goal distance
+    samples: int = 30000  # section 2.2: samples per single-path dataset
+    train_fraction: float = 26000 / 30000  # section 2.3: 26000 train
+    validation_fraction: float = 2000 / 30000  # section 2.3: 2000 validation (authors' split order)
+    sizes: tuple[int, ...] = (10, 15, 20)  # section 2.2: the three single-path grid sizes
+    multi_size: int = 15  # section 2.2: multi-path grid size
+    multi_samples: int = 1000  # section 2.2: multi-path test maps
+    multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (0, 14), (14, 0))  # section 2.2, zero-indexed
+    # --- Network (section 2.3) ------------------------------------------------------------
+    conv_layers: int = 20  # section 2.3
+    filters: int = 64  # section 2.3
+    kernel_size: int = 3  # section 2.3
+    dropout: float = 0.1  # section 2.3
+    kernel_initializer: str = "orthogonal"  # not in the paper: the authors' release
+    # --- Training (section 2.3) -----------------------------------------------------------
+    batch_size: int = 64  # section 2.3
+    patience: int = 10  # section 2.3: early stopping on validation accuracy
+    runs: int = 5  # section 2.3: five runs, keep the best on validation accuracy
+    accuracy_threshold: float = 0.5  # not in the paper: the authors' release (Keras 'accuracy')
+    # --- Evaluation (section 2.5) ---------------------------------------------------------
+    confidence: float = 0.95  # section 3: confidence interval of the mean LR
+
+
+@dataclass(frozen=True)
+class Choices:
+    max_epochs: int = 200  # a cap that early stopping normally beats
+    multi_seed: int = 150  # seed of the generated multi-path set
+    released_seed_offset: int = 1000  # released-style sets use seed n + 1000
+    mixed_seed: int = 315  # the 1-3 start training set (section 4's proposal)
+    pair_attempts: int = 100  # start/goal draws per map before a new map
+    repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
+    length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
+    calibration_maps: int = 300  # int8 calibration maps, from the model's own training split
+    # The largest map ``plan`` takes: 20 blocks of 64 float32 channels need about 0.3 KB a cell
+    # each, so a 1024 x 1024 map's activations are about 0.3 GB a layer.
+    max_map_cells: int = 1024 * 1024
+
+    def seed_for(self, size: int) -> int:
+        """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""
+        return size
+
+
+PAPER = PaperConfig()
+OURS = Choices()
+
+# Names offered on the command line, defined once.
+GENERATORS = ("text", "released")  # section 2.2's i.i.d. maps, or maps fitted to the authors' maps
+SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
+PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
+VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model
+# Not in the paper: our cap on --max-starts. Distinct starts at distance >= 5 from one goal get
+# rare fast on a small map; past a handful, drawing them stalls.
+MAX_STARTS = 5

@@ -1,0 +1,161 @@
+"""Grid worlds of section 2.2: random obstacle maps, start/goal draws, the network encoding.
+
+A map is an ``(n, m)`` ``uint8`` array, 1 = obstacle, and points are zero-indexed ``(row, col)``.
+This module is numpy only: an embedded planner imports it without TensorFlow.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import StrEnum
+
+import numpy as np
+
+from repro.config import PAPER
+from repro.files import InputError
+
+Point = tuple[int, int]
+
+# The 8-neighbourhood in a fixed order. A* and the reconstruction both iterate in this order,
+# so every tie between equally good moves is broken the same way on every run.
+MOVES: tuple[Point, ...] = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
+
+
+class Movement(StrEnum):
+    """Which diagonal steps are legal: the one movement rule of A*, the walk and validation."""
+
+    PAPER = "paper"  # section 2.2: refused only in the squeeze between two diagonal obstacles
+    NONE = "none"  # no corner cutting: both side cells free (MovingAI's rule)
+    # Every diagonal: it measures the length of a drawn path map, where every cell off the
+    # path counts as blocked.
+    ANY = "any"
+
+    @classmethod
+    def parse(cls, name) -> Movement:
+        try:
+            return cls(name)
+        except ValueError:
+            names = ", ".join(m.value for m in cls)
+            raise InputError(f"movement rule must be one of {names}, got {name!r}") from None
+
+    def allows(self, side1, side2) -> bool:
+        """Whether a diagonal step is legal given the two cells beside it (1 = obstacle)."""
+        if self is Movement.PAPER:
+            return not (side1 and side2)
+        if self is Movement.NONE:
+            return not (side1 or side2)
+        return True
+
+
+def check_grid(grid) -> np.ndarray:
+    """Return ``grid`` as a 2-D uint8 0/1 array, or raise ValueError naming the problem."""
+    array = np.asarray(grid)
+    if array.ndim != 2:
+        raise InputError(f"grid must be 2-D, got shape {array.shape}")
+    if array.size == 0:
+        raise InputError("grid is empty")
+    if not np.isin(array, (0, 1)).all():
+        raise InputError("grid must contain only 0 (free) and 1 (obstacle)")
+    return array.astype(np.uint8, copy=False)
+
+
+def check_point(grid: np.ndarray, point, name: str) -> Point:
+    """Return ``point`` as ``(row, col)`` ints, or raise ValueError if off the map or blocked."""
+    try:
+        row, col = (int(v) for v in point)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be a (row, col) pair, got {point!r}") from None
+    rows, cols = grid.shape
+    if not (0 <= row < rows and 0 <= col < cols):
+        raise InputError(f"{name} {(row, col)} is outside the {rows}x{cols} grid")
+    if grid[row, col]:
+        raise InputError(f"{name} {(row, col)} is on an obstacle")
+    return row, col
+
+
+def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Movement.PAPER) -> bool:
+    """Whether one step from free cell ``a`` to free neighbour ``b`` is legal."""
+    if a[0] == b[0] or a[1] == b[1]:
+        return True
+    if movement.__class__ is not Movement:  # a name from a caller; the walk passes the member
+        movement = Movement.parse(movement)
+    return movement.allows(grid[a[0], b[1]], grid[b[0], a[1]])
+
+
+def forbidden_windows(grid: np.ndarray) -> np.ndarray:
+    """Boolean ``(n-1, m-1)`` mask of 2x2 windows showing either forbidden diagonal pattern."""
+    a, b = grid[:-1, :-1], grid[:-1, 1:]
+    c, d = grid[1:, :-1], grid[1:, 1:]
+    return (a == d) & (b == c) & (a != b)
+
+
+def repair_forbidden(grid: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Free one obstacle of each forbidden 2x2 window until none remains (section 2.2).
+
+    Windows are repaired in row-major order; freeing a cell can create a new forbidden window
+    next to it, so we rescan after every repair. Each repair frees one of the window's two
+    obstacle cells, chosen by ``rng``.
+    """
+    grid = grid.copy()
+    while True:
+        bad = np.argwhere(forbidden_windows(grid))
+        if len(bad) == 0:
+            return grid
+        r, c = bad[0]
+        if grid[r, c]:  # obstacles on the main diagonal
+            cells = ((r, c), (r + 1, c + 1))
+        else:  # obstacles on the anti-diagonal
+            cells = ((r, c + 1), (r + 1, c))
+        grid[cells[int(rng.integers(2))]] = 0
+
+
+def random_map(n: int, rng: np.random.Generator, p_obstacle: float = PAPER.obstacle_probability):
+    """An n x n map: each cell an obstacle with probability ``p_obstacle``, then repaired."""
+    raw = (rng.random((n, n)) < p_obstacle).astype(np.uint8)
+    return repair_forbidden(raw, rng)
+
+
+def sample_pair(grid: np.ndarray, rng: np.random.Generator, min_distance: float):
+    """Draw distinct free start and goal at Euclidean distance >= ``min_distance``, or None."""
+    free = np.argwhere(grid == 0)
+    if len(free) < 2:
+        return None
+    i, j = rng.choice(len(free), size=2, replace=False)
+    start, goal = tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
+    if math.dist(start, goal) < min_distance:
+        return None
+    return start, goal
+
+
+def encode(grid: np.ndarray, starts, goal) -> np.ndarray:
+    """The network input: float32 ``(n, m, 3)``, channels (obstacles, start(s), goal)."""
+    x = np.zeros(grid.shape + (3,), dtype=np.float32)
+    x[..., 0] = grid
+    for row, col in starts:
+        x[row, col, 1] = 1.0
+    x[goal[0], goal[1], 2] = 1.0
+    return x
+
+
+def encode_batch(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2).
+
+    A start of (-1, -1) is padding (a map with fewer starts than k) and is left out.
+    """
+    count = len(maps)
+    x = np.zeros(maps.shape + (3,), dtype=np.float32)
+    x[..., 0] = maps
+    index = np.arange(count)
+    for k in range(starts.shape[1]):
+        used = starts[:, k, 0] >= 0
+        x[index[used], starts[used, k, 0], starts[used, k, 1], 1] = 1.0
+    x[index, goals[:, 0], goals[:, 1], 2] = 1.0
+    return x
+
+
+def path_map(shape, path) -> np.ndarray:
+    """A uint8 map with 1 on every cell of ``path``, start and goal included."""
+    out = np.zeros(shape, dtype=np.uint8)
+    for row, col in path:
+        out[row, col] = 1
+    return out

@@ -1,0 +1,217 @@
+"""Path reconstruction of section 2.4: a greedy bidirectional walk on the network's output.
+
+The practical details the text leaves open follow the authors' release (NOTES.md): obstacle
+cells are masked out, each walk is bounded by n*m steps, a walk arrives once it is one legal step
+from its target, a walk is stuck when no neighbour scores above its own (zeroed) cell, and the
+two walks join as soon as one comes within a step of the other. ``cleanup=True`` adds the
+authors' loop and zig-zag removal, which the text does not mention.
+
+Every returned path passes ``validate_path``; one that fails counts as not found. numpy only:
+this module runs on a device beside LiteRT, without TensorFlow.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from repro.core.grid import MOVES, Movement, Point, encode, move_allowed
+from repro.files import InputError
+
+# The one predictor convention: encoded maps (B, n, m, 3) float32 to outputs (B, n, m). Keras
+# (``repro.nn.predict``) and LiteRT (``repro.core.runtime``) models both take this form.
+Predictor = Callable[[np.ndarray], np.ndarray]
+
+# Cells either side of the join that ``cleanup="join"`` may shorten (our choice, see cleanup_at_join).
+JOIN_WINDOW = 3
+
+
+def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Movement.PAPER) -> bool:
+    """Right ends, 8-connected steps, no obstacle, no squeeze between two diagonal obstacles."""
+    if not path or tuple(path[0]) != tuple(start) or tuple(path[-1]) != tuple(goal):
+        return False
+    rows, cols = grid.shape
+    for r, c in path:
+        if not (0 <= r < rows and 0 <= c < cols) or grid[r, c]:
+            return False
+    for a, b in zip(path, path[1:]):
+        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(
+            grid, a, b, Movement.parse(movement)
+        ):
+            return False
+    return True
+
+
+def _adjacent(grid, a: Point, b: Point) -> bool:
+    """``a`` equals ``b`` or is one legal step from it."""
+    if a == b:
+        return True
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b)
+
+
+def _meeting(grid, head: Point, other: list[Point]) -> int | None:
+    """Index of the earliest cell of the other walk that ``head`` can step to, if any."""
+    for index, cell in enumerate(other):
+        if _adjacent(grid, head, cell):
+            return index
+    return None
+
+
+def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) -> Point | None:
+    """The best legal neighbour, or None when none scores above the walk's own zeroed cell."""
+    best, best_value = None, 0.0
+    r, c = here
+    for dr, dc in MOVES:
+        nr, nc = r + dr, c + dc
+        if not (0 <= nr < rows and 0 <= nc < cols):
+            continue
+        value = values[nr][nc]
+        if value > best_value and move_allowed(grid, here, (nr, nc)):
+            best, best_value = (nr, nc), value
+    return best
+
+
+def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
+    """Section 2.4's two greedy walks on one prediction: (joined path or None, forward, backward)."""
+    rows, cols = grid.shape
+    masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
+    values = masked.tolist()
+    forward, backward = [tuple(start)], [tuple(goal)]
+    for r, c in (forward[0], backward[0]):
+        values[r][c] = 0.0
+    meet = _meeting(grid, forward[0], backward)
+    if meet is not None:
+        return forward + backward[meet::-1], forward, backward
+    stuck = [False, False]
+    for _ in range(rows * cols):
+        for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
+            if stuck[side]:
+                continue
+            nxt = _step(values, grid, rows, cols, walk[-1])
+            if nxt is None:
+                stuck[side] = True
+                continue
+            values[nxt[0]][nxt[1]] = 0.0  # section 2.4: a visited cell is set to 0
+            walk.append(nxt)
+            meet = _meeting(grid, nxt, other)
+            if meet is not None:
+                if side == 0:  # forward walk reached the backward one
+                    return forward + backward[meet::-1], forward, backward
+                return forward[: meet + 1] + backward[::-1], forward, backward
+        if all(stuck):
+            break
+    return None, forward, backward
+
+
+def remove_loops(path: list[Point]) -> list[Point]:
+    """Cut every cycle: from a cell's first visit jump to its last."""
+    last = {cell: i for i, cell in enumerate(path)}
+    out, i = [], 0
+    while i < len(path):
+        out.append(path[i])
+        i = last[path[i]] + 1
+    return out
+
+
+def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
+    """Drop each point whose two path neighbours are themselves one legal step apart."""
+    path = list(path)
+    changed = True
+    while changed:
+        changed = False
+        i = 1
+        while i < len(path) - 1:
+            a, b = path[i - 1], path[i + 1]
+            if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b):
+                del path[i]
+                changed = True
+            else:
+                i += 1
+    return path
+
+
+def join_position(path: list[Point], forward: list[Point]) -> int:
+    """Index in ``path`` of the forward walk's last cell: where the backward part begins after it."""
+    index = 0
+    while index < min(len(path), len(forward)) and path[index] == forward[index]:
+        index += 1
+    return index - 1
+
+
+def cleanup_at_join(path: list[Point], join: int, grid: np.ndarray, window: int = JOIN_WINDOW) -> list[Point]:
+    """The authors' loop and zig-zag removal on the ``window`` cells either side of the join only.
+
+    Not in the paper (an option): where the two walks meet, each head may have stepped past a
+    cell and back (section 2.4 zeroes visited cells, so a greedy head zig-zags along a thick
+    ridge of the output), and the join keeps that detour. The ends of the window stay, so the
+    rest of the path is the paper's walk unchanged.
+    """
+    low, high = max(0, join - window), min(len(path), join + window + 2)
+    middle = remove_zigzags(remove_loops(path[low:high]), grid)
+    return path[:low] + middle + path[high:]
+
+
+def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
+    """Section 4's proposal: where both walks stick, predict again between their two ends.
+
+    The stuck forward end becomes the start and the backward end the goal of a new forward
+    pass; its path is spliced between the two walks. Up to ``rounds`` passes. A walk often
+    sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
+    cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
+    """
+    path, forward, backward = walk(prediction, grid, start, goal)
+    if path is not None or rounds <= 0:
+        return path
+    head, tail = forward[-1], backward[-1]
+    middle = _repredicted(
+        grid, head, tail, predictor(encode(grid, [head], tail)[None])[0], predictor, rounds - 1
+    )
+    if middle is None:
+        return None
+    return remove_loops(forward[:-1] + middle + backward[::-1][1:])
+
+
+def reconstruct_path(
+    prediction, grid, start, goal, *, cleanup: bool | str = False, repredict: int = 0, predictor=None
+) -> list[Point] | None:
+    """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
+
+    ``cleanup``: False (the paper), True (the authors' loop and zig-zag removal on the whole
+    path) or ``"join"`` (the same within ``JOIN_WINDOW`` cells of where the walks meet; not with
+    re-prediction). ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded
+    maps to outputs) retries a broken walk up to K times with a new prediction between the
+    stuck ends (not in the paper).
+    """
+    grid = np.asarray(grid, dtype=np.uint8)
+    prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
+    start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
+    if repredict < 0:
+        raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
+    if repredict and predictor is None:
+        raise InputError("repredict needs a predictor")
+    if cleanup not in (False, True, "join"):
+        raise InputError(f"cleanup must be False, True or 'join', not {cleanup!r}")
+    if cleanup == "join" and repredict:
+        raise InputError("the join clean-up works on the single pass of section 2.4, not with --repredict")
+    if cleanup == "join":
+        path, forward, _ = walk(prediction, grid, start, goal)
+        if path is not None:
+            path = cleanup_at_join(path, join_position(path, forward), grid)
+    else:
+        path = _repredicted(grid, start, goal, prediction, predictor, repredict)
+        if path is not None and cleanup:
+            path = remove_zigzags(remove_loops(path), grid)
+    if path is None:
+        return None
+    return path if validate_path(grid, path, start, goal) else None
+
+
+def reconstruct_paths(
+    prediction, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0, predictor=None
+) -> list:
+    """One path (or None) per start, each walked on a fresh copy of the same prediction."""
+    return [
+        reconstruct_path(prediction, grid, s, goal, cleanup=cleanup, repredict=repredict, predictor=predictor)
+        for s in starts
+    ]

@@ -1,0 +1,124 @@
+"""The authors' own test sets, carried in the project as compact ``.npz`` files (sections 2.2, 3).
+
+- ``maze_15x15_multi.npz``: their released multi-path set (1000 maps of 15x15, three corner
+  starts, the centre goal, their A* path maps), packed from the ``.dat`` files of their release.
+- ``maze_10x10_figures.npz``: 1000 of their 2000 single-path 10x10 test maps, read back from
+  their prediction figures, with their A* paths and their network's output per cell.
+
+Provenance is in ``data/README.md``. These are test sets: statistics may be fitted on them,
+models are never trained on them. ``python -m repro authors`` repacks them from the workspace's
+``../shared/paper-data``; everything else reads the packed copies.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from repro.core.astar import astar, path_length
+from repro.data.dataset import Dataset, load, statistics
+from repro.files import InputError, atomic_write_bytes
+
+AUTHORS_DIR = Path(__file__).resolve().parents[2] / "data" / "authors"
+MULTI_FILE = "maze_15x15_multi.npz"
+FIGURES_FILE = "maze_10x10_figures.npz"
+RELEASED_FILES = ("outputs.dat", "outputs_2.dat", "outputs_3.dat")
+RELEASED_STARTS = ((0, 0), (14, 0), (0, 14))  # the order of the three outputs files
+RELEASED_GOAL = (7, 7)
+
+
+def drawn_length(path_cells: np.ndarray, start, goal) -> float:
+    """Length of the path a path map draws: the shortest route that stays on its own cells."""
+    own = astar(1 - path_cells, tuple(start), tuple(goal), movement="any")
+    return path_length(own) if own is not None else math.nan
+
+
+def multi_set(directory=AUTHORS_DIR) -> Dataset:
+    """The authors' released 1000 15x15 multi-path maps, as a ``Dataset``."""
+    with _open(Path(directory) / MULTI_FILE) as archive:
+        maps, paths = archive["maps"], archive["paths"]
+    count = len(maps)
+    starts = np.tile(np.array(RELEASED_STARTS, dtype=np.int64), (count, 1, 1))
+    goals = np.tile(np.array(RELEASED_GOAL, dtype=np.int64), (count, 1))
+    lengths = np.array(
+        [
+            [drawn_length(paths[i, k], s, RELEASED_GOAL) for k, s in enumerate(RELEASED_STARTS)]
+            for i in range(count)
+        ]
+    )
+    return _dataset(maps, starts, goals, paths, lengths, "authors' released multi-path set")
+
+
+def figure_set(directory=AUTHORS_DIR) -> tuple[Dataset, np.ndarray]:
+    """The 1000 10x10 figure maps as a single-path ``Dataset``, and the authors' network output.
+
+    The dataset's paths and lengths are the authors' A* ground truth (the crosses of their
+    figures); the output is NaN at start and goal, where the figures draw no dot.
+    """
+    with _open(Path(directory) / FIGURES_FILE) as archive:
+        maps, starts, goals = archive["maps"], archive["starts"], archive["goals"]
+        paths, output = archive["authors_path"], archive["authors_output"]
+    starts = starts.astype(np.int64)[:, None, :]
+    goals = goals.astype(np.int64)
+    lengths = np.array([[drawn_length(paths[i], starts[i, 0], goals[i])] for i in range(len(maps))])
+    data = _dataset(maps, starts, goals, paths[:, None], lengths, "authors' 10x10 figure maps")
+    return data, output.astype(np.float32)
+
+
+def read_any(path) -> Dataset:
+    """A dataset ``.npz`` of ours, or one of the authors' packed sets (by its file name)."""
+    path = Path(path)
+    if path.name == MULTI_FILE:
+        return multi_set(path.parent)
+    if path.name == FIGURES_FILE:
+        return figure_set(path.parent)[0]
+    return load(path)
+
+
+def _dataset(maps, starts, goals, paths, lengths, source) -> Dataset:
+    manifest = {"source": source, "size": int(maps.shape[1]), "samples": len(maps)}
+    data = Dataset(maps.astype(np.uint8), starts, goals, paths.astype(np.uint8), lengths, manifest)
+    data.manifest.update(statistics(data))
+    return data
+
+
+def _open(path: Path):
+    if not path.is_file():
+        raise InputError(f"{path} is missing: the authors' sets ship in data/authors/ (see data/README.md)")
+    return np.load(path, allow_pickle=False)
+
+
+def pack(paper_data, out=AUTHORS_DIR) -> list[Path]:
+    """Pack ``../shared/paper-data``'s two authors' sets into ``out`` (``python -m repro authors``)."""
+    paper_data, out = Path(paper_data), Path(out)
+    released = paper_data / "maze_15x15_multi"
+    if not (released / "inputs.dat").is_file():
+        raise InputError(f"{released} holds no inputs.dat: not the authors' released multi-path set")
+    maps = _read_dat(released / "inputs.dat")
+    paths = np.stack([_read_dat(released / name) for name in RELEASED_FILES], axis=1)
+    written = [_write(out / MULTI_FILE, maps=maps, paths=paths)]
+    figures = paper_data / "maze_10x10_figures" / "test_maps_0001-1000.npz"
+    with _open(figures) as archive:
+        arrays = {
+            name: archive[name] for name in ("maps", "starts", "goals", "authors_path", "authors_output")
+        }
+    written.append(_write(out / FIGURES_FILE, **arrays))
+    return written
+
+
+def _write(path: Path, **arrays) -> Path:
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path
+
+
+def _read_dat(path) -> np.ndarray:
+    values = np.loadtxt(path, dtype=np.float64, ndmin=2)
+    side = math.isqrt(values.shape[1])
+    if side * side != values.shape[1]:
+        raise InputError(f"{path}: rows of {values.shape[1]} numbers are not square maps")
+    return values.reshape(len(values), side, side).astype(np.uint8)

@@ -1,0 +1,262 @@
+"""Dataset preparation of section 2.2: maps, start/goal draws and A* ground truth, on disk.
+
+Data preparation is its own stage: it writes an ``.npz`` plus a JSON manifest, and training and
+evaluation only read them. Sample ``i`` is drawn from ``default_rng([seed, i])``, so a file is
+byte-identical whatever the number of worker processes. Sample order is split order: train,
+then validation, then test (26000 / 2000 / 2000 of 30000, the authors' split).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import io
+import math
+import os
+import zipfile
+from dataclasses import dataclass, field
+from multiprocessing import Pool
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from repro import __version__
+from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS
+from repro.core.astar import path_length
+from repro.core.grid import path_map
+from repro.data.generators import make_chunk
+from repro.files import InputError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
+
+ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
+
+
+@dataclass
+class Dataset:
+    """Samples in memory: maps (M,n,n), starts (M,k,2), goals (M,2), paths (M,k,n,n), lengths (M,k)."""
+
+    maps: np.ndarray
+    starts: np.ndarray
+    goals: np.ndarray
+    paths: np.ndarray
+    lengths: np.ndarray
+    manifest: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.maps)
+
+    def subset(self, index) -> Dataset:
+        return Dataset(*(getattr(self, name)[index] for name in ARRAYS), manifest=self.manifest)
+
+    def split(self, name: str) -> Dataset:
+        """The ``train``, ``validation`` or ``test`` part, by position (section 2.3)."""
+        if name not in SPLITS:
+            raise InputError(f"split must be one of {SPLITS}, got {name!r}")
+        bounds = split_bounds(len(self))
+        return self.subset(slice(*bounds[name]))
+
+
+def split_bounds(count: int) -> dict[str, tuple[int, int]]:
+    """Start and end of each split for ``count`` samples, in the paper's proportions."""
+    train = round(count * PAPER.train_fraction)
+    validation = round(count * PAPER.validation_fraction)
+    return {
+        "train": (0, train),
+        "validation": (train, train + validation),
+        "test": (train + validation, count),
+    }
+
+
+def default_seed(size: int, multi: bool = False, generator: str = "text", max_starts: int = 1) -> int:
+    """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
+    if multi:
+        return OURS.multi_seed
+    offset = OURS.released_seed_offset if generator == "released" else 0
+    if max_starts > 1:
+        return OURS.mixed_seed + offset
+    return OURS.seed_for(size) + offset
+
+
+@functools.cache
+def test_split(size: int, generator: str = "text", limit: int | None = None) -> Dataset:
+    """The test split of the single-path set ``make data`` builds for ``size`` and ``generator``.
+
+    Sample i depends on (seed, i) alone, so the 2000 test maps are drawn without the 28000
+    before them; ``limit`` keeps the first maps of the split (smoke runs).
+    """
+    low, high = split_bounds(PAPER.samples)["test"]
+    high = low + limit if limit else high
+    seed = default_seed(size, generator=generator)
+    return build(size, PAPER.samples, seed, indices=range(low, high), generator=generator)
+
+
+def multi_set(limit: int | None = None) -> Dataset:
+    """The generated multi-path test set (section 2.2's second dataset), or its first maps."""
+    count = limit or PAPER.multi_samples
+    return build(PAPER.multi_size, PAPER.multi_samples, OURS.multi_seed, multi=True, indices=range(count))
+
+
+class _Serial:
+    """A stand-in for ``Pool`` that runs in this process (workers=1)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def imap(self, function, jobs):
+        return map(function, jobs)
+
+
+def build(
+    size: int,
+    samples: int,
+    seed: int,
+    *,
+    multi: bool = False,
+    workers: int | None = None,
+    indices=None,
+    generator: str = "text",
+    max_starts: int = 1,
+) -> Dataset:
+    """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
+
+    ``indices`` draws only those samples of the full set (e.g. its test split), identical to
+    the same positions of the whole file, since sample i depends on (seed, i) alone.
+    """
+    if size < 5:
+        raise InputError(f"size must be at least 5, got {size}")
+    if samples < 1:
+        raise InputError(f"samples must be positive, got {samples}")
+    if generator not in GENERATORS:
+        raise InputError(f"generator must be one of {GENERATORS}, got {generator!r}")
+    if not 1 <= max_starts <= MAX_STARTS:
+        raise InputError(f"--max-starts must be 1 to {MAX_STARTS}, got {max_starts}")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers must be at least 1, got {workers}")
+    indices = list(range(samples) if indices is None else indices)
+    workers = workers or os.cpu_count() or 1
+    chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
+    if multi and max_starts > 1:
+        raise InputError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
+    jobs = [
+        (size, multi, seed, indices[i : i + chunk], generator, max_starts)
+        for i in range(0, len(indices), chunk)
+    ]
+    drawn = []
+    with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
+        with Pool(workers) if workers > 1 else _Serial() as pool:
+            for part in pool.imap(make_chunk, jobs):
+                drawn.extend(part)
+                bar.update(len(part))
+    k = len(drawn[0][1])
+    maps = np.stack([s[0] for s in drawn]).astype(np.uint8)
+    starts = np.array([s[1] for s in drawn], dtype=np.int64).reshape(len(drawn), k, 2)
+    goals = np.array([s[2] for s in drawn], dtype=np.int64)
+    empty = np.zeros((size, size), np.uint8)
+    paths = np.stack([[path_map((size, size), p) if p else empty for p in s[3]] for s in drawn]).astype(
+        np.uint8
+    )
+    lengths = np.array([[path_length(p) if p else math.nan for p in s[3]] for s in drawn], dtype=np.float64)
+    manifest = {
+        "seed": seed,
+        "size": size,
+        "samples": samples,
+        "multi": multi,
+        "generator": generator,
+        "max_starts": max_starts,
+        "starts_per_map": k,
+        "obstacle_probability": PAPER.obstacle_probability,
+        "min_start_goal_distance": PAPER.min_start_goal_distance,
+        "splits": split_bounds(samples),
+    }
+    dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
+    dataset.manifest.update(statistics(dataset))
+    return dataset
+
+
+def statistics(dataset: Dataset) -> dict:
+    """Obstacle density and path-length figures recorded in the manifest."""
+    used = dataset.paths.any(axis=(2, 3))  # padding slots of mixed sets hold no path
+    steps = dataset.paths.sum(axis=(2, 3))[used] - 1
+    lengths = dataset.lengths[used]
+    return {
+        "obstacle_density": float(dataset.maps.mean()),
+        "path_length_mean": float(lengths.mean()),
+        "path_length_max": float(lengths.max()),
+        "path_steps_mean": float(steps.mean()),
+        "path_steps_max": int(steps.max()),
+    }
+
+
+def manifest_path(path) -> Path:
+    return Path(path).with_suffix(".json")
+
+
+def check_dataset_path(path) -> None:
+    """A dataset is written as NAME.npz with NAME.json beside it; refuse names that would clash."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise InputError(
+            f"a dataset file name ends in .npz (its manifest is NAME.json beside it), got {path}"
+        )
+    if path.is_dir():
+        raise InputError(f"{path} is a directory, not a dataset file name")
+
+
+def save(dataset: Dataset, path) -> dict:
+    """Write the ``.npz`` (no pickles, fixed zip timestamps) and its JSON manifest atomically."""
+    check_dataset_path(path)
+    buffer = io.BytesIO()
+    # np.savez stamps the current time into the zip; a fixed date keeps files byte-identical.
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name, dtype in ARRAYS.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.ascontiguousarray(getattr(dataset, name), dtype=dtype))
+            archive.writestr(info, member.getvalue())
+    data = buffer.getvalue()
+    atomic_write_bytes(path, data)
+    manifest = dict(dataset.manifest, sha256=hashlib.sha256(data).hexdigest(), code_version=__version__)
+    manifest["counts"] = {name: list(getattr(dataset, name).shape) for name in ARRAYS}
+    atomic_write_json(manifest_path(path), manifest)
+    dataset.manifest = manifest
+    return manifest
+
+
+def load(path, *, verify: bool = True) -> Dataset:
+    """Read a dataset written by ``save``; check its sha256, keys and shapes."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"dataset {path} does not exist")
+    manifest = {}
+    if verify:
+        if not manifest_path(path).is_file():
+            raise InputError(f"dataset {path} has no manifest {manifest_path(path).name}")
+        manifest = read_json(manifest_path(path), "dataset manifest")
+        actual = sha256_file(path)
+        if actual != manifest.get("sha256"):
+            raise InputError(f"dataset {path} sha256 {actual[:12]} does not match its manifest")
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in ARRAYS}
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as error:  # numpy's many kinds
+        raise InputError(f"dataset {path} is truncated or not a dataset: {error}") from None
+    check_shapes(arrays, path)
+    return Dataset(**arrays, manifest=manifest)
+
+
+def check_shapes(arrays: dict, origin) -> None:
+    count, rows, cols = arrays["maps"].shape
+    k = arrays["starts"].shape[1]
+    expected = {
+        "starts": (count, k, 2),
+        "goals": (count, 2),
+        "paths": (count, k, rows, cols),
+        "lengths": (count, k),
+    }
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise InputError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")

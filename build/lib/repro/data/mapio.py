@@ -1,0 +1,144 @@
+"""Reading maps from files: text grids, images, MovingAI ``.map``/``.scen``, ``.npy``.
+
+Every reader returns an ``(rows, cols)`` uint8 array, 1 = obstacle, or raises ValueError naming
+what is wrong with the file. MovingAI conventions (Sturtevant 2012) are in NOTES.md: ``.`` and
+``G`` free, ``@ O T`` blocked, ``S`` (swamp) passable, ``W`` (water) blocked for a ground agent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from repro.files import InputError
+
+MOVINGAI_FREE = set(".GS")
+MOVINGAI_BLOCKED = set("@OTW")
+TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
+
+
+def read_map(path) -> np.ndarray:
+    """Read any supported map file, chosen by its suffix (and header for ``.map``)."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"map file {path} is a directory")
+    if not path.is_file():
+        raise InputError(f"map file {path} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".npy":
+        return read_npy(path)
+    if suffix in (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".tif", ".tiff"):
+        return read_image(path)
+    text = _read_text(path)
+    if suffix == ".map" or text.startswith("type "):
+        return parse_movingai(text, path)
+    return parse_text_grid(text, path)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8-sig")  # a byte-order mark is not a map cell
+    except UnicodeDecodeError:
+        raise InputError(f"map file {path} is not text") from None
+    except OSError as error:
+        raise InputError(f"map file {path} cannot be read: {error.strerror}") from None
+
+
+def parse_text_grid(text: str, origin="text") -> np.ndarray:
+    """Rows of ``0``/``1`` or ``.``/``#``; spaces between cells are allowed."""
+    rows = [line.replace(" ", "").replace("\t", "") for line in text.splitlines()]
+    rows = [row for row in rows if row]
+    if not rows:
+        raise InputError(f"{origin}: the map is empty")
+    return _cells(rows, len(rows[0]), TEXT_BLOCKED, TEXT_FREE, origin, "row 1 has {width} (ragged rows)")
+
+
+def _cells(rows, width: int, blocked, free, origin, width_note: str) -> np.ndarray:
+    """Rows of characters to a 0/1 grid; every row ``width`` long, every character known."""
+    grid = np.zeros((len(rows), width), dtype=np.uint8)
+    for r, row in enumerate(rows):
+        if len(row) != width:
+            raise InputError(f"{origin}: row {r + 1} has {len(row)} cells, " + width_note.format(width=width))
+        for c, ch in enumerate(row):
+            if ch in blocked:
+                grid[r, c] = 1
+            elif ch not in free:
+                raise InputError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
+    return grid
+
+
+def parse_movingai(text: str, origin="map") -> np.ndarray:
+    """A MovingAI ``.map``: ``type``, ``height``, ``width``, ``map``, then the rows."""
+    lines = text.splitlines()
+    header = {}
+    for i, line in enumerate(lines):
+        if line.strip() == "map":
+            body = lines[i + 1 :]
+            break
+        key, _, value = line.partition(" ")
+        header[key] = value.strip()
+    else:
+        raise InputError(f"{origin}: MovingAI map has no 'map' line")
+    try:
+        height, width = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise InputError(f"{origin}: MovingAI map needs integer 'height' and 'width' lines") from None
+    body = [row for row in body if row.strip()]
+    if len(body) != height:
+        raise InputError(f"{origin}: header says height {height}, found {len(body)} rows")
+    rows = [row.rstrip("\r\n") for row in body]
+    return _cells(rows, width, MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, "header says width {width}")
+
+
+def read_image(path: Path, threshold: int = 128) -> np.ndarray:
+    """A picture, one pixel a cell: dark (grey value below ``threshold``) = obstacle."""
+    from PIL import Image, UnidentifiedImageError  # Pillow loads only for picture maps
+
+    try:
+        with Image.open(path) as image:
+            grey = np.asarray(image.convert("L"))
+    except (UnidentifiedImageError, OSError):
+        raise InputError(f"map file {path} is not a readable image") from None
+    return (grey < threshold).astype(np.uint8)
+
+
+def read_npy(path: Path) -> np.ndarray:
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError):
+        raise InputError(f"map file {path} is not a readable .npy array") from None
+    if array.ndim != 2:
+        raise InputError(f"map file {path}: array must be 2-D, got shape {array.shape}")
+    if not np.isin(array, (0, 1)).all():
+        raise InputError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
+    return array.astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One MovingAI ``.scen`` line, converted to (row, col) points."""
+
+    bucket: int
+    map_name: str
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_length: float
+
+
+def read_scenarios(path) -> list[Scenario]:
+    """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
+    lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
+    if not lines or not lines[0].startswith("version"):
+        raise InputError(f"{path}: a .scen file starts with a 'version' line")
+    scenarios = []
+    for number, line in enumerate(lines[1:], start=2):
+        fields = line.split("\t")
+        if not line.strip():
+            continue
+        if len(fields) != 9:
+            raise InputError(f"{path}: line {number} has {len(fields)} fields, expected 9")
+        bucket, name, _, _, sx, sy, gx, gy, optimal = fields
+        scenarios.append(Scenario(int(bucket), name, (int(sy), int(sx)), (int(gy), int(gx)), float(optimal)))
+    return scenarios

@@ -1,0 +1,87 @@
+"""File helpers shared by every stage: one atomic write (an interrupted write never leaves a half
+file, nor a temp file), sha256, and the one error type that means "the user's input is wrong".
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+
+class InputError(ValueError):
+    """Bad user input: the CLI prints its one line and exits 2. Anything else is a bug."""
+
+
+def sha256_file(path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+@contextlib.contextmanager
+def atomic_path(path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path``, on failure it goes.
+
+    The temp name keeps ``path``'s suffix, since writers such as Keras and matplotlib choose the
+    format by it.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a directory, not a file name")
+    if path.exists() and not path.is_file():
+        raise InputError(f"{path} is not a regular file; refusing to replace it")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InputError(f"cannot create the folder of {path}: {error.strerror}") from None
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{''.join(path.suffixes)}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except OSError as error:  # a read-only place, a full disk: the user's environment, not a bug
+        raise InputError(f"cannot write {path}: {error.strerror or error}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def check_output_path(path, suffixes: tuple[str, ...], option: str) -> Path:
+    """Refuse, before any work, an output path that ``atomic_path`` could not or should not write."""
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{option} {path}: the file name must end in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise InputError(f"{option} {path} is a directory, not a file name")
+    if path.exists() and not path.is_file():
+        raise InputError(f"{option} {path} is not a regular file; refusing to replace it")
+    folder = path.parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise InputError(f"{option} {path}: cannot write below {folder}")
+    return path
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as handle:
+            handle.write(data)
+            handle.flush()
+            os.fsync(handle.fileno())
+
+
+def atomic_write_json(path, obj) -> None:
+    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+
+
+def read_json(path, what: str) -> dict:
+    """A JSON file, or an InputError that names the file and what it should have been."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise InputError(f"{path} is not a readable {what}: {error}") from None

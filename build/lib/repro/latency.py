@@ -1,0 +1,216 @@
+"""How fast is one-shot planning on this CPU? (``make bench``; the run-time study of section 3.)
+
+Per map size, on the shipped files in ``export/`` (an untrained model exported on the spot where
+none is shipped, and the table says so), medians over ``repeats`` test maps, the LiteRT backends
+timed side by side in one interleaved loop:
+
+- the raw ``invoke`` of each TFLite variant, 1 and 2 threads; Keras ``predict`` and a traced call;
+- the whole ``LiteRTPlanner.plan`` (encoding, inference, walk, validation), float32 and int8;
+- pure-Python A*: the search alone (section 2.5's measure) and the whole ``astar()`` call; a
+  compiled grid A* (``tcod.path``, C) a user could pick instead;
+- one prediction for 3 starts against 3 ``astar()`` calls;
+- batch throughput (maps/s);
+- the fraction of this CPU's measured peak that float32 and int8 inference reach, the peak being
+  LiteRT's own speed on one large matrix product (1 thread).
+
+A benchmark: it prints figures and asserts nothing.
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import keras
+import numpy as np
+import tensorflow as tf
+from ai_edge_litert.interpreter import Interpreter
+from tqdm import tqdm
+
+from repro.config import PAPER
+from repro.core.astar import astar, astar_search
+from repro.core.grid import encode_batch
+from repro.core.runtime import LiteRTPlanner
+from repro.data import dataset
+from repro.nn.export import export_model
+from repro.nn.model import build_model, load_model
+from repro.nn.predict import keras_predictor
+from repro.paper.report import markdown_table
+
+PROBE = (256, 1024, 1024)  # rows, depth, columns of the peak probe's matrix product
+
+
+def fcn_flops(n: int, config=PAPER) -> float:
+    """Multiply-adds x 2 of one n x n forward pass: 20 convolutions and the head, 3x3 each."""
+    k = config.kernel_size**2
+    f = config.filters
+    return 2.0 * n * n * k * (3 * f + (config.conv_layers - 1) * f * f + f)
+
+
+def _invoke_timer(planner: LiteRTPlanner, x: np.ndarray):
+    """A function timing one raw invoke on map i (input set before the clock starts)."""
+
+    def run(i: int) -> float:
+        sample = x[i % len(x)][None]
+        planner._prepare(sample.shape[1:3])
+        scale, zero = planner.input["quantization"]
+        if planner.input["dtype"] != np.float32:
+            sample = np.clip(np.round(sample / scale) + zero, -128, 127)
+        planner.interpreter.set_tensor(planner.input["index"], sample.astype(planner.input["dtype"]))
+        clock = time.perf_counter()
+        planner.interpreter.invoke()
+        return time.perf_counter() - clock
+
+    return run
+
+
+def _call_timer(function):
+    def run(i: int) -> float:
+        clock = time.perf_counter()
+        function(i)
+        return time.perf_counter() - clock
+
+    return run
+
+
+def interleaved(timers: dict, repeats: int, warmup: int = 10) -> dict:
+    """Median milliseconds of each timer, run in turn on the same maps, after a warm-up."""
+    times = {name: [] for name in timers}
+    for i in range(-warmup, repeats):
+        for name, timer in timers.items():
+            seconds = timer(i % repeats)
+            if i >= 0:
+                times[name].append(seconds)
+    return {name: 1000 * statistics.median(values) for name, values in times.items()}
+
+
+def peak_gflops() -> dict:
+    """LiteRT's 1-thread speed on a float32 and a fully integer int8 matrix product (GFLOP/s)."""
+    rows, depth, columns = PROBE
+    inputs = keras.Input(shape=(depth,), batch_size=rows)
+    model = keras.Model(inputs, keras.layers.Dense(columns, use_bias=False)(inputs))
+    rng = np.random.default_rng(0)
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        model.export(tmp, format="tf_saved_model", verbose=False)
+        for variant in ("float32", "int8"):
+            converter = tf.lite.TFLiteConverter.from_saved_model(tmp)
+            if variant == "int8":
+                converter.optimizations = [tf.lite.Optimize.DEFAULT]
+                sample = rng.normal(size=(rows, depth)).astype(np.float32)
+                converter.representative_dataset = lambda s=sample: iter([[s]])
+                converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS_INT8]
+            interpreter = Interpreter(model_content=converter.convert(), num_threads=1)
+            interpreter.allocate_tensors()
+            detail = interpreter.get_input_details()[0]
+            interpreter.set_tensor(detail["index"], np.zeros(detail["shape"], detail["dtype"]))
+            invoke = interpreter.invoke
+            ms = interleaved({"probe": _call_timer(lambda i, run=invoke: run())}, 30, warmup=3)["probe"]
+            out[variant] = 2.0 * rows * depth * columns / (ms / 1000) / 1e9
+    return out
+
+
+def _files(n: int, models_dir: Path, tmp: str) -> tuple[str, Path, dict]:
+    shipped = models_dir / f"fcn_{n}.keras"
+    names = {
+        v: models_dir / f"fcn_{n}_{v}.tflite" for v in ("float32", "float16", "int8", "float32_resizable")
+    }
+    if shipped.is_file() and all(p.is_file() for p in names.values()):
+        return "shipped", shipped, names
+    model_path = Path(tmp) / f"fcn_{n}.keras"
+    build_model().save(model_path)
+    files = export_model(model_path, tmp, size=n, calibration=50)
+    return "untrained", model_path, {p.stem.split("_", 2)[-1]: p for p in files}
+
+
+def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
+    """Every measure of the module docstring for n x n maps."""
+    data = dataset.build(n, repeats, seed=123)
+    multi = dataset.build(n, repeats, seed=123, multi=True)  # 3 fixed starts, as section 3's test
+    single = encode_batch(data.maps, data.starts, data.goals)
+    pairs = [(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])) for i in range(repeats)]
+    with tempfile.TemporaryDirectory() as tmp:
+        source, model_path, files = _files(n, models_dir, tmp)
+        model = load_model(model_path)
+        direct = keras_predictor(model)
+        lite = {
+            (v, t): LiteRTPlanner(files[v], num_threads=t)
+            for v in ("float32", "float16", "int8")
+            for t in (1, 2)
+        }
+        timers = {
+            f"LiteRT {v} invoke, {t} thread{'s' * (t > 1)}": _invoke_timer(p, single)
+            for (v, t), p in lite.items()
+        }
+        for v in ("float32", "int8"):
+            planner = lite[(v, 1)]
+            timers[f"LiteRTPlanner.plan {v}, 1 thread"] = _call_timer(
+                lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2])
+            )
+        timers["pure-Python A*, search only"] = lambda i: astar_search(*pairs[i]).search_seconds
+        timers["pure-Python A*, whole astar() call"] = _call_timer(lambda i: astar(*pairs[i]))
+        timers["compiled grid A* (tcod), whole call"] = _call_timer(lambda i: _tcod(*pairs[i]))
+        planner = lite[("int8", 1)]
+        starts = [[tuple(s) for s in multi.starts[i]] for i in range(repeats)]
+        timers["3 starts: one LiteRTPlanner.plan, int8"] = _call_timer(
+            lambda i: planner.plan(multi.maps[i], starts[i], tuple(multi.goals[i]))
+        )
+        timers["3 starts: three astar() calls"] = _call_timer(
+            lambda i: [astar(multi.maps[i], s, tuple(multi.goals[i])) for s in starts[i]]
+        )
+        timers["Keras traced call, 1 map"] = _call_timer(lambda i: direct(single[i][None]))
+        row = {"n": n, "model": source, **interleaved(timers, repeats)}
+        row["Keras model.predict, 1 map"] = interleaved(
+            {"predict": _call_timer(lambda i: model.predict(single[i][None], verbose=0))}, min(repeats, 50)
+        )["predict"]
+        row.update(_throughput(model, files, single))
+        for v in ("float32", "int8"):
+            achieved = fcn_flops(n) / (row[f"LiteRT {v} invoke, 1 thread"] / 1000) / 1e9
+            row[f"{v}: share of measured peak (1 thread), %"] = 100 * achieved / peak[v]
+        for v in ("float32", "float16", "int8"):
+            row[f"file size {v}, MB"] = files[v].stat().st_size / 1e6
+        keras.backend.clear_session()
+    return row
+
+
+def _tcod(grid, start, goal):
+    import tcod.path  # bench-only dependency
+
+    return tcod.path.AStar((1 - grid).astype(np.int8), diagonal=2**0.5).get_path(*start, *goal)
+
+
+def _throughput(model, files: dict, x: np.ndarray) -> dict:
+    model.predict(x, batch_size=len(x), verbose=0)  # trace the batch shape first
+    resizable = LiteRTPlanner(files["float32_resizable"], num_threads=2)
+    int8 = LiteRTPlanner(files["int8"], num_threads=2)
+    runs = {
+        "Keras predict, batch (maps/s)": lambda: model.predict(x, batch_size=len(x), verbose=0),
+        "LiteRT float32 resizable, batch 64, 2 threads (maps/s)": lambda: resizable.predict_batch(
+            x, chunk=64
+        ),
+        "LiteRT int8, map by map, 2 threads (maps/s)": lambda: int8.predict_batch(x),
+    }
+    out = {}
+    for name, run in runs.items():
+        run()
+        clock = time.perf_counter()
+        run()
+        out[name] = len(x) / (time.perf_counter() - clock)
+    return out
+
+
+def latency(sizes=PAPER.sizes, repeats: int = 200, models_dir="export") -> tuple[list[dict], dict]:
+    """(one row per size, the peak probe in GFLOP/s)."""
+    peak = peak_gflops()
+    rows = [latency_row(n, repeats, Path(models_dir), peak) for n in tqdm(sizes, desc="latency", unit="size")]
+    return rows, peak
+
+
+def latency_table(rows: list[dict], peak: dict) -> str:
+    header = ["measure (ms, median, unless stated)", *(f"{r['n']}x{r['n']} ({r['model']})" for r in rows)]
+    keys = [k for k in rows[0] if k not in ("n", "model")]
+    lines = [[key, *(f"{r[key]:.3f}" if r[key] < 100 else f"{r[key]:.0f}" for r in rows)] for key in keys]
+    note = f"\n\nPeak probe (LiteRT, 1 thread, {PROBE[0]}x{PROBE[1]} by {PROBE[1]}x{PROBE[2]}): "
+    return markdown_table(header, lines) + note + ", ".join(f"{v} {g:.1f} GFLOP/s" for v, g in peak.items())

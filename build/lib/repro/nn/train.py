@@ -1,0 +1,255 @@
+"""The learning procedure of section 2.3: MSE, Adam defaults, batch 64, early stopping, 5 runs.
+
+Every epoch ends with an atomic checkpoint (model + optimizer state), then one commit point:
+``state.json`` (epoch, early-stopping state, history, precision by epoch), written last, so
+``--resume`` continues a killed run at its last committed epoch and skips finished runs. Each run
+keeps the weights of its best validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
+
+Layout of ``out/``::
+
+    run_{r}/checkpoint.keras   last finished epoch, with optimizer state (removed when done)
+    run_{r}/state.json         the commit point: epoch, early stopping, history, precision
+    run_{r}/best.weights.npz   layer weights of the best epoch so far, no optimizer state
+    summary.json               every run, and which one is best
+    fcn_{n}.keras              the best run's best weights, without optimizer state
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import keras
+import numpy as np
+import tensorflow as tf
+
+from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
+from repro.core.grid import encode_batch
+from repro.data.dataset import Dataset, load
+from repro.files import InputError, atomic_path, atomic_write_bytes, atomic_write_json, read_json
+from repro.nn.model import build_model, compile_model, strip_optimizer
+
+
+def set_seed(seed: int) -> None:
+    """The one place Keras, TensorFlow, numpy and Python seeds are set."""
+    keras.utils.set_random_seed(seed)
+
+
+def arrays(dataset: Dataset) -> tuple[np.ndarray, np.ndarray]:
+    """Network inputs (M,n,n,3) and targets (M,n,n,1); several paths are merged into one map."""
+    x = encode_batch(dataset.maps, dataset.starts, dataset.goals)
+    y = dataset.paths.max(axis=1)[..., None].astype(np.float32)
+    return x, y
+
+
+def atomic_save_model(model: keras.Model, path: Path) -> None:
+    with atomic_path(path) as tmp:
+        model.save(tmp)
+
+
+def save_best_weights(model: keras.Model, path: Path) -> None:
+    """Layer weights only (2.8 MB): Keras' ``save_weights`` would add 5.7 MB of Adam state."""
+    buffer = io.BytesIO()
+    np.savez(buffer, *model.get_weights())
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_best_weights(model: keras.Model, path: Path) -> None:
+    with np.load(path, allow_pickle=False) as archive:
+        model.set_weights([archive[f"arr_{i}"] for i in range(len(archive.files))])
+
+
+class ResumableEarlyStopping(keras.callbacks.Callback):
+    """Early stopping on validation accuracy whose state survives a killed process.
+
+    Keras' EarlyStopping forgets its best value and patience counter on restart, so a resumed
+    run would stop late; here both live in ``state.json``, written after each epoch's checkpoint.
+    """
+
+    def __init__(self, run_dir: Path, patience: int, state: dict):
+        super().__init__()
+        self.run_dir, self.patience, self.state = run_dir, patience, state
+        self.clock = time.perf_counter()
+
+    def on_train_begin(self, logs=None):
+        self.clock = time.perf_counter()
+
+    def on_epoch_end(self, epoch, logs=None):
+        logs = logs or {}
+        # Epoch to epoch: each epoch's seconds include the previous epoch's checkpoint.
+        now = time.perf_counter()
+        seconds, self.clock = now - self.clock, now
+        accuracy = float(logs["val_accuracy"])
+        state = self.state
+        row = {"epoch": epoch + 1, "seconds": round(seconds, 2), **{k: float(v) for k, v in logs.items()}}
+        state["history"].append(row)
+        if accuracy > state["best_val_accuracy"]:
+            state.update(best_val_accuracy=accuracy, best_epoch=epoch + 1, wait=0)
+            save_best_weights(self.model, self.run_dir / BEST_WEIGHTS)
+        else:
+            state["wait"] += 1
+        state["epoch"] = epoch + 1
+        state["seconds"] = state["seconds"] + seconds
+        atomic_save_model(self.model, self.run_dir / "checkpoint.keras")
+        # The commit point: a kill before this line replays the epoch from the last state.json.
+        atomic_write_json(self.run_dir / "state.json", state)
+        print(
+            f"run {state['run']} epoch {epoch + 1}: val_accuracy {accuracy:.5f} "
+            f"(best {state['best_val_accuracy']:.5f} at {state['best_epoch']}, wait {state['wait']}) "
+            f"{seconds:.1f}s",
+            flush=True,
+        )
+        if state["wait"] >= self.patience:
+            self.model.stop_training = True
+
+
+@dataclass(frozen=True)
+class TrainOptions:
+    runs: int = PAPER.runs  # section 2.3: five runs
+    epochs: int = OURS.max_epochs  # not in the paper: our cap
+    seed: int = 0  # run r uses seed + r
+    resume: bool = False
+    # None: a new run computes in float32 and a resumed run keeps its precision. A name switches
+    # a resumed run from its next epoch on (state.json records from which epoch), weights and
+    # Adam state carried over; "mixed_bfloat16" is not in the paper: our choice for CPU time.
+    precision: str | None = None
+    verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
+
+
+BEST_WEIGHTS = "best.weights.npz"
+
+
+def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -> dict:
+    return {
+        "run": run,
+        "seed": seed,
+        "dataset_sha256": dataset_sha256,
+        "history": [],  # one row per finished epoch
+        "epoch": 0,
+        "best_val_accuracy": -1.0,
+        "best_epoch": 0,
+        "wait": 0,
+        "seconds": 0.0,
+        "finished": False,
+        "precision": [[1, precision]],  # [first epoch, policy] segments
+    }
+
+
+def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = PAPER) -> keras.Model:
+    """The saved model's weights and optimizer state in a network computing at ``precision``."""
+    model = compile_model(build_model(config, precision=precision), config)
+    model.set_weights(saved.get_weights())
+    model.optimizer.build(model.trainable_variables)
+    for target, source in zip(model.optimizer.variables, saved.optimizer.variables, strict=True):
+        target.assign(source)
+    return model
+
+
+def train_run(
+    run_dir: Path, run: int, data, options: TrainOptions, dataset_sha256: str | None, config: PaperConfig
+) -> dict:
+    """Train (or resume) one run to early stopping; return its final state."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    state_file = run_dir / "state.json"
+    state = None
+    if state_file.exists():
+        if not options.resume:
+            raise InputError(f"{run_dir} already holds a run; pass --resume to continue it")
+        state = read_json(state_file, "training state")
+        if state.get("dataset_sha256") != dataset_sha256:
+            raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
+        if state["finished"]:
+            print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
+            return state
+        if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
+            raise InputError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
+    set_seed((state or {}).get("seed", options.seed + run) + (state or {}).get("epoch", 0))
+    (x_train, y_train), (x_val, y_val) = data
+    strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
+    with strategy.scope() if strategy else contextlib.nullcontext():
+        if state is not None and state["epoch"] > 0:
+            model = keras.saving.load_model(run_dir / "checkpoint.keras")
+            print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
+            if not (run_dir / BEST_WEIGHTS).is_file():
+                # A run carried as its checkpoint alone: its best epoch must be the last one.
+                if state["best_epoch"] != state["epoch"]:
+                    raise InputError(
+                        f"{run_dir} lacks {BEST_WEIGHTS}, and its best epoch {state['best_epoch']} "
+                        f"is not the checkpointed epoch {state['epoch']}"
+                    )
+                save_best_weights(model, run_dir / BEST_WEIGHTS)
+            if options.precision not in (None, state["precision"][-1][1]):
+                model = switch_precision(model, options.precision, config)
+                state["precision"].append([state["epoch"] + 1, options.precision])
+                print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
+        else:
+            state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
+            model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
+    stopper = ResumableEarlyStopping(run_dir, config.patience, state)
+    if state["wait"] < config.patience and state["epoch"] < options.epochs:
+        model.fit(
+            x_train,
+            y_train,
+            batch_size=config.batch_size,
+            epochs=options.epochs,
+            initial_epoch=state["epoch"],
+            validation_data=(x_val, y_val),
+            shuffle=True,
+            callbacks=[stopper],
+            verbose=options.verbose,
+        )
+    state["finished"] = True
+    state["stopped_by"] = "early stopping" if state["wait"] >= config.patience else "epoch cap"
+    atomic_write_json(state_file, state)
+    (run_dir / "checkpoint.keras").unlink(missing_ok=True)
+    return state
+
+
+def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: PaperConfig = PAPER) -> dict:
+    """Run ``options.runs`` runs on a dataset file; write the best as ``fcn_{n}.keras``."""
+    if options.runs < 1 or options.epochs < 1:
+        raise InputError("runs and epochs must be positive")
+    if options.precision not in (None, *PRECISIONS):
+        raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
+    dataset = load(data_path)
+    size = dataset.maps.shape[1]
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out {out_dir} is a file; training writes a folder")
+    train_split, validation_split = dataset.split("train"), dataset.split("validation")
+    if len(train_split) == 0 or len(validation_split) == 0:
+        raise InputError(
+            f"{data_path} has {len(train_split)} training and {len(validation_split)} validation maps; "
+            "early stopping needs both (use at least 15 samples)"
+        )
+    data = (arrays(train_split), arrays(validation_split))
+    digest = dataset.manifest.get("sha256")
+    states = [train_run(out_dir / f"run_{r}", r, data, options, digest, config) for r in range(options.runs)]
+    best = max(states, key=lambda s: s["best_val_accuracy"])
+    model = build_model(config)
+    load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
+    final = out_dir / f"fcn_{size}.keras"
+    atomic_save_model(strip_optimizer(model, config), final)
+    summary = {
+        "size": size,
+        "dataset": str(data_path),
+        "dataset_sha256": dataset.manifest.get("sha256"),
+        "runs": states,
+        "best_run": best["run"],
+        "best_val_accuracy": best["best_val_accuracy"],
+        "best_of": len(states),
+        "model": final.name,
+        "hardware": hardware(),
+    }
+    atomic_write_json(out_dir / "summary.json", summary)
+    return summary
+
+
+def hardware() -> str:
+    """What a run or a timing ran on, for the manifest and the run-time table."""
+    gpus = tf.config.list_physical_devices("GPU")
+    return f"{len(gpus)} GPU" if gpus else f"CPU, {os.cpu_count()} cores"

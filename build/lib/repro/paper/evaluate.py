@@ -1,0 +1,133 @@
+"""Evaluation procedure of section 2.5 and the results of section 3.
+
+Single paths: each trained model on each test size (SR, OP, LR). Multiple paths: 1, 2 and 3
+searched paths on 15x15, on our generated set and on the authors' released one. Run time: A*
+search against FCN prediction on the 20x20 test maps. A predictor follows the one convention
+(``repro.core.reconstruct.Predictor``), so Keras and LiteRT models are scored by the same code.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+from tqdm import tqdm
+
+from repro.core.astar import astar_search, path_length
+from repro.core.grid import encode_batch
+from repro.core.metrics import at_least_found, path_steps, summarize
+from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.data.dataset import Dataset
+
+
+def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc: str = "") -> np.ndarray:
+    parts = []
+    for i in tqdm(range(0, len(x), batch), desc=desc or "predict", unit="batch", leave=False):
+        parts.append(predict(x[i : i + batch]))
+    return np.concatenate(parts)
+
+
+def score_paths(
+    data: Dataset, predictions: np.ndarray, k: int, cleanup: bool = False, repredict: int = 0, predict=None
+) -> dict:
+    """Reconstruct the first ``k`` starts' paths of every map; lengths are inf when not found.
+
+    ``repredict`` rounds use ``predict`` (a batch predictor) on the stuck ends (section 4).
+    """
+    count = len(data)
+    fcn = np.full((count, k), math.inf)
+    paths = []
+    for i in range(count):
+        found = reconstruct_paths(
+            predictions[i],
+            data.maps[i],
+            data.starts[i, :k],
+            data.goals[i],
+            cleanup=cleanup,
+            repredict=repredict,
+            predictor=predict,
+        )
+        paths.append(found)
+        for j, path in enumerate(found):
+            if path is not None:
+                fcn[i, j] = path_length(path)
+    return {"fcn_lengths": fcn, "astar_lengths": data.lengths[:, :k], "paths": paths}
+
+
+def evaluate_single(
+    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+) -> dict:
+    """SR / OP / LR of one model on one single-path test set."""
+    x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+    predictions = predict_in_batches(predict, x, desc=desc)
+    scored = score_paths(data, predictions, 1, cleanup, repredict, predict)
+    summary = summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
+    return {"summary": summary, "predictions": predictions, **scored}
+
+
+def evaluate_multi(
+    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+) -> dict:
+    """For 1, 2, 3 searched paths: >=1 / >=2 / 3 found, and OP / LR over every searched path."""
+    rows, details = {}, {}
+    for k in range(1, data.starts.shape[1] + 1):
+        x = encode_batch(data.maps, data.starts[:, :k], data.goals)
+        predictions = predict_in_batches(predict, x, desc=f"{desc} {k} path(s)")
+        scored = score_paths(data, predictions, k, cleanup, repredict, predict)
+        found = np.isfinite(scored["fcn_lengths"])
+        summary = summarize(scored["fcn_lengths"].ravel(), scored["astar_lengths"].ravel())
+        summary.update({f"found_at_least_{j}": at_least_found(found, j) for j in range(1, k + 1)})
+        rows[k] = summary
+        details[k] = {"predictions": predictions, **scored}
+    return {"rows": rows, "details": details}
+
+
+def time_astar(data: Dataset) -> dict:
+    """A* search time (reconstruction excluded) and path steps on every map (section 2.5)."""
+    seconds, steps, expanded = [], [], []
+    for i in tqdm(range(len(data)), desc="A* timing", unit="map", leave=False):
+        result = astar_search(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i]))
+        seconds.append(result.search_seconds)
+        steps.append(path_steps(result.path))
+        expanded.append(result.expanded)
+    return {"seconds": np.array(seconds), "steps": np.array(steps), "expanded": np.array(expanded)}
+
+
+def time_single_maps(predict: Predictor, data: Dataset, warmup: int = 20) -> np.ndarray:
+    """Seconds per single-map prediction (batch of one), after ``warmup`` calls."""
+    x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+    for i in range(min(warmup, len(x))):
+        predict(x[i : i + 1])
+    seconds = np.empty(len(x))
+    for i in tqdm(range(len(x)), desc="FCN timing", unit="map", leave=False):
+        clock = time.perf_counter()
+        predict(x[i : i + 1])
+        seconds[i] = time.perf_counter() - clock
+    return seconds
+
+
+def runtime_study(astar_timing: dict, fcn_seconds: np.ndarray, device: str) -> dict:
+    """2nd-order fit for A*, 1st-order for the FCN (section 3), and where they cross."""
+    steps = astar_timing["steps"]
+    a_fit = np.polyfit(steps, astar_timing["seconds"], 2)
+    f_fit = np.polyfit(steps, fcn_seconds, 1)
+    return {
+        "device": device,
+        "threads": os.cpu_count(),
+        "astar_fit": a_fit.tolist(),
+        "fcn_fit": f_fit.tolist(),
+        "crossing_steps": crossing(a_fit, f_fit),
+        "astar_median_ms": 1000 * float(np.median(astar_timing["seconds"])),
+        "fcn_median_ms": 1000 * float(np.median(fcn_seconds)),
+        "maps": len(steps),
+    }
+
+
+def crossing(quadratic, linear) -> float | None:
+    """Smallest positive path length (steps) where the quadratic fit overtakes the linear one."""
+    difference = np.polysub(quadratic, linear)
+    roots = [r.real for r in np.roots(difference) if abs(r.imag) < 1e-12 and r.real > 0]
+    rising = [r for r in sorted(roots) if np.polyval(np.polyder(difference), r) > 0]
+    return float(rising[0]) if rising else None

@@ -1,0 +1,174 @@
+"""The main job (``make paper``): every table and figure of section 3 from the shipped models.
+
+It regenerates the test splits from their seeds (sample i depends on (seed, i) alone, so the
+2000 test maps are drawn without the 28000 before them), reads the authors' own test sets from
+``data/authors/``, scores each shipped ``fcn_{n}.keras`` once per set (``Scorer``), and writes
+``results/results.json``, ``results/tables.md`` and the figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import PAPER
+from repro.core.astar import astar, path_length
+from repro.data import authors
+from repro.data.dataset import multi_set, test_split
+from repro.data.mapstats import map_statistics
+from repro.files import InputError, atomic_write_bytes
+from repro.nn.train import hardware
+from repro.paper import beyond, evaluate, joins, plots
+from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
+from repro.paper.report import tables_markdown, update_reproduction
+from repro.paper.scoring import Scorer
+
+
+def shipped_models(models_dir: Path) -> dict[int, Path]:
+    return {n: models_dir / f"fcn_{n}.keras" for n in PAPER.sizes if (models_dir / f"fcn_{n}.keras").exists()}
+
+
+def run_paper(
+    models_dir="export",
+    out_dir="results",
+    limit: int | None = None,
+    authors_dir=authors.AUTHORS_DIR,
+    reproduction=None,
+) -> dict:
+    """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
+    models_dir, out_dir = Path(models_dir), Path(out_dir)
+    if limit is not None and limit < 1:
+        raise InputError(f"--limit must be at least 1, got {limit}")
+    found = shipped_models(models_dir)
+    if not found:
+        raise InputError(
+            f"no shipped model fcn_{{10,15,20}}.keras in {models_dir}/: train one with `make train`"
+        )
+    scorer = Scorer()
+    tests = {n: test_split(n, limit=limit) for n in PAPER.sizes}
+    results = {"models": {n: str(p) for n, p in found.items()}, "limit": limit, "single": {}, "multi": {}}
+    manifest = models_dir / "MANIFEST.json"
+    if manifest.is_file():
+        results["manifest"] = json.loads(manifest.read_text())["models"]
+    details = {}
+    for trained, path in found.items():
+        for tested, data in tests.items():
+            outcome = scorer.single(path, f"text {tested}", data)
+            results["single"].setdefault(trained, {})[tested] = outcome["summary"]
+            details[(trained, tested)] = outcome
+    multi_size = min(found, key=lambda n: abs(n - PAPER.multi_size))
+    results["multi_model"] = multi_size
+    released = authors.multi_set(authors_dir)
+    multi_sets = {
+        "generated": multi_set(limit),
+        "released": released.subset(slice(0, limit)) if limit else released,
+    }
+    multi_details = {}
+    for name, data in multi_sets.items():
+        outcome = scorer.multi(found[multi_size], f"multi {name}", data)
+        results["multi"][name] = outcome["rows"]
+        multi_details[name] = (outcome, data)
+    results["released_astar"] = compare_released_astar(multi_sets["released"])
+    families = {
+        "authors' released": multi_sets["released"],
+        "ours, text generator (15x15 test)": tests[15],
+        "ours, fitted generator (15x15 test)": test_split(15, "released", limit),
+    }
+    plots.map_families({name.split(" (")[0]: d.maps for name, d in families.items()}, out_dir / "maps.png")
+    # The single-path 10x10 families too: their start/goal placement is what the fit reproduces.
+    figures = authors.figure_set(authors_dir)[0]
+    families["authors' 10x10 test maps"] = figures.subset(slice(0, limit)) if limit else figures
+    families["ours, text generator (10x10 test)"] = tests[10]
+    families["ours, fitted generator (10x10 test)"] = test_split(10, "released", limit)
+    results["map_statistics"] = {
+        name: map_statistics(d.maps, d.lengths, d.starts, d.goals) for name, d in families.items()
+    }
+    results["authors_10"] = authors_ten(scorer, models_dir, limit, authors_dir)
+    results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
+    results["beyond"] = beyond.beyond_the_paper(
+        scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit
+    )
+    largest = max(PAPER.sizes)
+    timing_model = found.get(largest, found[multi_size])
+    astar_timing = evaluate.time_astar(tests[largest])
+    fcn_seconds = evaluate.time_single_maps(scorer.predictor(timing_model), tests[largest])
+    device = f"{hardware()} ({platform.machine()}), Keras single-map call"
+    results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
+    figures_data, _, network_output = figure_maps(limit, authors_dir)
+    results["joins"] = joins.join_study(
+        [
+            (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
+            *scorer.walked(),
+        ]
+    )
+    results["evaluations"] = scorer.evaluations
+    write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
+    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
+    atomic_write_bytes(out_dir / "tables.md", tables_markdown(clean(results)).encode())
+    if reproduction:
+        update_reproduction(reproduction, clean(results), out_dir.name)
+    return results
+
+
+def compare_released_astar(released) -> dict:
+    """Our A* against the authors' paths on their released maps (NOTES.md: theirs is not always optimal)."""
+    ours = np.array(
+        [
+            [
+                path_length(astar(released.maps[i], tuple(s), tuple(released.goals[i])))
+                for s in released.starts[i]
+            ]
+            for i in range(len(released))
+        ]
+    )
+    excess = released.lengths - ours
+    return {
+        "paths": int(excess.size),
+        "ours_longer": int((excess < -1e-9).sum()),
+        "theirs_longer": int((excess > 1e-9).sum()),
+        "maps_affected": int((excess > 1e-9).any(axis=1).sum()),
+        "max_excess": float(excess.max()),
+    }
+
+
+def write_figures(out_dir: Path, tests, details, multi_details, results, astar_timing, fcn_seconds) -> None:
+    rows = [(f"{n}x{n}", details[(n, n)], tests[n], 1) for n in PAPER.sizes if (n, n) in details]
+    plots.example_figure(rows, out_dir / "examples_single.png")
+    trained = sorted(results["single"])
+    series = {f"trained {t}x{t}": [results["single"][t][n] for n in PAPER.sizes] for t in trained}
+    plots.bar_chart(
+        [f"test {n}x{n}" for n in PAPER.sizes], series, out_dir / "bars_single.png", "Single paths"
+    )
+    multi_series = {
+        name: [results["multi"][name][k] for k in sorted(results["multi"][name])] for name in results["multi"]
+    }
+    plots.bar_chart(
+        ["1 path", "2 paths", "3 paths"], multi_series, out_dir / "bars_multi.png", "Multiple paths"
+    )
+    for name, (outcome, data) in multi_details.items():
+        rows = [(f"{k} path(s)", outcome["details"][k], data, k) for k in sorted(outcome["details"])]
+        plots.example_figure(rows, out_dir / f"examples_multi_{name}.png")
+    plots.runtime_figure(
+        astar_timing["steps"],
+        astar_timing["seconds"],
+        fcn_seconds,
+        results["runtime"],
+        out_dir / "runtime.png",
+    )
+
+
+def clean(value):
+    """JSON-ready: numpy scalars to Python, tuples to lists, NaN to None, int keys to strings."""
+    if isinstance(value, dict):
+        return {str(k): clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [clean(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

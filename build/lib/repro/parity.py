@@ -1,0 +1,175 @@
+"""Do the deployed files plan like the trained model? (``make parity``; the export stage of 2.3.)
+
+Per shipped model with TFLite variants, on the text generator's test maps of its size (and, for
+15x15 models, the authors' multi-path set, first start only):
+
+- LiteRT float32 and float16 against the Keras model's output map;
+- LiteRT int8, fully integer, against the Keras integer-ready copy (``repro.nn.integer``), whose
+  walk score it computes; its paths against the Keras model's paths;
+- TensorFlow Lite for Microcontrollers on the int8 file, on the first ``micro_maps`` maps (its
+  reference kernels are slow on a PC), in int8 steps against LiteRT with and without XNNPACK,
+  with its flash (model bytes) and RAM (tensor arena) needs.
+
+SR and OP beside every row, and the targets of int8: SR within 1 point and OP within 2 of
+LiteRT float32. A benchmark: it prints, it asserts nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from ai_edge_litert.interpreter import Interpreter, OpResolverType
+from tqdm import tqdm
+
+from repro.config import VARIANTS
+from repro.core.grid import encode_batch
+from repro.core.metrics import summarize
+from repro.core.micro import MicroPlanner
+from repro.core.runtime import LiteRTPlanner
+from repro.data.authors import multi_set
+from repro.data.dataset import test_split
+from repro.nn.export import model_size
+from repro.nn.integer import integer_ready
+from repro.nn.model import load_model
+from repro.nn.predict import keras_predictor
+from repro.paper.evaluate import score_paths
+from repro.paper.report import markdown_table
+
+SR_MARGIN, OP_MARGIN = 1.0, 2.0  # issue targets for int8 against float32, in points
+
+
+def _scored(data, output) -> tuple[list, dict]:
+    scored = score_paths(data, output, 1)
+    return scored["paths"], summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
+
+
+def _int8_steps(content: bytes, x: np.ndarray, resolver) -> np.ndarray:
+    """Raw int8 outputs of LiteRT with the given op resolver (XNNPACK or built-in kernels)."""
+    interpreter = Interpreter(model_content=content, experimental_op_resolver_type=resolver)
+    interpreter.allocate_tensors()
+    into, out = interpreter.get_input_details()[0], interpreter.get_output_details()[0]
+    scale, zero = into["quantization"]
+    outputs = []
+    for sample in x:
+        q = np.clip(np.round(sample / scale) + zero, -128, 127).astype(np.int8)[None]
+        interpreter.set_tensor(into["index"], q)
+        interpreter.invoke()
+        outputs.append(interpreter.get_tensor(out["index"])[0, ..., 0].astype(np.int32))
+    return np.stack(outputs)
+
+
+def _sets(n: int, maps: int) -> list[tuple[str, object]]:
+    sets = [(f"test ({maps})", test_split(n, limit=maps))]
+    if n == 15:
+        sets.append(("authors' multi-path set", multi_set()))
+    return sets
+
+
+def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list[dict]:
+    """One row per shipped model, map set and runtime (see the module docstring)."""
+    rows, cache = [], {}
+    for source in tqdm(sorted(Path(models_dir).glob("fcn_*.keras")), desc="parity", unit="model"):
+        lite = {v: source.with_name(f"{source.stem}_{v}.tflite") for v in VARIANTS}
+        if not all(path.is_file() for path in lite.values()):
+            continue
+        n = model_size(source)
+        model = load_model(source)
+        keras_out, keras_score = keras_predictor(model), keras_predictor(integer_ready(model)[0])
+        for label, data in cache.setdefault(n, _sets(n, maps)):
+            x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+            reference = keras_out(x)
+            keras_paths, summary = _scored(data, reference)
+            base = {"model": source.stem, "n": n, "maps": label}
+            rows.append(
+                {**base, "runtime": "Keras", "sr": summary["sr"], "op": summary["op"], "same_paths": 1.0}
+            )
+            for variant, path in lite.items():
+                output = LiteRTPlanner(path).predict_batch(x)
+                against = keras_score(x) if variant == "int8" else reference
+                paths, summary = _scored(data, output)
+                rows.append(
+                    {
+                        **base,
+                        "runtime": f"LiteRT {variant}",
+                        "max_abs_error": float(np.abs(output - against).max()),
+                        "mean_abs_error": float(np.abs(output - against).mean()),
+                        "same_paths": float(np.mean([a == b for a, b in zip(paths, keras_paths)])),
+                        "sr": summary["sr"],
+                        "op": summary["op"],
+                    }
+                )
+            float32, int8 = rows[-3], rows[-1]
+            int8["target_met"] = bool(
+                int8["sr"] >= float32["sr"] - SR_MARGIN and int8["op"] >= float32["op"] - OP_MARGIN
+            )
+            if label.startswith("test") and micro_maps:
+                rows.append(_micro_row(base, lite["int8"], data.subset(slice(0, micro_maps)), x[:micro_maps]))
+    return rows
+
+
+def _micro_row(base: dict, path: Path, data, x: np.ndarray) -> dict:
+    micro = MicroPlanner(path)
+    raw = np.stack([micro.infer_raw(sample).astype(np.int32) for sample in x])
+    xnnpack = _int8_steps(micro.content, x, OpResolverType.AUTO)
+    builtin = _int8_steps(micro.content, x, OpResolverType.BUILTIN_WITHOUT_DEFAULT_DELEGATES)
+    paths, summary = _scored(data, micro.predict_batch(x))
+    lite_paths, _ = _scored(data, LiteRTPlanner(path).predict_batch(x))
+    return {
+        **base,
+        "maps": f"test (first {len(x)})",
+        "runtime": "TFLite Micro int8",
+        "steps_vs_xnnpack": int(np.abs(raw - xnnpack).max()),
+        "steps_vs_builtin": int(np.abs(raw - builtin).max()),
+        "same_paths": float(np.mean([a == b for a, b in zip(paths, lite_paths)])),
+        "sr": summary["sr"],
+        "op": summary["op"],
+        "flash_bytes": len(micro.content),
+        "arena_bytes": micro.arena,
+    }
+
+
+def parity_table(rows: list[dict]) -> str:
+    header = [
+        "model",
+        "maps",
+        "runtime",
+        "max / mean abs error",
+        "same paths %",
+        "SR %",
+        "OP %",
+        "int8 target",
+    ]
+    lines = []
+    for r in rows:
+        if "max_abs_error" in r:
+            error = f"{r['max_abs_error']:.2e} / {r['mean_abs_error']:.2e}"
+        elif "steps_vs_xnnpack" in r:
+            error = f"{r['steps_vs_xnnpack']} int8 steps (LiteRT built-in kernels: {r['steps_vs_builtin']})"
+        else:
+            error = "reference"
+        target = {True: "met", False: "MISSED"}.get(r.get("target_met"), "")
+        lines.append(
+            [
+                r["model"],
+                r["maps"],
+                r["runtime"],
+                error,
+                f"{100 * r['same_paths']:.1f}",
+                f"{r['sr']:.2f}",
+                f"{r['op']:.2f}",
+                target,
+            ]
+        )
+    return markdown_table(header, lines)
+
+
+def micro_table(rows: list[dict]) -> str:
+    """Flash and RAM of each fully integer model under TFLite Micro."""
+    header = ["model", "n", "flash (model bytes)", "RAM (tensor arena bytes)"]
+    lines = [
+        [r["model"], r["n"], f"{r['flash_bytes']:,}", f"{r['arena_bytes']:,}"]
+        for r in rows
+        if "arena_bytes" in r
+    ]
+    return markdown_table(header, lines)

@@ -1,0 +1,225 @@
+"""Plan on your own map: the trained FCN (sections 2.3-2.4) on any occupancy grid.
+
+``plan(grid, starts, goal, model=...)`` predicts every start's path in one forward pass,
+reconstructs and validates each, and optionally compares with A* or falls back to it. The CLI
+(``python -m repro plan``) is a thin shell over it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import OURS, PAPER
+from repro.core.astar import astar, path_length
+from repro.core.grid import check_grid, check_point, encode, path_map
+from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.files import InputError, sha256_file
+
+# The shipped models: export/ in a checkout; for an installed package, export/ in the working folder.
+EXPORT_DIR = next(
+    (d for d in (Path(__file__).resolve().parents[1] / "export", Path("export")) if d.is_dir()),
+    Path("export"),
+)
+
+
+@dataclass
+class PathResult:
+    start: tuple[int, int]
+    path: list | None  # the returned path, None when not found
+    source: str | None  # "fcn", "astar" (fallback) or None
+    astar_length: float | None = None  # the optimum, when compared or needed for the fallback
+
+    @property
+    def found(self) -> bool:
+        return self.path is not None
+
+    @property
+    def length(self) -> float | None:
+        return path_length(self.path) if self.path else None
+
+    @property
+    def ratio(self) -> float | None:
+        if self.path is None or not self.astar_length:
+            return None
+        return self.length / self.astar_length
+
+
+@dataclass
+class PlanResult:
+    grid: np.ndarray
+    goal: tuple[int, int]
+    paths: list[PathResult]
+    prediction: np.ndarray
+    model: str
+    unreachable: list = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)  # "predict" (one forward pass), "reconstruct"
+
+    @property
+    def complete(self) -> bool:
+        return all(p.found for p in self.paths)
+
+    def to_json(self) -> dict:
+        return {
+            "model": self.model,
+            "model_sha256": sha256_file(self.model),
+            "seconds": self.seconds,
+            "shape": list(self.grid.shape),
+            "goal": list(self.goal),
+            "complete": self.complete,
+            "paths": [
+                {
+                    "start": list(p.start),
+                    "found": p.found,
+                    "source": p.source,
+                    "length": p.length,
+                    "steps": len(p.path) - 1 if p.path else None,
+                    "astar_length": None
+                    if p.astar_length is None or math.isinf(p.astar_length)
+                    else p.astar_length,
+                    "ratio": p.ratio,
+                    # True / False where A* ran (--compare or the fallback), None where unknown
+                    "unreachable": None if p.astar_length is None else p.start in self.unreachable,
+                    "path": [list(c) for c in p.path] if p.path else None,
+                }
+                for p in self.paths
+            ],
+        }
+
+
+def default_model(shape, export_dir=EXPORT_DIR) -> Path:
+    """The shipped model trained on the size nearest the map's larger side, as float32 TFLite.
+
+    LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
+    gives Keras's paths (``make parity``): the fixed-size file when the map is n x n, else the
+    resizable one; the ``.keras`` file only where neither is shipped.
+    """
+    side = max(shape)
+    export_dir = Path(export_dir)
+    for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
+        names = [f"fcn_{n}_float32.tflite"] if tuple(shape) == (n, n) else []
+        names += [f"fcn_{n}_float32_resizable.tflite", f"fcn_{n}.keras"]
+        for name in names:
+            if (export_dir / name).is_file():
+                return export_dir / name
+    raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
+
+
+def load_predictor(model_path) -> Predictor:
+    """A ``Predictor`` for a ``.tflite`` file (LiteRT, no TensorFlow) or a ``.keras`` model."""
+    model_path = Path(model_path)
+    if not model_path.is_file():
+        raise InputError(f"model file {model_path} does not exist")
+    if model_path.suffix == ".tflite":
+        from repro.core.runtime import LiteRTPlanner
+
+        return LiteRTPlanner(model_path).predict_batch
+    if model_path.suffix != ".keras":
+        raise InputError(f"model file {model_path} must be a .keras or .tflite file")
+    # TensorFlow loads only here: planning with a .tflite file never imports it.
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
+
+    return keras_predictor(load_model(model_path))
+
+
+def plan(
+    grid, starts, goal, *, model=None, cleanup=False, fallback=None, compare=False, repredict: int = 0
+) -> PlanResult:
+    """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
+    grid = check_grid(grid)
+    if grid.size > OURS.max_map_cells:
+        raise InputError(
+            f"the map has {grid.shape[0]}x{grid.shape[1]} cells, more than the {OURS.max_map_cells} "
+            "one forward pass can hold in memory here"
+        )
+    if not starts:
+        raise InputError("give at least one start")
+    starts = [check_point(grid, s, "start") for s in starts]
+    goal = check_point(grid, goal, "goal")
+    for s in starts:
+        if s == goal:
+            raise InputError(f"start {s} equals the goal")
+    if fallback not in (None, "astar"):
+        raise InputError(f"fallback must be 'astar', got {fallback!r}")
+    model_path = Path(model) if model else default_model(grid.shape)
+    predictor = load_predictor(model_path)
+    clock = time.perf_counter()
+    prediction = predictor(encode(grid, starts, goal)[None])[0]
+    seconds = {"predict": time.perf_counter() - clock}
+    clock = time.perf_counter()
+    found = reconstruct_paths(
+        prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=predictor
+    )
+    seconds["reconstruct"] = time.perf_counter() - clock
+    results, unreachable = [], []
+    for start, path in zip(starts, found):
+        result = PathResult(start, path, "fcn" if path else None)
+        if compare or (fallback and path is None):
+            optimum = astar(grid, start, goal)
+            result.astar_length = path_length(optimum) if optimum else math.inf
+            if optimum is None:
+                unreachable.append(start)
+            elif path is None and fallback:
+                result.path, result.source = optimum, "astar"
+        results.append(result)
+    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable, seconds)
+
+
+# Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
+LABELS = "123456789abcdefghijklmnopqrstuvwxyz"
+
+
+def label(index: int, single: bool) -> str:
+    """The drawing's mark for path ``index`` (from 1)."""
+    if single:
+        return "*"
+    return LABELS[index - 1] if index <= len(LABELS) else "+"
+
+
+def draw(result: PlanResult) -> str:
+    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared)."""
+    canvas = [["#" if v else "." for v in row] for row in result.grid]
+    single = len(result.paths) == 1
+    for index, p in enumerate(result.paths, start=1):
+        for r, c in p.path or []:
+            canvas[r][c] = "&" if canvas[r][c] not in ".#" else label(index, single)
+    for p in result.paths:
+        canvas[p.start[0]][p.start[1]] = "S"
+    canvas[result.goal[0]][result.goal[1]] = "G"
+    lines = [" ".join(row) for row in canvas]
+    if any(cell == "&" for row in canvas for cell in row):
+        lines.append("& marks a cell on more than one path")
+    if len(result.paths) > len(LABELS):
+        lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
+    for index, p in enumerate(result.paths, start=1):
+        mark = label(index, single)
+        if p.found:
+            text = f"path {mark} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
+            text += " (A* fallback)" if p.source == "astar" else " (FCN)"
+        else:
+            text = f"path {mark} from {p.start}: not found"
+            if p.start in result.unreachable:
+                text += " (the goal is unreachable)"
+        if p.astar_length is not None and not math.isinf(p.astar_length):
+            text += f"; A* optimum {p.astar_length:.3f}"
+            if p.ratio is not None:
+                text += f", ratio {p.ratio:.3f}"
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def save_png(result: PlanResult, path) -> None:
+    """A picture in the style of the paper's figures."""
+    from repro.paper import plots  # matplotlib loads only when a picture is asked for
+
+    fig, ax = plots.plt.subplots(figsize=(max(3, result.grid.shape[1] / 4), max(3, result.grid.shape[0] / 4)))
+    truth = [path_map(result.grid.shape, p.path) for p in result.paths if p.path]
+    plots.draw_example(
+        ax, result.grid, [p.start for p in result.paths], result.goal, truth, result.prediction
+    )
+    plots.save(fig, path)
