@@ -353,6 +353,8 @@ from repro.__main__ import main
 code = main(["plan", "--map", {str(ROOT_MAPS / "rooms.txt")!r}, "--start", "0,0", "--goal", "5,4"])
 assert code in (0, 1), code
 """
-    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "path * from (0, 0)" in done.stdout and done.stderr == ""
