@@ -8,11 +8,13 @@ then validation, then test (26000 / 2000 / 2000 of 30000, the authors' split).
 
 from __future__ import annotations
 
+import ctypes
 import functools
 import hashlib
 import io
 import math
 import os
+import signal
 import zipfile
 from dataclasses import dataclass, field
 from multiprocessing import Pool
@@ -96,6 +98,19 @@ def multi_set(limit: int | None = None) -> Dataset:
     return build(PAPER.multi_size, PAPER.multi_samples, OURS.multi_seed, multi=True, indices=range(count))
 
 
+def _worker_start() -> None:
+    """Each pool worker: leave Ctrl-C to the parent, and die with it.
+
+    Without this a worker outlives a killed ``data`` command, drawing maps for nobody, and
+    prints a BrokenPipeError traceback when it finds the parent gone (Linux: PR_SET_PDEATHSIG).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the parent's pool still ends its workers on exit
+        pass
+
+
 class _Serial:
     """A stand-in for ``Pool`` that runs in this process (workers=1)."""
 
@@ -146,7 +161,7 @@ def build(
     ]
     drawn = []
     with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
-        with Pool(workers) if workers > 1 else _Serial() as pool:
+        with Pool(workers, initializer=_worker_start) if workers > 1 else _Serial() as pool:
             for part in pool.imap(make_chunk, jobs):
                 drawn.extend(part)
                 bar.update(len(part))
