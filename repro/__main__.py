@@ -155,6 +155,7 @@ def _plan(args) -> int:
         repredict=args.repredict,
         fallback=args.fallback,
         compare=args.compare,
+        threads=args.threads,
     )
     print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it

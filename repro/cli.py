@@ -180,7 +180,13 @@ def parser() -> argparse.ArgumentParser:
         "2 bad input. Example: python -m repro plan --map tests/maps/rooms.txt --start 0,0 --goal 5,4 "
         "--compare",
     )
-    p.add_argument("--map", required=True, help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy")
+    p.add_argument(
+        "--map",
+        required=True,
+        help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy; "
+        "- reads a text or .map grid from stdin",
+    )
+    p.add_argument("--threads", type=int, default=1, help="LiteRT threads for a .tflite model")
     p.add_argument("--start", type=_point, action="append", required=True, help="ROW,COL (repeatable)")
     p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
     p.add_argument(

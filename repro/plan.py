@@ -109,7 +109,7 @@ def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
 
 
-def load_predictor(model_path) -> Predictor:
+def load_predictor(model_path, threads: int = 1) -> Predictor:
     """A ``Predictor`` for a ``.tflite`` file (LiteRT, no TensorFlow) or a ``.keras`` model."""
     model_path = Path(model_path)
     if not model_path.is_file():
@@ -117,7 +117,7 @@ def load_predictor(model_path) -> Predictor:
     if model_path.suffix == ".tflite":
         from repro.core.runtime import LiteRTPlanner
 
-        return LiteRTPlanner(model_path).predict_batch
+        return LiteRTPlanner(model_path, num_threads=threads).predict_batch
     if model_path.suffix != ".keras":
         raise InputError(f"model file {model_path} must be a .keras or .tflite file")
     # TensorFlow loads only here: planning with a .tflite file never imports it.
@@ -128,7 +128,16 @@ def load_predictor(model_path) -> Predictor:
 
 
 def plan(
-    grid, starts, goal, *, model=None, cleanup=False, fallback=None, compare=False, repredict: int = 0
+    grid,
+    starts,
+    goal,
+    *,
+    model=None,
+    cleanup=False,
+    fallback=None,
+    compare=False,
+    repredict: int = 0,
+    threads: int = 1,
 ) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
     grid = check_grid(grid)
@@ -146,8 +155,10 @@ def plan(
             raise InputError(f"start {s} equals the goal")
     if fallback not in (None, "astar"):
         raise InputError(f"fallback must be 'astar', got {fallback!r}")
+    if threads < 1:
+        raise InputError(f"--threads must be at least 1, got {threads}")
     model_path = Path(model) if model else default_model(grid.shape)
-    predictor = load_predictor(model_path)
+    predictor = load_predictor(model_path, threads)
     clock = time.perf_counter()
     prediction = predictor(encode(grid, starts, goal)[None])[0]
     seconds = {"predict": time.perf_counter() - clock}

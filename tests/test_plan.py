@@ -358,3 +358,23 @@ assert code in (0, 1), code
     )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "path * from (0, 0)" in done.stdout and done.stderr == ""
+
+
+def test_a_map_from_standard_input_and_a_thread_count_plan_like_a_file(tmp_path):
+    import subprocess
+    import sys
+
+    text = (ROOT_MAPS / "rooms.txt").read_text()
+    base = [sys.executable, "-m", "repro", "plan", "--start", "0,0", "--goal", "5,4", "--json"]
+    piped = subprocess.run(
+        [*base, "--map", "-", "--threads", "2"], input=text, cwd=ROOT, capture_output=True, text=True
+    )
+    from_file = subprocess.run(
+        [*base, "--map", str(ROOT_MAPS / "rooms.txt")], cwd=ROOT, capture_output=True, text=True
+    )
+    assert piped.returncode == from_file.returncode == 0
+    assert json.loads(piped.stdout)["paths"] == json.loads(from_file.stdout)["paths"]
+    bad = subprocess.run(
+        [*base, "--map", "-", "--threads", "0"], input=text, cwd=ROOT, capture_output=True, text=True
+    )
+    assert bad.returncode == 2 and bad.stderr.strip() == "error: --threads must be at least 1, got 0"

@@ -7,6 +7,7 @@ what is wrong with the file. MovingAI conventions (Sturtevant 2012) are in NOTES
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,8 +20,16 @@ MOVINGAI_BLOCKED = set("@OTW")
 TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
 
 
-def read_map(path) -> np.ndarray:
-    """Read any supported map file, chosen by its suffix (and header for ``.map``)."""
+def read_map(path, stdin=None) -> np.ndarray:
+    """Read any supported map file, chosen by its suffix (and header for ``.map``); ``-`` reads
+    a text grid or a MovingAI map from ``stdin`` (standard input by default)."""
+    if str(path) == "-":
+        text = (stdin or sys.stdin).read().lstrip("\ufeff")
+        return (
+            parse_movingai(text, "standard input")
+            if text.startswith("type ")
+            else parse_text_grid(text, "standard input")
+        )
     path = Path(path)
     if path.is_dir():
         raise InputError(f"map file {path} is a directory")
