@@ -140,22 +140,27 @@ def _export(args) -> int:
 
 
 def _plan(args) -> int:
-    from repro.data.mapio import read_map
-    from repro.plan import draw, plan, save_png
+    from repro.data.mapio import read_map, read_scenarios
+    from repro.plan import draw, plan, plan_scenarios, save_png, scenario_summary
 
     if args.png:
         check_output_path(args.png, (".png",), "--png")
+    options = {"cleanup": _cleanup(args), "repredict": args.repredict, "fallback": args.fallback}
+    options["movement"] = args.corner_rule
+    if args.scen:
+        if args.start or args.goal or args.png:
+            raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
+        grid = read_map(args.map)
+        summary = plan_scenarios(
+            grid, read_scenarios(args.scen), model=args.model, threads=args.threads, **options
+        )
+        print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
+        return 0 if summary["found"] == summary["tasks"] else 1
+    if not args.start or args.goal is None:
+        raise InputError("give --start and --goal (or --scen FILE)")
     grid = read_map(args.map)
     result = plan(
-        grid,
-        args.start,
-        args.goal,
-        model=args.model,
-        cleanup=_cleanup(args),
-        repredict=args.repredict,
-        fallback=args.fallback,
-        compare=args.compare,
-        threads=args.threads,
+        grid, args.start, args.goal, model=args.model, compare=args.compare, threads=args.threads, **options
     )
     print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it

@@ -187,8 +187,22 @@ def parser() -> argparse.ArgumentParser:
         "- reads a text or .map grid from stdin",
     )
     p.add_argument("--threads", type=int, default=1, help="LiteRT threads for a .tflite model")
-    p.add_argument("--start", type=_point, action="append", required=True, help="ROW,COL (repeatable)")
-    p.add_argument("--goal", type=_point, required=True, help="ROW,COL")
+    p.add_argument(
+        "--start", type=_point, action="append", help="ROW,COL (repeatable; required without --scen)"
+    )
+    p.add_argument("--goal", type=_point, help="ROW,COL (required without --scen)")
+    p.add_argument(
+        "--scen",
+        default=None,
+        help="a MovingAI .scen file: plan each of its tasks and compare with its listed optimal length",
+    )
+    p.add_argument(
+        "--corner-rule",
+        choices=("paper", "none"),
+        default="paper",
+        help="diagonal steps: paper (refused only between two diagonal obstacles) or none "
+        "(no corner cutting, as MovingAI lists its optima)",
+    )
     p.add_argument(
         "--model",
         default=None,

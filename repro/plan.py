@@ -16,7 +16,7 @@ import numpy as np
 
 from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
-from repro.core.grid import check_grid, check_point, encode, path_map
+from repro.core.grid import Movement, check_grid, check_point, encode, path_map
 from repro.core.reconstruct import Predictor, reconstruct_paths
 from repro.files import InputError, sha256_file
 
@@ -91,6 +91,14 @@ class PlanResult:
         }
 
 
+def _relative(path: Path) -> Path:
+    """``path`` relative to the working folder where it lies below it (shorter in the output)."""
+    try:
+        return path.resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        return path
+
+
 def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     """The shipped model trained on the size nearest the map's larger side, as float32 TFLite.
 
@@ -105,7 +113,7 @@ def default_model(shape, export_dir=EXPORT_DIR) -> Path:
         names += [f"fcn_{n}_float32_resizable.tflite", f"fcn_{n}.keras"]
         for name in names:
             if (export_dir / name).is_file():
-                return export_dir / name
+                return _relative(export_dir / name)
     raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
 
 
@@ -138,8 +146,15 @@ def plan(
     compare=False,
     repredict: int = 0,
     threads: int = 1,
+    movement=Movement.PAPER,
+    predictor: Predictor | None = None,
 ) -> PlanResult:
-    """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass."""
+    """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass.
+
+    ``movement`` is the diagonal rule of the walk, its validation and A*: the paper's, or
+    ``"none"`` (no corner cutting, MovingAI's). ``predictor`` reuses a loaded model
+    (``load_predictor``) across calls, as ``plan_scenarios`` does.
+    """
     grid = check_grid(grid)
     if grid.size > OURS.max_map_cells:
         raise InputError(
@@ -157,21 +172,29 @@ def plan(
         raise InputError(f"fallback must be 'astar', got {fallback!r}")
     if threads < 1:
         raise InputError(f"--threads must be at least 1, got {threads}")
+    movement = Movement.parse(movement)
     model_path = Path(model) if model else default_model(grid.shape)
-    predictor = load_predictor(model_path, threads)
+    predictor = predictor or load_predictor(model_path, threads)
     clock = time.perf_counter()
     prediction = predictor(encode(grid, starts, goal)[None])[0]
     seconds = {"predict": time.perf_counter() - clock}
     clock = time.perf_counter()
     found = reconstruct_paths(
-        prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=predictor
+        prediction,
+        grid,
+        starts,
+        goal,
+        cleanup=cleanup,
+        repredict=repredict,
+        predictor=predictor,
+        movement=movement,
     )
     seconds["reconstruct"] = time.perf_counter() - clock
     results, unreachable = [], []
     for start, path in zip(starts, found):
         result = PathResult(start, path, "fcn" if path else None)
         if compare or (fallback and path is None):
-            optimum = astar(grid, start, goal)
+            optimum = astar(grid, start, goal, movement=movement)
             result.astar_length = path_length(optimum) if optimum else math.inf
             if optimum is None:
                 unreachable.append(start)
@@ -179,6 +202,60 @@ def plan(
                 result.path, result.source = optimum, "astar"
         results.append(result)
     return PlanResult(grid, goal, results, prediction, str(model_path), unreachable, seconds)
+
+
+def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) -> dict:
+    """Every task of a MovingAI scenario file planned on ``grid``, against the listed optimum."""
+    if not scenarios:
+        raise InputError("the scenario file lists no task")
+    model_path = Path(model) if model else default_model(np.shape(grid))
+    predictor = load_predictor(model_path, threads)
+    tasks = []
+    for scenario in scenarios:
+        result = plan(grid, [scenario.start], scenario.goal, model=model_path, predictor=predictor, **options)
+        path = result.paths[0]
+        ratio = path.length / scenario.optimal_length if path.found and scenario.optimal_length else None
+        tasks.append(
+            {
+                "start": list(scenario.start),
+                "goal": list(scenario.goal),
+                "listed_optimum": scenario.optimal_length,
+                "source": path.source,
+                "length": path.length,
+                "ratio": ratio,
+                "optimal": ratio is not None and ratio <= 1 + 1e-6,
+            }
+        )
+    by_network = [t for t in tasks if t["source"] == "fcn"]
+    return {
+        "model": str(model_path),
+        "tasks": len(tasks),
+        "found_by_network": len(by_network),
+        "found": sum(t["source"] is not None for t in tasks),
+        "optimal_of_network_paths": sum(t["optimal"] for t in by_network),
+        "mean_ratio_of_network_paths": float(np.mean([t["ratio"] for t in by_network]))
+        if by_network
+        else None,
+        "paths": tasks,
+    }
+
+
+def scenario_summary(summary: dict) -> str:
+    """One line per measure of ``plan_scenarios``."""
+    network = summary["found_by_network"]
+    lines = [
+        f"{summary['tasks']} tasks, model {summary['model']}",
+        f"found by the network: {network} ({100 * network / summary['tasks']:.1f} %)",
+        f"found in all (with the fallback): {summary['found']}",
+    ]
+    if network:
+        lines.append(
+            f"optimal against the listed length: {summary['optimal_of_network_paths']} of {network} "
+            "network paths "
+            f"({100 * summary['optimal_of_network_paths'] / network:.1f} %), "
+            f"mean length ratio {summary['mean_ratio_of_network_paths']:.3f}"
+        )
+    return "\n".join(lines)
 
 
 # Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.

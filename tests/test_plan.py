@@ -378,3 +378,57 @@ def test_a_map_from_standard_input_and_a_thread_count_plan_like_a_file(tmp_path)
         [*base, "--map", "-", "--threads", "0"], input=text, cwd=ROOT, capture_output=True, text=True
     )
     assert bad.returncode == 2 and bad.stderr.strip() == "error: --threads must be at least 1, got 0"
+
+
+def test_corner_rule_none_walks_and_measures_without_cutting_a_corner(capsys):
+    from oracle import dijkstra_costs
+
+    from repro.core.grid import Movement
+    from repro.core.reconstruct import validate_path
+    from repro.plan import plan
+
+    grid = np.zeros((10, 10), np.uint8)
+    grid[1:9, 4] = 1
+    grid[4, 1:4] = 1  # corners the paper's rule lets a diagonal graze
+    model = ROOT / "export" / "fcn_10_float32.tflite"
+    result = plan(grid, [(0, 0), (9, 0)], (5, 9), model=model, compare=True, movement="none")
+    costs = dijkstra_costs(grid, (5, 9), corner_cutting="none")
+    for p in result.paths:
+        assert p.astar_length == pytest.approx(costs[p.start])
+        if p.found:
+            assert validate_path(grid, p.path, p.start, (5, 9), Movement.NONE)
+    paper = plan(grid, [(0, 0)], (5, 9), model=model, compare=True)
+    assert paper.paths[0].astar_length < result.paths[0].astar_length  # the corners cost length
+
+
+def test_a_scenario_file_plans_every_task_against_its_listed_optimum(tmp_path, capsys):
+    (tmp_path / "open.map").write_text("type octile\nheight 10\nwidth 10\nmap\n" + "..........\n" * 10)
+    # x, y = column, row; the listed optima are the octile distances
+    lines = [
+        "version 1",
+        "0\topen.map\t10\t10\t0\t0\t9\t9\t12.72792206",
+        "0\topen.map\t10\t10\t0\t9\t5\t9\t5.00000000",
+    ]
+    (tmp_path / "open.map.scen").write_text("\n".join(lines) + "\n")
+    argv = [
+        "--map",
+        str(tmp_path / "open.map"),
+        "--scen",
+        str(tmp_path / "open.map.scen"),
+        "--corner-rule",
+        "none",
+    ]
+    code, out, _ = run(capsys, *argv, "--json")
+    summary = json.loads(out)
+    assert code == 0 and summary["tasks"] == 2 and summary["found_by_network"] == 2
+    assert [t["start"] for t in summary["paths"]] == [[0, 0], [9, 0]] and summary["paths"][1]["goal"] == [
+        9,
+        5,
+    ]
+    assert all(t["ratio"] >= 1 - 1e-9 for t in summary["paths"])
+    code, out, _ = run(capsys, *argv)
+    assert "2 tasks" in out and "found by the network: 2 (100.0 %)" in out
+    code, _, err = run(capsys, *argv, "--start", "0,0")
+    assert code == 2 and "give no --start" in err
+    code, _, err = run(capsys, "--map", str(tmp_path / "open.map"))
+    assert code == 2 and "give --start and --goal" in err

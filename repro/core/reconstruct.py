@@ -43,22 +43,24 @@ def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Mo
     return True
 
 
-def _adjacent(grid, a: Point, b: Point) -> bool:
+def _adjacent(grid, a: Point, b: Point, movement: Movement) -> bool:
     """``a`` equals ``b`` or is one legal step from it."""
     if a == b:
         return True
-    return max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b)
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b, movement)
 
 
-def _meeting(grid, head: Point, other: list[Point]) -> int | None:
+def _meeting(grid, head: Point, other: list[Point], movement: Movement) -> int | None:
     """Index of the earliest cell of the other walk that ``head`` can step to, if any."""
     for index, cell in enumerate(other):
-        if _adjacent(grid, head, cell):
+        if _adjacent(grid, head, cell, movement):
             return index
     return None
 
 
-def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) -> Point | None:
+def _step(
+    values: list[list[float]], grid, rows: int, cols: int, here: Point, movement: Movement
+) -> Point | None:
     """The best legal neighbour, or None when none scores above the walk's own zeroed cell."""
     best, best_value = None, 0.0
     r, c = here
@@ -67,20 +69,21 @@ def _step(values: list[list[float]], grid, rows: int, cols: int, here: Point) ->
         if not (0 <= nr < rows and 0 <= nc < cols):
             continue
         value = values[nr][nc]
-        if value > best_value and move_allowed(grid, here, (nr, nc)):
+        if value > best_value and move_allowed(grid, here, (nr, nc), movement):
             best, best_value = (nr, nc), value
     return best
 
 
-def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
+def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point, movement=Movement.PAPER):
     """Section 2.4's two greedy walks on one prediction: (joined path or None, forward, backward)."""
     rows, cols = grid.shape
+    movement = Movement.parse(movement)
     masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
     values = masked.tolist()
     forward, backward = [tuple(start)], [tuple(goal)]
     for r, c in (forward[0], backward[0]):
         values[r][c] = 0.0
-    meet = _meeting(grid, forward[0], backward)
+    meet = _meeting(grid, forward[0], backward, movement)
     if meet is not None:
         return forward + backward[meet::-1], forward, backward
     stuck = [False, False]
@@ -88,13 +91,13 @@ def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point):
         for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
             if stuck[side]:
                 continue
-            nxt = _step(values, grid, rows, cols, walk[-1])
+            nxt = _step(values, grid, rows, cols, walk[-1], movement)
             if nxt is None:
                 stuck[side] = True
                 continue
             values[nxt[0]][nxt[1]] = 0.0  # section 2.4: a visited cell is set to 0
             walk.append(nxt)
-            meet = _meeting(grid, nxt, other)
+            meet = _meeting(grid, nxt, other, movement)
             if meet is not None:
                 if side == 0:  # forward walk reached the backward one
                     return forward + backward[meet::-1], forward, backward
@@ -114,7 +117,7 @@ def remove_loops(path: list[Point]) -> list[Point]:
     return out
 
 
-def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
+def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER) -> list[Point]:
     """Drop each point whose two path neighbours are themselves one legal step apart."""
     path = list(path)
     changed = True
@@ -123,7 +126,7 @@ def remove_zigzags(path: list[Point], grid: np.ndarray) -> list[Point]:
         i = 1
         while i < len(path) - 1:
             a, b = path[i - 1], path[i + 1]
-            if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b):
+            if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b, movement):
                 del path[i]
                 changed = True
             else:
@@ -139,7 +142,9 @@ def join_position(path: list[Point], forward: list[Point]) -> int:
     return index - 1
 
 
-def cleanup_at_join(path: list[Point], join: int, grid: np.ndarray, window: int = JOIN_WINDOW) -> list[Point]:
+def cleanup_at_join(
+    path: list[Point], join: int, grid: np.ndarray, window: int = JOIN_WINDOW, movement=Movement.PAPER
+) -> list[Point]:
     """The authors' loop and zig-zag removal on the ``window`` cells either side of the join only.
 
     Not in the paper (an option): where the two walks meet, each head may have stepped past a
@@ -148,11 +153,11 @@ def cleanup_at_join(path: list[Point], join: int, grid: np.ndarray, window: int 
     rest of the path is the paper's walk unchanged.
     """
     low, high = max(0, join - window), min(len(path), join + window + 2)
-    middle = remove_zigzags(remove_loops(path[low:high]), grid)
+    middle = remove_zigzags(remove_loops(path[low:high]), grid, movement)
     return path[:low] + middle + path[high:]
 
 
-def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
+def _repredicted(grid, start, goal, prediction, predictor, rounds: int, movement=Movement.PAPER):
     """Section 4's proposal: where both walks stick, predict again between their two ends.
 
     The stuck forward end becomes the start and the backward end the goal of a new forward
@@ -160,12 +165,12 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
     sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
     cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
     """
-    path, forward, backward = walk(prediction, grid, start, goal)
+    path, forward, backward = walk(prediction, grid, start, goal, movement)
     if path is not None or rounds <= 0:
         return path
     head, tail = forward[-1], backward[-1]
     middle = _repredicted(
-        grid, head, tail, predictor(encode(grid, [head], tail)[None])[0], predictor, rounds - 1
+        grid, head, tail, predictor(encode(grid, [head], tail)[None])[0], predictor, rounds - 1, movement
     )
     if middle is None:
         return None
@@ -173,7 +178,15 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int):
 
 
 def reconstruct_path(
-    prediction, grid, start, goal, *, cleanup: bool | str = False, repredict: int = 0, predictor=None
+    prediction,
+    grid,
+    start,
+    goal,
+    *,
+    cleanup: bool | str = False,
+    repredict: int = 0,
+    predictor=None,
+    movement=Movement.PAPER,
 ) -> list[Point] | None:
     """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
 
@@ -181,11 +194,13 @@ def reconstruct_path(
     path) or ``"join"`` (the same within ``JOIN_WINDOW`` cells of where the walks meet; not with
     re-prediction). ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded
     maps to outputs) retries a broken walk up to K times with a new prediction between the
-    stuck ends (not in the paper).
+    stuck ends (not in the paper). ``movement`` is the diagonal rule every step obeys: the
+    paper's, or ``"none"`` (no corner cutting, as MovingAI scores its maps).
     """
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
+    movement = Movement.parse(movement)
     if repredict < 0:
         raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
     if repredict and predictor is None:
@@ -195,23 +210,40 @@ def reconstruct_path(
     if cleanup == "join" and repredict:
         raise InputError("the join clean-up works on the single pass of section 2.4, not with --repredict")
     if cleanup == "join":
-        path, forward, _ = walk(prediction, grid, start, goal)
+        path, forward, _ = walk(prediction, grid, start, goal, movement)
         if path is not None:
-            path = cleanup_at_join(path, join_position(path, forward), grid)
+            path = cleanup_at_join(path, join_position(path, forward), grid, movement=movement)
     else:
-        path = _repredicted(grid, start, goal, prediction, predictor, repredict)
+        path = _repredicted(grid, start, goal, prediction, predictor, repredict, movement)
         if path is not None and cleanup:
-            path = remove_zigzags(remove_loops(path), grid)
+            path = remove_zigzags(remove_loops(path), grid, movement)
     if path is None:
         return None
-    return path if validate_path(grid, path, start, goal) else None
+    return path if validate_path(grid, path, start, goal, movement) else None
 
 
 def reconstruct_paths(
-    prediction, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0, predictor=None
+    prediction,
+    grid,
+    starts,
+    goal,
+    *,
+    cleanup: bool | str = False,
+    repredict: int = 0,
+    predictor=None,
+    movement=Movement.PAPER,
 ) -> list:
     """One path (or None) per start, each walked on a fresh copy of the same prediction."""
     return [
-        reconstruct_path(prediction, grid, s, goal, cleanup=cleanup, repredict=repredict, predictor=predictor)
+        reconstruct_path(
+            prediction,
+            grid,
+            s,
+            goal,
+            cleanup=cleanup,
+            repredict=repredict,
+            predictor=predictor,
+            movement=movement,
+        )
         for s in starts
     ]
