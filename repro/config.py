@@ -48,6 +48,10 @@ class Choices:
     repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
     length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
     calibration_maps: int = 300  # int8 calibration maps, from the model's own training split
+    # Not in the paper: our choice. int8 clips each block's activations per channel at this quantile of
+    # the calibration maps' (repro.nn.integer.activation_caps): their heavy tail would cost the rest
+    # their resolution.
+    activation_quantile: float = 0.9999
     # The largest map ``plan`` takes: 20 blocks of 64 float32 channels need about 0.3 KB a cell
     # each, so a 1024 x 1024 map's activations are about 0.3 GB a layer.
     max_map_cells: int = 1024 * 1024

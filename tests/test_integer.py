@@ -98,3 +98,21 @@ def test_a_decreasing_head_is_refused():
         head_window(-1.0, 0.5)
     with pytest.raises(InputError, match="at or below 0"):
         head_window(1.0, -1.0)
+
+
+def test_channel_caps_rescale_exactly_below_the_cap_and_clip_above_it(maps):
+    from repro.core.grid import encode_batch
+    from repro.nn.integer import activation_caps, integer_ready
+    from repro.nn.predict import keras_predictor
+    from repro.paper.evaluate import score_paths
+
+    model = _random_network(3, -0.5)
+    x = encode_batch(maps.maps, maps.starts, maps.goals)
+    plain = keras_predictor(integer_ready(model)[0])(x)
+    caps = activation_caps(model, x, 1.0)  # the maximum on these very maps: nothing is clipped
+    assert len(caps) == 4 and all(c.shape == (8,) and (c > 0).all() for c in caps)
+    capped = keras_predictor(integer_ready(model, caps)[0])(x)
+    assert np.abs(capped - plain).max() < 1e-4
+    assert score_paths(maps, capped, 1)["paths"] == score_paths(maps, plain, 1)["paths"]
+    clipped = keras_predictor(integer_ready(model, activation_caps(model, x, 0.5))[0])(x)
+    assert np.abs(clipped - plain).max() > 1e-3  # a median cap does clip

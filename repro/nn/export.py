@@ -6,9 +6,10 @@ For ``fcn_{n}.keras`` it writes ``fcn_{n}_float32.tflite``, ``fcn_{n}_float16.tf
 JSON sidecar. Only TFLite builtin ops are allowed: a Select-TF (Flex) op fails the export,
 because standalone LiteRT cannot run it.
 
-int8 is fully integer (post-training quantization of ``repro.nn.integer.integer_ready``: every
-op on int8 tensors, checked by ``check_integer_only``), so NPU delegates and TensorFlow Lite for
-Microcontrollers run it whole. Its output is the walk score of that module, not the paper's
+int8 is fully integer (post-training quantization of ``repro.nn.integer.integer_ready``, with
+each block's activations capped at the ``OURS.activation_quantile`` of the calibration maps':
+every op on int8 tensors, checked by ``check_integer_only``), so NPU delegates and TensorFlow
+Lite for Microcontrollers run it whole. Its output is the walk score of that module, not the paper's
 output map: the walk takes the same steps on it. It calibrates on ``calibration`` encoded maps
 from the train split of ``data`` (the model's training set when shipped), else generated maps.
 """
@@ -29,7 +30,7 @@ from repro.config import OURS, PAPER, VARIANTS
 from repro.core.grid import encode, encode_batch, random_map, sample_pair
 from repro.data.dataset import load
 from repro.files import InputError, atomic_write_bytes, atomic_write_json, sha256_file
-from repro.nn.integer import integer_ready
+from repro.nn.integer import activation_caps, integer_ready
 from repro.nn.model import load_model
 
 CHANNELS = ["obstacles", "start", "goal"]
@@ -160,6 +161,7 @@ def export_model(
     calibration_record = {
         "calibration": {
             "maps": len(calibration_maps),
+            "activation_quantile": OURS.activation_quantile,
             "dataset": str(data) if data else "generated (repro.core.grid.random_map, seed 0)",
             "dataset_sha256": sha256_file(data) if data else None,
         }
@@ -174,7 +176,8 @@ def export_model(
             signature = [tf.TensorSpec([batch, *spatial, 3], tf.float32, name="maps")]
             model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
             if not suffix:
-                integer_model, window = integer_ready(model)
+                caps = activation_caps(model, calibration_maps, OURS.activation_quantile)
+                integer_model, window = integer_ready(model, caps)
                 integer_model.export(
                     integer_saved, format="tf_saved_model", input_signature=signature, verbose=False
                 )

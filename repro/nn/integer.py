@@ -79,37 +79,45 @@ def head_window(a: float, b: float) -> dict:
     return {"low": float(z[np.argmax(y > y.min())]), "high": high, "floor_shift": True}
 
 
-def integer_ready(model: keras.Model) -> tuple[keras.Model, dict]:
-    """The folded copy of a ``build_model`` network (same walk, see above) and its head window."""
+def integer_ready(model: keras.Model, caps: list[np.ndarray] | None = None) -> tuple[keras.Model, dict]:
+    """The folded copy of a ``build_model`` network (same walk, see above) and its head window.
+
+    ``caps`` (one array per block, one value per channel; see ``activation_caps``) also clips
+    each block's activations there and rescales every channel to [0, 6] (exact below the cap).
+    """
     inputs = keras.Input(shape=(None, None, 3), name="maps")
-    x, sign = inputs, np.ones(3)
+    x, carry = inputs, np.ones(3)  # carry: what the next layer multiplies each input channel by
     blocks = sum(layer.name.startswith("conv_") for layer in model.layers)
     for index in range(1, blocks + 1):
         original = model.get_layer(f"conv_{index}")
         kernel, bias = original.get_weights()
         scale, offset = batch_norm_affine(model.get_layer(f"batch_norm_{index}"))
-        kernel = kernel * sign[None, None, :, None] * np.abs(scale)
+        gain = CEILING / caps[index - 1] if caps is not None else np.ones_like(scale)
+        kernel = kernel * carry[None, None, :, None] * np.abs(scale) * gain
         conv = keras.layers.Conv2D(
-            original.filters, original.kernel_size, padding="same", activation="relu", name=f"conv_{index}"
+            original.filters,
+            original.kernel_size,
+            padding="same",
+            activation="relu6" if caps is not None else "relu",
+            name=f"conv_{index}",
         )
         x = conv(x)
-        conv.set_weights([kernel.astype(np.float32), (bias * np.abs(scale)).astype(np.float32)])
+        conv.set_weights([kernel.astype(np.float32), (bias * np.abs(scale) * gain).astype(np.float32)])
         sign = np.where(scale < 0, -1.0, 1.0)
         shift = ChannelShift(original.filters, name=f"shift_{index}")
         x = shift(x)
-        shift.set_weights([(sign * offset).astype(np.float32)])
+        shift.set_weights([(sign * offset * gain).astype(np.float32)])
+        carry = sign / gain
     head = model.get_layer("deconv")
     kernel, bias = head.get_weights()  # kernel: (h, w, out, in)
     a, b = (float(v[0]) for v in batch_norm_affine(model.get_layer("batch_norm_out")))
     window = head_window(a, b)
     k = CEILING / (window["high"] - window["low"])
-    deconv = keras.layers.Conv2DTranspose(
-        1, head.kernel_size, padding="same", activation="relu6", name="walk_score"
-    )
+    deconv = keras.layers.Conv2DTranspose(1, head.kernel_size, padding="same", activation="relu6", name="walk_score")
     x = deconv(x)
     deconv.set_weights(
         [
-            (kernel * sign[None, None, None, :] * k).astype(np.float32),
+            (kernel * carry[None, None, None, :] * k).astype(np.float32),
             ((bias - window["low"]) * k).astype(np.float32),
         ]
     )
@@ -118,3 +126,21 @@ def integer_ready(model: keras.Model) -> tuple[keras.Model, dict]:
         x = floor(x)
         floor.set_weights([np.full(1, CEILING / 255, np.float32)])  # one int8 step of [0, 6]
     return keras.Model(inputs, x, name="fcn_integer_ready"), {**window, "scale": k}
+
+
+def activation_caps(model: keras.Model, x: np.ndarray, quantile: float) -> list[np.ndarray]:
+    """Per block and channel, the ``quantile`` of the folded network's activations on maps ``x``.
+
+    The deep blocks' activations have a heavy tail: on a few maps a few cells reach ten times
+    what the rest ever do, and int8's one scale per tensor, set by that peak, then leaves the
+    usual values a handful of levels. Capped there, they keep their resolution.
+    """
+    folded, _ = integer_ready(model)
+    layers = [layer for layer in folded.layers if layer.name.startswith("conv_")]
+    probe = keras.Model(folded.input, [layer.output for layer in layers])
+    caps = []
+    for values in probe.predict(x, batch_size=64, verbose=0):
+        flat = values.reshape(-1, values.shape[-1])
+        cap = np.quantile(flat, quantile, axis=0).astype(np.float64)
+        caps.append(np.where(cap > 1e-6, cap, 1.0))  # a dead channel: any positive cap is exact
+    return caps
