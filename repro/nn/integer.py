@@ -23,6 +23,12 @@ channels (their zero padding stays zero). What remains is one per-channel add of
 it cannot go into the next conv's bias, because the padded border would then see t where the
 original sees 0. The rewrites are exact in real arithmetic and change float32 by rounding only;
 ``tests/test_integer.py`` checks that the walk takes the same steps on both.
+
+One change is not exact, and only the int8 export makes it: ``caps`` clip each block's
+activations per channel at a high quantile of the calibration maps' (``activation_caps``),
+rescaled so that relu6 does the clipping. Without them fcn_15's int8 file found 64% of the paths
+(its deep blocks' rare peaks set the int8 scale); with them, float32's share. ``make parity``
+counts the paths that change.
 """
 
 from __future__ import annotations
@@ -113,7 +119,9 @@ def integer_ready(model: keras.Model, caps: list[np.ndarray] | None = None) -> t
     a, b = (float(v[0]) for v in batch_norm_affine(model.get_layer("batch_norm_out")))
     window = head_window(a, b)
     k = CEILING / (window["high"] - window["low"])
-    deconv = keras.layers.Conv2DTranspose(1, head.kernel_size, padding="same", activation="relu6", name="walk_score")
+    deconv = keras.layers.Conv2DTranspose(
+        1, head.kernel_size, padding="same", activation="relu6", name="walk_score"
+    )
     x = deconv(x)
     deconv.set_weights(
         [
