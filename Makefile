@@ -69,12 +69,12 @@ bench-data: $(STAMP)
 
 # Benchmarks (print figures, assert nothing).
 bench: $(STAMP)
-	$(PY) -m repro bench latency
+	$(PY) -m repro bench latency --out results/latency.md
 
 # LiteRT variants against Keras on the 2000 test maps per shipped model (and the authors'
 # multi-path set for 15x15), TFLite Micro on 100 of them: about 20 minutes on 2 cores.
 parity: $(STAMP)
-	$(PY) -m repro bench parity --samples 2000
+	$(PY) -m repro bench parity --samples 2000 --out results/parity.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

@@ -10,11 +10,12 @@ from __future__ import annotations
 import errno
 import json
 import os
+import platform
 import sys
 from pathlib import Path
 
 from repro.cli import parser
-from repro.files import InputError, check_output_path
+from repro.files import InputError, atomic_write_bytes, check_output_path
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -223,10 +224,13 @@ def _cleanup(args) -> bool | str:
 
 def _bench(args) -> int:
     from repro import bench
+    from repro.nn.train import hardware
 
+    if args.out:
+        check_output_path(args.out, (".md",), "--out")
     if args.what == "training":
         r = bench.training(args.size, args.samples)
-        print(
+        text = (
             f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
             f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
             f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
@@ -239,20 +243,19 @@ def _bench(args) -> int:
         if args.samples < 1 or args.micro_maps < 0:
             raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
         rows = parity.parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
-        print(
-            parity.parity_table(rows) + "\n\n" + parity.micro_table(rows)
-            if rows
-            else "no shipped model in export/"
-        )
+        text = parity.parity_table(rows) + "\n\n" + parity.micro_table(rows) if rows else "no shipped model"
     else:
         from repro import latency
 
         rows, peak = latency.latency(repeats=args.repeats, models_dir=args.models)
-        print(latency.latency_table(rows, peak))
+        text = latency.latency_table(rows, peak)
+    print(text, flush=True)
+    if args.out:
+        header = f"# python -m repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
+        atomic_write_bytes(args.out, (header + text + "\n").encode())
     return 0
 
 
-# One function per stage, in the order of the pipeline.
 STAGES = {
     "data": _data,
     "train": _train,

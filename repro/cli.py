@@ -263,6 +263,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"
     )
+    p.add_argument("--out", default=None, help="also write the table to this Markdown file")
 
     p = _stage(
         sub,

@@ -32,7 +32,7 @@ from tqdm import tqdm
 from repro.config import PAPER
 from repro.core.astar import astar, astar_search
 from repro.core.grid import encode_batch
-from repro.core.runtime import LiteRTPlanner
+from repro.core.runtime import LiteRTPlanner, silenced
 from repro.data import dataset
 from repro.nn.export import export_model
 from repro.nn.model import build_model, load_model
@@ -94,7 +94,8 @@ def peak_gflops() -> dict:
     rng = np.random.default_rng(0)
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        model.export(tmp, format="tf_saved_model", verbose=False)
+        signature = [tf.TensorSpec([rows, depth], tf.float32)]
+        model.export(tmp, format="tf_saved_model", input_signature=signature, verbose=False)
         for variant in ("float32", "int8"):
             converter = tf.lite.TFLiteConverter.from_saved_model(tmp)
             if variant == "int8":
@@ -102,10 +103,15 @@ def peak_gflops() -> dict:
                 sample = rng.normal(size=(rows, depth)).astype(np.float32)
                 converter.representative_dataset = lambda s=sample: iter([[s]])
                 converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS_INT8]
+                converter.inference_input_type = converter.inference_output_type = tf.int8
             interpreter = Interpreter(model_content=converter.convert(), num_threads=1)
-            interpreter.allocate_tensors()
+            with silenced(2):
+                interpreter.allocate_tensors()
             detail = interpreter.get_input_details()[0]
-            interpreter.set_tensor(detail["index"], np.zeros(detail["shape"], detail["dtype"]))
+            if tuple(detail["shape"]) != (rows, depth):
+                raise RuntimeError(f"the peak probe's input is {detail['shape']}, not {(rows, depth)}")
+            values = rng.normal(size=(rows, depth)) * (30 if variant == "int8" else 1)
+            interpreter.set_tensor(detail["index"], values.astype(detail["dtype"]))
             invoke = interpreter.invoke
             ms = interleaved({"probe": _call_timer(lambda i, run=invoke: run())}, 30, warmup=3)["probe"]
             out[variant] = 2.0 * rows * depth * columns / (ms / 1000) / 1e9
@@ -166,6 +172,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
             {"predict": _call_timer(lambda i: model.predict(single[i][None], verbose=0))}, min(repeats, 50)
         )["predict"]
         row.update(_throughput(model, files, single))
+        row["multiply-adds per forward pass (millions)"] = fcn_flops(n) / 2e6
         for v in ("float32", "int8"):
             achieved = fcn_flops(n) / (row[f"LiteRT {v} invoke, 1 thread"] / 1000) / 1e9
             row[f"{v}: share of measured peak (1 thread), %"] = 100 * achieved / peak[v]

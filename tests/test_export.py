@@ -180,12 +180,15 @@ def test_ship_records_the_run_and_every_file_in_the_manifest(exported):
     assert len(files) == 4 and "fcn_10.keras" in record["files"] and verify(folder) == []
 
 
-def test_bench_parity_runs_through_the_command_line(exported, capsys):
+def test_bench_parity_runs_through_the_command_line(exported, capsys, tmp_path):
     from repro.__main__ import main
 
     folder, _ = exported
-    assert main(["bench", "parity", "--models", str(folder), "--samples", "3", "--micro-maps", "2"]) == 0
+    argv = ["bench", "parity", "--models", str(folder), "--samples", "3", "--micro-maps", "2"]
+    assert main([*argv, "--out", str(tmp_path / "parity.md")]) == 0
     table = capsys.readouterr().out
+    assert (tmp_path / "parity.md").read_text().startswith("# python -m repro bench parity\n")
+    assert table.strip() in (tmp_path / "parity.md").read_text()
     assert (
         table.count("| fcn_10 | test (3) |") == 4
         and "| fcn_10 | test (first 2) | TFLite Micro int8 |" in table
