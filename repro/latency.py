@@ -4,7 +4,8 @@ Per map size, on the shipped files in ``export/`` (an untrained model exported o
 none is shipped, and the table says so), medians over ``repeats`` test maps, the LiteRT backends
 timed side by side in one interleaved loop:
 
-- the raw ``invoke`` of each TFLite variant, 1 and 2 threads; Keras ``predict`` and a traced call;
+- the raw ``invoke`` of each TFLite variant, 1 and 2 threads, and of the float32 integer-ready
+  copy (the exact batch-norm folding alone); Keras ``predict`` and a traced call;
 - the whole ``LiteRTPlanner.plan`` (encoding, inference, walk, validation), float32 and int8;
 - pure-Python A*: the search alone (section 2.5's measure) and the whole ``astar()`` call; a
   compiled grid A* (``tcod.path``, C) a user could pick instead;
@@ -35,6 +36,7 @@ from repro.core.grid import encode_batch
 from repro.core.runtime import LiteRTPlanner, silenced
 from repro.data import dataset
 from repro.nn.export import export_model
+from repro.nn.integer import integer_ready
 from repro.nn.model import build_model, load_model
 from repro.nn.predict import keras_predictor
 from repro.paper.report import markdown_table
@@ -141,9 +143,10 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
         source, model_path, files = _files(n, models_dir, tmp)
         model = load_model(model_path)
         direct = keras_predictor(model)
+        files["float32 folded"] = _folded_float(model, n, tmp)  # the exact rewrites alone, measured
         lite = {
             (v, t): LiteRTPlanner(files[v], num_threads=t)
-            for v in ("float32", "float16", "int8")
+            for v in ("float32", "float32 folded", "float16", "int8")
             for t in (1, 2)
         }
         timers = {
@@ -180,6 +183,17 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
             row[f"file size {v}, MB"] = files[v].stat().st_size / 1e6
         keras.backend.clear_session()
     return row
+
+
+def _folded_float(model, n: int, tmp: str) -> Path:
+    """float32 TFLite of the integer-ready copy: batch norms folded, the head's walk score."""
+    folded, _ = integer_ready(model)
+    saved = str(Path(tmp) / "folded")
+    signature = [tf.TensorSpec([1, n, n, 3], tf.float32)]
+    folded.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
+    path = Path(tmp) / "folded_float32.tflite"
+    path.write_bytes(tf.lite.TFLiteConverter.from_saved_model(saved).convert())
+    return path
 
 
 def _tcod(grid, start, goal):
