@@ -16,7 +16,7 @@ import numpy as np
 
 from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
-from repro.core.grid import Movement, check_grid, check_point, encode, path_map
+from repro.core.grid import Movement, check_grid, check_point, encode
 from repro.core.reconstruct import Predictor, reconstruct_paths
 from repro.files import InputError, sha256_file
 
@@ -302,12 +302,45 @@ def draw(result: PlanResult) -> str:
 
 
 def save_png(result: PlanResult, path) -> None:
-    """A picture in the style of the paper's figures."""
+    """``plan_figure`` written as a PNG."""
+    from repro.paper import plots
+
+    plots.save(plan_figure(result), path, tight=True)
+
+
+def plan_figure(result: PlanResult):
+    """A picture: obstacles, the network's output as dots, each path in its own colour with a
+    legend (an A* fallback path dashed), starts and goal."""
     from repro.paper import plots  # matplotlib loads only when a picture is asked for
 
-    fig, ax = plots.plt.subplots(figsize=(max(3, result.grid.shape[1] / 4), max(3, result.grid.shape[0] / 4)))
-    truth = [path_map(result.grid.shape, p.path) for p in result.paths if p.path]
-    plots.draw_example(
-        ax, result.grid, [p.start for p in result.paths], result.goal, truth, result.prediction
+    rows, cols = result.grid.shape
+    fig, ax = plots.plt.subplots(figsize=(max(4, cols / 3.5), max(3, rows / 4)))
+    ax.imshow(1 - result.grid, cmap="gray", vmin=0, vmax=1, origin="upper")
+    values = np.asarray(result.prediction, dtype=float) * (1 - result.grid)
+    peak = values.max()
+    if peak > 0:  # any output scale (the int8 file's walk score runs to 6): dot size by share of the peak
+        r, c = np.nonzero(values > 0.05 * peak)
+        ax.scatter(c, r, s=60 * values[r, c] / peak, color="tab:blue", alpha=0.35, label="network output")
+    colours = plots.plt.get_cmap("tab10")
+    single = len(result.paths) == 1
+    for index, p in enumerate(result.paths, start=1):
+        name = f"path {label(index, single)} from {p.start}"
+        if p.path:
+            r, c = zip(*p.path)
+            style = "--" if p.source == "astar" else "-"
+            kind = "A* fallback" if p.source == "astar" else "FCN"
+            ax.plot(c, r, style, color=colours((index - 1) % 10), linewidth=2, label=f"{name} ({kind})")
+        else:
+            ax.plot([], [], " ", label=f"{name}: not found")
+    ax.scatter(
+        *zip(*[(p.start[1], p.start[0]) for p in result.paths]),
+        s=60,
+        color="tab:green",
+        zorder=3,
+        label="start",
     )
-    plots.save(fig, path)
+    ax.scatter([result.goal[1]], [result.goal[0]], s=60, color="tab:red", zorder=3, label="goal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=7, frameon=False)
+    return fig

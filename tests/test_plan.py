@@ -432,3 +432,23 @@ def test_a_scenario_file_plans_every_task_against_its_listed_optimum(tmp_path, c
     assert code == 2 and "give no --start" in err
     code, _, err = run(capsys, "--map", str(tmp_path / "open.map"))
     assert code == 2 and "give --start and --goal" in err
+
+
+def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
+    from repro.plan import PathResult, PlanResult, plan_figure, save_png
+
+    grid = np.zeros((6, 6), np.uint8)
+    paths = [
+        PathResult((0, 0), [(0, 0), (1, 1), (2, 2)], "fcn"),
+        PathResult((5, 0), [(5, 0), (4, 1), (3, 2), (2, 2)], "astar"),
+        PathResult((0, 5), None, None),
+    ]
+    result = PlanResult(grid, (2, 2), paths, np.random.default_rng(0).random((6, 6)) * 6, "m")
+    figure = plan_figure(result)
+    legend = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
+    assert "path 1 from (0, 0) (FCN)" in legend and "path 2 from (5, 0) (A* fallback)" in legend
+    assert "path 3 from (0, 5): not found" in legend and "start" in legend and "goal" in legend
+    styles = {line.get_label(): line.get_linestyle() for line in figure.axes[0].get_lines()}
+    assert styles["path 2 from (5, 0) (A* fallback)"] == "--" and styles["path 1 from (0, 0) (FCN)"] == "-"
+    save_png(result, tmp_path / "plan.png")
+    assert (tmp_path / "plan.png").read_bytes()[:4] == b"\x89PNG"

@@ -120,10 +120,11 @@ def runtime_figure(steps, astar_seconds, fcn_seconds, study: dict, path) -> None
     save(fig, path)
 
 
-def save(fig, path) -> None:
+def save(fig, path, tight: bool = False) -> None:
+    """Write and close ``fig``; ``tight`` grows the canvas to a legend outside the axes."""
     try:
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110)
+            fig.savefig(tmp, dpi=110, bbox_inches="tight" if tight else None)
     finally:
         plt.close(fig)
 
