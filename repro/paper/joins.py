@@ -89,6 +89,14 @@ def study(data, predictions: np.ndarray, k: int = 1) -> dict:
     }
 
 
-def join_study(entries) -> dict:
-    """``study`` for each (label, data, predictions, k) entry."""
-    return {label: study(data, predictions, k) for label, data, predictions, k in entries}
+def join_study(entries, keep_maps: str = "authors' 10x10") -> dict:
+    """``study`` for each (label, data, predictions, k) entry. The per-path records stay only for
+    the entries whose label names ``keep_maps`` (the maps the paper's 10x10 numbers come from),
+    so that results.json stays small; the others keep their counts."""
+    out = {}
+    for label, data, predictions, k in entries:
+        result = study(data, predictions, k)
+        if keep_maps not in label:
+            result.pop("maps")
+        out[label] = result
+    return out
