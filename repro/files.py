@@ -67,6 +67,21 @@ def check_output_path(path, suffixes: tuple[str, ...], option: str) -> Path:
     return path
 
 
+def check_output_folder(path, option: str) -> Path:
+    """Refuse, before any work, an output folder that is a file or lies below one."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path} is a file; a folder is written there")
+    folder = path
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise InputError(f"{option} {path}: {folder} is a file, not a folder")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"{option} {path}: cannot write below {folder}")
+    return path
+
+
 def atomic_write_bytes(path, data: bytes) -> None:
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as handle:

@@ -313,3 +313,17 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     assert row["pure-Python A*, whole astar() call"] >= row["pure-Python A*, search only"]
     assert 0 < row["int8: share of measured peak (1 thread), %"] < 100
     assert "| LiteRT float32 invoke, 1 thread |" in latency_table([row], {"float32": 1.0, "int8": 1.0})
+
+
+@pytest.mark.parametrize("out", ["file.txt", "file.txt/sub"])
+def test_export_refuses_an_output_folder_on_a_file_before_any_work(
+    exported, tmp_path, capsys, monkeypatch, out
+):
+    from repro.__main__ import main
+    from repro.nn import export
+
+    folder, _ = exported
+    (tmp_path / "file.txt").write_text("keep me")
+    monkeypatch.setattr(export, "load_model", lambda path: pytest.fail("work started"))
+    assert main(["export", "--model", str(folder / "fcn_10.keras"), "--out", str(tmp_path / out)]) == 2
+    assert "is a file" in capsys.readouterr().err and (tmp_path / "file.txt").read_text() == "keep me"

@@ -29,7 +29,7 @@ from ai_edge_litert.interpreter import Interpreter
 from repro.config import OURS, PAPER, VARIANTS
 from repro.core.grid import encode, encode_batch, random_map, sample_pair
 from repro.data.dataset import load
-from repro.files import InputError, atomic_write_bytes, atomic_write_json, sha256_file
+from repro.files import InputError, atomic_write_bytes, atomic_write_json, check_output_folder, sha256_file
 from repro.nn.integer import activation_caps, integer_ready
 from repro.nn.model import load_model
 
@@ -152,8 +152,7 @@ def export_model(
         raise InputError(f"--calibration must be at least 1 map, got {calibration}")
     if size is not None and size < 1:
         raise InputError(f"--size must be positive, got {size}")
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {out_dir} is a file; export writes a folder")
+    check_output_folder(out_dir, "--out")
     n = model_size(model_path, size)
     model = load_model(model_path)
     stem = model_path.stem
