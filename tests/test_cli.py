@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -112,3 +113,31 @@ def test_every_stage_help_has_a_description_an_example_and_its_defaults(capsys):
     assert "from 0 at the top left" in text and "Exit codes: 0" in text and "below 128" in text
     main(["data", "--help"])
     assert "(default: 30000)" in " ".join(capsys.readouterr().out.split())
+
+
+def test_evaluate_scores_a_tflite_file_like_its_keras_model(tiny_file, capsys):
+    from tests.conftest import ROOT
+
+    small = dataset.build(10, 12, seed=2, workers=1)
+    path = tiny_file.parent / "twelve.npz"
+    dataset.save(small, path)
+    scores = []
+    for model in ("fcn_10.keras", "fcn_10_float32.tflite"):
+        code, captured = evaluate(capsys, "--model", str(ROOT / "export" / model), "--data", str(path))
+        assert code == 0
+        scores.append(json.loads(captured.out))
+    assert (
+        scores[0]["sr"] == scores[1]["sr"] and scores[0]["op"] == scores[1]["op"] and scores[0]["paths"] == 12
+    )
+
+
+def test_a_model_with_two_output_channels_is_refused(tmp_path, capsys):
+    import keras
+
+    inputs = keras.Input((None, None, 3))
+    path = tmp_path / "two.keras"
+    keras.Model(inputs, keras.layers.Conv2D(2, 1)(inputs)).save(path)
+    rooms = str(Path(__file__).parent / "maps" / "rooms.txt")
+    code = main(["plan", "--map", rooms, "--start", "0,0", "--goal", "5,4", "--model", str(path)])
+    err = capsys.readouterr().err
+    assert code == 2 and "is not one (n, m, 1) map" in err
