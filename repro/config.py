@@ -52,9 +52,11 @@ class Choices:
     # the calibration maps' (repro.nn.integer.activation_caps): their heavy tail would cost the rest
     # their resolution.
     activation_quantile: float = 0.9999
-    # The largest map ``plan`` takes: 20 blocks of 64 float32 channels need about 0.3 KB a cell
-    # each, so a 1024 x 1024 map's activations are about 0.3 GB a layer.
-    max_map_cells: int = 1024 * 1024
+    # Working memory of one forward pass per map cell, measured as peak RSS growth on 256 x 256 and
+    # 512 x 512 maps (LiteRT's float32 convolution unfolds 3x3 x 64 float32 values a cell, about
+    # 2.3 KB; Keras about 2.1 KB at 256 x 256). ``plan`` refuses a map that would not fit in the
+    # memory available now.
+    bytes_per_cell: tuple = (("litert", 2400), ("keras", 2100))
 
     def seed_for(self, size: int) -> int:
         """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""

@@ -8,6 +8,7 @@ reconstructs and validates each, and optionally compares with A* or falls back t
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -135,6 +136,41 @@ def load_predictor(model_path, threads: int = 1) -> Predictor:
     return keras_predictor(load_model(model_path))
 
 
+# LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.
+LITERT_TENSOR_BYTES = 2**31 - 1
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux ``MemAvailable``), or None where unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(shape, backend: str, available: int | None = None) -> None:
+    """Refuse a map whose forward pass would not fit: in memory, or in LiteRT's tensor sizes."""
+    cells = int(shape[0]) * int(shape[1])
+    need = cells * dict(OURS.bytes_per_cell)[backend]
+    if backend == "litert" and cells * 9 * 64 * 4 > LITERT_TENSOR_BYTES:
+        raise InputError(
+            f"a {shape[0]}x{shape[1]} map is too large for LiteRT: its largest tensor would pass 2 GiB "
+            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells)"
+        )
+    available = available_memory() if available is None else available
+    if available is not None and need > 0.8 * available:
+        raise InputError(
+            f"a {shape[0]}x{shape[1]} map needs about {need / 2**30:.1f} GiB for one {backend} forward pass, "
+            f"more than the {0.8 * available / 2**30:.1f} GiB free to use here"
+        )
+
+
 def plan(
     grid,
     starts,
@@ -156,11 +192,6 @@ def plan(
     (``load_predictor``) across calls, as ``plan_scenarios`` does.
     """
     grid = check_grid(grid)
-    if grid.size > OURS.max_map_cells:
-        raise InputError(
-            f"the map has {grid.shape[0]}x{grid.shape[1]} cells, more than the {OURS.max_map_cells} "
-            "one forward pass can hold in memory here"
-        )
     if not starts:
         raise InputError("give at least one start")
     starts = [check_point(grid, s, "start") for s in starts]
@@ -174,6 +205,7 @@ def plan(
         raise InputError(f"--threads must be at least 1, got {threads}")
     movement = Movement.parse(movement)
     model_path = Path(model) if model else default_model(grid.shape)
+    check_memory(grid.shape, "litert" if model_path.suffix == ".tflite" else "keras")
     predictor = predictor or load_predictor(model_path, threads)
     clock = time.perf_counter()
     prediction = predictor(encode(grid, starts, goal)[None])[0]

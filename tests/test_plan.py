@@ -241,10 +241,24 @@ def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, capsy
 def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models, capsys):
     code, _, err = run(capsys, "--map", str(tmp_path), "--start", "0,0", "--goal", "1,1")
     assert code == 2 and "is a directory" in err
-    np.save(tmp_path / "huge.npy", np.zeros((1025, 1024), np.uint8))
+    np.save(tmp_path / "huge.npy", np.zeros((1000, 1000), np.uint8))
     argv = ["--map", str(tmp_path / "huge.npy"), "--start", "0,0", "--goal", "9,9"]
-    code, _, err = run(capsys, *argv, "--model", str(models / "blind.keras"))
-    assert code == 2 and "more than the 1048576" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run(capsys, *argv, "--model", str(ROOT / "export" / "fcn_20_float32_resizable.tflite"))
+    assert code == 2 and "too large for LiteRT" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_size_guard_follows_the_backends_memory():
+    from repro.files import InputError
+    from repro.plan import check_memory
+
+    check_memory((500, 500), "keras", available=2**34)  # 0.5 GiB of 16: fine
+    with pytest.raises(
+        InputError, match=r"needs about 1\.3 GiB for one keras forward pass, more than the 0\.8 GiB"
+    ):
+        check_memory((800, 800), "keras", available=2**30)  # 800*800*2100 B = 1.25 GiB
+    check_memory((900, 1000), "litert", available=2**34)  # just under LiteRT's tensor limit
+    with pytest.raises(InputError, match="too large for LiteRT"):
+        check_memory((1000, 1000), "litert", available=2**40)
 
 
 @pytest.mark.parametrize("target", ["plan.png/", "file.txt/plan.png", "/proc/plan.png", "plan.svg", "plan"])
