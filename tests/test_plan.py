@@ -466,3 +466,18 @@ def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
     assert styles["path 2 from (5, 0) (A* fallback)"] == "--" and styles["path 1 from (0, 0) (FCN)"] == "-"
     save_png(result, tmp_path / "plan.png")
     assert (tmp_path / "plan.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_special_file_as_output_is_refused_and_stays_what_it_was(tmp_path, models, capsys):
+    import os
+    import stat
+
+    fifo = tmp_path / "plan.png"
+    os.mkfifo(fifo)  # a special file made here, never one under /dev
+    code, _, err = run_on_text(capsys, tmp_path, models / "blind.keras", "--png", str(fifo))
+    assert code == 2 and "not a regular file" in err and stat.S_ISFIFO(os.stat(fifo).st_mode)
+    os.mkfifo(tmp_path / "d.npz")
+    from repro.__main__ import main
+
+    assert main(["data", "--size", "10", "--samples", "5", "--out", str(tmp_path / "d.npz")]) == 2
+    assert stat.S_ISFIFO(os.stat(tmp_path / "d.npz").st_mode)
