@@ -52,11 +52,12 @@ class Choices:
     # the calibration maps' (repro.nn.integer.activation_caps): their heavy tail would cost the rest
     # their resolution.
     activation_quantile: float = 0.9999
-    # Working memory of one forward pass per map cell, measured as peak RSS growth on 256 x 256 and
-    # 512 x 512 maps (LiteRT's float32 convolution unfolds 3x3 x 64 float32 values a cell, about
-    # 2.3 KB; Keras about 2.1 KB at 256 x 256). ``plan`` refuses a map that would not fit in the
-    # memory available now.
-    bytes_per_cell: tuple = (("litert", 2400), ("keras", 2100))
+    # Not in the paper: our choice. Working memory of one forward pass per map cell. LiteRT: measured
+    # peak RSS growth on 256 x 256 and 512 x 512 maps, about 2.3 KB (its float32 convolution unfolds
+    # 3x3 x 64 values a cell). Keras grew by 2.1 KB a cell at 256 x 256 but exhausted 24 GB on a
+    # 2000 x 2000 map, so it is budgeted as if all 20 blocks' 64 float32 channels stayed live.
+    # ``plan`` refuses a map that would not fit in the memory available now.
+    bytes_per_cell: tuple = (("litert", 2400), ("keras", 5200))
 
     def seed_for(self, size: int) -> int:
         """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""

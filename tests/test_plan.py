@@ -251,11 +251,13 @@ def test_the_size_guard_follows_the_backends_memory():
     from repro.files import InputError
     from repro.plan import check_memory
 
-    check_memory((500, 500), "keras", available=2**34)  # 0.5 GiB of 16: fine
+    check_memory((500, 500), "keras", available=2**34)  # 1.2 GiB of 16: fine
     with pytest.raises(
-        InputError, match=r"needs about 1\.3 GiB for one keras forward pass, more than the 0\.8 GiB"
+        InputError, match=r"needs about 3\.1 GiB for one keras forward pass, more than the 0\.8 GiB"
     ):
-        check_memory((800, 800), "keras", available=2**30)  # 800*800*2100 B = 1.25 GiB
+        check_memory((800, 800), "keras", available=2**30)  # 800*800*5200 B = 3.10 GiB
+    with pytest.raises(InputError, match="keras forward pass"):
+        check_memory((2000, 2000), "keras", available=24 * 2**30)  # the case that ran out of memory
     check_memory((900, 1000), "litert", available=2**34)  # just under LiteRT's tensor limit
     with pytest.raises(InputError, match="too large for LiteRT"):
         check_memory((1000, 1000), "litert", available=2**40)
