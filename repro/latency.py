@@ -33,9 +33,9 @@ from tqdm import tqdm
 from repro.config import PAPER
 from repro.core.astar import astar, astar_search
 from repro.core.grid import encode_batch
-from repro.core.runtime import LiteRTPlanner, silenced
+from repro.core.runtime import LiteRTPlanner, quantize, silenced
 from repro.data import dataset
-from repro.nn.export import export_model
+from repro.nn.export import convert, export_model
 from repro.nn.integer import integer_ready
 from repro.nn.model import build_model, load_model
 from repro.nn.predict import keras_predictor
@@ -59,7 +59,7 @@ def _invoke_timer(planner: LiteRTPlanner, x: np.ndarray):
         planner._prepare(sample.shape[1:3])
         scale, zero = planner.input["quantization"]
         if planner.input["dtype"] != np.float32:
-            sample = np.clip(np.round(sample / scale) + zero, -128, 127)
+            sample = quantize(sample, scale, zero, planner.input["dtype"])
         planner.interpreter.set_tensor(planner.input["index"], sample.astype(planner.input["dtype"]))
         clock = time.perf_counter()
         planner.interpreter.invoke()
@@ -192,7 +192,7 @@ def _folded_float(model, n: int, tmp: str) -> Path:
     signature = [tf.TensorSpec([1, n, n, 3], tf.float32)]
     folded.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
     path = Path(tmp) / "folded_float32.tflite"
-    path.write_bytes(tf.lite.TFLiteConverter.from_saved_model(saved).convert())
+    path.write_bytes(convert(saved, "float32", None))
     return path
 
 

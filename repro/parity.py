@@ -26,7 +26,7 @@ from repro.config import VARIANTS
 from repro.core.grid import encode_batch
 from repro.core.metrics import summarize
 from repro.core.micro import MicroPlanner
-from repro.core.runtime import LiteRTPlanner
+from repro.core.runtime import LiteRTPlanner, quantize
 from repro.data.authors import multi_set
 from repro.data.dataset import test_split
 from repro.nn.export import model_size
@@ -52,8 +52,7 @@ def _int8_steps(content: bytes, x: np.ndarray, resolver) -> np.ndarray:
     scale, zero = into["quantization"]
     outputs = []
     for sample in x:
-        q = np.clip(np.round(sample / scale) + zero, -128, 127).astype(np.int8)[None]
-        interpreter.set_tensor(into["index"], q)
+        interpreter.set_tensor(into["index"], quantize(sample, scale, zero)[None])
         interpreter.invoke()
         outputs.append(interpreter.get_tensor(out["index"])[0, ..., 0].astype(np.int32))
     return np.stack(outputs)

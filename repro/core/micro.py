@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.core.runtime import silenced
+from repro.core.runtime import quantize, silenced
 from repro.files import InputError
 
 ALIGNMENT = 16  # TFLM aligns arena allocations to 16 bytes
@@ -68,8 +68,7 @@ class MicroPlanner:
             self.input["quantization_parameters"]["scales"],
             self.input["quantization_parameters"]["zero_points"],
         )
-        q = np.clip(np.round(x / scale) + zero, -128, 127).astype(np.int8)
-        self.interpreter.set_input(q[None], 0)
+        self.interpreter.set_input(quantize(x, scale, zero)[None], 0)
         self.interpreter.invoke()
         return self.interpreter.get_output(0)[0, ..., 0]
 

@@ -39,6 +39,12 @@ def silenced(*fds: int):
                 os.close(copy)
 
 
+def quantize(x: np.ndarray, scale: float, zero: int, dtype=np.int8) -> np.ndarray:
+    """Encoded maps in float to a quantized input tensor: round(x / scale) + zero, clipped."""
+    info = np.iinfo(dtype)
+    return np.clip(np.round(x / scale) + zero, info.min, info.max).astype(dtype)
+
+
 class LiteRTPlanner:
     """Plan one path or several with a ``.tflite`` FCN."""
 
@@ -86,8 +92,7 @@ class LiteRTPlanner:
         self._prepare(tuple(x.shape[1:3]), len(x))
         scale, zero = self.input["quantization"]
         if self.input["dtype"] != np.float32:
-            info = np.iinfo(self.input["dtype"])
-            x = np.clip(np.round(x / scale) + zero, info.min, info.max)
+            x = quantize(x, scale, zero, self.input["dtype"])
         self.interpreter.set_tensor(self.input["index"], x.astype(self.input["dtype"]))
         self.interpreter.invoke()
         y = self.interpreter.get_tensor(self.output["index"])[..., 0]

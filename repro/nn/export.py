@@ -70,7 +70,8 @@ def calibration_inputs(size: int, count: int, data_path=None, seed: int = 0) -> 
     return np.stack(out)
 
 
-def _convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> bytes:
+def convert(saved_model: str, variant: str, calibration: np.ndarray | None) -> bytes:
+    """One TFLite variant of a saved model (int8: of the integer-ready copy, calibrated)."""
     converter = tf.lite.TFLiteConverter.from_saved_model(saved_model)
     # Builtins only (the default): an op outside them makes convert() fail rather than emit Flex.
     converter.target_spec.supported_ops = [tf.lite.OpsSet.TFLITE_BUILTINS]
@@ -167,33 +168,30 @@ def export_model(
     }
     written = []
     with tempfile.TemporaryDirectory() as tmp:
+        integer_saved = str(Path(tmp) / "saved_integer")
+        caps = activation_caps(model, calibration_maps, OURS.activation_quantile)
+        integer_model, window = integer_ready(model, caps)
+        fixed = [tf.TensorSpec([1, n, n, 3], tf.float32, name="maps")]
+        integer_model.export(integer_saved, format="tf_saved_model", input_signature=fixed, verbose=False)
         for spatial, suffix in (((n, n), ""), ((None, None), "_resizable")):
             saved = str(Path(tmp) / f"saved{suffix}")
-            integer_saved = str(Path(tmp) / "saved_integer")
             # The resizable file takes any batch too; the fixed ones are what devices allocate once.
             batch = 1 if spatial[0] else None
             signature = [tf.TensorSpec([batch, *spatial, 3], tf.float32, name="maps")]
             model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
-            if not suffix:
-                caps = activation_caps(model, calibration_maps, OURS.activation_quantile)
-                integer_model, window = integer_ready(model, caps)
-                integer_model.export(
-                    integer_saved, format="tf_saved_model", input_signature=signature, verbose=False
-                )
             for variant in VARIANTS if not suffix else ("float32",):
                 name = f"{stem}_{variant}{suffix}.tflite"
-                content = _convert(integer_saved if variant == "int8" else saved, variant, calibration_maps)
+                content = convert(integer_saved if variant == "int8" else saved, variant, calibration_maps)
                 ops = check_builtin_ops(content, name)
-                if variant == "int8":
-                    check_integer_only(content, name)
-                atomic_write_bytes(out_dir / name, content)
                 extra = {"output_meaning": "output map (section 2.3)"}
                 if variant == "int8":
+                    check_integer_only(content, name)
                     extra = {
                         "output_meaning": "walk score (repro.nn.integer)",
                         "head_window": window,
                         **calibration_record,
                     }
+                atomic_write_bytes(out_dir / name, content)
                 record = sidecar(content, name, n, variant, model_path, bool(suffix), ops, extra)
                 atomic_write_json((out_dir / name).with_suffix(".json"), record)
                 written.append(out_dir / name)
