@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-train parity train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-scale bench-train parity train ship export reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -75,6 +75,11 @@ bench: $(STAMP)
 # multi-path set for 15x15), TFLite Micro on 100 of them: about 20 minutes on 2 cores.
 parity: $(STAMP)
 	$(PY) -m repro bench parity --samples 2000 --out results/parity.md
+
+# Maps of 32 to 256 cells and the MovingAI arena: the paper's one pass, the windows mode and
+# pure-Python A* side by side (beyond the paper). About 40 minutes on 2 cores; it resumes.
+bench-scale: $(STAMP)
+	$(PY) -m repro bench scale --out results/scale.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

@@ -148,6 +148,7 @@ def _plan(args) -> int:
         check_output_path(args.png, (".png",), "--png")
     options = {"cleanup": _cleanup(args), "repredict": args.repredict, "fallback": args.fallback}
     options["movement"] = args.corner_rule
+    options["mode"], options["window"] = args.mode, args.window
     if args.scen:
         if args.start or args.goal or args.png:
             raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
@@ -244,6 +245,17 @@ def _bench(args) -> int:
             raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
         rows = parity.parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
         text = parity.parity_table(rows) + "\n\n" + parity.micro_table(rows) if rows else "no shipped model"
+    elif args.what == "scale":
+        from repro import scale
+
+        sizes = scale.parse_sizes(args.sizes)
+        if args.maps is not None and args.maps < 1:
+            raise InputError(f"--maps must be at least 1, got {args.maps}")
+        partial = Path(f"{args.out}.partial.json") if args.out else None
+        rows = scale.scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=partial)
+        text = scale.scale_table(rows)
+        if not any(r["size"] == 49 for r in rows):
+            text += f"\n\n{scale.ARENA} is absent here: no MovingAI rows."
     else:
         from repro import latency
 
@@ -253,6 +265,8 @@ def _bench(args) -> int:
     if args.out:
         header = f"# python -m repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
         atomic_write_bytes(args.out, (header + text + "\n").encode())
+        if args.what == "scale" and partial.is_file():
+            partial.unlink()  # the table is written: its rows need no keeping
     return 0
 
 

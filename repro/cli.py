@@ -11,7 +11,7 @@ import sys
 
 from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, PRECISIONS, SPLITS
 
-BENCHMARKS = ("training", "latency", "parity")
+BENCHMARKS = ("training", "latency", "parity", "scale")
 
 DESCRIPTION = "Command line: python -m repro <stage>, a thin shell over one function per stage."
 
@@ -208,6 +208,19 @@ def parser() -> argparse.ArgumentParser:
         default=None,
         help=".keras or .tflite (default: the shipped float32 .tflite of the nearest size)",
     )
+    p.add_argument(
+        "--mode",
+        choices=("auto", "single", "windows"),
+        default="auto",
+        help="single: the paper's one pass; windows: a coarse route and windows the network sees whole "
+        "(not in the paper); auto: windows where the map's larger side passes --window",
+    )
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help=f"window side for --mode windows (default {OURS.window}, or the side a fixed-size model takes)",
+    )
     _reconstruction_options(p)
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
@@ -259,6 +272,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, default=10, help="training: map side n")
     p.add_argument("--samples", type=int, default=4096, help="training: samples; parity: test maps per model")
     p.add_argument("--repeats", type=int, default=200, help="latency: maps timed per size")
+    p.add_argument(
+        "--maps",
+        type=int,
+        default=None,
+        help="scale: maps per family and size (default: 100 to 128x128, 20 at 256x256)",
+    )
+    p.add_argument("--sizes", default="32,48,64,128,256", help="scale: map sides, comma-separated")
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
     p.add_argument(
         "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"

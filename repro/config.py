@@ -58,6 +58,18 @@ class Choices:
     # 2000 x 2000 map, so it is budgeted as if all 20 blocks' 64 float32 channels stayed live.
     # ``plan`` refuses a map that would not fit in the memory available now.
     bytes_per_cell: tuple = (("litert", 2400), ("keras", 5200))
+    # --- Maps past the network's reach (repro.core.windows; not in the paper: our choices) ------
+    window: int = 20  # every pass sees at most this many cells a side: the largest size trained on
+    coarse_factor_max: int = 4  # cells a side pooled into one coarse cell, per coarse level
+    coarse_blocked_share: float = 0.5  # a coarse cell is blocked where this share of its cells is
+    window_margin: int = 2  # cells kept between each pass's goal and its window's far edge
+    window_commit: int = 8  # steps of each pass's walk kept before the next pass
+    window_slack: float = 0.05  # a pass's walk this much longer than the straight line tries nearer
+    window_symmetries: tuple = (0, 4, 2, 6)  # views of a window tried in turn (windows.turn)
+    window_tries: int = 3  # free cells tried near each pass's goal before a shorter lookahead
+    window_tighten: bool = True  # a second sweep of windows along the path, kept where shorter
+    window_straighten: bool = True  # stretches of a path replaced by straight lines where shorter
+    window_replans: int = 3  # coarse routes planned again per path when every window fails
 
     def seed_for(self, size: int) -> int:
         """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""

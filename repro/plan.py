@@ -1,7 +1,9 @@
 """Plan on your own map: the trained FCN (sections 2.3-2.4) on any occupancy grid.
 
 ``plan(grid, starts, goal, model=...)`` predicts every start's path in one forward pass,
-reconstructs and validates each, and optionally compares with A* or falls back to it. The CLI
+reconstructs and validates each, and optionally compares with A* or falls back to it. Maps past
+the network's reach go through windows of the size it learnt on (``repro.core.windows``, not in
+the paper): ``mode="auto"`` does so where the map's larger side passes the window. The CLI
 (``python -m repro plan``) is a thin shell over it.
 """
 
@@ -19,6 +21,7 @@ from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
 from repro.core.grid import Movement, check_grid, check_point, encode
 from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.core.windows import plan_windows
 from repro.files import InputError, sha256_file
 
 # The shipped models: export/ in a checkout; for an installed package, export/ in the working folder.
@@ -58,7 +61,9 @@ class PlanResult:
     prediction: np.ndarray
     model: str
     unreachable: list = field(default_factory=list)
-    seconds: dict = field(default_factory=dict)  # "predict" (one forward pass), "reconstruct"
+    seconds: dict = field(default_factory=dict)  # "predict" and "reconstruct", or "windows"
+    mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
+    passes: int = 1  # network forward passes
 
     @property
     def complete(self) -> bool:
@@ -68,6 +73,8 @@ class PlanResult:
         return {
             "model": self.model,
             "model_sha256": sha256_file(self.model),
+            "mode": self.mode,
+            "passes": self.passes,
             "seconds": self.seconds,
             "shape": list(self.grid.shape),
             "goal": list(self.goal),
@@ -136,6 +143,30 @@ def load_predictor(model_path, threads: int = 1) -> Predictor:
     return keras_predictor(load_model(model_path))
 
 
+MODES = ("auto", "single", "windows")
+
+
+def model_window(model_path, window: int = OURS.window) -> int:
+    """The window side for ``model_path``: ``window``, or the side a fixed-size file takes."""
+    model_path = Path(model_path)
+    if model_path.suffix == ".tflite":
+        from repro.core.runtime import LiteRTPlanner
+
+        planner = LiteRTPlanner(model_path)
+        if not planner.resizable:
+            return min(planner.map_shape)
+    return window
+
+
+def choose_mode(mode: str, shape, window: int) -> str:
+    """``auto``: section 2.4's single pass on maps within the window, windows past it."""
+    if mode not in MODES:
+        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if mode == "auto":
+        return "single" if max(shape) <= window else "windows"
+    return mode
+
+
 # LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.
 LITERT_TENSOR_BYTES = 2**31 - 1
 
@@ -184,12 +215,17 @@ def plan(
     threads: int = 1,
     movement=Movement.PAPER,
     predictor: Predictor | None = None,
+    mode: str = "auto",
+    window: int | None = None,
 ) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass.
 
     ``movement`` is the diagonal rule of the walk, its validation and A*: the paper's, or
     ``"none"`` (no corner cutting, MovingAI's). ``predictor`` reuses a loaded model
-    (``load_predictor``) across calls, as ``plan_scenarios`` does.
+    (``load_predictor``) across calls, as ``plan_scenarios`` does. ``mode``: ``"single"``
+    (the paper's one pass), ``"windows"`` (``repro.core.windows``) or ``"auto"`` (windows
+    where the map's larger side passes ``window``, by default ``OURS.window`` or the side a
+    fixed-size model file takes).
     """
     grid = check_grid(grid)
     if not starts:
@@ -205,23 +241,38 @@ def plan(
         raise InputError(f"--threads must be at least 1, got {threads}")
     movement = Movement.parse(movement)
     model_path = Path(model) if model else default_model(grid.shape)
-    check_memory(grid.shape, "litert" if model_path.suffix == ".tflite" else "keras")
+    window = window or model_window(model_path)
+    if window < 2:
+        raise InputError(f"--window must be at least 2 cells, got {window}")
+    mode = choose_mode(mode, grid.shape, window)
+    if mode == "windows" and (repredict or cleanup == "join"):
+        raise InputError("--repredict and --join-cleanup work on the single pass, not with --mode windows")
+    if mode == "single":
+        check_memory(grid.shape, "litert" if model_path.suffix == ".tflite" else "keras")
     predictor = predictor or load_predictor(model_path, threads)
     clock = time.perf_counter()
-    prediction = predictor(encode(grid, starts, goal)[None])[0]
-    seconds = {"predict": time.perf_counter() - clock}
-    clock = time.perf_counter()
-    found = reconstruct_paths(
-        prediction,
-        grid,
-        starts,
-        goal,
-        cleanup=cleanup,
-        repredict=repredict,
-        predictor=predictor,
-        movement=movement,
-    )
-    seconds["reconstruct"] = time.perf_counter() - clock
+    if mode == "windows":
+        planned = plan_windows(
+            grid, starts, goal, predictor, window=window, cleanup=bool(cleanup), movement=movement
+        )
+        found, prediction, passes = planned.paths, planned.output, planned.passes
+        seconds = {"windows": time.perf_counter() - clock}
+    else:
+        prediction = predictor(encode(grid, starts, goal)[None])[0]
+        seconds = {"predict": time.perf_counter() - clock}
+        clock = time.perf_counter()
+        found = reconstruct_paths(
+            prediction,
+            grid,
+            starts,
+            goal,
+            cleanup=cleanup,
+            repredict=repredict,
+            predictor=predictor,
+            movement=movement,
+        )
+        seconds["reconstruct"] = time.perf_counter() - clock
+        passes = 1  # re-prediction passes are not counted back from the walk
     results, unreachable = [], []
     for start, path in zip(starts, found):
         result = PathResult(start, path, "fcn" if path else None)
@@ -233,7 +284,7 @@ def plan(
             elif path is None and fallback:
                 result.path, result.source = optimum, "astar"
         results.append(result)
-    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable, seconds)
+    return PlanResult(grid, goal, results, prediction, str(model_path), unreachable, seconds, mode, passes)
 
 
 def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) -> dict:
@@ -242,6 +293,7 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
         raise InputError("the scenario file lists no task")
     model_path = Path(model) if model else default_model(np.shape(grid))
     predictor = load_predictor(model_path, threads)
+    options.setdefault("window", model_window(model_path))
     tasks = []
     for scenario in scenarios:
         result = plan(grid, [scenario.start], scenario.goal, model=model_path, predictor=predictor, **options)
@@ -255,7 +307,9 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
                 "source": path.source,
                 "length": path.length,
                 "ratio": ratio,
-                "optimal": ratio is not None and ratio <= 1 + 1e-6,
+                "optimal": ratio is not None and ratio <= 1 + OURS.length_tolerance,
+                "mode": result.mode,
+                "passes": result.passes,
             }
         )
     by_network = [t for t in tasks if t["source"] == "fcn"]
@@ -268,6 +322,7 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
         "mean_ratio_of_network_paths": float(np.mean([t["ratio"] for t in by_network]))
         if by_network
         else None,
+        "mean_passes": float(np.mean([t["passes"] for t in tasks])),
         "paths": tasks,
     }
 
@@ -279,6 +334,8 @@ def scenario_summary(summary: dict) -> str:
         f"{summary['tasks']} tasks, model {summary['model']}",
         f"found by the network: {network} ({100 * network / summary['tasks']:.1f} %)",
         f"found in all (with the fallback): {summary['found']}",
+        f"network passes per task: {summary['mean_passes']:.1f} on average "
+        f"(mode {summary['paths'][0]['mode']})",
     ]
     if network:
         lines.append(
@@ -316,6 +373,8 @@ def draw(result: PlanResult) -> str:
         lines.append("& marks a cell on more than one path")
     if len(result.paths) > len(LABELS):
         lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
+    if result.mode == "windows":
+        lines.append(f"windows mode: {result.passes} network passes")
     for index, p in enumerate(result.paths, start=1):
         mark = label(index, single)
         if p.found:

@@ -93,7 +93,7 @@ def test_int8_output_stays_close_to_the_float_walk_score(exported, test_maps):
     assert spread > 0 and np.abs(score - i8).mean() < 0.1 * spread
 
 
-def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
+def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses_them_in_one_pass(exported):
     from repro.core.runtime import LiteRTPlanner
 
     folder, _ = exported
@@ -102,8 +102,11 @@ def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses(exported):
         grid, [(0, 0)], (13, 16)
     )
     assert prediction.shape == (14, 17) and len(paths) == 1
+    fixed = LiteRTPlanner(folder / "fcn_10_float32.tflite")
     with pytest.raises(ValueError, match="takes 10x10"):
-        LiteRTPlanner(folder / "fcn_10_float32.tflite").plan(grid, [(0, 0)], (13, 16))
+        fixed.plan(grid, [(0, 0)], (13, 16), mode="single")
+    fixed.plan(grid, [(0, 0)], (13, 16))  # auto: through windows of the 10 x 10 it takes
+    assert fixed.passes > 1
 
 
 def test_resizable_variant_predicts_a_batch_in_one_call_like_map_by_map(exported, test_maps):

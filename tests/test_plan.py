@@ -238,13 +238,16 @@ def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, capsy
     assert code == 0 and "path * from (0, 0)" in out and "(FCN)" in out
 
 
-def test_a_directory_or_an_oversized_map_is_refused_in_one_line(tmp_path, models, capsys):
+def test_a_directory_or_an_oversized_single_pass_is_refused_in_one_line(tmp_path, models, capsys):
     code, _, err = run(capsys, "--map", str(tmp_path), "--start", "0,0", "--goal", "1,1")
     assert code == 2 and "is a directory" in err
     np.save(tmp_path / "huge.npy", np.zeros((1000, 1000), np.uint8))
     argv = ["--map", str(tmp_path / "huge.npy"), "--start", "0,0", "--goal", "9,9"]
-    code, _, err = run(capsys, *argv, "--model", str(ROOT / "export" / "fcn_20_float32_resizable.tflite"))
+    model = ["--model", str(ROOT / "export" / "fcn_20_float32_resizable.tflite")]
+    code, _, err = run(capsys, *argv, *model, "--mode", "single")
     assert code == 2 and "too large for LiteRT" in err and len(err.strip().splitlines()) == 1
+    code, out, _ = run(capsys, *argv, *model)  # auto: windows of 20 x 20 need no such memory
+    assert code == 0 and "windows mode" in out
 
 
 def test_the_size_guard_follows_the_backends_memory():

@@ -14,8 +14,10 @@ from pathlib import Path
 import numpy as np
 from ai_edge_litert.interpreter import Interpreter
 
+from repro.config import OURS
 from repro.core.grid import check_grid, check_point, encode
 from repro.core.reconstruct import reconstruct_paths
+from repro.core.windows import plan_windows
 from repro.files import InputError
 
 
@@ -67,6 +69,7 @@ class LiteRTPlanner:
         self.resizable = bool((signature[1:3] < 0).any())
         self.batches = bool(signature[0] < 0)  # a resizable batch: predict_batch runs maps together
         self._shape = None
+        self.passes = 0  # network passes of the last plan()
 
     @property
     def map_shape(self) -> tuple[int, int]:
@@ -113,13 +116,49 @@ class LiteRTPlanner:
         step = chunk if self.batches else 1
         return np.concatenate([self._run(x[i : i + step]) for i in range(0, len(x), step)])
 
-    def plan(self, grid, starts, goal, *, cleanup: bool = False, repredict: int = 0):
-        """Paths from each start to ``goal`` (None where not found) and the output map."""
+    def plan(
+        self,
+        grid,
+        starts,
+        goal,
+        *,
+        cleanup: bool = False,
+        repredict: int = 0,
+        mode: str = "auto",
+        movement="paper",
+    ):
+        """Paths from each start to ``goal`` (None where not found) and the output map.
+
+        ``mode`` as in ``repro.plan.plan``: ``"single"`` is section 2.4's one pass,
+        ``"windows"`` plans through windows of the side this file takes (a fixed-size file)
+        or ``OURS.window``, and ``"auto"`` picks windows where the map's larger side passes it.
+        ``movement``: the corner rule (``repro.core.grid.Movement``). ``self.passes`` holds the
+        network passes of the last call.
+        """
         grid = check_grid(grid)
         starts = [check_point(grid, s, "start") for s in starts]
         goal = check_point(grid, goal, "goal")
+        window = OURS.window if self.resizable else min(self.map_shape)
+        if mode not in ("auto", "single", "windows"):
+            raise InputError(f"mode must be auto, single or windows, got {mode!r}")
+        if mode == "windows" or (mode == "auto" and max(grid.shape) > window):
+            if repredict:
+                raise InputError("re-prediction works on the single pass, not with windows")
+            planned = plan_windows(
+                grid, starts, goal, self.predict_batch, window=window, cleanup=cleanup, movement=movement
+            )
+            self.passes = planned.passes
+            return planned.paths, planned.output
         prediction = self.infer(encode(grid, starts, goal))
         paths = reconstruct_paths(
-            prediction, grid, starts, goal, cleanup=cleanup, repredict=repredict, predictor=self.predict_batch
+            prediction,
+            grid,
+            starts,
+            goal,
+            cleanup=cleanup,
+            repredict=repredict,
+            predictor=self.predict_batch,
+            movement=movement,
         )
+        self.passes = 1
         return paths, prediction

@@ -1,0 +1,379 @@
+"""Maps past the network's reach (not in the paper): a coarse route, then a receding window.
+
+Section 2.3's network sees 43 cells (20 convolutions of 3x3 and the 3x3 head) and learnt on maps
+of at most 20 x 20; on larger maps its single pass breaks (issue 18's table). Here every pass
+stays within a ``window`` x ``window`` map, the size it learnt on, and section 2.4's walk reads
+each pass:
+
+1. **Coarse route.** The map pooled by ``factor`` (a coarse cell is blocked when at least
+   ``blocked_share`` of its cells are) is planned the same way, one pass for every start where
+   it fits the window, else recursively. It says which way round the large obstacles to go.
+2. **Receding window.** From where the path is now, the pass's goal is the free cell nearest the
+   point ``lookahead`` cells further along the coarse route (the real goal once it fits in the
+   window with the path's end). The window is cut around both; the walk's first ``commit``
+   steps are kept and the next pass starts there. A failed walk tries the next nearest free
+   cells, then half the lookahead; where all fail, that coarse cell is blocked and the route
+   planned again from here.
+
+Every step lies inside one window, where the walk keeps to legal moves, so the joined path is
+legal on the whole map; its loops are cut and it is validated like any other. numpy only: it
+runs beside LiteRT on a device. Window maps smaller than the window are padded with obstacles,
+so a fixed-size model file works as well as a resizable one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from repro.config import OURS
+from repro.core.astar import path_length
+from repro.core.grid import Movement, Point, encode
+from repro.core.reconstruct import Predictor, reconstruct_path, remove_loops, remove_zigzags, validate_path
+
+
+@dataclass
+class WindowPlan:
+    """What ``plan_windows`` returns: a path per start (None where not found) and its cost."""
+
+    paths: list
+    passes: int = 0  # network forward passes, coarse ones included
+    output: np.ndarray | None = None  # the largest output each cell received in any fine window
+    replans: int = 0  # coarse routes planned again after every window failed
+
+
+@dataclass
+class _Run:
+    """State shared by one call's passes."""
+
+    predictor: Predictor
+    window: int
+    movement: Movement
+    top: np.ndarray  # the caller's map
+    tighten: bool = True  # see plan_windows
+    straighten: bool = True
+    passes: int = 0
+    replans: int = 0
+    outputs: list = field(default_factory=list)
+
+    def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
+        """One pass on a map of at most window x window, padded to it with obstacles, seen
+        turned by ``symmetry`` (``turn``) and its output turned back."""
+        rows, cols = grid.shape
+        padded = np.ones((self.window, self.window), np.uint8)
+        padded[:rows, :cols] = grid
+        self.passes += 1
+        x = turn(encode(padded, starts, goal), symmetry)
+        return turn(self.predictor(x[None])[0], symmetry, inverse=True)[:rows, :cols]
+
+
+def turn(x: np.ndarray, symmetry: int, inverse: bool = False) -> np.ndarray:
+    """One of the square's 8 symmetries (``symmetry`` // 4 transposes, % 4 quarter turns) on the
+    first two axes. Planning commutes with them: the moves, their costs and the corner rule
+    are the same seen turned or mirrored, while the network, which learnt on no such rule, errs
+    differently on each."""
+    quarter, mirrored = symmetry % 4, symmetry >= 4
+    if inverse:
+        x = np.swapaxes(x, 0, 1) if mirrored else x
+        return np.rot90(x, -quarter, axes=(0, 1))
+    x = np.rot90(x, quarter, axes=(0, 1))
+    return np.swapaxes(x, 0, 1) if mirrored else x
+
+
+def coarse_grid(grid: np.ndarray, factor: int, blocked_share: float | None = None) -> np.ndarray:
+    """The map pooled by ``factor``: a coarse cell is blocked where at least ``blocked_share``
+    (``OURS.coarse_blocked_share``) of its cells is; cells past the map's edge count as blocked."""
+    blocked_share = OURS.coarse_blocked_share if blocked_share is None else blocked_share
+    rows, cols = grid.shape
+    up_rows, up_cols = -(-rows // factor) * factor, -(-cols // factor) * factor
+    padded = np.ones((up_rows, up_cols), np.float32)
+    padded[:rows, :cols] = grid
+    share = padded.reshape(up_rows // factor, factor, up_cols // factor, factor).mean(axis=(1, 3))
+    return (share >= blocked_share).astype(np.uint8)
+
+
+def coarse_factor(shape, window: int) -> int:
+    """The pooling factor: the smallest that brings the map within the window, at most
+    ``OURS.coarse_factor_max`` (larger maps take several coarse levels)."""
+    return min(OURS.coarse_factor_max, max(2, -(-max(shape) // window)))
+
+
+def _route(run: _Run, grid, starts, goal, blocked=()) -> list:
+    """Each start's coarse route as fine points: start, coarse cell centres, goal (or None)."""
+    factor = coarse_factor(grid.shape, run.window)
+    coarse = coarse_grid(grid, factor)
+    for cell in blocked:
+        coarse[cell] = 1
+    coarse_starts = [(s[0] // factor, s[1] // factor) for s in starts]
+    coarse_goal = (goal[0] // factor, goal[1] // factor)
+    for cell in (*coarse_starts, coarse_goal):
+        coarse[cell] = 0  # the ends lie in these cells, however crowded they are
+    moving = [s for s in coarse_starts if s != coarse_goal]
+    found = dict(zip(moving, _plan(run, coarse, moving, coarse_goal))) if moving else {}
+    # The route only says which way round the obstacles to go: its detours would become the path's.
+    found = {s: p and pulled(p, coarse) for s, p in found.items()}
+    routes = []
+    for start, coarse_start in zip(starts, coarse_starts):
+        cells = [coarse_goal] if coarse_start == coarse_goal else found.get(coarse_start)
+        if cells is None:
+            routes.append(None)
+            continue
+        rows, cols = grid.shape
+        centres = [
+            (min(r * factor + factor // 2, rows - 1), min(c * factor + factor // 2, cols - 1))
+            for r, c in cells
+        ]
+        routes.append([start, *centres[1:-1], goal])
+    return routes
+
+
+def in_sight(grid: np.ndarray, a: Point, b: Point) -> bool:
+    """Whether the straight segment between two cell centres crosses free cells only."""
+    count = max(2, int(math.ceil(10 * math.dist(a, b))) + 1)
+    rows = np.rint(np.linspace(a[0], b[0], count)).astype(int)
+    cols = np.rint(np.linspace(a[1], b[1], count)).astype(int)
+    return not grid[rows, cols].any()
+
+
+def pulled(path: list, grid: np.ndarray) -> list:
+    """The path's turning points once every run of cells in sight of each other is cut to its ends
+    (string pulling), the first and last cells kept."""
+    out, anchor = [path[0]], 0
+    while anchor < len(path) - 1:
+        far = anchor + 1
+        while far + 1 < len(path) and in_sight(grid, path[anchor], path[far + 1]):
+            far += 1
+        out.append(path[far])
+        anchor = far
+    return out
+
+
+def _plan(run: _Run, grid, starts, goal) -> list:
+    """Paths on ``grid``: one shared pass where it fits the window (then other views of it for
+    the starts not found), else coarse to fine."""
+    if max(grid.shape) <= run.window:
+        paths = [None] * len(starts)
+        for symmetry in OURS.window_symmetries:
+            missing = [i for i, path in enumerate(paths) if path is None]
+            if not missing:
+                break
+            prediction = run.predict(grid, [starts[i] for i in missing], goal, symmetry)
+            for i in missing:
+                paths[i] = reconstruct_path(prediction, grid, starts[i], goal, movement=run.movement)
+        return paths
+    routes = _route(run, grid, starts, goal)
+    # Without a coarse route, the straight line: the windows and their re-planning go round.
+    return [_follow(run, grid, start, goal, route or [start, goal]) for start, route in zip(starts, routes)]
+
+
+def _ahead(route: list, progress: int, here: Point, reach: float) -> tuple[int, tuple[float, float]]:
+    """Where ``here`` projects onto the route (its segment, from segment ``progress`` on), and the
+    furthest point along the route from there within ``reach`` cells of ``here`` in both axes."""
+    spot = np.asarray(here, float)
+    best = None
+    for i in range(progress, len(route) - 1):
+        a, b = np.asarray(route[i], float), np.asarray(route[i + 1], float)
+        t = float(np.clip(np.dot(spot - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0))
+        gap = float(np.linalg.norm(a + (b - a) * t - spot))
+        if best is None or gap < best[0] - 1e-9:
+            best = (gap, i, t)
+    if best is None:
+        return progress, tuple(np.asarray(route[-1], float))
+    _, segment, t = best
+    point = None
+    for i in range(segment, len(route) - 1):
+        a, b = np.asarray(route[i], float), np.asarray(route[i + 1], float)
+        length = float(np.linalg.norm(b - a))
+        for u in np.linspace(t if i == segment else 0.0, 1.0, max(2, int(2 * length) + 1)):
+            step = a + (b - a) * u
+            if np.abs(step - spot).max() > reach:
+                return segment, tuple(spot if point is None else point)
+            point = step
+    return segment, tuple(point)
+
+
+def _box(grid_shape, here: Point, target, window: int) -> tuple[int, int]:
+    """Top-left corner of the window holding ``here`` and ``target``, centred on both."""
+    corner = []
+    for axis in range(2):
+        size = min(window, grid_shape[axis])
+        middle = (here[axis] + target[axis]) / 2
+        low = int(round(middle - (size - 1) / 2))
+        corner.append(min(max(low, 0), grid_shape[axis] - size))
+    return corner[0], corner[1]
+
+
+def _candidates(grid, corner, window: int, here: Point, target, count: int) -> list:
+    """The ``count`` free cells of the window nearest ``target`` (map coordinates), not ``here``."""
+    r0, c0 = corner
+    view = grid[r0 : r0 + window, c0 : c0 + window]
+    free = np.argwhere(view == 0) + (r0, c0)
+    order = np.argsort(np.hypot(free[:, 0] - target[0], free[:, 1] - target[1]), kind="stable")
+    cells = [tuple(int(v) for v in free[i]) for i in order[: count + 1]]
+    return [c for c in cells if c != tuple(here)][:count]
+
+
+def _window_path(run: _Run, grid, corner, here: Point, target: Point):
+    """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
+    r0, c0 = corner
+    view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
+    local_start, local_goal = (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)
+    for symmetry in OURS.window_symmetries:
+        prediction = run.predict(view, [local_start], local_goal, symmetry)
+        path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
+        if path is not None:
+            if grid is run.top:  # coarse levels' windows are in their own coordinates
+                run.outputs.append((corner, prediction))
+            return [(r + r0, c + c0) for r, c in path]
+    return None
+
+
+def octile(a: Point, b: Point) -> float:
+    """The length of the shortest 8-connected path between two cells on an empty map."""
+    rows, cols = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return max(rows, cols) + (math.sqrt(2) - 1) * min(rows, cols)
+
+
+def _follow(run: _Run, grid, start: Point, goal: Point, route: list):
+    """The receding window along ``route``: the joined path, or None."""
+    lookahead = run.window - 1 - OURS.window_margin
+    factor = coarse_factor(grid.shape, run.window)
+    arc = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
+    # A bound, not a target: a clear route takes about arc / commit passes.
+    budget = run.passes + OURS.window_tries * (math.ceil(arc / OURS.window_commit) + 1) * (
+        OURS.window_replans + 1
+    )
+    path, here, progress, blocked, seen = [start], start, 0, [], {start}
+    while run.passes < budget:
+        segment, point, tried = None, None, []
+        for distance in (lookahead, lookahead / 2):
+            at, point = _ahead(route, progress, here, distance)
+            corner = _box(grid.shape, here, point, run.window)
+            for target in _candidates(grid, corner, run.window, here, point, OURS.window_tries):
+                found = _window_path(run, grid, corner, here, target)
+                if found is not None:
+                    tried.append((path_length(found) / octile(here, target), found, at))
+                    break
+            # On open ground the network's reach is shorter (it learnt on cluttered maps, where
+            # long free runs are rare): a walk far longer than the straight line tries nearer.
+            if tried and tried[-1][0] <= 1 + OURS.window_slack:
+                break
+        if tried:
+            _, segment, progress = min(tried, key=lambda option: option[0])
+        if segment is None or segment[min(len(segment) - 1, OURS.window_commit)] in seen:
+            # Every window failed here, or the path came back where it was: go round that cell.
+            if len(blocked) >= OURS.window_replans:
+                return None
+            blocked.append((int(point[0]) // factor, int(point[1]) // factor))
+            run.replans += 1
+            route = _route(run, grid, [here], goal, blocked)[0]
+            if route is None:
+                return None
+            progress = 0
+            continue
+        if segment[-1] == goal:
+            return _finish(run, grid, path + segment[1:], start, goal)
+        kept = segment[1 : OURS.window_commit + 1]
+        path += kept
+        seen.update(kept)
+        here = path[-1]
+    return None
+
+
+def _tighten(run: _Run, grid, path: list, reach: int) -> list:
+    """A second sweep of windows along the joined path: each stretch that fits one window is
+    predicted again between its two ends, and the new walk replaces it where it is shorter.
+    Windows overlap by half, so each join of the first sweep lies inside one of them."""
+    i = 0
+    while i < len(path) - 2:
+        j = i + 1
+        while (
+            j + 1 < len(path)
+            and max(abs(path[j + 1][0] - path[i][0]), abs(path[j + 1][1] - path[i][1])) <= reach
+        ):
+            j += 1
+        if j - i >= 2:
+            corner = _box(grid.shape, path[i], path[j], run.window)
+            fresh = _window_path(run, grid, corner, path[i], path[j])
+            if (
+                fresh is not None
+                and path_length(fresh) < path_length(path[i : j + 1]) - OURS.length_tolerance
+            ):
+                path = path[:i] + fresh + path[j + 1 :]
+        if j + 1 >= len(path):
+            break
+        i += max(1, (j - i) // 2)
+    return path
+
+
+def line(a: Point, b: Point) -> list:
+    """Bresenham's 8-connected line between two cells: max(|dr|, |dc|) steps, the diagonal ones
+    spread evenly, so as short as any 8-connected path between them on open ground."""
+    rows, cols = b[0] - a[0], b[1] - a[1]
+    steps = max(abs(rows), abs(cols))
+    return [(a[0] + round(rows * k / steps), a[1] + round(cols * k / steps)) for k in range(steps + 1)]
+
+
+def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int = OURS.window) -> list:
+    """Each stretch of up to ``span`` cells replaced by the straight line between its ends where
+    that line is legal and shorter (the largest saving first, from the start on).
+
+    Not in the paper (our choice, a clean-up like the authors'): on open ground many paths are
+    equally short, and a walk that mixes straight steps along both axes is longer than one
+    that takes the diagonal; the network, which learnt on cluttered maps, often mixes them."""
+    movement = Movement.parse(movement)
+    path, i = list(path), 0
+    while i < len(path) - 2:
+        best, best_saving = None, OURS.length_tolerance
+        for j in range(i + 2, min(len(path), i + span + 1)):
+            shortcut = line(path[i], path[j])
+            saving = path_length(path[i : j + 1]) - path_length(shortcut)
+            if saving > best_saving and validate_path(grid, shortcut, path[i], path[j], movement):
+                best, best_saving = (j, shortcut), saving
+        if best is not None:
+            j, shortcut = best
+            path = remove_loops(path[:i] + shortcut + path[j + 1 :])
+        i += 1
+    return path
+
+
+def _finish(run: _Run, grid, path: list, start: Point, goal: Point):
+    path = remove_loops(path)
+    if run.tighten:
+        path = remove_loops(_tighten(run, grid, path, run.window - 1 - OURS.window_margin))
+    if run.straighten:
+        path = straighten(path, grid, run.movement)
+    return path if validate_path(grid, path, start, goal, run.movement) else None
+
+
+def plan_windows(
+    grid: np.ndarray,
+    starts,
+    goal: Point,
+    predictor: Predictor,
+    *,
+    window: int = OURS.window,
+    cleanup: bool = False,
+    movement=Movement.PAPER,
+    tighten: bool = OURS.window_tighten,
+    straighten: bool = OURS.window_straighten,
+) -> WindowPlan:
+    """Paths from each start to ``goal`` on a map of any size, every pass within ``window``.
+
+    ``tighten``: a second sweep of windows along each joined path (``_tighten``). ``straighten``:
+    stretches replaced by straight lines where legal and shorter (``straighten``). ``cleanup``:
+    the authors' loop and zig-zag removal on top. ``movement`` as everywhere (``reconstruct``)."""
+    grid = np.asarray(grid, dtype=np.uint8)
+    run = _Run(predictor, int(window), Movement.parse(movement), grid, tighten, straighten)
+    starts = [tuple(int(v) for v in s) for s in starts]
+    goal = tuple(int(v) for v in goal)
+    paths = _plan(run, grid, starts, goal)
+    if cleanup:
+        paths = [None if p is None else remove_zigzags(remove_loops(p), grid, run.movement) for p in paths]
+    output = np.zeros(grid.shape, np.float32)
+    for (r0, c0), prediction in run.outputs:
+        view = output[r0 : r0 + prediction.shape[0], c0 : c0 + prediction.shape[1]]
+        np.maximum(view, prediction, out=view)
+    return WindowPlan(paths, run.passes, output, run.replans)

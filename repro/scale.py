@@ -1,0 +1,190 @@
+"""Maps of any size (``make bench-scale``; beyond the paper, issue 18).
+
+Per map side and family (``repro.data.worlds``), on the same tasks side by side:
+
+- the paper's model alone: section 2.4's one pass over the whole map;
+- windows (``repro.core.windows``): a coarse route, the receding window, the second sweep and
+  the straightening, every pass 20 x 20;
+- windows, walk only: the same without the second sweep and the straightening (what the
+  network's walks alone give), on the family of the targets and on ``arena.map``;
+- pure-Python A*: the whole ``astar()`` call.
+
+Columns: SR, OP (of the paths found), mean length ratio against the A* optimum (of the paths
+found), network passes, milliseconds per plan. The MovingAI ``arena.map`` with its 130
+scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
+All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread. A benchmark: it prints
+figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
+an interrupted run resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from repro.config import OURS
+from repro.core.astar import astar, path_length
+from repro.core.runtime import LiteRTPlanner
+from repro.core.windows import plan_windows
+from repro.data import worlds
+from repro.data.mapio import read_map, read_scenarios
+from repro.files import InputError, atomic_write_json, sha256_file
+from repro.paper.report import markdown_table
+
+MODEL = "fcn_20_float32_resizable.tflite"
+ARENA = Path("../shared/benchmarks/movingai/arena.map")
+TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
+PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only")
+SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
+
+
+def parse_sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise InputError(f"--sizes must be comma-separated map sides, got {text!r}") from None
+    if not sizes or min(sizes) < 2:
+        raise InputError(f"--sizes must list map sides of at least 2, got {text!r}")
+    return sizes
+
+
+def default_maps(n: int) -> int:
+    """Maps per family: 100 (a 99% success rate is then one miss), 20 at 256 x 256, where the
+    one-pass baseline and A* take seconds a map on 2 cores."""
+    return 100 if n <= 128 else 20
+
+
+def _run(planners: dict, name: str, grid, start, goal, movement):
+    """(path or None, passes, seconds) of one planner on one task."""
+    clock = time.perf_counter()
+    if name == PLANNERS[0]:
+        paths, _ = planners["single"].plan(grid, [start], goal, mode="single", movement=movement)
+        passes = 1
+    else:
+        walk_only = name == PLANNERS[2]
+        planned = plan_windows(
+            grid,
+            [start],
+            goal,
+            planners["windows"].predict_batch,
+            movement=movement,
+            tighten=not walk_only,
+            straighten=not walk_only,
+        )
+        paths, passes = planned.paths, planned.passes
+    return paths[0], passes, time.perf_counter() - clock
+
+
+def _score(planners: dict, name: str, tasks: list, movement, label: str) -> dict:
+    """One row: ``tasks`` are (map, start, goal, optimum length, A* seconds)."""
+    found, ratios, passes, seconds = 0, [], [], []
+    for grid, start, goal, optimum, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
+        path, used, spent = _run(planners, name, grid, start, goal, movement)
+        passes.append(used)
+        seconds.append(spent)
+        if path is not None:
+            found += 1
+            ratios.append(path_length(path) / optimum)
+    optimal = sum(r <= 1 + OURS.length_tolerance for r in ratios)
+    return {
+        "maps": len(tasks),
+        "SR": 100.0 * found / len(tasks),
+        "OP": 100.0 * optimal / found if found else None,
+        "LR": float(np.mean(ratios)) if ratios else None,
+        "passes": float(np.mean(passes)),
+        "ms": 1000.0 * float(np.mean(seconds)),
+        "astar_ms": 1000.0 * float(np.mean([t[4] for t in tasks])),
+    }
+
+
+def arena_tasks(path: Path = ARENA) -> list:
+    """The MovingAI ``arena.map`` scenarios as tasks against their listed optima (no corner cutting)."""
+    grid = read_map(path)
+    out = []
+    for scenario in read_scenarios(Path(f"{path}.scen")):
+        clock = time.perf_counter()
+        astar(grid, scenario.start, scenario.goal, movement="none")
+        out.append(
+            (grid, scenario.start, scenario.goal, scenario.optimal_length, time.perf_counter() - clock)
+        )
+    return out
+
+
+def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
+    """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
+    model = Path(models_dir) / MODEL
+    # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
+    planners = {"single": LiteRTPlanner(model), "windows": LiteRTPlanner(model)}
+    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 1}
+    done = {}
+    if partial and Path(partial).is_file():
+        saved = json.loads(Path(partial).read_text())
+        done = saved["rows"] if saved.get("key") == key else {}
+    rows = []
+
+    def row(name: str, family: str, n, count: int, movement, tasks_of) -> None:
+        ident = f"{n}|{family}|{name}|{count}"
+        if ident not in done:
+            label = f"{n} {family}: {name}"
+            done[ident] = {
+                "size": n,
+                "family": family,
+                "planner": name,
+                **_score(planners, name, tasks_of(), movement, label),
+            }
+            if partial:
+                atomic_write_json(partial, {"key": key, "rows": done})
+        rows.append(done[ident])
+
+    for n in sizes:
+        count = maps or default_maps(n)
+        for family in worlds.FAMILIES:
+            cache = {}
+
+            def tasks_of(family=family, n=n, count=count, cache=cache):
+                if "tasks" not in cache:
+                    drawn = worlds.tasks(family, n, count, SEED)
+                    cache["tasks"] = [(g, s, t, path_length(p), sec) for g, s, t, p, sec in drawn]
+                return cache["tasks"]
+
+            names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
+            for name in names:
+                row(name, family, n, count, "paper", tasks_of)
+    if arena and Path(arena).is_file():
+        cache = {}
+
+        def arena_of():
+            cache.setdefault("tasks", arena_tasks(Path(arena)))
+            return cache["tasks"]
+
+        for name in PLANNERS:
+            row(name, "MovingAI arena.map, its scenarios", 49, 0, "none", arena_of)
+    return rows
+
+
+def _cell(value, digits=1) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def scale_table(rows: list) -> str:
+    header = ["map", "n", "planner", "maps", "SR %", "OP %", "mean LR", "passes", "ms / plan", "A* ms / plan"]
+    body = [
+        [
+            r["family"],
+            r["size"],
+            r["planner"],
+            r["maps"],
+            _cell(r["SR"]),
+            _cell(r["OP"]),
+            _cell(r["LR"], 3),
+            _cell(r["passes"]),
+            _cell(r["ms"]),
+            _cell(r["astar_ms"], 2),
+        ]
+        for r in rows
+    ]
+    return markdown_table(header, body)

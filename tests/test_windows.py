@@ -1,0 +1,243 @@
+"""Maps past the network's reach (``repro.core.windows``, ``--mode windows``, ``bench scale``)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from repro.core.astar import astar, path_length
+from repro.core.grid import path_map
+from repro.core.windows import coarse_grid, line, octile, plan_windows, pulled, straighten, turn
+from repro.data import worlds
+from tests.conftest import ROOT
+from tests.oracle import dijkstra_costs, is_legal_path
+
+RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
+
+
+class Oracle:
+    """A perfect network: each map's output is the union of A*'s paths from its starts to its goal.
+
+    It lets the tests check the stitching alone, whatever a trained network would predict.
+    """
+
+    def __init__(self):
+        self.calls = 0
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros(x.shape[:3], np.float32)
+        for b, sample in enumerate(x):
+            self.calls += 1
+            grid = sample[..., 0].astype(np.uint8)
+            goal = tuple(int(v) for v in np.argwhere(sample[..., 2] > 0)[0])
+            for start in np.argwhere(sample[..., 1] > 0):
+                path = astar(grid, tuple(int(v) for v in start), goal)
+                if path:
+                    out[b] = np.maximum(out[b], path_map(grid.shape, path))
+        return out
+
+
+def blind(x: np.ndarray) -> np.ndarray:
+    """A network that never finds anything."""
+    return np.zeros(x.shape[:3], np.float32)
+
+
+def test_pooling_blocks_a_coarse_cell_where_half_its_cells_are():
+    grid = np.array(
+        [
+            [1, 1, 0, 0, 1],
+            [1, 0, 0, 0, 0],
+            [0, 0, 1, 1, 0],
+            [0, 0, 0, 1, 0],
+        ],
+        np.uint8,
+    )
+    # 2x2 blocks: 3/4, 0/4, (1 + padding 1)/4 ; 0/4, 3/4, (0 + padding 2)/4
+    assert coarse_grid(grid, 2).tolist() == [[1, 0, 1], [0, 1, 1]]
+    assert coarse_grid(grid, 2, blocked_share=0.8).tolist() == [[0, 0, 0], [0, 0, 0]]
+
+
+def test_a_line_is_as_short_as_any_path_on_open_ground():
+    for a, b in [((0, 0), (3, 7)), ((5, 5), (0, 1)), ((2, 2), (2, 9)), ((4, 0), (0, 4))]:
+        cells = line(a, b)
+        assert cells[0] == a and cells[-1] == b
+        assert all(max(abs(p[0] - q[0]), abs(p[1] - q[1])) == 1 for p, q in zip(cells, cells[1:]))
+        assert math.isclose(path_length(cells), octile(a, b))
+    assert math.isclose(octile((0, 0), (3, 7)), 4 + 3 * math.sqrt(2))
+
+
+def test_straightening_shortens_a_staircase_and_keeps_clear_of_obstacles():
+    open_ground = np.zeros((6, 6), np.uint8)
+    stairs = [(0, 0), (0, 1), (1, 1), (1, 2), (2, 2), (2, 3), (3, 3)]
+    straight = straighten(stairs, open_ground)
+    assert straight == [(0, 0), (1, 1), (2, 2), (3, 3)]
+    walled = open_ground.copy()
+    walled[1:3, 1:3] = 1  # the diagonal is blocked: the way round stays
+    around = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3), (3, 3)]
+    kept = straighten(around, walled)
+    assert is_legal_path(walled, kept, (0, 0), (3, 3)) and path_length(kept) <= path_length(around)
+    assert math.isclose(path_length(kept), dijkstra_costs(walled, (0, 0))[3, 3])
+
+
+def test_string_pulling_keeps_the_turn_round_an_obstacle():
+    grid = np.zeros((5, 5), np.uint8)
+    grid[0:4, 2] = 1
+    path = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 1), (4, 2), (4, 3), (3, 4), (2, 4), (1, 4), (0, 4)]
+    turns = pulled(path, grid)
+    assert turns[0] == (0, 0) and turns[-1] == (0, 4) and 3 <= len(turns) < len(path)
+    assert (4, 2) in turns or (4, 1) in turns or (4, 3) in turns  # it still goes below the wall
+
+
+@pytest.mark.parametrize("symmetry", range(8))
+def test_each_view_of_a_window_turns_back_exactly(symmetry):
+    x = np.random.default_rng(symmetry).random((7, 7, 3))
+    assert np.array_equal(turn(turn(x, symmetry), symmetry, inverse=True), x)
+    assert symmetry == 0 or not np.array_equal(turn(x, symmetry), x)
+
+
+def test_a_perfect_network_through_windows_gives_legal_near_optimal_paths_from_every_start():
+    starts, goal = [(0, 0), (59, 0), (0, 59)], (59, 59)
+    for seed in range(20):  # the first map where every start reaches the goal
+        grid = worlds.random_density(60, np.random.default_rng(seed))
+        for cell in (*starts, goal):
+            grid[cell] = 0
+        if np.isfinite(dijkstra_costs(grid, goal)[tuple(zip(*starts))]).all():
+            break
+    oracle = Oracle()
+    planned = plan_windows(grid, starts, goal, oracle)
+    for start, path in zip(starts, planned.paths):
+        cost = dijkstra_costs(grid, start)[goal]
+        assert path is not None and is_legal_path(grid, path, start, goal)
+        assert path_length(path) <= 1.05 * cost
+    assert planned.passes == oracle.calls and planned.passes > len(starts)
+    assert planned.output.shape == grid.shape and planned.output.max() == 1.0
+
+
+def test_every_window_map_is_padded_to_the_window_with_obstacles():
+    seen = []
+
+    def spy(x):
+        seen.append(x.shape)
+        assert x[..., 0][:, 10:, :].min() == 1  # rows past the 10 x 30 map: obstacles
+        return Oracle()(x)
+
+    grid = np.zeros((10, 30), np.uint8)
+    planned = plan_windows(grid, [(0, 0)], (9, 29), spy, window=12)
+    assert planned.paths[0] is not None and set(seen) == {(1, 12, 12, 3)}
+
+
+def test_a_network_that_finds_nothing_ends_within_its_budget():
+    grid = np.zeros((64, 64), np.uint8)
+    planned = plan_windows(grid, [(0, 0)], (63, 63), blind)
+    assert planned.paths == [None] and 0 < planned.passes < 1000
+
+
+def test_a_map_within_the_window_gets_the_papers_single_pass_first():
+    oracle = Oracle()
+    grid = np.zeros((15, 15), np.uint8)
+    planned = plan_windows(grid, [(0, 0), (14, 0)], (7, 14), oracle, tighten=False, straighten=False)
+    assert planned.passes == 1 and oracle.calls == 1 and all(planned.paths)
+
+
+def test_the_shipped_model_plans_a_48_map_through_windows_and_a_small_one_in_one_pass():
+    from repro.core.runtime import LiteRTPlanner
+
+    planner = LiteRTPlanner(RESIZABLE)
+    grid, start, goal, optimum, _ = worlds.tasks("density 0.2-0.3, opposite corners", 48, 1, seed=5)[0]
+    paths, output = planner.plan(grid, [start], goal)  # auto: 48 > 20
+    assert is_legal_path(grid, paths[0], start, goal) and planner.passes > 2
+    assert path_length(paths[0]) <= 1.1 * path_length(optimum) and output.shape == grid.shape
+    small = np.zeros((12, 12), np.uint8)
+    planner.plan(small, [(0, 0)], (11, 11))
+    assert planner.passes == 1
+    with pytest.raises(ValueError, match="mode"):
+        planner.plan(small, [(0, 0)], (11, 11), mode="tiles")
+
+
+def test_a_fixed_size_file_plans_a_large_map_through_windows_of_its_size():
+    from repro.core.runtime import LiteRTPlanner
+
+    planner = LiteRTPlanner(ROOT / "export" / "fcn_20_float32.tflite")
+    grid = np.zeros((30, 30), np.uint8)
+    grid[10, :25] = 1
+    paths, _ = planner.plan(grid, [(0, 0)], (29, 0))
+    assert is_legal_path(grid, paths[0], (0, 0), (29, 0)) and planner.passes > 1
+
+
+def run(capsys, *argv):
+    from repro.__main__ import main
+
+    code = main(["plan", *argv])
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def test_plan_reports_the_mode_and_its_passes(tmp_path, capsys):
+    grid = worlds.random_density(40, np.random.default_rng(1))
+    grid[0, 0] = grid[39, 39] = 0
+    (tmp_path / "m.txt").write_text("\n".join("".join("#" if v else "." for v in row) for row in grid))
+    argv = ["--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "39,39", "--compare"]
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "windows mode:" in out and "network passes" in out
+    code, out, _ = run(capsys, *argv, "--json")
+    record = json.loads(out)
+    assert record["mode"] == "windows" and record["passes"] > 1 and record["paths"][0]["source"] == "fcn"
+    assert record["paths"][0]["ratio"] < 1.1
+    code, out, _ = run(capsys, *argv, "--json", "--mode", "single")
+    assert json.loads(out)["mode"] == "single" and json.loads(out)["passes"] == 1
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--mode", "windows", "--repredict", "2"], "not with --mode windows"),
+        (["--mode", "windows", "--join-cleanup"], "not with --mode windows"),
+        (["--window", "1"], "--window must be at least 2"),
+    ],
+)
+def test_options_the_windows_cannot_take_are_one_line_and_exit_2(tmp_path, capsys, extra, message):
+    (tmp_path / "m.txt").write_text("\n".join("." * 30 for _ in range(30)))
+    argv = ["--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "29,29", *extra]
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_arena_benchmark_map_is_planned_by_the_network_through_windows(movingai_dir, capsys):
+    argv = ["--map", str(movingai_dir / "arena.map"), "--start", "5,39", "--goal", "39,3"]
+    code, out, _ = run(capsys, *argv, "--corner-rule", "none", "--compare", "--json")
+    record = json.loads(out)
+    assert code == 0 and record["mode"] == "windows" and record["paths"][0]["source"] == "fcn"
+    assert record["paths"][0]["length"] <= 1.05 * 50.08326111  # the scenario file's optimum
+
+
+def test_maze_rooms_and_random_maps_are_what_they_say():
+    from scipy.ndimage import label
+
+    rng = np.random.default_rng(0)
+    maze = worlds.maze(31, rng)
+    assert label(maze == 0)[1] == 1  # a perfect maze: one connected corridor system
+    assert maze[0].all() and maze[:, 0].all() and 0.3 < maze.mean() < 0.6  # walls round corridors
+    dense = [worlds.random_density(64, np.random.default_rng(s)).mean() for s in range(5)]
+    assert all(0.15 < d < 0.3 for d in dense)
+    rooms = worlds.rooms(40, rng)
+    doors = np.flatnonzero(np.diff(np.r_[1, rooms[8], 1].astype(int)) == -1)  # where a gap in the wall begins
+    assert len(doors) >= 4 and rooms[8].sum() >= 40 - 4 * 3  # one door 2 wide per room, little else
+    first = worlds.tasks("rooms, pairs >= n/2 apart", 40, 2, seed=1)
+    again = worlds.tasks("rooms, pairs >= n/2 apart", 40, 2, seed=1)
+    assert all(np.array_equal(a[0], b[0]) and a[1:4] == b[1:4] for a, b in zip(first, again))
+    assert all(math.dist(t[1], t[2]) >= 20 for t in first)
+
+
+def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, monkeypatch):
+    from repro import scale
+
+    partial = tmp_path / "scale.md.partial.json"
+    rows = scale.scale(sizes=(24,), maps=2, arena=None, partial=partial)
+    assert {r["planner"] for r in rows} == set(scale.PLANNERS)
+    assert all(0 <= r["SR"] <= 100 and r["maps"] == 2 and r["passes"] >= 1 for r in rows)
+    monkeypatch.setattr(scale, "_score", lambda *a, **k: pytest.fail("a finished row was scored again"))
+    assert scale.scale(sizes=(24,), maps=2, arena=None, partial=partial) == rows
+    assert "| density 0.2-0.3, opposite corners | 24 | windows |" in scale.scale_table(rows)
