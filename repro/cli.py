@@ -276,7 +276,7 @@ def parser() -> argparse.ArgumentParser:
         "--maps",
         type=int,
         default=None,
-        help="scale: maps per family and size (default: 100 to 128x128, 20 at 256x256)",
+        help="scale: maps per family and size (default: repro.scale.default_maps)",
     )
     p.add_argument("--sizes", default="32,48,64,128,256", help="scale: map sides, comma-separated")
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")

@@ -52,10 +52,17 @@ def parse_sizes(text: str) -> list[int]:
     return sizes
 
 
-def default_maps(n: int) -> int:
-    """Maps per family: 100 (a 99% success rate is then one miss), 20 at 256 x 256, where the
-    one-pass baseline and A* take seconds a map on 2 cores."""
-    return 100 if n <= 128 else 20
+def default_maps(n: int, family: str) -> int:
+    """Maps per row: 100 on the targets' family (a 99% success rate is then one miss) and to
+    48 x 48; past that 50, on mazes 20, and at 256 x 256 10, where the one-pass baseline and
+    A* take seconds a map and a failing window search spends its whole pass budget."""
+    if family == TARGET_FAMILY and n <= 128:
+        return 100
+    if n <= 48:
+        return 100
+    if n >= 256:
+        return 10
+    return 20 if family.startswith("mazes") else 50
 
 
 def _run(planners: dict, name: str, grid, start, goal, movement):
@@ -141,8 +148,8 @@ def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=AR
         rows.append(done[ident])
 
     for n in sizes:
-        count = maps or default_maps(n)
         for family in worlds.FAMILIES:
+            count = maps or default_maps(n, family)
             cache = {}
 
             def tasks_of(family=family, n=n, count=count, cache=cache):

@@ -39,3 +39,16 @@ def test_the_package_declares_a_console_script_a_version_and_a_device_only_base(
     assert sorted(d.split(">")[0] for d in project["dependencies"]) == ["ai-edge-litert", "numpy"]
     assert "tensorflow>=2.21" in project["optional-dependencies"]["pipeline"]
     assert main(["--version"]) == 0 and capsys.readouterr().out.strip() == f"repro {repro.__version__}"
+
+
+@pytest.mark.parametrize("document", ["README.md", "REPRODUCTION.md"])
+def test_benchmark_tables_quoted_in_the_documents_are_the_ones_the_benchmarks_wrote(document):
+    """Between ``<!-- from results/X.md -->`` and ``<!-- end -->``, every table row is one of X's."""
+    import re
+
+    text = (ROOT / document).read_text()
+    quotes = re.findall(r"<!-- from (results/[\w.]+) -->\n(.*?)<!-- end -->", text, flags=re.S)
+    for source, body in quotes:
+        written = set((ROOT / source).read_text().splitlines())
+        rows = [line for line in body.splitlines() if line.startswith("|")]
+        assert rows and all(row in written for row in rows), f"{document} quotes rows {source} does not hold"
