@@ -142,7 +142,8 @@ def _export(args) -> int:
 
 def _plan(args) -> int:
     from repro.data.mapio import read_map, read_scenarios
-    from repro.plan import draw, plan, plan_scenarios, save_png, scenario_summary
+    from repro.drawing import draw, save_png
+    from repro.plan import plan, plan_scenarios, scenario_summary
 
     if args.png:
         check_output_path(args.png, (".png",), "--png")

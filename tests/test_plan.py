@@ -335,7 +335,8 @@ def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
 
 
 def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
-    from repro.plan import LABELS, PathResult, PlanResult, draw
+    from repro.drawing import LABELS, draw
+    from repro.plan import PathResult, PlanResult
 
     grid = np.zeros((12, 12), np.uint8)
     goal = (11, 11)
@@ -454,7 +455,8 @@ def test_a_scenario_file_plans_every_task_against_its_listed_optimum(tmp_path, c
 
 
 def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
-    from repro.plan import PathResult, PlanResult, plan_figure, save_png
+    from repro.drawing import plan_figure, save_png
+    from repro.plan import PathResult, PlanResult
 
     grid = np.zeros((6, 6), np.uint8)
     paths = [

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from repro.core.astar import astar, path_length
+from repro.core.geometry import line, octile, pulled, straighten, turn
 from repro.core.grid import path_map
-from repro.core.windows import coarse_grid, line, octile, plan_windows, pulled, straighten, turn
+from repro.core.windows import coarse_grid, plan_windows
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import dijkstra_costs, is_legal_path

@@ -1,0 +1,87 @@
+"""Grid geometry for the windows (not in the paper): straight lines, string pulling, the square's symmetries.
+
+Pure functions on cells and paths; numpy only. ``repro.core.windows`` uses them to read a coarse
+route, to finish a joined path and to show the network a window mirrored or turned.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from repro.config import OURS
+from repro.core.astar import path_length
+from repro.core.grid import Movement, Point
+from repro.core.reconstruct import remove_loops, validate_path
+
+
+def turn(x: np.ndarray, symmetry: int, inverse: bool = False) -> np.ndarray:
+    """One of the square's 8 symmetries (``symmetry`` // 4 transposes, % 4 quarter turns) on the
+    first two axes. Planning commutes with them: the moves, their costs and the corner rule
+    are the same seen turned or mirrored, while the network, which learnt on no such rule, errs
+    differently on each."""
+    quarter, mirrored = symmetry % 4, symmetry >= 4
+    if inverse:
+        x = np.swapaxes(x, 0, 1) if mirrored else x
+        return np.rot90(x, -quarter, axes=(0, 1))
+    x = np.rot90(x, quarter, axes=(0, 1))
+    return np.swapaxes(x, 0, 1) if mirrored else x
+
+
+def in_sight(grid: np.ndarray, a: Point, b: Point) -> bool:
+    """Whether the straight segment between two cell centres crosses free cells only."""
+    count = max(2, int(math.ceil(10 * math.dist(a, b))) + 1)
+    rows = np.rint(np.linspace(a[0], b[0], count)).astype(int)
+    cols = np.rint(np.linspace(a[1], b[1], count)).astype(int)
+    return not grid[rows, cols].any()
+
+
+def pulled(path: list, grid: np.ndarray) -> list:
+    """The path's turning points once every run of cells in sight of each other is cut to its ends
+    (string pulling), the first and last cells kept."""
+    out, anchor = [path[0]], 0
+    while anchor < len(path) - 1:
+        far = anchor + 1
+        while far + 1 < len(path) and in_sight(grid, path[anchor], path[far + 1]):
+            far += 1
+        out.append(path[far])
+        anchor = far
+    return out
+
+
+def octile(a: Point, b: Point) -> float:
+    """The length of the shortest 8-connected path between two cells on an empty map."""
+    rows, cols = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return max(rows, cols) + (math.sqrt(2) - 1) * min(rows, cols)
+
+
+def line(a: Point, b: Point) -> list:
+    """Bresenham's 8-connected line between two cells: max(|dr|, |dc|) steps, the diagonal ones
+    spread evenly, so as short as any 8-connected path between them on open ground."""
+    rows, cols = b[0] - a[0], b[1] - a[1]
+    steps = max(abs(rows), abs(cols))
+    return [(a[0] + round(rows * k / steps), a[1] + round(cols * k / steps)) for k in range(steps + 1)]
+
+
+def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int = OURS.window) -> list:
+    """Each stretch of up to ``span`` cells replaced by the straight line between its ends where
+    that line is legal and shorter (the largest saving first, from the start on).
+
+    Not in the paper (our choice, a clean-up like the authors'): on open ground many paths are
+    equally short, and a walk that mixes straight steps along both axes is longer than one
+    that takes the diagonal; the network, which learnt on cluttered maps, often mixes them."""
+    movement = Movement.parse(movement)
+    path, i = list(path), 0
+    while i < len(path) - 2:
+        best, best_saving = None, OURS.length_tolerance
+        for j in range(i + 2, min(len(path), i + span + 1)):
+            shortcut = line(path[i], path[j])
+            saving = path_length(path[i : j + 1]) - path_length(shortcut)
+            if saving > best_saving and validate_path(grid, shortcut, path[i], path[j], movement):
+                best, best_saving = (j, shortcut), saving
+        if best is not None:
+            j, shortcut = best
+            path = remove_loops(path[:i] + shortcut + path[j + 1 :])
+        i += 1
+    return path

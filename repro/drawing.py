@@ -1,0 +1,102 @@
+"""What ``plan`` shows: the map and its paths in text, and as a picture in the style of the paper's figures.
+
+Text for the terminal (section 3's figures drawn in characters), a PNG through matplotlib, which
+loads only when a picture is asked for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from repro.plan import PlanResult
+
+# Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
+LABELS = "123456789abcdefghijklmnopqrstuvwxyz"
+
+
+def label(index: int, single: bool) -> str:
+    """The drawing's mark for path ``index`` (from 1)."""
+    if single:
+        return "*"
+    return LABELS[index - 1] if index <= len(LABELS) else "+"
+
+
+def draw(result: PlanResult) -> str:
+    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared)."""
+    canvas = [["#" if v else "." for v in row] for row in result.grid]
+    single = len(result.paths) == 1
+    for index, p in enumerate(result.paths, start=1):
+        for r, c in p.path or []:
+            canvas[r][c] = "&" if canvas[r][c] not in ".#" else label(index, single)
+    for p in result.paths:
+        canvas[p.start[0]][p.start[1]] = "S"
+    canvas[result.goal[0]][result.goal[1]] = "G"
+    lines = [" ".join(row) for row in canvas]
+    if any(cell == "&" for row in canvas for cell in row):
+        lines.append("& marks a cell on more than one path")
+    if len(result.paths) > len(LABELS):
+        lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
+    if result.mode == "windows":
+        lines.append(f"windows mode: {result.passes} network passes")
+    for index, p in enumerate(result.paths, start=1):
+        mark = label(index, single)
+        if p.found:
+            text = f"path {mark} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
+            text += " (A* fallback)" if p.source == "astar" else " (FCN)"
+        else:
+            text = f"path {mark} from {p.start}: not found"
+            if p.start in result.unreachable:
+                text += " (the goal is unreachable)"
+        if p.astar_length is not None and not math.isinf(p.astar_length):
+            text += f"; A* optimum {p.astar_length:.3f}"
+            if p.ratio is not None:
+                text += f", ratio {p.ratio:.3f}"
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def save_png(result: PlanResult, path) -> None:
+    """``plan_figure`` written as a PNG."""
+    from repro.paper import plots
+
+    plots.save(plan_figure(result), path, tight=True)
+
+
+def plan_figure(result: PlanResult):
+    """A picture: obstacles, the network's output as dots, each path in its own colour with a
+    legend (an A* fallback path dashed), starts and goal."""
+    from repro.paper import plots  # matplotlib loads only when a picture is asked for
+
+    rows, cols = result.grid.shape
+    fig, ax = plots.plt.subplots(figsize=(max(4, cols / 3.5), max(3, rows / 4)))
+    ax.imshow(1 - result.grid, cmap="gray", vmin=0, vmax=1, origin="upper")
+    values = np.asarray(result.prediction, dtype=float) * (1 - result.grid)
+    peak = values.max()
+    if peak > 0:  # any output scale (the int8 file's walk score runs to 6): dot size by share of the peak
+        r, c = np.nonzero(values > 0.05 * peak)
+        ax.scatter(c, r, s=60 * values[r, c] / peak, color="tab:blue", alpha=0.35, label="network output")
+    colours = plots.plt.get_cmap("tab10")
+    single = len(result.paths) == 1
+    for index, p in enumerate(result.paths, start=1):
+        name = f"path {label(index, single)} from {p.start}"
+        if p.path:
+            r, c = zip(*p.path)
+            style = "--" if p.source == "astar" else "-"
+            kind = "A* fallback" if p.source == "astar" else "FCN"
+            ax.plot(c, r, style, color=colours((index - 1) % 10), linewidth=2, label=f"{name} ({kind})")
+        else:
+            ax.plot([], [], " ", label=f"{name}: not found")
+    ax.scatter(
+        *zip(*[(p.start[1], p.start[0]) for p in result.paths]),
+        s=60,
+        color="tab:green",
+        zorder=3,
+        label="start",
+    )
+    ax.scatter([result.goal[1]], [result.goal[0]], s=60, color="tab:red", zorder=3, label="goal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=7, frameon=False)
+    return fig
