@@ -293,7 +293,8 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
         raise InputError("the scenario file lists no task")
     model_path = Path(model) if model else default_model(np.shape(grid))
     predictor = load_predictor(model_path, threads)
-    options.setdefault("window", model_window(model_path))
+    if options.get("window") is None:  # look the model's window up once, not per task
+        options["window"] = model_window(model_path)
     tasks = []
     for scenario in scenarios:
         result = plan(grid, [scenario.start], scenario.goal, model=model_path, predictor=predictor, **options)
