@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, PRECISIONS, SPLITS
+from repro.config import GENERATORS, MAX_STARTS, MODES, OURS, PAPER, PRECISIONS, SPLITS
 
 BENCHMARKS = ("training", "latency", "parity", "scale")
 
@@ -210,7 +210,7 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--mode",
-        choices=("auto", "single", "windows"),
+        choices=MODES,
         default="auto",
         help="single: the paper's one pass; windows: a coarse route and windows the network sees whole "
         "(not in the paper); auto: windows where the map's larger side passes --window",

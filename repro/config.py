@@ -84,6 +84,8 @@ GENERATORS = ("text", "released")  # section 2.2's i.i.d. maps, or maps fitted t
 SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
 PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model
+# plan: the paper's one pass, windows of the trained size (not in the paper), or by map size
+MODES = ("auto", "single", "windows")
 # Not in the paper: our cap on --max-starts. Distinct starts at distance >= 5 from one goal get
 # rare fast on a small map; past a handful, drawing them stalls.
 MAX_STARTS = 5

@@ -21,7 +21,7 @@ from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
 from repro.core.grid import Movement, check_grid, check_point, encode
 from repro.core.reconstruct import Predictor, reconstruct_paths
-from repro.core.windows import plan_windows
+from repro.core.windows import choose_mode, plan_windows
 from repro.files import InputError, sha256_file
 
 # The shipped models: export/ in a checkout; for an installed package, export/ in the working folder.
@@ -143,28 +143,14 @@ def load_predictor(model_path, threads: int = 1) -> Predictor:
     return keras_predictor(load_model(model_path))
 
 
-MODES = ("auto", "single", "windows")
-
-
 def model_window(model_path, window: int = OURS.window) -> int:
     """The window side for ``model_path``: ``window``, or the side a fixed-size file takes."""
     model_path = Path(model_path)
     if model_path.suffix == ".tflite":
         from repro.core.runtime import LiteRTPlanner
 
-        planner = LiteRTPlanner(model_path)
-        if not planner.resizable:
-            return min(planner.map_shape)
+        return LiteRTPlanner(model_path).window
     return window
-
-
-def choose_mode(mode: str, shape, window: int) -> str:
-    """``auto``: section 2.4's single pass on maps within the window, windows past it."""
-    if mode not in MODES:
-        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
-    if mode == "auto":
-        return "single" if max(shape) <= window else "windows"
-    return mode
 
 
 # LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.

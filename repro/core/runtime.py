@@ -17,7 +17,7 @@ from ai_edge_litert.interpreter import Interpreter
 from repro.config import OURS
 from repro.core.grid import check_grid, check_point, encode
 from repro.core.reconstruct import reconstruct_paths
-from repro.core.windows import plan_windows
+from repro.core.windows import choose_mode, plan_windows
 from repro.files import InputError
 
 
@@ -70,6 +70,11 @@ class LiteRTPlanner:
         self.batches = bool(signature[0] < 0)  # a resizable batch: predict_batch runs maps together
         self._shape = None
         self.passes = 0  # network passes of the last plan()
+
+    @property
+    def window(self) -> int:
+        """The window side of ``--mode windows``: ``OURS.window``, or the side a fixed-size file takes."""
+        return OURS.window if self.resizable else min(self.map_shape)
 
     @property
     def map_shape(self) -> tuple[int, int]:
@@ -138,14 +143,11 @@ class LiteRTPlanner:
         grid = check_grid(grid)
         starts = [check_point(grid, s, "start") for s in starts]
         goal = check_point(grid, goal, "goal")
-        window = OURS.window if self.resizable else min(self.map_shape)
-        if mode not in ("auto", "single", "windows"):
-            raise InputError(f"mode must be auto, single or windows, got {mode!r}")
-        if mode == "windows" or (mode == "auto" and max(grid.shape) > window):
+        if choose_mode(mode, grid.shape, self.window) == "windows":
             if repredict:
                 raise InputError("re-prediction works on the single pass, not with windows")
             planned = plan_windows(
-                grid, starts, goal, self.predict_batch, window=window, cleanup=cleanup, movement=movement
+                grid, starts, goal, self.predict_batch, window=self.window, cleanup=cleanup, movement=movement
             )
             self.passes = planned.passes
             return planned.paths, planned.output

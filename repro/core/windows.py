@@ -29,11 +29,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from repro.config import OURS
+from repro.config import MODES, OURS
 from repro.core.astar import path_length
 from repro.core.geometry import octile, pulled, straighten, turn
 from repro.core.grid import Movement, Point, encode
 from repro.core.reconstruct import Predictor, reconstruct_path, remove_loops, remove_zigzags, validate_path
+from repro.files import InputError
 
 
 @dataclass
@@ -69,6 +70,15 @@ class _Run:
         self.passes += 1
         x = turn(encode(padded, starts, goal), symmetry)
         return turn(self.predictor(x[None])[0], symmetry, inverse=True)[:rows, :cols]
+
+
+def choose_mode(mode: str, shape, window: int) -> str:
+    """``auto``: section 2.4's single pass on maps within the window, windows past it."""
+    if mode not in MODES:
+        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+    if mode == "auto":
+        return "single" if max(shape) <= window else "windows"
+    return mode
 
 
 def coarse_grid(grid: np.ndarray, factor: int, blocked_share: float | None = None) -> np.ndarray:
