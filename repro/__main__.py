@@ -8,6 +8,7 @@ with a ``.tflite`` model and the data stages never load TensorFlow.
 from __future__ import annotations
 
 import errno
+import importlib.util
 import json
 import os
 import platform
@@ -20,7 +21,53 @@ from repro.files import InputError, atomic_write_bytes, check_output_path
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
 # Stages that load TensorFlow; its C++ start-up log lines ignore TF_CPP_MIN_LOG_LEVEL.
-TENSORFLOW_STAGES = {"train", "evaluate", "export", "paper", "ship", "bench"}
+TENSORFLOW_STAGES = {"train", "export", "paper", "ship", "bench"}
+
+# The optional modules of each extra in pyproject.toml: the base install (numpy, LiteRT) plans
+# with .tflite files; everything else says which extra to install, before any output.
+EXTRAS = {
+    "pipeline": ("tensorflow", "keras", "scipy", "matplotlib", "PIL", "tqdm"),
+    "micro": ("tflite_micro",),
+    "bench": ("tcod",),
+}
+
+
+def _installed(module: str) -> bool:
+    if module in sys.modules:
+        return sys.modules[module] is not None  # None: blocked, as a test blocks it
+    return importlib.util.find_spec(module) is not None
+
+
+def _needed(args) -> list[tuple[str, str]]:
+    """(module, what needs it) for this command."""
+    keras_model = str(getattr(args, "model", None) or "").endswith(".keras")
+    if args.stage == "plan":
+        from repro.data.mapio import IMAGE_SUFFIXES
+
+        needs = [("matplotlib", "--png")] if args.png else []
+        if str(args.map).lower().endswith(IMAGE_SUFFIXES):
+            needs.append(("PIL", "a picture map"))
+        return needs + (
+            [("tensorflow", "a .keras model"), ("keras", "a .keras model")] if keras_model else []
+        )
+    what = f"the {args.stage} stage"
+    if args.stage == "evaluate":
+        modules = ("scipy", "tqdm", *(("tensorflow", "keras") if keras_model else ()))
+        return [(m, what) for m in modules]
+    needs = [(m, what) for m in EXTRAS["pipeline"]]
+    if args.stage == "bench" and args.what == "parity":
+        needs.append(("tflite_micro", "bench parity"))
+    if args.stage == "bench" and args.what == "latency":
+        needs.append(("tcod", "bench latency"))
+    return needs
+
+
+def check_extras(args) -> None:
+    """One line naming the extra to install where an optional module is missing."""
+    for module, what in _needed(args):
+        if not _installed(module):
+            extra = next(name for name, modules in EXTRAS.items() if module in modules)
+            raise InputError(f'{what} needs {module}, which is not installed: pip install "repro[{extra}]"')
 
 
 def _quiet_tensorflow_start() -> None:
@@ -74,8 +121,13 @@ def _train(args) -> int:
         resume=args.resume,
         verbose=args.verbose,
         precision=args.precision,
+        only_run=args.only_run,
+        pause_after=None if args.pause_after is None else 60 * args.pause_after,
     )
     summary = train.train(args.data, args.out, options)
+    if not summary["finished"]:
+        print(f"runs {summary['waiting_for']} have not finished; the best of {args.runs} waits for them")
+        return 0
     print(
         f"best run {summary['best_run']} of {summary['best_of']}: "
         f"val_accuracy {summary['best_val_accuracy']:.5f} -> {args.out}/{summary['model']}"
@@ -84,10 +136,11 @@ def _train(args) -> int:
 
 
 def _evaluate(args) -> int:
+    from repro.api import open_predictor
+    from repro.core.views import Views
     from repro.data.authors import read_any
     from repro.paper import evaluate
     from repro.paper.job import clean
-    from repro.plan import load_predictor
 
     data = read_any(args.data)
     if args.split:
@@ -105,7 +158,7 @@ def _evaluate(args) -> int:
     if len(data) == 0:
         raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
     cleanup = _cleanup(args)
-    predict = load_predictor(args.model)  # .keras, or .tflite through LiteRT
+    predict = Views(open_predictor(args.model), args.symmetries)  # .keras, or .tflite through LiteRT
     if data.starts.shape[1] > 1:
         result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["rows"]
@@ -141,14 +194,14 @@ def _export(args) -> int:
 
 
 def _plan(args) -> int:
+    from repro.api import plan, plan_scenarios, scenario_summary
     from repro.data.mapio import read_map, read_scenarios
     from repro.drawing import draw, save_png
-    from repro.plan import plan, plan_scenarios, scenario_summary
 
     if args.png:
         check_output_path(args.png, (".png",), "--png")
     options = {"cleanup": _cleanup(args), "repredict": args.repredict, "fallback": args.fallback}
-    options["movement"] = args.corner_rule
+    options["movement"], options["symmetries"] = args.corner_rule, args.symmetries
     options["mode"], options["window"] = args.mode, args.window
     if args.scen:
         if args.start or args.goal or args.png:
@@ -217,11 +270,13 @@ def _ship(args) -> int:
     return 0
 
 
-def _cleanup(args) -> bool | str:
+def _cleanup(args):
     """--cleanup (whole path), --join-cleanup (near the join only) or neither (the paper)."""
+    from repro.core.reconstruct import Cleanup
+
     if args.join_cleanup and args.repredict:
         raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
-    return "join" if args.join_cleanup else bool(args.cleanup)
+    return Cleanup.JOIN if args.join_cleanup else Cleanup.parse(bool(args.cleanup))
 
 
 def _bench(args) -> int:
@@ -291,10 +346,11 @@ def main(argv=None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
-    keras_plan = args.stage == "plan" and str(args.model).endswith(".keras")  # the default is TFLite
-    if args.stage in TENSORFLOW_STAGES or keras_plan:
-        _quiet_tensorflow_start()
     try:
+        check_extras(args)
+        keras_model = args.stage in ("plan", "evaluate") and str(args.model).endswith(".keras")
+        if args.stage in TENSORFLOW_STAGES or keras_model:  # the default model is TFLite
+            _quiet_tensorflow_start()
         code = STAGES[args.stage](args)
         sys.stdout.flush()  # a full disk or a closed pipe shows here, not at interpreter exit
         return code

@@ -9,11 +9,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from repro.config import GENERATORS, MAX_STARTS, MODES, OURS, PAPER, PRECISIONS, SPLITS
+from repro.config import GENERATORS, MAX_STARTS, MODES, OURS, PAPER, PRECISIONS, SPLITS, SYMMETRY_COUNTS
 
 BENCHMARKS = ("training", "latency", "parity", "scale")
 
-DESCRIPTION = "Command line: python -m repro <stage>, a thin shell over one function per stage."
+DESCRIPTION = (
+    "Command line: repro <stage> (or python -m repro <stage>), a thin shell over one function per stage."
+)
 
 
 def _point(text: str) -> tuple[int, int]:
@@ -47,6 +49,14 @@ def _reconstruction_options(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
     )
+    p.add_argument(
+        "--symmetries",
+        type=int,
+        choices=SYMMETRY_COUNTS,
+        default=1,
+        help="views of the map averaged before the walk: 1 the paper's, 4 quarter turns, "
+        "8 turns and mirrors (not in the paper)",
+    )
 
 
 class _Formatter(argparse.HelpFormatter):
@@ -73,7 +83,7 @@ def _stage(sub, name: str, text: str, epilog: str) -> argparse.ArgumentParser:
 def parser() -> argparse.ArgumentParser:
     from repro import __version__
 
-    top = _Parser(prog="python -m repro", description=DESCRIPTION)
+    top = _Parser(prog="repro", description=DESCRIPTION)
     top.add_argument("--version", action="version", version=f"repro {__version__}")
     sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
 
@@ -117,6 +127,20 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the first run; run r uses seed + r")
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
+    p.add_argument(
+        "--only-run",
+        type=int,
+        default=None,
+        help="train run R alone (seed + R); the best of --runs is written once every run has finished",
+    )
+    p.add_argument(
+        "--pause-after",
+        type=float,
+        default=None,
+        metavar="MINUTES",
+        help="after this many minutes, stop at the first epoch that is the run's best (resumable; "
+        "its checkpoint.keras and state.json alone carry it)",
+    )
     p.add_argument(
         "--verbose",
         type=int,

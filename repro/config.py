@@ -86,6 +86,8 @@ PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat1
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model
 # plan: the paper's one pass, windows of the trained size (not in the paper), or by map size
 MODES = ("auto", "single", "windows")
+# plan and evaluate: views of the map averaged (repro.core.views; not in the paper): 1 is the paper's
+SYMMETRY_COUNTS = (1, 4, 8)
 # Not in the paper: our cap on --max-starts. Distinct starts at distance >= 5 from one goal get
 # rare fast on a small map; past a handful, drawing them stalls.
 MAX_STARTS = 5

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from repro.plan import PlanResult
+from repro.core.planner import PlanResult
 
 # Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
 LABELS = "123456789abcdefghijklmnopqrstuvwxyz"

@@ -6,7 +6,7 @@ timed side by side in one interleaved loop:
 
 - the raw ``invoke`` of each TFLite variant, 1 and 2 threads, and of the float32 integer-ready
   copy (the exact batch-norm folding alone); Keras ``predict`` and a traced call;
-- the whole ``LiteRTPlanner.plan`` (encoding, inference, walk, validation), float32 and int8;
+- the whole ``Planner.plan`` on LiteRT (encoding, inference, walk, validation), float32 and int8;
 - pure-Python A*: the search alone (section 2.5's measure) and the whole ``astar()`` call; a
   compiled grid A* (``tcod.path``, C) a user could pick instead;
 - one prediction for 3 starts against 3 ``astar()`` calls;
@@ -33,7 +33,8 @@ from tqdm import tqdm
 from repro.config import PAPER
 from repro.core.astar import astar, astar_search
 from repro.core.grid import encode_batch
-from repro.core.runtime import LiteRTPlanner, quantize, silenced
+from repro.core.planner import Planner
+from repro.core.runtime import LiteRTPredictor, quantize, silenced
 from repro.data import dataset
 from repro.nn.export import convert, export_model
 from repro.nn.integer import integer_ready
@@ -51,7 +52,7 @@ def fcn_flops(n: int, config=PAPER) -> float:
     return 2.0 * n * n * k * (3 * f + (config.conv_layers - 1) * f * f + f)
 
 
-def _invoke_timer(planner: LiteRTPlanner, x: np.ndarray):
+def _invoke_timer(planner: LiteRTPredictor, x: np.ndarray):
     """A function timing one raw invoke on map i (input set before the clock starts)."""
 
     def run(i: int) -> float:
@@ -145,7 +146,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
         direct = keras_predictor(model)
         files["float32 folded"] = _folded_float(model, n, tmp)  # the exact rewrites alone, measured
         lite = {
-            (v, t): LiteRTPlanner(files[v], num_threads=t)
+            (v, t): LiteRTPredictor(files[v], num_threads=t)
             for v in ("float32", "float32 folded", "float16", "int8")
             for t in (1, 2)
         }
@@ -154,16 +155,16 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
             for (v, t), p in lite.items()
         }
         for v in ("float32", "int8"):
-            planner = lite[(v, 1)]
-            timers[f"LiteRTPlanner.plan {v}, 1 thread"] = _call_timer(
+            planner = Planner(lite[(v, 1)])
+            timers[f"Planner.plan LiteRT {v}, 1 thread"] = _call_timer(
                 lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2])
             )
         timers["pure-Python A*, search only"] = lambda i: astar_search(*pairs[i]).search_seconds
         timers["pure-Python A*, whole astar() call"] = _call_timer(lambda i: astar(*pairs[i]))
         timers["compiled grid A* (tcod), whole call"] = _call_timer(lambda i: _tcod(*pairs[i]))
-        planner = lite[("int8", 1)]
+        planner = Planner(lite[("int8", 1)])
         starts = [[tuple(s) for s in multi.starts[i]] for i in range(repeats)]
-        timers["3 starts: one LiteRTPlanner.plan, int8"] = _call_timer(
+        timers["3 starts: one Planner.plan, LiteRT int8"] = _call_timer(
             lambda i: planner.plan(multi.maps[i], starts[i], tuple(multi.goals[i]))
         )
         timers["3 starts: three astar() calls"] = _call_timer(
@@ -204,14 +205,12 @@ def _tcod(grid, start, goal):
 
 def _throughput(model, files: dict, x: np.ndarray) -> dict:
     model.predict(x, batch_size=len(x), verbose=0)  # trace the batch shape first
-    resizable = LiteRTPlanner(files["float32_resizable"], num_threads=2)
-    int8 = LiteRTPlanner(files["int8"], num_threads=2)
+    resizable = LiteRTPredictor(files["float32_resizable"], num_threads=2)
+    int8 = LiteRTPredictor(files["int8"], num_threads=2)
     runs = {
         "Keras predict, batch (maps/s)": lambda: model.predict(x, batch_size=len(x), verbose=0),
-        "LiteRT float32 resizable, batch 64, 2 threads (maps/s)": lambda: resizable.predict_batch(
-            x, chunk=64
-        ),
-        "LiteRT int8, map by map, 2 threads (maps/s)": lambda: int8.predict_batch(x),
+        "LiteRT float32 resizable, batch 64, 2 threads (maps/s)": lambda: resizable(x, chunk=64),
+        "LiteRT int8, map by map, 2 threads (maps/s)": lambda: int8(x),
     }
     out = {}
     for name, run in runs.items():

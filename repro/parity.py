@@ -25,8 +25,8 @@ from tqdm import tqdm
 from repro.config import VARIANTS
 from repro.core.grid import encode_batch
 from repro.core.metrics import summarize
-from repro.core.micro import MicroPlanner
-from repro.core.runtime import LiteRTPlanner, quantize
+from repro.core.micro import MicroPredictor
+from repro.core.runtime import LiteRTPredictor, quantize
 from repro.data.authors import multi_set
 from repro.data.dataset import test_split
 from repro.nn.export import model_size
@@ -84,7 +84,7 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
                 {**base, "runtime": "Keras", "sr": summary["sr"], "op": summary["op"], "same_paths": 1.0}
             )
             for variant, path in lite.items():
-                output = LiteRTPlanner(path).predict_batch(x)
+                output = LiteRTPredictor(path)(x)
                 against = keras_score(x) if variant == "int8" else reference
                 paths, summary = _scored(data, output)
                 rows.append(
@@ -108,12 +108,12 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
 
 
 def _micro_row(base: dict, path: Path, data, x: np.ndarray) -> dict:
-    micro = MicroPlanner(path)
+    micro = MicroPredictor(path)
     raw = np.stack([micro.infer_raw(sample).astype(np.int32) for sample in x])
     xnnpack = _int8_steps(micro.content, x, OpResolverType.AUTO)
     builtin = _int8_steps(micro.content, x, OpResolverType.BUILTIN_WITHOUT_DEFAULT_DELEGATES)
-    paths, summary = _scored(data, micro.predict_batch(x))
-    lite_paths, _ = _scored(data, LiteRTPlanner(path).predict_batch(x))
+    paths, summary = _scored(data, micro(x))
+    lite_paths, _ = _scored(data, LiteRTPredictor(path)(x))
     return {
         **base,
         "maps": f"test (first {len(x)})",

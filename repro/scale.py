@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from repro.config import OURS
 from repro.core.astar import astar, path_length
-from repro.core.runtime import LiteRTPlanner
-from repro.core.windows import plan_windows
+from repro.core.metrics import summarize
+from repro.core.planner import Planner, PlanOptions
+from repro.core.runtime import LiteRTPredictor
 from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
 from repro.files import InputError, atomic_write_json, sha256_file
@@ -65,43 +65,35 @@ def default_maps(n: int, family: str) -> int:
     return 20 if family.startswith("mazes") else 50
 
 
-def _run(planners: dict, name: str, grid, start, goal, movement):
-    """(path or None, passes, seconds) of one planner on one task."""
-    clock = time.perf_counter()
+def _planner(predictors: dict, name: str, movement) -> Planner:
+    """The planner of one row: the paper's one pass, windows, or windows without the finishing."""
     if name == PLANNERS[0]:
-        paths, _ = planners["single"].plan(grid, [start], goal, mode="single", movement=movement)
-        passes = 1
-    else:
-        walk_only = name == PLANNERS[2]
-        planned = plan_windows(
-            grid,
-            [start],
-            goal,
-            planners["windows"].predict_batch,
-            movement=movement,
-            tighten=not walk_only,
-            straighten=not walk_only,
-        )
-        paths, passes = planned.paths, planned.passes
-    return paths[0], passes, time.perf_counter() - clock
+        return Planner(predictors["single"], PlanOptions(mode="single", movement=movement))
+    walk_only = name == PLANNERS[2]
+    options = PlanOptions(mode="windows", movement=movement, tighten=not walk_only, straighten=not walk_only)
+    return Planner(predictors["windows"], options)
 
 
-def _score(planners: dict, name: str, tasks: list, movement, label: str) -> dict:
+def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> dict:
     """One row: ``tasks`` are (map, start, goal, optimum length, A* seconds)."""
-    found, ratios, passes, seconds = 0, [], [], []
-    for grid, start, goal, optimum, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
-        path, used, spent = _run(planners, name, grid, start, goal, movement)
-        passes.append(used)
-        seconds.append(spent)
-        if path is not None:
-            found += 1
-            ratios.append(path_length(path) / optimum)
-    optimal = sum(r <= 1 + OURS.length_tolerance for r in ratios)
+    planner = _planner(predictors, name, movement)
+    lengths, passes, seconds = [], [], []
+    for grid, start, goal, _, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
+        clock = time.perf_counter()
+        result = planner.plan(grid, [start], goal)
+        seconds.append(time.perf_counter() - clock)
+        passes.append(result.passes)
+        lengths.append(result.paths[0].length if result.paths[0].found else np.inf)
+    optima = np.array([t[3] for t in tasks], float)
+    summary = summarize(lengths, optima)
+    found = np.isfinite(lengths)
+    # Unlike summarize's LR (non-optimal paths only), the mean ratio of every path found.
+    ratios = np.asarray(lengths)[found] / optima[found]
     return {
         "maps": len(tasks),
-        "SR": 100.0 * found / len(tasks),
-        "OP": 100.0 * optimal / found if found else None,
-        "LR": float(np.mean(ratios)) if ratios else None,
+        "SR": summary["sr"],
+        "OP": summary["op"] if summary["found"] else None,
+        "LR": float(np.mean(ratios)) if ratios.size else None,
         "passes": float(np.mean(passes)),
         "ms": 1000.0 * float(np.mean(seconds)),
         "astar_ms": 1000.0 * float(np.mean([t[4] for t in tasks])),
@@ -125,7 +117,7 @@ def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=AR
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
     model = Path(models_dir) / MODEL
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
-    planners = {"single": LiteRTPlanner(model), "windows": LiteRTPlanner(model)}
+    predictors = {"single": LiteRTPredictor(model), "windows": LiteRTPredictor(model)}
     key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 1}
     done = {}
     if partial and Path(partial).is_file():
@@ -141,7 +133,7 @@ def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=AR
                 "size": n,
                 "family": family,
                 "planner": name,
-                **_score(planners, name, tasks_of(), movement, label),
+                **_score(predictors, name, tasks_of(), movement, label),
             }
             if partial:
                 atomic_write_json(partial, {"key": key, "rows": done})

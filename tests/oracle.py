@@ -1,6 +1,7 @@
 """Independent oracles for the tests: scipy's Dijkstra on the grid graph, and a path checker.
 
 Neither uses the package's own movement rule or validation, so a bug there cannot hide itself.
+``Oracle`` is a perfect network (A*'s paths as its output), to test what reads a network's output.
 """
 
 from __future__ import annotations
@@ -10,6 +11,9 @@ import math
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
+
+from repro.core.astar import astar
+from repro.core.grid import path_map
 
 
 def dijkstra_costs(grid: np.ndarray, start, corner_cutting: str = "paper") -> np.ndarray:
@@ -50,3 +54,30 @@ def is_legal_path(grid: np.ndarray, path, start, goal) -> bool:
         if dr and dc and grid[r0][c1] and grid[r1][c0]:  # between two diagonal obstacles
             return False
     return True
+
+
+class Oracle:
+    """A perfect network: each map's output is the union of A*'s paths from its starts to its goal.
+
+    It lets the tests check the stitching alone, whatever a trained network would predict.
+    """
+
+    def __init__(self, movement: str = "paper"):
+        self.calls, self.movement = 0, movement
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = np.zeros(x.shape[:3], np.float32)
+        for b, sample in enumerate(x):
+            self.calls += 1
+            grid = sample[..., 0].astype(np.uint8)
+            goal = tuple(int(v) for v in np.argwhere(sample[..., 2] > 0)[0])
+            for start in np.argwhere(sample[..., 1] > 0):
+                path = astar(grid, tuple(int(v) for v in start), goal, movement=self.movement)
+                if path:
+                    out[b] = np.maximum(out[b], path_map(grid.shape, path))
+        return out
+
+
+def blind(x: np.ndarray) -> np.ndarray:
+    """A network that never finds anything."""
+    return np.zeros(x.shape[:3], np.float32)

@@ -38,6 +38,23 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     ten = results["authors_10"]
     assert ten["rows"][AUTHORS_NETWORK]["paths"] == 4 and ten["rows"]["fcn_15_multi + clean-up"]["paths"] == 4
     assert set(ten["op_by_length"]) == {ten["best_model"], AUTHORS_NETWORK}
+    assert ten["rows"]["fcn_10_released, 8 views"]["paths"] == 4  # beside, not instead of, the one view
+    assert "fcn_10_released" in ten["rows"] and ten["best_model"] in ten["rows"]
+
+    views = results["views"]
+    assert views["single"][10][20]["paths"] == 4 and set(views["single"]) == {10, 15}
+    assert {"ms_one_view", "ms_views"} <= set(views["single"][15][10])
+    assert list(views["multi"]) == [
+        "fcn_15",
+        "fcn_15, 8 views",
+        "fcn_15_released",
+        "fcn_15_released, 8 views",
+        "fcn_15_multi",
+        "fcn_15_multi, 8 views",
+        "fcn_15_multi_released",
+        "fcn_15_multi_released, 8 views",
+    ]
+    assert views["multi"]["fcn_15, 8 views"]["released"][3]["paths"] == 12  # 4 maps x 3 searched paths
 
     beyond = results["beyond"]
     assert list(beyond["multi"]) == [
@@ -57,6 +74,7 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     text = reproduction.read_text()
     assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
     assert "| 10x10 | 20x20 | 4 |" in text and "](results/bars_single.png)" in text
+    assert "| 10x10, 8 views | 20x20 | 4 |" in text and "| fcn_15_released, 8 views |" in text
     for figure in (
         "examples_single",
         "bars_single",

@@ -64,7 +64,7 @@ def test_export_writes_every_variant_with_a_sidecar(exported):
 
 def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_maps):
     from repro.core.grid import encode_batch
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPredictor
     from repro.nn.model import load_model
     from repro.nn.predict import keras_predictor
     from repro.paper.evaluate import score_paths
@@ -72,7 +72,7 @@ def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_ma
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
     keras_out = keras_predictor(load_model(folder / "fcn_10.keras"))(x)
-    lite_out = LiteRTPlanner(folder / "fcn_10_float32.tflite").predict_batch(x)
+    lite_out = LiteRTPredictor(folder / "fcn_10_float32.tflite")(x)
     assert np.abs(keras_out - lite_out).max() < 1e-4
     a, b = score_paths(test_maps, keras_out, 1), score_paths(test_maps, lite_out, 1)
     assert a["paths"] == b["paths"]
@@ -80,7 +80,7 @@ def test_float32_litert_matches_keras_and_gives_the_same_paths(exported, test_ma
 
 def test_int8_output_stays_close_to_the_float_walk_score(exported, test_maps):
     from repro.core.grid import encode_batch
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPredictor
     from repro.nn.integer import integer_ready
     from repro.nn.model import load_model
     from repro.nn.predict import keras_predictor
@@ -88,48 +88,49 @@ def test_int8_output_stays_close_to_the_float_walk_score(exported, test_maps):
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
     score = keras_predictor(integer_ready(load_model(folder / "fcn_10.keras"))[0])(x)
-    i8 = LiteRTPlanner(folder / "fcn_10_int8.tflite").predict_batch(x)
+    i8 = LiteRTPredictor(folder / "fcn_10_int8.tflite")(x)
     spread = score.max() - score.min()
     assert spread > 0 and np.abs(score - i8).mean() < 0.1 * spread
 
 
 def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses_them_in_one_pass(exported):
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.planner import Planner, PlanOptions
+    from repro.core.runtime import LiteRTPredictor
 
     folder, _ = exported
     grid = np.zeros((14, 17), np.uint8)
-    paths, prediction = LiteRTPlanner(folder / "fcn_10_float32_resizable.tflite").plan(
+    result = Planner(LiteRTPredictor(folder / "fcn_10_float32_resizable.tflite")).plan(
         grid, [(0, 0)], (13, 16)
     )
-    assert prediction.shape == (14, 17) and len(paths) == 1
-    fixed = LiteRTPlanner(folder / "fcn_10_float32.tflite")
+    assert result.prediction.shape == (14, 17) and result.mode == "single" and result.passes == 1
+    fixed = LiteRTPredictor(folder / "fcn_10_float32.tflite")
     with pytest.raises(ValueError, match="takes 10x10"):
-        fixed.plan(grid, [(0, 0)], (13, 16), mode="single")
-    fixed.plan(grid, [(0, 0)], (13, 16))  # auto: through windows of the 10 x 10 it takes
-    assert fixed.passes > 1
+        Planner(fixed, PlanOptions(mode="single")).plan(grid, [(0, 0)], (13, 16))
+    windowed = Planner(fixed).plan(grid, [(0, 0)], (13, 16))  # auto: through windows of the 10 x 10 it takes
+    assert windowed.mode == "windows" and windowed.passes > 1
 
 
 def test_resizable_variant_predicts_a_batch_in_one_call_like_map_by_map(exported, test_maps):
     from repro.core.grid import encode_batch
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPredictor
 
     folder, _ = exported
     x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
-    planner = LiteRTPlanner(folder / "fcn_10_float32_resizable.tflite")
-    assert planner.batches and not LiteRTPlanner(folder / "fcn_10_float32.tflite").batches
-    together = planner.predict_batch(x, chunk=16)
+    planner = LiteRTPredictor(folder / "fcn_10_float32_resizable.tflite")
+    assert planner.batches and not LiteRTPredictor(folder / "fcn_10_float32.tflite").batches
+    together = planner(x, chunk=16)
     assert planner._shape == (16 if len(x) % 16 == 0 else len(x) % 16, 10, 10)  # ran in chunks
     one_by_one = np.stack([planner.infer(sample) for sample in x])
     assert np.abs(together - one_by_one).max() < 1e-5
 
 
 def test_not_a_model_is_refused(tmp_path):
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPredictor
 
     bogus = tmp_path / "bogus.tflite"
     bogus.write_bytes(b"not a flatbuffer at all")
     with pytest.raises(ValueError, match="not a TFLite model"):
-        LiteRTPlanner(bogus)
+        LiteRTPredictor(bogus)
 
 
 def test_the_device_layer_plans_where_tensorflow_cannot_be_imported(exported):
@@ -143,13 +144,16 @@ import numpy as np
 import repro.core
 for module in pkgutil.iter_modules(repro.core.__path__):
     importlib.import_module(f"repro.core.{{module.name}}")  # the whole device layer
-from repro.core.runtime import LiteRTPlanner
-planner = LiteRTPlanner({str(folder / "fcn_10_int8.tflite")!r})
-paths, prediction = planner.plan(np.zeros((10, 10), np.uint8), [(0, 0), (9, 0)], (9, 9))
-assert prediction.shape == (10, 10)
-from repro.core.micro import MicroPlanner
-micro = MicroPlanner({str(folder / "fcn_10_int8.tflite")!r})  # TFLite Micro, no TensorFlow either
-assert micro.predict_batch(np.zeros((1, 10, 10, 3), np.float32)).shape == (1, 10, 10)
+from repro.core.planner import Planner
+from repro.core.runtime import LiteRTPredictor
+result = Planner(LiteRTPredictor({str(folder / "fcn_10_int8.tflite")!r})).plan(
+    np.zeros((10, 10), np.uint8), [(0, 0), (9, 0)], (9, 9)
+)
+assert result.prediction.shape == (10, 10) and len(result.paths) == 2
+from repro.core.micro import MicroPredictor
+micro = MicroPredictor({str(folder / "fcn_10_int8.tflite")!r})  # TFLite Micro, no TensorFlow either
+assert micro(np.zeros((1, 10, 10, 3), np.float32)).shape == (1, 10, 10)
+assert Planner(micro).plan(np.zeros((10, 10), np.uint8), [(0, 0)], (9, 9)).paths[0].start == (0, 0)
 assert "tensorflow" not in [m.split(".")[0] for m in sys.modules if sys.modules[m] is not None]
 print("ok")
 """
@@ -306,10 +310,10 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     assert row["model"] == "shipped" and row["n"] == 10
     for key in (
         "LiteRT int8 invoke, 1 thread",
-        "LiteRTPlanner.plan int8, 1 thread",
+        "Planner.plan LiteRT int8, 1 thread",
         "pure-Python A*, whole astar() call",
         "compiled grid A* (tcod), whole call",
-        "3 starts: one LiteRTPlanner.plan, int8",
+        "3 starts: one Planner.plan, LiteRT int8",
         "LiteRT float32 resizable, batch 64, 2 threads (maps/s)",
     ):
         assert row[key] > 0, key

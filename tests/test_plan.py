@@ -186,7 +186,7 @@ def test_the_shipped_network_finds_the_path_itself_on_a_movingai_map(tmp_path, c
 
 
 def test_the_python_api_gives_one_result_per_start(models):
-    from repro.plan import plan
+    from repro.api import plan
 
     result = plan(
         np.zeros((8, 8), np.uint8), [(0, 0), (7, 0)], (4, 7), model=models / "blind.keras", fallback="astar"
@@ -203,7 +203,6 @@ def test_the_python_api_gives_one_result_per_start(models):
         ("...\n...\n", ["--start", "5,0", "--goal", "1,1"], "outside"),
         ("#..\n...\n", ["--start", "0,0", "--goal", "1,1"], "on an obstacle"),
         ("...\n..#\n", ["--start", "0,0", "--goal", "1,2"], "on an obstacle"),
-        ("...\n...\n", ["--start", "1,1", "--goal", "1,1"], "equals the goal"),
         ("...\n...\n", ["--start", "0,0", "--goal", "oops"], "ROW,COL"),
         ("...\n...\n", ["--start", "0,0", "--goal", "1,2", "--repredict", "-1"], "--repredict"),
     ],
@@ -251,8 +250,8 @@ def test_a_directory_or_an_oversized_single_pass_is_refused_in_one_line(tmp_path
 
 
 def test_the_size_guard_follows_the_backends_memory():
+    from repro.core.planner import check_memory
     from repro.files import InputError
-    from repro.plan import check_memory
 
     check_memory((500, 500), "keras", available=2**34)  # 1.2 GiB of 16: fine
     with pytest.raises(
@@ -335,8 +334,8 @@ def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
 
 
 def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
+    from repro.core.planner import PathResult, PlanResult
     from repro.drawing import LABELS, draw
-    from repro.plan import PathResult, PlanResult
 
     grid = np.zeros((12, 12), np.uint8)
     goal = (11, 11)
@@ -352,7 +351,7 @@ def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
 
 
 def test_the_default_model_is_the_shipped_float32_tflite_of_the_nearest_size(tmp_path):
-    from repro.plan import default_model
+    from repro.api import default_model
 
     for name in ["fcn_10.keras", "fcn_10_float32.tflite", "fcn_10_float32_resizable.tflite", "fcn_20.keras"]:
         (tmp_path / name).write_bytes(b"")
@@ -403,9 +402,9 @@ def test_a_map_from_standard_input_and_a_thread_count_plan_like_a_file(tmp_path)
 def test_corner_rule_none_walks_and_measures_without_cutting_a_corner(capsys):
     from oracle import dijkstra_costs
 
+    from repro.api import plan
     from repro.core.grid import Movement
     from repro.core.reconstruct import validate_path
-    from repro.plan import plan
 
     grid = np.zeros((10, 10), np.uint8)
     grid[1:9, 4] = 1
@@ -455,8 +454,8 @@ def test_a_scenario_file_plans_every_task_against_its_listed_optimum(tmp_path, c
 
 
 def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
+    from repro.core.planner import PathResult, PlanResult
     from repro.drawing import plan_figure, save_png
-    from repro.plan import PathResult, PlanResult
 
     grid = np.zeros((6, 6), np.uint8)
     paths = [

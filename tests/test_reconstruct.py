@@ -213,7 +213,7 @@ def test_join_cleanup_refuses_repredict_and_unknown_modes():
         reconstruct_path(
             np.ones((5, 5)), grid, (0, 0), (4, 4), cleanup="join", repredict=1, predictor=lambda x: x
         )
-    with pytest.raises(ValueError, match="cleanup must be"):
+    with pytest.raises(ValueError, match="clean-up must be one of none, path, join"):
         reconstruct_path(np.ones((5, 5)), grid, (0, 0), (4, 4), cleanup="zigzag")
 
 

@@ -40,7 +40,7 @@ def test_every_shipped_file_matches_the_manifest():
 )
 def test_shipped_model_loads_and_its_float32_tflite_matches(name):
     from repro.core.grid import encode_batch
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.runtime import LiteRTPredictor
     from repro.data import dataset
     from repro.nn.model import load_model
     from repro.nn.predict import keras_predictor
@@ -55,5 +55,5 @@ def test_shipped_model_loads_and_its_float32_tflite_matches(name):
     data = dataset.build(record["size"], 20, seed=99, workers=1)
     x = encode_batch(data.maps, data.starts, data.goals)
     keras_out = keras_predictor(model)(x)
-    lite_out = LiteRTPlanner(EXPORT / f"{name}_float32.tflite").predict_batch(x)
+    lite_out = LiteRTPredictor(EXPORT / f"{name}_float32.tflite")(x)
     assert np.abs(keras_out - lite_out).max() < 1e-4

@@ -182,3 +182,25 @@ def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(
     (run_dir / "state.json").write_text(json.dumps(dict(state, best_epoch=1)))
     summary = train(tiny_data, tmp_path, options)
     assert summary["runs"][0]["epoch"] == 2 and (run_dir / BEST_WEIGHTS).is_file()
+
+
+def test_one_run_alone_waits_for_the_others_and_a_paused_run_carries_as_its_checkpoint(tiny_data, tmp_path):
+    from repro.nn.train import BEST_WEIGHTS, TrainOptions, train
+
+    out = tmp_path / "runs"
+    # Run 1 alone, paused after its first epoch (always its best so far): nothing final is written.
+    paused = train(tiny_data, out, TrainOptions(runs=2, epochs=2, only_run=1, pause_after=0.0, verbose=0))
+    assert not paused["finished"] and paused["waiting_for"] == [0, 1]
+    state = json.loads((out / "run_1" / "state.json").read_text())
+    assert state["seed"] == 1 and state["epoch"] == 1 and state["best_epoch"] == 1 and not state["finished"]
+    assert (out / "run_1" / "checkpoint.keras").is_file() and not (out / "run_0").exists()
+    # Carried as its checkpoint and state.json alone, it resumes and finishes.
+    (out / "run_1" / BEST_WEIGHTS).unlink()
+    waiting = train(tiny_data, out, TrainOptions(runs=2, epochs=2, only_run=1, resume=True, verbose=0))
+    assert waiting["waiting_for"] == [0] and history(out / "run_1") == [1, 2]
+    assert not (out / "run_1" / "checkpoint.keras").exists() and not (out / "fcn_10.keras").exists()
+    done = train(tiny_data, out, TrainOptions(runs=2, epochs=1, only_run=0, verbose=0))
+    assert done["finished"] and done["best_of"] == 2 and (out / "fcn_10.keras").is_file()
+    assert {r["seed"] for r in done["runs"]} == {0, 1}
+    with pytest.raises(ValueError, match="--only-run must be in 0..1"):
+        train(tiny_data, out, TrainOptions(runs=2, only_run=2, resume=True))

@@ -8,42 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from repro.core.astar import astar, path_length
-from repro.core.geometry import line, octile, pulled, straighten, turn
-from repro.core.grid import path_map
+from repro.core.astar import path_length
+from repro.core.geometry import line, octile, pulled, straighten
+from repro.core.views import turn
 from repro.core.windows import coarse_grid, plan_windows
 from repro.data import worlds
 from tests.conftest import ROOT
-from tests.oracle import dijkstra_costs, is_legal_path
+from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
 
 RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
-
-
-class Oracle:
-    """A perfect network: each map's output is the union of A*'s paths from its starts to its goal.
-
-    It lets the tests check the stitching alone, whatever a trained network would predict.
-    """
-
-    def __init__(self):
-        self.calls = 0
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        out = np.zeros(x.shape[:3], np.float32)
-        for b, sample in enumerate(x):
-            self.calls += 1
-            grid = sample[..., 0].astype(np.uint8)
-            goal = tuple(int(v) for v in np.argwhere(sample[..., 2] > 0)[0])
-            for start in np.argwhere(sample[..., 1] > 0):
-                path = astar(grid, tuple(int(v) for v in start), goal)
-                if path:
-                    out[b] = np.maximum(out[b], path_map(grid.shape, path))
-        return out
-
-
-def blind(x: np.ndarray) -> np.ndarray:
-    """A network that never finds anything."""
-    return np.zeros(x.shape[:3], np.float32)
 
 
 def test_pooling_blocks_a_coarse_cell_where_half_its_cells_are():
@@ -144,28 +117,31 @@ def test_a_map_within_the_window_gets_the_papers_single_pass_first():
 
 
 def test_the_shipped_model_plans_a_48_map_through_windows_and_a_small_one_in_one_pass():
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.planner import Planner, PlanOptions
+    from repro.core.runtime import LiteRTPredictor
 
-    planner = LiteRTPlanner(RESIZABLE)
+    planner = Planner(LiteRTPredictor(RESIZABLE))
     grid, start, goal, optimum, _ = worlds.tasks("density 0.2-0.3, opposite corners", 48, 1, seed=5)[0]
-    paths, output = planner.plan(grid, [start], goal)  # auto: 48 > 20
-    assert is_legal_path(grid, paths[0], start, goal) and planner.passes > 2
-    assert path_length(paths[0]) <= 1.1 * path_length(optimum) and output.shape == grid.shape
-    small = np.zeros((12, 12), np.uint8)
-    planner.plan(small, [(0, 0)], (11, 11))
-    assert planner.passes == 1
+    result = planner.plan(grid, [start], goal)  # auto: 48 > 20
+    path = result.paths[0].path
+    assert result.mode == "windows" and is_legal_path(grid, path, start, goal) and result.passes > 2
+    assert path_length(path) <= 1.1 * path_length(optimum) and result.prediction.shape == grid.shape
+    small = planner.plan(np.zeros((12, 12), np.uint8), [(0, 0)], (11, 11))
+    assert small.mode == "single" and small.passes == 1
     with pytest.raises(ValueError, match="mode"):
-        planner.plan(small, [(0, 0)], (11, 11), mode="tiles")
+        PlanOptions(mode="tiles")
 
 
 def test_a_fixed_size_file_plans_a_large_map_through_windows_of_its_size():
-    from repro.core.runtime import LiteRTPlanner
+    from repro.core.planner import Planner
+    from repro.core.runtime import LiteRTPredictor
 
-    planner = LiteRTPlanner(ROOT / "export" / "fcn_20_float32.tflite")
+    planner = Planner(LiteRTPredictor(ROOT / "export" / "fcn_20_float32.tflite"))
     grid = np.zeros((30, 30), np.uint8)
     grid[10, :25] = 1
-    paths, _ = planner.plan(grid, [(0, 0)], (29, 0))
-    assert is_legal_path(grid, paths[0], (0, 0), (29, 0)) and planner.passes > 1
+    result = planner.plan(grid, [(0, 0)], (29, 0))
+    assert is_legal_path(grid, result.paths[0].path, (0, 0), (29, 0)) and result.passes > 1
+    assert planner.window == 20 and result.mode == "windows"
 
 
 def run(capsys, *argv):
@@ -194,8 +170,10 @@ def test_plan_reports_the_mode_and_its_passes(tmp_path, capsys):
 @pytest.mark.parametrize(
     "extra, message",
     [
-        (["--mode", "windows", "--repredict", "2"], "not with --mode windows"),
-        (["--mode", "windows", "--join-cleanup"], "not with --mode windows"),
+        (["--mode", "windows", "--repredict", "2"], "--repredict works on the single pass"),
+        (["--mode", "windows", "--join-cleanup"], "--join-cleanup works on the single pass"),
+        # auto chose the windows: the message names auto and the way out, not an option never given
+        (["--repredict", "2"], "passes the window of 20 cells (mode auto); pass --mode single"),
         (["--window", "1"], "--window must be at least 2"),
     ],
 )

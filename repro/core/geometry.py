@@ -1,7 +1,7 @@
-"""Grid geometry for the windows (not in the paper): straight lines, string pulling, the square's symmetries.
+"""Grid geometry for the windows (not in the paper): straight lines and string pulling.
 
 Pure functions on cells and paths; numpy only. ``repro.core.windows`` uses them to read a coarse
-route, to finish a joined path and to show the network a window mirrored or turned.
+route, and to finish a joined path (the square's symmetries are in ``repro.core.views``).
 """
 
 from __future__ import annotations
@@ -14,19 +14,6 @@ from repro.config import OURS
 from repro.core.astar import path_length
 from repro.core.grid import Movement, Point
 from repro.core.reconstruct import remove_loops, validate_path
-
-
-def turn(x: np.ndarray, symmetry: int, inverse: bool = False) -> np.ndarray:
-    """One of the square's 8 symmetries (``symmetry`` // 4 transposes, % 4 quarter turns) on the
-    first two axes. Planning commutes with them: the moves, their costs and the corner rule
-    are the same seen turned or mirrored, while the network, which learnt on no such rule, errs
-    differently on each."""
-    quarter, mirrored = symmetry % 4, symmetry >= 4
-    if inverse:
-        x = np.swapaxes(x, 0, 1) if mirrored else x
-        return np.rot90(x, -quarter, axes=(0, 1))
-    x = np.rot90(x, quarter, axes=(0, 1))
-    return np.swapaxes(x, 0, 1) if mirrored else x
 
 
 def in_sight(grid: np.ndarray, a: Point, b: Point) -> bool:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.core.predictor import Predictor
 from repro.core.runtime import quantize, silenced
 from repro.files import InputError
 
@@ -47,13 +48,18 @@ def arena_bytes(content: bytes, upper: int = 64 << 20) -> int:
     return high * ALIGNMENT
 
 
-class MicroPlanner:
-    """Raw inference of a fully integer ``.tflite`` FCN with the TFLM interpreter."""
+class MicroPredictor(Predictor):
+    """A fully integer ``.tflite`` FCN under the TFLM interpreter, as a ``Predictor`` (fixed size,
+    one map a call), so ``repro.core.planner.Planner`` plans with it as with LiteRT."""
+
+    backend = "tflite-micro"
+    batches = False
 
     def __init__(self, model_path):
         model_path = Path(model_path)
         if not model_path.is_file():
             raise InputError(f"model file {model_path} does not exist")
+        self.path = model_path
         self.content = model_path.read_bytes()
         self.arena = arena_bytes(self.content)
         self.interpreter = _interpreter(self.content, self.arena)
@@ -61,6 +67,7 @@ class MicroPlanner:
         self.output = self.interpreter.get_output_details(0)
         if self.input["dtype"] != np.int8 or self.output["dtype"] != np.int8:
             raise InputError(f"{model_path.name} is not a fully integer model (int8 input and output)")
+        self.map_shape = tuple(int(v) for v in self.input["shape"][1:3])
 
     def infer_raw(self, x: np.ndarray) -> np.ndarray:
         """One encoded map (n, m, 3) float32 to the int8 output map (n, m), not dequantized."""
@@ -72,7 +79,7 @@ class MicroPlanner:
         self.interpreter.invoke()
         return self.interpreter.get_output(0)[0, ..., 0]
 
-    def predict_batch(self, x: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray) -> np.ndarray:
         """(B, n, m, 3) to dequantized (B, n, m): the ``Predictor`` convention."""
         params = self.output["quantization_parameters"]
         scale, zero = float(params["scales"][0]), int(params["zero_points"][0])

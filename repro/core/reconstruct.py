@@ -3,7 +3,7 @@
 The practical details the text leaves open follow the authors' release (NOTES.md): obstacle
 cells are masked out, each walk is bounded by n*m steps, a walk arrives once it is one legal step
 from its target, a walk is stuck when no neighbour scores above its own (zeroed) cell, and the
-two walks join as soon as one comes within a step of the other. ``cleanup=True`` adds the
+two walks join as soon as one comes within a step of the other. ``Cleanup.PATH`` adds the
 authors' loop and zig-zag removal, which the text does not mention.
 
 Every returned path passes ``validate_path``; one that fails counts as not found. numpy only:
@@ -12,19 +12,38 @@ this module runs on a device beside LiteRT, without TensorFlow.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from enum import StrEnum
 
 import numpy as np
 
 from repro.core.grid import MOVES, Movement, Point, encode, move_allowed
 from repro.files import InputError
 
-# The one predictor convention: encoded maps (B, n, m, 3) float32 to outputs (B, n, m). Keras
-# (``repro.nn.predict``) and LiteRT (``repro.core.runtime``) models both take this form.
-Predictor = Callable[[np.ndarray], np.ndarray]
-
-# Cells either side of the join that ``cleanup="join"`` may shorten (our choice, see cleanup_at_join).
+# Cells either side of the join that ``Cleanup.JOIN`` may shorten (our choice, see cleanup_at_join).
 JOIN_WINDOW = 3
+
+
+class Cleanup(StrEnum):
+    """What is removed from a walked path: nothing (the paper), loops and zig-zags on the whole
+    path (the authors' release), or the same near the join only (our choice)."""
+
+    NONE = "none"
+    PATH = "path"
+    JOIN = "join"
+
+    def __bool__(self) -> bool:
+        return self is not Cleanup.NONE
+
+    @classmethod
+    def parse(cls, value) -> Cleanup:
+        """A member from its name, or from the flags ``False`` (none) and ``True`` (the whole path)."""
+        if isinstance(value, bool):
+            return cls.PATH if value else cls.NONE
+        try:
+            return cls(value)
+        except ValueError:
+            names = ", ".join(m.value for m in cls)
+            raise InputError(f"clean-up must be one of {names}, got {value!r}") from None
 
 
 def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Movement.PAPER) -> bool:
@@ -35,10 +54,9 @@ def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Mo
     for r, c in path:
         if not (0 <= r < rows and 0 <= c < cols) or grid[r, c]:
             return False
+    movement = Movement.parse(movement)
     for a, b in zip(path, path[1:]):
-        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(
-            grid, a, b, Movement.parse(movement)
-        ):
+        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(grid, a, b, movement):
             return False
     return True
 
@@ -183,19 +201,18 @@ def reconstruct_path(
     start,
     goal,
     *,
-    cleanup: bool | str = False,
+    cleanup: Cleanup = Cleanup.NONE,
     repredict: int = 0,
     predictor=None,
     movement=Movement.PAPER,
 ) -> list[Point] | None:
     """A valid path from ``start`` to ``goal`` read off ``prediction``, or None (not found).
 
-    ``cleanup``: False (the paper), True (the authors' loop and zig-zag removal on the whole
-    path) or ``"join"`` (the same within ``JOIN_WINDOW`` cells of where the walks meet; not with
-    re-prediction). ``repredict=K`` with a ``predictor`` (a ``Predictor``: a batch of encoded
-    maps to outputs) retries a broken walk up to K times with a new prediction between the
-    stuck ends (not in the paper). ``movement`` is the diagonal rule every step obeys: the
-    paper's, or ``"none"`` (no corner cutting, as MovingAI scores its maps).
+    ``cleanup``: a ``Cleanup`` (``Cleanup.JOIN`` not with re-prediction). ``repredict=K``
+    with a ``predictor`` (``repro.core.predictor``: a batch of encoded maps to outputs) retries
+    a broken walk up to K times with a new prediction between the stuck ends (not in the paper).
+    ``movement`` is the diagonal rule every step obeys: the paper's, or ``"none"`` (no corner
+    cutting, as MovingAI scores its maps).
     """
     grid = np.asarray(grid, dtype=np.uint8)
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
@@ -205,11 +222,10 @@ def reconstruct_path(
         raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
     if repredict and predictor is None:
         raise InputError("repredict needs a predictor")
-    if cleanup not in (False, True, "join"):
-        raise InputError(f"cleanup must be False, True or 'join', not {cleanup!r}")
-    if cleanup == "join" and repredict:
+    cleanup = Cleanup.parse(cleanup)
+    if cleanup is Cleanup.JOIN and repredict:
         raise InputError("the join clean-up works on the single pass of section 2.4, not with --repredict")
-    if cleanup == "join":
+    if cleanup is Cleanup.JOIN:
         path, forward, _ = walk(prediction, grid, start, goal, movement)
         if path is not None:
             path = cleanup_at_join(path, join_position(path, forward), grid, movement=movement)
@@ -228,7 +244,7 @@ def reconstruct_paths(
     starts,
     goal,
     *,
-    cleanup: bool | str = False,
+    cleanup: Cleanup = Cleanup.NONE,
     repredict: int = 0,
     predictor=None,
     movement=Movement.PAPER,

@@ -1,8 +1,8 @@
-"""The embedded planner: a TFLite model run by the standalone LiteRT runtime, numpy beside it.
+"""The network of section 2.3 on a device: a TFLite file run by the standalone LiteRT runtime.
 
-It imports only numpy and ``ai_edge_litert`` (plus this package's numpy-only grid and
-reconstruction), never TensorFlow or Keras, so it runs where TensorFlow cannot be installed.
-Encoding (section 2.2), invocation, dequantization, reconstruction (section 2.4), validation.
+It imports only numpy and ``ai_edge_litert``, never TensorFlow or Keras, so it runs where
+TensorFlow cannot be installed. ``LiteRTPredictor`` is model I/O only (quantization of the input,
+invocation, dequantization of the output); planning with it is ``repro.core.planner.Planner``'s.
 """
 
 from __future__ import annotations
@@ -14,10 +14,7 @@ from pathlib import Path
 import numpy as np
 from ai_edge_litert.interpreter import Interpreter
 
-from repro.config import OURS
-from repro.core.grid import check_grid, check_point, encode
-from repro.core.reconstruct import reconstruct_paths
-from repro.core.windows import choose_mode, plan_windows
+from repro.core.predictor import Predictor
 from repro.files import InputError
 
 
@@ -47,8 +44,10 @@ def quantize(x: np.ndarray, scale: float, zero: int, dtype=np.int8) -> np.ndarra
     return np.clip(np.round(x / scale) + zero, info.min, info.max).astype(dtype)
 
 
-class LiteRTPlanner:
-    """Plan one path or several with a ``.tflite`` FCN."""
+class LiteRTPredictor(Predictor):
+    """A ``.tflite`` FCN as a ``Predictor``: opened once, its shape and batching read from the file."""
+
+    backend = "litert"
 
     def __init__(self, model_path, num_threads: int = 1):
         model_path = Path(model_path)
@@ -66,28 +65,19 @@ class LiteRTPlanner:
         if len(self.output["shape"]) != 4 or self.output["shape"][-1] != 1:
             raise InputError(f"{model_path}: output {list(self.output['shape'])} is not one [1, n, m, 1] map")
         signature = np.asarray(self.input.get("shape_signature", self.input["shape"]))
-        self.resizable = bool((signature[1:3] < 0).any())
-        self.batches = bool(signature[0] < 0)  # a resizable batch: predict_batch runs maps together
+        fixed = tuple(int(v) for v in self.input["shape"][1:3])
+        self.map_shape = None if (signature[1:3] < 0).any() else fixed
+        self.batches = bool(signature[0] < 0)  # a resizable batch: __call__ runs maps together
         self._shape = None
-        self.passes = 0  # network passes of the last plan()
-
-    @property
-    def window(self) -> int:
-        """The window side of ``--mode windows``: ``OURS.window``, or the side a fixed-size file takes."""
-        return OURS.window if self.resizable else min(self.map_shape)
-
-    @property
-    def map_shape(self) -> tuple[int, int]:
-        return tuple(int(v) for v in self.input["shape"][1:3])
 
     def _prepare(self, shape: tuple[int, int], batch: int = 1) -> None:
         if self._shape == (batch, *shape):
             return
-        if shape != self.map_shape and not self.resizable:
+        if not self.resizable and shape != self.map_shape:
             raise InputError(
                 f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
             )
-        if self._shape is not None or (batch, *shape) != (1, *self.map_shape):
+        if self._shape is not None or self.resizable or batch != 1:
             self.interpreter.resize_tensor_input(self.input["index"], [batch, *shape, 3])
         with silenced(2):
             self.interpreter.allocate_tensors()
@@ -113,54 +103,10 @@ class LiteRTPlanner:
         """One encoded map (n, m, 3) float32 to the output map (n, m), dequantized."""
         return self._run(x[None])[0]
 
-    def predict_batch(self, x: np.ndarray, chunk: int = 64) -> np.ndarray:
+    def __call__(self, x: np.ndarray, chunk: int = 64) -> np.ndarray:
         """(B, n, m, 3) to (B, n, m): the ``Predictor`` convention. A model with a resizable
         batch runs ``chunk`` maps per invocation, any other one map at a time."""
         if not len(x):
             return np.zeros(x.shape[:3], np.float32)
         step = chunk if self.batches else 1
         return np.concatenate([self._run(x[i : i + step]) for i in range(0, len(x), step)])
-
-    def plan(
-        self,
-        grid,
-        starts,
-        goal,
-        *,
-        cleanup: bool = False,
-        repredict: int = 0,
-        mode: str = "auto",
-        movement="paper",
-    ):
-        """Paths from each start to ``goal`` (None where not found) and the output map.
-
-        ``mode`` as in ``repro.plan.plan``: ``"single"`` is section 2.4's one pass,
-        ``"windows"`` plans through windows of the side this file takes (a fixed-size file)
-        or ``OURS.window``, and ``"auto"`` picks windows where the map's larger side passes it.
-        ``movement``: the corner rule (``repro.core.grid.Movement``). ``self.passes`` holds the
-        network passes of the last call.
-        """
-        grid = check_grid(grid)
-        starts = [check_point(grid, s, "start") for s in starts]
-        goal = check_point(grid, goal, "goal")
-        if choose_mode(mode, grid.shape, self.window) == "windows":
-            if repredict:
-                raise InputError("re-prediction works on the single pass, not with windows")
-            planned = plan_windows(
-                grid, starts, goal, self.predict_batch, window=self.window, cleanup=cleanup, movement=movement
-            )
-            self.passes = planned.passes
-            return planned.paths, planned.output
-        prediction = self.infer(encode(grid, starts, goal))
-        paths = reconstruct_paths(
-            prediction,
-            grid,
-            starts,
-            goal,
-            cleanup=cleanup,
-            repredict=repredict,
-            predictor=self.predict_batch,
-            movement=movement,
-        )
-        self.passes = 1
-        return paths, prediction

@@ -31,9 +31,11 @@ import numpy as np
 
 from repro.config import MODES, OURS
 from repro.core.astar import path_length
-from repro.core.geometry import octile, pulled, straighten, turn
+from repro.core.geometry import octile, pulled, straighten
 from repro.core.grid import Movement, Point, encode
-from repro.core.reconstruct import Predictor, reconstruct_path, remove_loops, remove_zigzags, validate_path
+from repro.core.predictor import Predictor
+from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags, validate_path
+from repro.core.views import turn
 from repro.files import InputError
 
 
@@ -44,7 +46,6 @@ class WindowPlan:
     paths: list
     passes: int = 0  # network forward passes, coarse ones included
     output: np.ndarray | None = None  # the largest output each cell received in any fine window
-    replans: int = 0  # coarse routes planned again after every window failed
 
 
 @dataclass
@@ -58,7 +59,6 @@ class _Run:
     tighten: bool = True  # see plan_windows
     straighten: bool = True
     passes: int = 0
-    replans: int = 0
     outputs: list = field(default_factory=list)
 
     def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
@@ -239,7 +239,6 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list):
             if len(blocked) >= OURS.window_replans:
                 return None
             blocked.append((int(point[0]) // factor, int(point[1]) // factor))
-            run.replans += 1
             route = _route(run, grid, [here], goal, blocked)[0]
             if route is None:
                 return None
@@ -296,7 +295,7 @@ def plan_windows(
     predictor: Predictor,
     *,
     window: int = OURS.window,
-    cleanup: bool = False,
+    cleanup: Cleanup = Cleanup.NONE,
     movement=Movement.PAPER,
     tighten: bool = OURS.window_tighten,
     straighten: bool = OURS.window_straighten,
@@ -305,7 +304,12 @@ def plan_windows(
 
     ``tighten``: a second sweep of windows along each joined path (``_tighten``). ``straighten``:
     stretches replaced by straight lines where legal and shorter (``straighten``). ``cleanup``:
-    the authors' loop and zig-zag removal on top. ``movement`` as everywhere (``reconstruct``)."""
+    ``Cleanup.PATH`` adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the
+    single pass's (a windowed path has one join per pass) and is refused. ``movement`` as
+    everywhere (``reconstruct``)."""
+    cleanup = Cleanup.parse(cleanup)
+    if cleanup is Cleanup.JOIN:
+        raise InputError("the join clean-up works on the single pass of section 2.4, not with windows")
     grid = np.asarray(grid, dtype=np.uint8)
     run = _Run(predictor, int(window), Movement.parse(movement), grid, tighten, straighten)
     starts = [tuple(int(v) for v in s) for s in starts]
@@ -317,4 +321,4 @@ def plan_windows(
     for (r0, c0), prediction in run.outputs:
         view = output[r0 : r0 + prediction.shape[0], c0 : c0 + prediction.shape[1]]
         np.maximum(view, prediction, out=view)
-    return WindowPlan(paths, run.passes, output, run.replans)
+    return WindowPlan(paths, run.passes, output)

@@ -15,6 +15,8 @@ import numpy as np
 
 from repro.files import InputError
 
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".tif", ".tiff")  # read by Pillow
+
 MOVINGAI_FREE = set(".GS")
 MOVINGAI_BLOCKED = set("@OTW")
 TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
@@ -38,7 +40,7 @@ def read_map(path, stdin=None) -> np.ndarray:
     suffix = path.suffix.lower()
     if suffix == ".npy":
         return read_npy(path)
-    if suffix in (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".tif", ".tiff"):
+    if suffix in IMAGE_SUFFIXES:
         return read_image(path)
     text = _read_text(path)
     if suffix == ".map" or text.startswith("type "):

@@ -1,4 +1,4 @@
-"""Keras inference in the project's one predictor convention (``repro.core.reconstruct.Predictor``).
+"""Keras inference as a ``repro.core.predictor.Predictor``, the one convention every runtime follows.
 
 Encoded maps (B, n, m, 3) to output maps (B, n, m). The model is called through a traced
 ``tf.function``, not ``model.predict``: on one map that is several times faster (``make bench``
@@ -8,23 +8,39 @@ chunks, so memory stays bounded.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import keras
 import numpy as np
 import tensorflow as tf
 
-from repro.core.reconstruct import Predictor
+from repro.core.predictor import Predictor
 
 
-def keras_predictor(model: keras.Model, batch_size: int = 256) -> Predictor:
-    """A batch predictor around ``model(x, training=False)`` (dropout and batch norm in inference)."""
+class KerasPredictor(Predictor):
+    """``model(x, training=False)`` (dropout and batch norm in inference) on maps of any shape."""
 
-    @tf.function(input_signature=[tf.TensorSpec([None, None, None, 3], tf.float32)], reduce_retracing=True)
-    def call(x):
-        return model(x, training=False)
+    backend = "keras"
 
-    def predict(x: np.ndarray) -> np.ndarray:
+    def __init__(self, model: keras.Model, path=None, batch_size: int = 256):
+        self.model, self.batch_size = model, batch_size
+        self.path = Path(path) if path is not None else None
+
+        @tf.function(
+            input_signature=[tf.TensorSpec([None, None, None, 3], tf.float32)], reduce_retracing=True
+        )
+        def call(x):
+            return model(x, training=False)
+
+        self._call = call
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=np.float32)
-        parts = [call(x[i : i + batch_size]).numpy()[..., 0] for i in range(0, len(x), batch_size)]
+        step = self.batch_size
+        parts = [self._call(x[i : i + step]).numpy()[..., 0] for i in range(0, len(x), step)]
         return np.concatenate(parts) if parts else np.zeros(x.shape[:3], np.float32)
 
-    return predict
+
+def keras_predictor(model: keras.Model, batch_size: int = 256) -> KerasPredictor:
+    """An in-memory model as a predictor."""
+    return KerasPredictor(model, batch_size=batch_size)

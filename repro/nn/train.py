@@ -70,10 +70,11 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
     run would stop late; here both live in ``state.json``, written after each epoch's checkpoint.
     """
 
-    def __init__(self, run_dir: Path, patience: int, state: dict):
+    def __init__(self, run_dir: Path, patience: int, state: dict, pause_after: float | None = None):
         super().__init__()
         self.run_dir, self.patience, self.state = run_dir, patience, state
-        self.clock = time.perf_counter()
+        self.clock = self.started = time.perf_counter()
+        self.pause_after, self.paused = pause_after, False
 
     def on_train_begin(self, logs=None):
         self.clock = time.perf_counter()
@@ -105,6 +106,14 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         )
         if state["wait"] >= self.patience:
             self.model.stop_training = True
+        elif (
+            self.pause_after is not None
+            and now - self.started >= self.pause_after
+            and state["best_epoch"] == state["epoch"]
+        ):
+            # The checkpoint is now the best epoch, so it alone (with state.json) carries the run.
+            self.model.stop_training, self.paused = True, True
+            print(f"run {state['run']}: paused after epoch {epoch + 1}, its best so far", flush=True)
 
 
 @dataclass(frozen=True)
@@ -118,6 +127,13 @@ class TrainOptions:
     # Adam state carried over; "mixed_bfloat16" is not in the paper: our choice for CPU time.
     precision: str | None = None
     verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
+    # Stop (unfinished, resumable) at the first epoch that is the run's best once this many
+    # seconds have passed: its checkpoint.keras and state.json then carry the run, no best
+    # weights beside them. Not in the paper: our choice, for runs that span sessions.
+    pause_after: float | None = None
+    # Train this run alone (seed + run); the other runs' finished states in ``out/`` count towards
+    # the best of ``runs``. Not in the paper: our choice, so five runs spread over sessions or machines.
+    only_run: int | None = None
 
 
 BEST_WEIGHTS = "best.weights.npz"
@@ -189,7 +205,7 @@ def train_run(
         else:
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
             model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
-    stopper = ResumableEarlyStopping(run_dir, config.patience, state)
+    stopper = ResumableEarlyStopping(run_dir, config.patience, state, options.pause_after)
     if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
             x_train,
@@ -202,6 +218,8 @@ def train_run(
             callbacks=[stopper],
             verbose=options.verbose,
         )
+    if stopper.paused:
+        return state  # unfinished: --resume continues from its checkpoint
     state["finished"] = True
     state["stopped_by"] = "early stopping" if state["wait"] >= config.patience else "epoch cap"
     atomic_write_json(state_file, state)
@@ -228,13 +246,23 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         )
     data = (arrays(train_split), arrays(validation_split))
     digest = dataset.manifest.get("sha256")
-    states = [train_run(out_dir / f"run_{r}", r, data, options, digest, config) for r in range(options.runs)]
+    if options.only_run is not None and not 0 <= options.only_run < options.runs:
+        raise InputError(f"--only-run must be in 0..{options.runs - 1}, got {options.only_run}")
+    chosen = range(options.runs) if options.only_run is None else [options.only_run]
+    for r in chosen:
+        if not train_run(out_dir / f"run_{r}", r, data, options, digest, config)["finished"]:
+            break  # paused: the later runs wait for the next --resume
+    states = [finished_state(out_dir / f"run_{r}", digest) for r in range(options.runs)]
+    if any(s is None for s in states):
+        waiting = [r for r, s in enumerate(states) if s is None]
+        return {"finished": False, "waiting_for": waiting, "runs": [s for s in states if s is not None]}
     best = max(states, key=lambda s: s["best_val_accuracy"])
     model = build_model(config)
     load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
     final = out_dir / f"fcn_{size}.keras"
     atomic_save_model(strip_optimizer(model, config), final)
     summary = {
+        "finished": True,
         "size": size,
         "dataset": str(data_path),
         "dataset_sha256": dataset.manifest.get("sha256"),
@@ -247,6 +275,21 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     }
     atomic_write_json(out_dir / "summary.json", summary)
     return summary
+
+
+def finished_state(run_dir: Path, dataset_sha256: str | None) -> dict | None:
+    """A finished run's state on the same dataset, or None while it has not finished."""
+    state_file = run_dir / "state.json"
+    if not state_file.is_file():
+        return None
+    state = read_json(state_file, "training state")
+    if state.get("dataset_sha256") != dataset_sha256:
+        raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
+    if not state["finished"]:
+        return None
+    if not (run_dir / BEST_WEIGHTS).is_file():
+        raise InputError(f"{run_dir} has finished but lacks {BEST_WEIGHTS}")
+    return state
 
 
 def hardware() -> str:

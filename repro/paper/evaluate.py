@@ -18,7 +18,8 @@ from tqdm import tqdm
 from repro.core.astar import astar_search, path_length
 from repro.core.grid import encode_batch
 from repro.core.metrics import at_least_found, path_steps, summarize
-from repro.core.reconstruct import Predictor, reconstruct_paths
+from repro.core.predictor import Predictor
+from repro.core.reconstruct import reconstruct_paths
 from repro.data.dataset import Dataset
 
 

@@ -9,7 +9,6 @@ It regenerates the test splits from their seeds (sample i depends on (seed, i) a
 from __future__ import annotations
 
 import json
-import math
 import platform
 from pathlib import Path
 
@@ -21,8 +20,9 @@ from repro.data import authors
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes
+from repro.files import json_ready as clean
 from repro.nn.train import hardware
-from repro.paper import beyond, evaluate, joins, plots
+from repro.paper import beyond, evaluate, joins, plots, symmetric
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
@@ -88,6 +88,14 @@ def run_paper(
         name: map_statistics(d.maps, d.lengths, d.starts, d.goals) for name, d in families.items()
     }
     results["authors_10"] = authors_ten(scorer, models_dir, limit, authors_dir)
+    figures_data, _, network_output = figure_maps(limit, authors_dir)
+    results["authors_10"]["rows"].update(symmetric.authors_views(scorer, models_dir, figures_data))
+    results["views"] = {
+        "views": symmetric.VIEWS,
+        "timed_maps": symmetric.TIMED_MAPS,
+        "single": symmetric.single_views(scorer, found, tests),
+        "multi": symmetric.multi_views(scorer, models_dir, multi_sets),
+    }
     results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(
         scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit
@@ -98,7 +106,6 @@ def run_paper(
     fcn_seconds = evaluate.time_single_maps(scorer.predictor(timing_model), tests[largest])
     device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
-    figures_data, _, network_output = figure_maps(limit, authors_dir)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
@@ -159,16 +166,3 @@ def write_figures(out_dir: Path, tests, details, multi_details, results, astar_t
         results["runtime"],
         out_dir / "runtime.png",
     )
-
-
-def clean(value):
-    """JSON-ready: numpy scalars to Python, tuples to lists, NaN to None, int keys to strings."""
-    if isinstance(value, dict):
-        return {str(k): clean(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [clean(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

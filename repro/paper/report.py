@@ -85,6 +85,47 @@ def single_table(single: dict) -> str:
     return markdown_table(header + ["OP % paper", "LR ours [95% CI]", "LR paper"], rows)
 
 
+def views_single_table(table: dict, views: int) -> str:
+    """The single-path cells with ``views`` views averaged, and the time per map of 1 and of ``views``."""
+    rows = []
+    for trained, row in sorted(table.items(), key=lambda kv: int(kv[0])):
+        for tested, s in sorted(row.items(), key=lambda kv: int(kv[0])):
+            rows.append(
+                [
+                    f"{trained}x{trained}, {views} views",
+                    f"{tested}x{tested}",
+                    s["paths"],
+                    _ci(s, "sr"),
+                    _ci(s, "op"),
+                    _ci(s, "lr", 3),
+                    f"{s['ms_one_view']:.2f} / {s['ms_views']:.2f}",
+                ]
+            )
+    header = ["trained", "tested", "maps", "SR % [95% CI]", "OP % [95% CI]", "LR [95% CI]"]
+    return markdown_table(header + [f"ms per map, 1 / {views} views"], rows)
+
+
+def views_multi_table(table: dict) -> str:
+    """Per model and multi-path set: 1 path SR / OP, 2 of 2 and 3 of 3 found, OP over 3 searched."""
+    sets = sorted({name for row in table.values() for name in row})
+    header = ["model"]
+    for name in sets:
+        header += [f"{name}: 1 path SR / OP", f"{name}: 2 of 2", f"{name}: 3 of 3", f"{name}: OP, 3 searched"]
+    lines = []
+    for model, by_set in table.items():
+        cells = [model]
+        for name in sets:
+            rows = by_set[name]
+            cells += [
+                _sr_op(rows["1"]),
+                _num(rows["2"]["found_at_least_2"]),
+                _num(rows["3"]["found_at_least_3"]),
+                _num(rows["3"]["op"]),
+            ]
+        lines.append(cells)
+    return markdown_table(header, lines)
+
+
 def multi_table(rows: dict) -> str:
     lines = []
     for k, s in sorted(rows.items(), key=lambda kv: int(kv[0])):
@@ -254,11 +295,30 @@ def tables_markdown(results: dict) -> str:
     if results.get("manifest"):
         parts += ["## Shipped models (export/MANIFEST.json)", "", models_table(results["manifest"]), ""]
     parts += ["## Single paths", "", single_table(results["single"]), ""]
+    views = results.get("views")
+    if views:
+        parts += [
+            f"Beside the paper's walk, not in the paper: each map seen in the {views['views']} symmetries of "
+            "the square, the outputs turned back and averaged before the walk (`--symmetries "
+            f"{views['views']}`); time per map: Keras, one map a call, median of the first "
+            f"{views['timed_maps']} maps.",
+            "",
+            views_single_table(views["single"], views["views"]),
+            "",
+        ]
     for name, rows in results["multi"].items():
         parts += [
             f"## Multiple paths, {name} set (model fcn_{results['multi_model']})",
             "",
             multi_table(rows),
+            "",
+        ]
+    if views:
+        parts += [
+            f"Multiple paths, one view and {views['views']} views (`--symmetries {views['views']}`, "
+            "not in the paper), the paper's model and the released-style ones:",
+            "",
+            views_multi_table(views["multi"]),
             "",
         ]
     parts += [

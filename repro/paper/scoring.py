@@ -3,13 +3,15 @@
 The paper's tables (section 3) and the tables beyond it ask for overlapping cells: fcn_15 on
 the multi-path sets appears in the paper's multi-path table, in the released-style comparison
 and in the re-prediction table. The scorer loads each model once and keeps each outcome keyed
-by (model, set name, kind, clean-up, re-prediction rounds), so a cell is computed once.
+by (model, set name, kind, clean-up, re-prediction rounds, symmetric views), so a cell is
+computed once.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from repro.core.views import Views
 from repro.data.dataset import Dataset
 from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
@@ -24,37 +26,43 @@ class Scorer:
         self._outcomes: dict[tuple, dict] = {}
         self._sets: dict[tuple, Dataset] = {}
 
-    def predictor(self, model_path) -> evaluate.Predictor:
+    def predictor(self, model_path, symmetries: int = 1) -> evaluate.Predictor:
+        """The model (loaded once), its output averaged over ``symmetries`` views (1: the paper's)."""
         path = Path(model_path).resolve()
         if path not in self._predictors:
             self._predictors[path] = keras_predictor(load_model(path))
-        return self._predictors[path]
+        return Views(self._predictors[path], symmetries)
 
-    def single(self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0) -> dict:
+    def single(
+        self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0, symmetries=1
+    ) -> dict:
         """``evaluate.evaluate_single`` of one model on the set called ``set_name``."""
-        return self._score("single", model_path, set_name, data, cleanup, repredict)
+        return self._score("single", model_path, set_name, data, cleanup, repredict, symmetries)
 
-    def multi(self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0) -> dict:
+    def multi(
+        self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0, symmetries=1
+    ) -> dict:
         """``evaluate.evaluate_multi`` of one model on the multi-path set called ``set_name``."""
-        return self._score("multi", model_path, set_name, data, cleanup, repredict)
+        return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries)
 
-    def _score(self, kind, model_path, set_name, data, cleanup, repredict) -> dict:
-        key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict)
+    def _score(self, kind, model_path, set_name, data, cleanup, repredict, symmetries) -> dict:
+        key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries)
         if key not in self._outcomes:
             evaluate_set = evaluate.evaluate_single if kind == "single" else evaluate.evaluate_multi
             desc = f"{Path(model_path).stem} on {set_name}" + (f", K={repredict}" if repredict else "")
+            desc += f", {symmetries} views" if symmetries > 1 else ""
             self._outcomes[key] = evaluate_set(
-                self.predictor(model_path), data, cleanup=cleanup, repredict=repredict, desc=desc
+                self.predictor(model_path, symmetries), data, cleanup=cleanup, repredict=repredict, desc=desc
             )
             self._sets[key] = data
         return self._outcomes[key]
 
     def walked(self):
         """(label, set, predictions, k) of every cell scored with the paper's walk alone (no
-        clean-up, no re-prediction), multi-path sets once per number of searched paths."""
+        clean-up, no re-prediction, one view), multi-path sets once per number of searched paths."""
         for key, outcome in self._outcomes.items():
-            path, set_name, kind, cleanup, repredict = key
-            if cleanup or repredict:
+            path, set_name, kind, cleanup, repredict, symmetries = key
+            if cleanup or repredict or symmetries > 1:
                 continue
             if kind == "single":
                 yield f"{path.stem} on {set_name}", self._sets[key], outcome["predictions"], 1

@@ -1,0 +1,155 @@
+"""Plan on your own map: the trained FCN (sections 2.3-2.4) on any occupancy grid.
+
+``plan(grid, starts, goal, model=...)`` opens the model once (``open_predictor``) and plans with
+``repro.core.planner.Planner``, the one planner every entry point uses: one forward pass for all
+starts, the walk, validation, and optionally A* to compare with or fall back to. Maps past the
+network's reach go through windows of the size it learnt on (``mode="auto"``; not in the paper).
+The CLI (``repro plan``) is a thin shell over it. ``default_model`` finds the shipped models,
+in a checkout or in the installed package.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import PAPER
+from repro.core.metrics import is_optimal
+from repro.core.planner import Planner, PlanOptions, PlanResult
+from repro.core.predictor import Predictor
+from repro.files import InputError
+
+__all__ = ["EXPORT_DIR", "PlanResult", "default_model", "open_predictor", "plan", "plan_scenarios"]
+
+# The shipped models: export/ of the checkout (an editable install too); for an installed
+# package, the paper models' float32 files installed under sys.prefix (pyproject's data-files).
+EXPORT_DIRS = (
+    Path(__file__).resolve().parents[1] / "export",
+    Path(sys.prefix) / "share" / "repro" / "export",
+)
+EXPORT_DIR = next((d for d in EXPORT_DIRS if d.is_dir()), EXPORT_DIRS[0])
+
+
+def _relative(path: Path) -> Path:
+    """``path`` relative to the working folder where it lies below it (shorter in the output)."""
+    try:
+        return path.resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        return path
+
+
+def default_model(shape, export_dir=EXPORT_DIR) -> Path:
+    """The shipped model trained on the size nearest the map's larger side, as float32 TFLite.
+
+    LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
+    gives Keras's paths (``make parity``): the fixed-size file when the map is n x n, else the
+    resizable one; the ``.keras`` file only where neither is shipped.
+    """
+    side = max(shape)
+    export_dir = Path(export_dir)
+    for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
+        names = [f"fcn_{n}_float32.tflite"] if tuple(shape) == (n, n) else []
+        names += [f"fcn_{n}_float32_resizable.tflite", f"fcn_{n}.keras"]
+        for name in names:
+            if (export_dir / name).is_file():
+                return _relative(export_dir / name)
+    raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
+
+
+def open_predictor(model_path, threads: int = 1) -> Predictor:
+    """A ``.tflite`` file (LiteRT, no TensorFlow) or a ``.keras`` model, opened once."""
+    model_path = Path(model_path)
+    if threads < 1:
+        raise InputError(f"--threads must be at least 1, got {threads}")
+    if not model_path.is_file():
+        raise InputError(f"model file {model_path} does not exist")
+    if model_path.suffix == ".tflite":
+        from repro.core.runtime import LiteRTPredictor
+
+        return LiteRTPredictor(model_path, num_threads=threads)
+    if model_path.suffix != ".keras":
+        raise InputError(f"model file {model_path} must be a .keras or .tflite file")
+    # TensorFlow loads only here: planning with a .tflite file never imports it.
+    from repro.nn.model import load_model
+    from repro.nn.predict import KerasPredictor
+
+    return KerasPredictor(load_model(model_path), path=model_path)
+
+
+def plan(
+    grid, starts, goal, *, model=None, predictor: Predictor | None = None, threads: int = 1, **options
+) -> PlanResult:
+    """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass.
+
+    ``options`` are ``repro.core.planner.PlanOptions``'s: ``mode`` (``"auto"``, ``"single"``,
+    ``"windows"``), ``window``, ``cleanup`` (``"none"``, ``"path"``, ``"join"``, or a bool),
+    ``repredict``, ``fallback`` (``"astar"``), ``compare``, ``movement`` (``"paper"`` or
+    ``"none"``: no corner cutting) and ``symmetries`` (1, 4 or 8 views). ``predictor`` reuses a
+    model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened.
+    """
+    planner_options = PlanOptions(**options)  # checked before any model is opened
+    if predictor is None:
+        predictor = open_predictor(model if model else default_model(np.shape(grid)), threads)
+    return Planner(predictor, planner_options).plan(grid, starts, goal)
+
+
+def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) -> dict:
+    """Every task of a MovingAI scenario file planned on ``grid``, against the listed optimum."""
+    if not scenarios:
+        raise InputError("the scenario file lists no task")
+    planner = Planner(
+        open_predictor(model if model else default_model(np.shape(grid)), threads), PlanOptions(**options)
+    )
+    tasks = []
+    for scenario in scenarios:
+        result = planner.plan(grid, [scenario.start], scenario.goal)
+        path = result.paths[0]
+        ratio = path.length / scenario.optimal_length if path.found and scenario.optimal_length else None
+        tasks.append(
+            {
+                "start": list(scenario.start),
+                "goal": list(scenario.goal),
+                "listed_optimum": scenario.optimal_length,
+                "source": path.source,
+                "length": path.length,
+                "ratio": ratio,
+                "optimal": path.found and bool(is_optimal(path.length, scenario.optimal_length)),
+                "mode": result.mode,
+                "passes": result.passes,
+            }
+        )
+    by_network = [t for t in tasks if t["source"] == "fcn"]
+    return {
+        "model": planner.predictor.name,
+        "tasks": len(tasks),
+        "found_by_network": len(by_network),
+        "found": sum(t["source"] is not None for t in tasks),
+        "optimal_of_network_paths": sum(t["optimal"] for t in by_network),
+        "mean_ratio_of_network_paths": float(np.mean([t["ratio"] for t in by_network]))
+        if by_network
+        else None,
+        "mean_passes": float(np.mean([t["passes"] for t in tasks])),
+        "paths": tasks,
+    }
+
+
+def scenario_summary(summary: dict) -> str:
+    """One line per measure of ``plan_scenarios``."""
+    network = summary["found_by_network"]
+    lines = [
+        f"{summary['tasks']} tasks, model {summary['model']}",
+        f"found by the network: {network} ({100 * network / summary['tasks']:.1f} %)",
+        f"found in all (with the fallback): {summary['found']}",
+        f"network passes per task: {summary['mean_passes']:.1f} on average "
+        f"(mode {summary['paths'][0]['mode']})",
+    ]
+    if network:
+        lines.append(
+            f"optimal against the listed length: {summary['optimal_of_network_paths']} of {network} "
+            "network paths "
+            f"({100 * summary['optimal_of_network_paths'] / network:.1f} %), "
+            f"mean length ratio {summary['mean_ratio_of_network_paths']:.3f}"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,284 @@
+"""The one planner: section 2.4's walk on the network's output, for every entry point.
+
+``Planner(predictor, PlanOptions(...)).plan(grid, starts, goal)`` holds everything between a map
+and its paths: the mode (section 2.4's single pass, or the windows of ``repro.core.windows`` on
+maps past the network's reach; not in the paper), the walk and its clean-up, re-prediction
+(section 4's proposal), averaging over symmetric views (``repro.core.views``; not in the paper),
+validation, the A* comparison and fallback. It returns one ``PlanResult``. ``repro.api.plan``,
+the CLI, the scenario runner and the benchmarks all plan through it, on LiteRT or Keras alike.
+numpy only: it runs on a device beside LiteRT.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import OURS, SYMMETRY_COUNTS
+from repro.core.astar import astar, path_length
+from repro.core.grid import Movement, check_grid, check_point, encode
+from repro.core.metrics import is_optimal
+from repro.core.predictor import Counted, Predictor, as_predictor
+from repro.core.reconstruct import Cleanup, reconstruct_paths
+from repro.core.views import Views
+from repro.core.windows import choose_mode, plan_windows
+from repro.files import InputError
+
+TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length path, no network needed
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """How to plan; every field is checked (and names parsed) once, here."""
+
+    mode: str = "auto"  # "single" (the paper), "windows" (our choice), "auto": windows past the window
+    window: int | None = None  # window side; None: the predictor's (OURS.window or a fixed file's side)
+    cleanup: Cleanup = Cleanup.NONE  # section 2.4's walk as it is, or a clean-up (repro.core.reconstruct)
+    repredict: int = 0  # section 4's proposal: rounds of prediction between stuck ends
+    fallback: str | None = None  # "astar": A*'s path where the network's is not found
+    compare: bool = False  # add A*'s optimum and the length ratio
+    movement: Movement = Movement.PAPER  # the corner rule of the walk, its validation and A*
+    symmetries: int = 1  # 1: the paper's one view; 4 or 8: views averaged (not in the paper)
+    tighten: bool = OURS.window_tighten  # windows: a second sweep along the path (repro.core.windows)
+    straighten: bool = OURS.window_straighten  # windows: straight lines where legal and shorter
+
+    def __post_init__(self):
+        set_ = object.__setattr__  # frozen: the parsed values replace the given ones
+        set_(self, "cleanup", Cleanup.parse(self.cleanup))
+        set_(self, "movement", Movement.parse(self.movement))
+        choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
+        if self.window is not None and self.window < 2:
+            raise InputError(f"--window must be at least 2 cells, got {self.window}")
+        if self.repredict < 0:
+            raise InputError(f"--repredict must be 0 or more rounds, got {self.repredict}")
+        if self.cleanup is Cleanup.JOIN and self.repredict:
+            raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
+        if self.fallback not in (None, "astar"):
+            raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
+        if self.symmetries not in SYMMETRY_COUNTS:
+            names = ", ".join(map(str, SYMMETRY_COUNTS))
+            raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
+
+
+@dataclass
+class PathResult:
+    start: tuple[int, int]
+    path: list | None  # the returned path, None when not found
+    source: str | None  # "fcn", "astar" (fallback), "trivial" (start is the goal) or None
+    astar_length: float | None = None  # the optimum, when compared or needed for the fallback
+
+    @property
+    def found(self) -> bool:
+        return self.path is not None
+
+    @property
+    def length(self) -> float | None:
+        return path_length(self.path) if self.path else None
+
+    @property
+    def ratio(self) -> float | None:
+        if self.path is None or not self.astar_length:
+            return None
+        return self.length / self.astar_length
+
+    @property
+    def optimal(self) -> bool | None:
+        """As long as A*'s path (``repro.core.metrics.is_optimal``); None where A* did not run."""
+        if self.astar_length is None or math.isinf(self.astar_length):
+            return None
+        return bool(is_optimal(self.length if self.found else math.inf, self.astar_length))
+
+
+@dataclass
+class PlanResult:
+    grid: np.ndarray
+    goal: tuple[int, int]
+    paths: list[PathResult]
+    prediction: np.ndarray
+    model: str
+    model_sha256: str | None = None
+    unreachable: list = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
+    mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
+    passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
+    symmetries: int = 1  # views averaged in each pass
+
+    @property
+    def complete(self) -> bool:
+        return all(p.found for p in self.paths)
+
+    def to_json(self) -> dict:
+        """One schema in every mode (README: "plan --json")."""
+        return {
+            "model": self.model,
+            "model_sha256": self.model_sha256,
+            "mode": self.mode,
+            "passes": self.passes,
+            "symmetries": self.symmetries,
+            "seconds": self.seconds,
+            "shape": list(self.grid.shape),
+            "goal": list(self.goal),
+            "complete": self.complete,
+            "paths": [
+                {
+                    "start": list(p.start),
+                    "found": p.found,
+                    "source": p.source,
+                    "length": p.length,
+                    "steps": len(p.path) - 1 if p.path else None,
+                    "astar_length": None
+                    if p.astar_length is None or math.isinf(p.astar_length)
+                    else p.astar_length,
+                    "ratio": p.ratio,
+                    "optimal": p.optimal,
+                    # True / False where A* ran (--compare or the fallback), None where unknown
+                    "unreachable": None if p.astar_length is None else p.start in self.unreachable,
+                    "path": [list(c) for c in p.path] if p.path else None,
+                }
+                for p in self.paths
+            ],
+        }
+
+
+# LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.
+LITERT_TENSOR_BYTES = 2**31 - 1
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available now (Linux ``MemAvailable``), or None where unknown."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(shape, backend: str, available: int | None = None, maps: int = 1) -> None:
+    """Refuse a map whose forward pass (over ``maps`` maps at once) would not fit: in memory, or
+    in LiteRT's tensor sizes. A backend without a measured budget is not checked."""
+    budget = dict(OURS.bytes_per_cell).get(backend)
+    if budget is None:
+        return
+    cells = int(shape[0]) * int(shape[1]) * maps
+    need = cells * budget
+    if backend == "litert" and cells * 9 * 64 * 4 > LITERT_TENSOR_BYTES:
+        raise InputError(
+            f"a {shape[0]}x{shape[1]} map is too large for LiteRT: its largest tensor would pass 2 GiB "
+            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells)"
+        )
+    available = available_memory() if available is None else available
+    if available is not None and need > 0.8 * available:
+        raise InputError(
+            f"a {shape[0]}x{shape[1]} map needs about {need / 2**30:.1f} GiB for one {backend} forward pass, "
+            f"more than the {0.8 * available / 2**30:.1f} GiB free to use here"
+        )
+
+
+class Planner:
+    """Paths on any map with one predictor and one set of options."""
+
+    def __init__(self, predictor: Predictor, options: PlanOptions | None = None):
+        self.predictor = as_predictor(predictor)
+        self.options = options or PlanOptions()
+        self.window = self.options.window or self.predictor.window
+        self.views = Views(self.predictor, self.options.symmetries)
+
+    def mode_for(self, shape) -> str:
+        """The mode a map of ``shape`` is planned in: ``"single"`` or ``"windows"``."""
+        mode = choose_mode(self.options.mode, shape, self.window)
+        options = self.options
+        if mode == "windows" and (options.repredict or options.cleanup is Cleanup.JOIN):
+            given = "--repredict" if options.repredict else "--join-cleanup"
+            why = (
+                f"its larger side passes the window of {self.window} cells (mode auto)"
+                if options.mode == "auto"
+                else "with --mode windows"
+            )
+            raise InputError(
+                f"{given} works on the single pass, and this {shape[0]}x{shape[1]} map is planned with "
+                f"windows: {why}; pass --mode single to plan it in one pass"
+            )
+        return mode
+
+    def plan(self, grid, starts, goal) -> PlanResult:
+        """Paths from each start to ``goal`` on ``grid`` (1 = obstacle)."""
+        options = self.options
+        grid = check_grid(grid)
+        if not starts:
+            raise InputError("give at least one start")
+        starts = [check_point(grid, s, "start") for s in starts]
+        goal = check_point(grid, goal, "goal")
+        mode = self.mode_for(grid.shape)
+        if mode == "single":
+            views = options.symmetries if self.predictor.batches else 1
+            check_memory(grid.shape, self.predictor.backend, maps=views)
+        walked = list(dict.fromkeys(s for s in starts if s != goal))
+        counted = Counted(self.views)
+        clock = time.perf_counter()
+        prediction, found = np.zeros(grid.shape, np.float32), []
+        if walked and mode == "windows":
+            planned = plan_windows(
+                grid,
+                walked,
+                goal,
+                counted,
+                window=self.window,
+                cleanup=options.cleanup,
+                movement=options.movement,
+                tighten=options.tighten,
+                straighten=options.straighten,
+            )
+            prediction, found = planned.output, planned.paths
+        elif walked:
+            prediction = counted(encode(grid, walked, goal)[None])[0]
+            found = reconstruct_paths(
+                prediction,
+                grid,
+                walked,
+                goal,
+                cleanup=options.cleanup,
+                repredict=options.repredict,
+                predictor=counted,
+                movement=options.movement,
+            )
+        total = time.perf_counter() - clock
+        seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
+        paths = dict(zip(walked, found, strict=True))
+        results, unreachable = [], []
+        for start in starts:
+            if start == goal:
+                results.append(PathResult(start, [start], TRIVIAL, 0.0 if options.compare else None))
+                continue
+            path = paths[start]
+            result = PathResult(start, path, "fcn" if path else None)
+            if options.compare or (options.fallback and path is None):
+                optimum = astar(grid, start, goal, movement=options.movement)
+                result.astar_length = path_length(optimum) if optimum else math.inf
+                if optimum is None:
+                    unreachable.append(start)
+                elif path is None and options.fallback:
+                    result.path, result.source = optimum, "astar"
+            results.append(result)
+        return PlanResult(
+            grid,
+            goal,
+            results,
+            prediction,
+            self.predictor.name,
+            self.predictor.sha256,
+            unreachable,
+            seconds,
+            mode,
+            counted.maps,
+            options.symmetries,
+        )

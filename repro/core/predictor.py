@@ -1,0 +1,80 @@
+"""The network of section 2.3 as the planner sees it: a predictor that knows its own file.
+
+One convention for every runtime: encoded maps (B, n, m, 3) float32 in, output maps (B, n, m)
+out. A ``Predictor`` also says what the planner must know before it predicts: the file and its
+sha256, the runtime (``backend``, which sizes the memory check), the map shape a fixed-size file
+takes (``map_shape``, None where any shape goes), whether a batch runs in one call, and the
+window of ``--mode windows``. LiteRT (``repro.core.runtime``) and Keras (``repro.nn.predict``)
+subclass it; ``FunctionPredictor`` wraps a plain function (an oracle in tests). numpy only.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import OURS
+from repro.files import sha256_file
+
+
+class Predictor:
+    """Encoded maps (B, n, m, 3) to output maps (B, n, m); subclasses set the facts below."""
+
+    path: Path | None = None  # the model file, None for an in-memory model
+    backend: str = "function"  # "litert", "keras" or "function": the memory check's budget
+    map_shape: tuple[int, int] | None = None  # the shape a fixed-size file takes; None: any
+    batches: bool = True  # whether a batch of maps runs in one call
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    @property
+    def resizable(self) -> bool:
+        return self.map_shape is None
+
+    @property
+    def window(self) -> int:
+        """The window side of ``--mode windows``: ``OURS.window``, or the side a fixed-size file takes."""
+        return OURS.window if self.map_shape is None else min(self.map_shape)
+
+    @cached_property
+    def sha256(self) -> str | None:
+        return sha256_file(self.path) if self.path is not None else None
+
+    @property
+    def name(self) -> str:
+        return str(self.path) if self.path is not None else self.backend
+
+
+class FunctionPredictor(Predictor):
+    """A plain batch function as a predictor: any map shape, one call per batch."""
+
+    def __init__(self, function, name: str = "function"):
+        self.function, self.backend = function, name
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(self.function(x), dtype=np.float32)
+
+
+def as_predictor(predictor) -> Predictor:
+    """A ``Predictor`` as it is; a plain function wrapped."""
+    return predictor if isinstance(predictor, Predictor) else FunctionPredictor(predictor)
+
+
+class Counted(Predictor):
+    """Another predictor, with the maps it predicted and the seconds it spent counted."""
+
+    def __init__(self, inner: Predictor):
+        self.inner = inner
+        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
+        self.batches, self.maps, self.seconds = inner.batches, 0, 0.0
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        clock = time.perf_counter()
+        y = self.inner(x)
+        self.seconds += time.perf_counter() - clock
+        self.maps += len(x)
+        return y

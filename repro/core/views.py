@@ -1,0 +1,68 @@
+"""Symmetric views of a map (not in the paper): the square's 8 symmetries, and their averaged output.
+
+Planning commutes with the 8 symmetries of the square: turned or mirrored, the moves, their
+costs and the corner rule of section 2.2 are the same. The network, which learnt no such
+invariance, errs differently in each view. ``Views`` shows it the map in 1, 4 (quarter turns)
+or 8 (turns and mirrors) views, undoes each transform on the output and averages, so a cell that
+one view leaves weak is held up by the others; the walk of section 2.4 then reads the average
+in the map's own frame, unchanged. numpy only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repro.config import SYMMETRY_COUNTS
+from repro.core.predictor import Predictor
+from repro.files import InputError
+
+
+def turn(x: np.ndarray, symmetry: int, inverse: bool = False, axes=(0, 1)) -> np.ndarray:
+    """One of the square's 8 symmetries (``symmetry`` // 4 transposes, % 4 quarter turns) on
+    ``axes`` (the first two by default; a batch turns on (1, 2))."""
+    quarter, mirrored = symmetry % 4, symmetry >= 4
+    if inverse:
+        x = np.swapaxes(x, *axes) if mirrored else x
+        return np.rot90(x, -quarter, axes=axes)
+    x = np.rot90(x, quarter, axes=axes)
+    return np.swapaxes(x, *axes) if mirrored else x
+
+
+def turn_point(point, shape, symmetry: int) -> tuple[int, int]:
+    """Where cell ``point`` of a map of ``shape`` lands in view ``symmetry`` (as ``turn`` moves it)."""
+    marker = np.zeros(shape, np.uint8)
+    marker[tuple(point)] = 1
+    row, col = np.argwhere(turn(marker, symmetry))[0]
+    return int(row), int(col)
+
+
+class Views(Predictor):
+    """``inner``'s output averaged over ``count`` symmetric views of each map.
+
+    The views of a batch go through ``inner`` as one batch per view shape (a square map: one
+    batch of B x count maps; a fixed-size file then runs them one by one, as it runs any batch).
+    """
+
+    def __init__(self, inner: Predictor, count: int):
+        if count not in SYMMETRY_COUNTS:
+            raise InputError(
+                f"--symmetries must be one of {', '.join(map(str, SYMMETRY_COUNTS))}, got {count}"
+            )
+        self.inner, self.count = inner, count
+        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
+        self.batches = inner.batches
+        if count > 1 and inner.map_shape is not None and inner.map_shape[0] != inner.map_shape[1]:
+            raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.count == 1:
+            return self.inner(x)
+        x = np.asarray(x, dtype=np.float32)
+        views = [np.ascontiguousarray(turn(x, s, axes=(1, 2))) for s in range(self.count)]
+        outputs: list = [None] * self.count
+        for shape in {v.shape for v in views}:
+            chosen = [s for s in range(self.count) if views[s].shape == shape]
+            y = self.inner(np.concatenate([views[s] for s in chosen]))
+            for k, s in enumerate(chosen):
+                outputs[s] = turn(y[k * len(x) : (k + 1) * len(x)], s, inverse=True, axes=(1, 2))
+        return np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)

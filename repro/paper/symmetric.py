@@ -1,0 +1,69 @@
+"""Eight symmetric views beside the paper's walk in ``make paper`` (``--symmetries 8``; not in the paper).
+
+Each map is predicted in the 8 symmetries of the square, the outputs turned back and averaged,
+and section 2.4's walk reads the average (``repro.core.views``). The rows sit beside the paper's
+one-view rows, never instead of them: the single-path 3x3 table (with the Keras time per map of
+one view and of eight), the authors' 10x10 figure maps, and the multi-path sets for the paper
+model and the released-style ones.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from repro.config import PAPER
+from repro.paper import evaluate
+from repro.paper.scoring import Scorer
+
+VIEWS = 8
+TIMED_MAPS = 100  # maps per cell timed one at a time (a batch of one, as a robot would call it)
+
+
+def label(name: str) -> str:
+    return f"{name}, {VIEWS} views"
+
+
+def single_views(scorer: Scorer, models: dict[int, Path], tests: dict) -> dict:
+    """Per trained and tested size: the 8-view summary and the ms per map of 1 and 8 views."""
+    table = {}
+    for trained, path in models.items():
+        for tested, data in tests.items():
+            summary = scorer.single(path, f"text {tested}", data, symmetries=VIEWS)["summary"]
+            timed = data.subset(slice(0, TIMED_MAPS))
+            times = {
+                views: 1000
+                * float(np.median(evaluate.time_single_maps(scorer.predictor(path, views), timed)))
+                for views in (1, VIEWS)
+            }
+            table.setdefault(trained, {})[tested] = {
+                **summary,
+                "ms_one_view": times[1],
+                "ms_views": times[VIEWS],
+            }
+    return table
+
+
+def authors_views(scorer: Scorer, models_dir: Path, data) -> dict:
+    """Every shipped model on the authors' 10x10 figure maps, 8 views, no clean-up."""
+    return {
+        label(path.stem): scorer.single(path, "authors' 10x10 figure maps", data, symmetries=VIEWS)["summary"]
+        for path in sorted(Path(models_dir).glob("fcn_*.keras"))
+    }
+
+
+def multi_views(scorer: Scorer, models_dir: Path, multi_sets: dict) -> dict:
+    """The paper's multi-path model and the released-style ones on both multi-path sets, 1 and 8 views."""
+    table = {}
+    for suffix in ("", "_released", "_multi", "_multi_released"):
+        path = Path(models_dir) / f"fcn_{PAPER.multi_size}{suffix}.keras"
+        if not path.is_file():
+            continue
+        for views in (1, VIEWS):
+            name = path.stem if views == 1 else label(path.stem)
+            table[name] = {
+                set_name: scorer.multi(path, f"multi {set_name}", data, symmetries=views)["rows"]
+                for set_name, data in multi_sets.items()
+            }
+    return table
