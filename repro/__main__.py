@@ -15,7 +15,7 @@ import platform
 import sys
 from pathlib import Path
 
-from repro.cli import parser
+from repro.cli import joined_negative_points, parser
 from repro.files import InputError, atomic_write_bytes, check_output_path
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
@@ -113,6 +113,11 @@ def _data(args) -> int:
 
 def _train(args) -> int:
     from repro.nn import train
+
+    if not 0 <= args.seed <= 2**32 - args.runs:  # Keras seeds are 32-bit; run r uses seed + r
+        raise InputError(f"--seed must be 0 to {2**32 - args.runs} for {args.runs} runs, got {args.seed}")
+    if args.pause_after is not None and args.pause_after < 0:
+        raise InputError(f"--pause-after must be 0 or more minutes, got {args.pause_after}")
 
     options = train.TrainOptions(
         runs=args.runs,
@@ -342,8 +347,11 @@ STAGES = {
 
 
 def main(argv=None) -> int:
+    for name in ("stdout", "stderr"):  # started with >&- or 2>&-: what would be printed goes nowhere
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives until exit
     try:
-        args = parser().parse_args(argv)
+        args = parser().parse_args(joined_negative_points(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
     try:
@@ -358,6 +366,8 @@ def main(argv=None) -> int:
         if error.errno not in (errno.ENOSPC, errno.EPIPE):
             raise
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit, so the exit flush cannot fail
+        if error.errno == errno.EPIPE:  # the reader left (| head): no error of the user's, as in other tools
+            return 128 + 13  # what a shell reports for a command ended by SIGPIPE
         print(f"error: cannot write: {error.strerror}", file=sys.stderr)
         return 2
     except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback

@@ -26,6 +26,34 @@ def _point(text: str) -> tuple[int, int]:
     return row, col
 
 
+def _nonempty(text: str) -> str:
+    if not text:
+        raise argparse.ArgumentTypeError("expected a file name, got an empty one")
+    return text
+
+
+class _Once(argparse.Action):
+    """An option given at most once: a second value is refused, not silently taken."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if getattr(namespace, self.dest, None) is not None:
+            parser.error(f"{option_string} given twice; give it once")
+        setattr(namespace, self.dest, values)
+
+
+def joined_negative_points(argv: list[str]) -> list[str]:
+    """``--start -1,0`` as ``--start=-1,0``: argparse would take ``-1,0`` for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in ("--start", "--goal") and i + 1 < len(argv) and argv[i + 1][:2].lstrip("-").isdigit():
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse's own errors exit 2 too, with one line instead of the usage text."""
 
@@ -144,7 +172,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--verbose",
         type=int,
-        default=1 if sys.stdout.isatty() else 2,
+        default=1 if sys.stdout is not None and sys.stdout.isatty() else 2,
         help="Keras: 1 a progress bar, 2 a line per epoch",
     )
     p.add_argument(
@@ -199,9 +227,10 @@ def parser() -> argparse.ArgumentParser:
         sub,
         "plan",
         "the network's paths on your own map",
-        "Cells are ROW,COL from 0 at the top left. An image map: one pixel a cell, grey value below "
-        "128 an obstacle. Exit codes: 0 every path found, 1 some path not found or unreachable, "
-        "2 bad input. Example: python -m repro plan --map tests/maps/rooms.txt --start 0,0 --goal 5,4 "
+        "Cells are ROW,COL from 0 at the top left. An image map: one pixel a cell, brightness below "
+        "half (8- or 16-bit) or a transparent pixel an obstacle. Exit codes: 0 every path found, "
+        "1 some path not found or unreachable, 2 bad input. "
+        "Example: repro plan --map tests/maps/rooms.txt --start 0,0 --goal 5,4 "
         "--compare",
     )
     p.add_argument(
@@ -214,7 +243,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--start", type=_point, action="append", help="ROW,COL (repeatable; required without --scen)"
     )
-    p.add_argument("--goal", type=_point, help="ROW,COL (required without --scen)")
+    p.add_argument("--goal", type=_point, action=_Once, help="ROW,COL (required without --scen)")
     p.add_argument(
         "--scen",
         default=None,
@@ -248,7 +277,7 @@ def parser() -> argparse.ArgumentParser:
     _reconstruction_options(p)
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
-    p.add_argument("--png", default=None, help="write a picture of the result")
+    p.add_argument("--png", type=_nonempty, default=None, help="write a picture of the result")
     p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
 
     p = _stage(

@@ -487,3 +487,77 @@ def test_a_special_file_as_output_is_refused_and_stays_what_it_was(tmp_path, mod
 
     assert main(["data", "--size", "10", "--samples", "5", "--out", str(tmp_path / "d.npz")]) == 2
     assert stat.S_ISFIFO(os.stat(tmp_path / "d.npz").st_mode)
+
+
+WALLS = np.array([[0, 0, 0, 0], [1, 1, 1, 0], [0, 0, 0, 0]], np.uint8)  # a wall with a gap on the right
+
+
+@pytest.mark.parametrize("mode", ["I;16", "P", "LA", "RGBA", "RGB", "1", "CMYK"])
+def test_an_image_map_is_read_by_its_real_brightness_in_every_mode(tmp_path, mode):
+    from PIL import Image
+
+    from repro.data.mapio import read_map
+
+    light = np.where(WALLS == 1, 0.125, 1.0)  # walls an eighth of white, as a 16-bit 8192 of 65535
+    if mode == "I;16":
+        image = Image.fromarray((light * 65535).astype(np.uint16))
+        assert image.mode == "I;16"
+    else:
+        image = Image.fromarray((light * 255).astype(np.uint8), "L").convert(mode)
+    image.save(tmp_path / "m.png" if mode != "CMYK" else tmp_path / "m.tif")
+    assert np.array_equal(read_map(tmp_path / ("m.png" if mode != "CMYK" else "m.tif")), WALLS)
+
+
+def test_a_transparent_pixel_is_an_obstacle_and_a_float_image_is_refused(tmp_path):
+    from PIL import Image
+
+    from repro.data.mapio import read_map
+    from repro.files import InputError
+
+    rgba = np.full((3, 4, 4), 255, np.uint8)
+    rgba[..., 3][WALLS == 1] = 0  # white but transparent: unknown space
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "m.png")
+    assert np.array_equal(read_map(tmp_path / "m.png"), WALLS)
+    Image.fromarray(np.ones((3, 4), np.float32), "F").save(tmp_path / "f.tif")
+    with pytest.raises(InputError, match="floating-point image"):
+        read_map(tmp_path / "f.tif")
+
+
+def test_a_picture_past_pillows_pixel_limit_is_one_line(tmp_path, monkeypatch, capsys):
+    from PIL import Image
+
+    Image.fromarray(np.full((20, 20), 255, np.uint8)).save(tmp_path / "big.png")
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 100)  # 400 pixels: past twice the limit
+    code, out, err = run(capsys, "--map", str(tmp_path / "big.png"), "--start", "0,0", "--goal", "19,19")
+    assert code == 2 and out == "" and "more pixels than Pillow reads safely (100)" in err
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--start", "-1,0", "--goal", "1,1"], "start (-1, 0) is outside the 2x3 grid"),
+        (["--start", "0,0", "--goal", "1,1", "--goal", "1,2"], "--goal given twice"),
+        (["--start", "0,0", "--goal", "1,1", "--png", ""], "--png: expected a file name"),
+        (["--start", "0,0", "--goal", "1,1", "--window", "0"], "--window must be at least 2"),
+    ],
+)
+def test_odd_values_are_refused_in_one_line_not_taken_silently(tmp_path, capsys, args, message):
+    (tmp_path / "m.txt").write_text("...\n...\n")
+    code, out, err = run(capsys, "--map", str(tmp_path / "m.txt"), *args)
+    assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_closed_pipe_or_closed_streams_end_quietly(tmp_path):
+    import subprocess
+    import sys
+
+    command = [sys.executable, "-m", "repro", "plan", "--map", str(ROOT_MAPS / "rooms.txt")]
+    command += ["--start", "0,0", "--goal", "5,4"]
+    reader = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=ROOT)
+    reader.stdout.close()  # as `| head -0` leaves
+    assert reader.wait(timeout=60) == 141 and reader.stderr.read() == b""
+    for closed in ("<&-", ">&-"):
+        done = subprocess.run(
+            f"{' '.join(command)} --json {closed}", shell=True, capture_output=True, text=True, cwd=ROOT
+        )
+        assert "Traceback" not in done.stderr and done.returncode in (0, 141), done.stderr

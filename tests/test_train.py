@@ -204,3 +204,13 @@ def test_one_run_alone_waits_for_the_others_and_a_paused_run_carries_as_its_chec
     assert {r["seed"] for r in done["runs"]} == {0, 1}
     with pytest.raises(ValueError, match="--only-run must be in 0..1"):
         train(tiny_data, out, TrainOptions(runs=2, only_run=2, resume=True))
+
+
+@pytest.mark.parametrize("seed", ["-1", "4294967296"])
+def test_a_seed_keras_cannot_take_is_one_line_and_leaves_no_run_folder(tiny_data, tmp_path, capsys, seed):
+    from repro.__main__ import main
+
+    out = tmp_path / "runs"
+    code = main(["train", "--data", str(tiny_data), "--out", str(out), "--runs", "1", "--seed", seed])
+    err = capsys.readouterr().err
+    assert code == 2 and "--seed must be 0 to 4294967295 for 1 runs" in err and not out.exists()

@@ -26,7 +26,10 @@ def read_map(path, stdin=None) -> np.ndarray:
     """Read any supported map file, chosen by its suffix (and header for ``.map``); ``-`` reads
     a text grid or a MovingAI map from ``stdin`` (standard input by default)."""
     if str(path) == "-":
-        text = (stdin or sys.stdin).read().lstrip("\ufeff")
+        stream = stdin or sys.stdin
+        if stream is None:  # started with <&-
+            raise InputError("--map - reads standard input, which is closed")
+        text = stream.read().lstrip("\ufeff")
         return (
             parse_movingai(text, "standard input")
             if text.startswith("type ")
@@ -103,16 +106,40 @@ def parse_movingai(text: str, origin="map") -> np.ndarray:
     return _cells(rows, width, MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, "header says width {width}")
 
 
-def read_image(path: Path, threshold: int = 128) -> np.ndarray:
-    """A picture, one pixel a cell: dark (grey value below ``threshold``) = obstacle."""
+def read_image(path: Path, threshold: float = 0.5) -> np.ndarray:
+    """A picture, one pixel a cell, by its real brightness (0 black to 1 white): below
+    ``threshold`` an obstacle. 8- and 16-bit grey, palette, RGB and CMYK are read as their
+    brightness; a transparent pixel (alpha below half) is an obstacle, as unknown space is on a
+    robot's map. Float images are refused: their scale is not known."""
     from PIL import Image, UnidentifiedImageError  # Pillow loads only for picture maps
 
     try:
         with Image.open(path) as image:
-            grey = np.asarray(image.convert("L"))
-    except (UnidentifiedImageError, OSError):
+            image.load()
+            brightness, alpha = _brightness(image)
+    except Image.DecompressionBombError:
+        limit = Image.MAX_IMAGE_PIXELS
+        raise InputError(f"map file {path} has more pixels than Pillow reads safely ({limit:,})") from None
+    except (UnidentifiedImageError, OSError, SyntaxError):
         raise InputError(f"map file {path} is not a readable image") from None
-    return (grey < threshold).astype(np.uint8)
+    blocked = brightness < threshold
+    if alpha is not None:
+        blocked |= alpha < 0.5
+    return blocked.astype(np.uint8)
+
+
+def _brightness(image) -> tuple[np.ndarray, np.ndarray | None]:
+    """(brightness, alpha or None), each 0..1, of a Pillow image in any mode it can hold."""
+    if image.mode in ("I;16", "I;16L", "I;16B", "I;16N", "I"):  # 16-bit grey (PNG's only deeper grey)
+        return np.asarray(image, dtype=np.float64) / 65535.0, None
+    if image.mode == "F":
+        raise InputError(f"map file {image.filename}: a floating-point image has no known white level")
+    has_alpha = "A" in image.getbands() or "transparency" in image.info
+    if has_alpha:
+        rgba = np.asarray(image.convert("RGBA"), dtype=np.float64) / 255.0
+        grey = np.asarray(image.convert("RGBA").convert("L"), dtype=np.float64) / 255.0
+        return grey, rgba[..., 3]
+    return np.asarray(image.convert("L"), dtype=np.float64) / 255.0, None
 
 
 def read_npy(path: Path) -> np.ndarray:
