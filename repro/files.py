@@ -5,6 +5,7 @@ file, nor a temp file), sha256, and the one error type that means "the user's in
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import math
@@ -43,12 +44,30 @@ def atomic_path(path) -> Iterator[Path]:
         raise InputError(f"cannot create the folder of {path}: {error.strerror}") from None
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{''.join(path.suffixes)}")
     try:
-        yield tmp
-        os.replace(tmp, path)
-    except OSError as error:  # a read-only place, a full disk: the user's environment, not a bug
-        raise InputError(f"cannot write {path}: {error.strerror or error}") from None
+        try:
+            yield tmp
+        except OSError as error:
+            if not _is_write_failure(error, tmp):
+                raise  # the writer's own bug (Keras, matplotlib): its traceback, not a user error
+            raise InputError(f"cannot write {path}: {error.strerror or error}") from None
+        try:
+            os.replace(tmp, path)
+        except OSError as error:  # a read-only place, a full disk: the user's environment, not a bug
+            raise InputError(f"cannot write {path}: {error.strerror or error}") from None
     finally:
         tmp.unlink(missing_ok=True)
+
+
+# Where the environment refuses a write: a full disk or quota, a read-only place, no permission.
+WRITE_FAILURES = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EFBIG}
+
+
+def _is_write_failure(error: OSError, tmp: Path) -> bool:
+    """Whether ``error``, raised while writing ``tmp``, is the file system refusing the write: any
+    error on ``tmp`` itself, or one of ``WRITE_FAILURES`` that names no file."""
+    if error.filename is None:
+        return error.errno in WRITE_FAILURES
+    return Path(os.fsdecode(error.filename)).resolve() == tmp.resolve()
 
 
 def check_output_path(path, suffixes: tuple[str, ...], option: str) -> Path:

@@ -110,3 +110,19 @@ def test_a_killed_data_command_leaves_no_worker_and_no_traceback(tmp_path):
     assert not any(_alive(w) for w in workers)
     assert "Traceback" not in process.stderr.read()
     assert not (tmp_path / "d.npz").exists()
+
+
+def test_atomic_path_reports_its_own_write_failures_only(tmp_path):
+    import errno
+
+    from repro.files import InputError, atomic_path
+
+    target = tmp_path / "out.txt"
+    with pytest.raises(InputError, match="cannot write .*out.txt: No space left"):
+        with atomic_path(target) as tmp:
+            raise OSError(errno.ENOSPC, "No space left on device", str(tmp))
+    # A writer's bug about another file (a missing resource) keeps its own type and traceback.
+    with pytest.raises(FileNotFoundError):
+        with atomic_path(target):
+            open(tmp_path / "missing" / "resource.bin", "rb")  # noqa: SIM115
+    assert not target.exists() and list(tmp_path.iterdir()) == []

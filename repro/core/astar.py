@@ -17,11 +17,13 @@ import math
 import time
 from dataclasses import dataclass
 
+from repro.config import OURS
 from repro.core.grid import MOVES, Movement, Point, check_grid, check_point
 
 SQRT2 = math.sqrt(2.0)
-# Costs are sums of 1 and sqrt(2); a route must be cheaper by more than rounding to win.
-EPSILON = 1e-9
+# Costs are sums of 1 and sqrt(2); a route must be cheaper by more than rounding to win: the
+# project's one tolerance on lengths (also what "optimal" means in every table).
+EPSILON = OURS.length_tolerance
 
 
 def euclidean(a: Point, b: Point) -> float:

@@ -8,12 +8,14 @@ sqrt(2), and two equal sums can differ in the last bits.
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 
 import numpy as np
 
 from repro.config import OURS, PAPER
 
-Z95 = 1.959963984540054  # the 97.5% normal quantile
+# The normal quantile of section 3's two-sided interval (1.95996... for 95%).
+Z95 = NormalDist().inv_cdf(0.5 + PAPER.confidence / 2)
 
 
 def path_steps(path) -> int:

@@ -36,7 +36,9 @@ def arena_bytes(content: bytes, upper: int = 64 << 20) -> int:
             with silenced(1, 2):
                 _interpreter(content, size)
             return True
-        except RuntimeError:
+        except RuntimeError as error:
+            if "allocate" not in str(error):  # only a too-small arena means "does not fit"
+                raise
             return False
 
     if not fits(upper):

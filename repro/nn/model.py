@@ -75,7 +75,7 @@ def load_model(path) -> keras.Model:
         raise InputError(f"{path} is not a Keras model: not a complete .keras archive (truncated?)")
     try:
         model = keras.saving.load_model(path, compile=False)
-    except Exception as error:  # Keras raises many kinds for a broken archive
+    except (ValueError, TypeError, KeyError, OSError, zipfile.BadZipFile) as error:  # a broken archive
         raise InputError(f"{path} is not a Keras model: {str(error).splitlines()[0][:120]}") from None
     shape = model.input_shape
     if not isinstance(shape, tuple) or len(shape) != 4 or shape[-1] != 3:

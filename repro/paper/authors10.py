@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.config import OURS
 from repro.core.astar import astar, path_length
 from repro.core.metrics import is_optimal, summarize
 from repro.data import authors
@@ -76,8 +77,8 @@ def authors_ten(
         "maps_per_length": _counts(ours[:, 0]),
         "ground_truth": {
             "maps": len(data),
-            "theirs_longer": int((difference > 1e-9).sum()),
-            "ours_longer": int((difference < -1e-9).sum()),
+            "theirs_longer": int((difference > OURS.length_tolerance).sum()),
+            "ours_longer": int((difference < -OURS.length_tolerance).sum()),
             "max_excess": float(difference.max()),
         },
     }

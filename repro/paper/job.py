@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import PAPER
+from repro.config import OURS, PAPER
 from repro.core.astar import astar, path_length
 from repro.data import authors
 from repro.data.dataset import multi_set, test_split
@@ -135,9 +135,9 @@ def compare_released_astar(released) -> dict:
     excess = released.lengths - ours
     return {
         "paths": int(excess.size),
-        "ours_longer": int((excess < -1e-9).sum()),
-        "theirs_longer": int((excess > 1e-9).sum()),
-        "maps_affected": int((excess > 1e-9).any(axis=1).sum()),
+        "ours_longer": int((excess < -OURS.length_tolerance).sum()),
+        "theirs_longer": int((excess > OURS.length_tolerance).sum()),
+        "maps_affected": int((excess > OURS.length_tolerance).any(axis=1).sum()),
         "max_excess": float(excess.max()),
     }
 

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from repro.config import OURS
 from repro.core.astar import path_length
 from repro.core.metrics import is_optimal
 from repro.core.reconstruct import (
@@ -80,9 +81,9 @@ def study(data, predictions: np.ndarray, k: int = 1) -> dict:
     return {
         "found": len(lengths),
         "non_optimal": len(maps),
-        "at_the_join": sum(m["at_the_join"] > 1e-9 for m in maps),
-        "elsewhere": sum(m["elsewhere"] > 1e-9 for m in maps),
-        "another_route": sum(m["route_excess"] > 1e-9 for m in maps),
+        "at_the_join": sum(m["at_the_join"] > OURS.length_tolerance for m in maps),
+        "elsewhere": sum(m["elsewhere"] > OURS.length_tolerance for m in maps),
+        "another_route": sum(m["route_excess"] > OURS.length_tolerance for m in maps),
         "op": optimal,
         "window": JOIN_WINDOW,
         "maps": maps,
