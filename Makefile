@@ -122,9 +122,11 @@ export: $(STAMP)
 
 # The whole protocol from nothing: data, 5 runs x 3 sizes, ship, paper.
 reproduce: $(STAMP)
-	@echo "make reproduce: on a 2-core CPU about 70 / 150 / 250 s an epoch for 10 / 15 / 20;"
-	@echo "one 10x10 run to early stopping took 1.3 hours here (export/MANIFEST.json); 5 runs per size"
-	@echo "for 10, 15 and 20 is roughly 35 hours in all (a GPU: a few hours)."
+	@echo "make reproduce: what the shipped runs took (export/MANIFEST.json; the CPU differed between sessions):"
+	@$(PY) -c 'import json; m = json.load(open("export/MANIFEST.json"))["models"]; \
+	  [print("  %s: %.0f s an epoch, %.1f h for %d epochs (%s)" % (k, v["wall_seconds"] / sum(v["epochs"].values()), \
+	  v["wall_seconds"] / 3600, sum(v["epochs"].values()), v["hardware"])) for k, v in sorted(m.items())]'
+	@echo "5 runs per size for 10, 15 and 20 is days on a 2-core CPU (a GPU: a few hours)."
 	@echo "PRECISION=mixed_bfloat16 trains faster on CPUs with bfloat16 units (make bench-train)."
 	@echo "Every step resumes: rerun make reproduce after an interruption."
 	$(MAKE) --no-print-directory data

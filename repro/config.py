@@ -22,7 +22,9 @@ class PaperConfig:
     sizes: tuple[int, ...] = (10, 15, 20)  # section 2.2: the three single-path grid sizes
     multi_size: int = 15  # section 2.2: multi-path grid size
     multi_samples: int = 1000  # section 2.2: multi-path test maps
-    multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (0, 14), (14, 0))  # section 2.2, zero-indexed
+    # section 2.2, zero-indexed, in the order of the authors' release (its 2-path outputs use the
+    # first two), so "2 searched paths" means the same corners on our set and on theirs
+    multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (14, 0), (0, 14))
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3
     filters: int = 64  # section 2.3

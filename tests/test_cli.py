@@ -80,9 +80,27 @@ def test_bad_evaluate_input_is_one_line_and_exit_2(tiny_file, blind_model, capsy
     assert code == 2 and len(lines) == 1 and message in lines[0]
 
 
-def test_evaluate_takes_the_join_cleanup(tiny_file, blind_model, capsys):
-    code, captured = evaluate(capsys, "--model", str(blind_model), "--data", str(tiny_file), "--join-cleanup")
-    assert code == 0 and json.loads(captured.out)["paths"] == 60
+def test_evaluate_with_the_join_cleanup_walks_as_the_planner_does(tiny_file, capsys):
+    # The shipped 10x10 model finds paths here, so the clean-up really runs on them.
+    from repro.core.metrics import is_optimal
+    from repro.core.planner import Planner, PlanOptions
+    from repro.core.runtime import LiteRTPredictor
+
+    model = Path(__file__).resolve().parents[1] / "export" / "fcn_10_float32.tflite"
+    scores = {}
+    for flag in ([], ["--join-cleanup"]):
+        code, captured = evaluate(capsys, "--model", str(model), "--data", str(tiny_file), *flag)
+        assert code == 0
+        scores[bool(flag)] = json.loads(captured.out)
+    data = dataset.load(tiny_file)
+    planner = Planner(LiteRTPredictor(model), PlanOptions(cleanup="join", mode="single"))
+    optimal = 0
+    for i in range(len(data)):
+        path = planner.plan(data.maps[i], [tuple(data.starts[i, 0])], tuple(data.goals[i])).paths[0]
+        optimal += path.found and bool(is_optimal(path.length, data.lengths[i, 0]))
+    joined, walked = scores[True], scores[False]
+    assert joined["paths"] == walked["paths"] == 60 and joined["found"] == walked["found"] > 50
+    assert joined["optimal"] == optimal >= walked["optimal"]
 
 
 def test_every_sub_command_has_a_stage_function():

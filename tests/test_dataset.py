@@ -113,7 +113,7 @@ def test_save_leaves_no_temporary_files(tmp_path):
 def test_multi_samples_have_three_reachable_corner_starts():
     data = dataset.build(15, 4, seed=2, multi=True, workers=1)
     assert data.starts.shape == (4, 3, 2)
-    assert (data.starts[0] == [(0, 0), (0, 14), (14, 0)]).all() and (data.goals == (7, 7)).all()
+    assert (data.starts[0] == [(0, 0), (14, 0), (0, 14)]).all() and (data.goals == (7, 7)).all()
     assert np.isfinite(data.lengths).all()
 
 
@@ -126,7 +126,7 @@ def test_released_set_reads_into_the_same_structure():
 
 
 def test_our_astar_is_never_longer_than_the_authors():
-    data = authors.multi_set()
+    data = authors.multi_set(reference="theirs")
     longer_theirs = 0
     for i in range(len(data)):
         for k in range(3):

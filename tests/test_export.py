@@ -90,7 +90,8 @@ def test_int8_output_stays_close_to_the_float_walk_score(exported, test_maps):
     score = keras_predictor(integer_ready(load_model(folder / "fcn_10.keras"))[0])(x)
     i8 = LiteRTPredictor(folder / "fcn_10_int8.tflite")(x)
     spread = score.max() - score.min()
-    assert spread > 0 and np.abs(score - i8).mean() < 0.1 * spread
+    # Measured: a mean error of 2% of the spread (0.031 of 1.61), at most 0.15: twice that is the bound.
+    assert spread > 0 and np.abs(score - i8).mean() < 0.04 * spread and np.abs(score - i8).max() < 0.3
 
 
 def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses_them_in_one_pass(exported):
@@ -224,7 +225,8 @@ def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported
         if row["runtime"] == "LiteRT float32":
             assert row["max_abs_error"] < 1e-4 and row["same_paths"] == 1.0
         if row["runtime"] == "LiteRT int8":
-            assert "target_met" in row and row["max_abs_error"] < 1.0  # walk-score units, [0, 6]
+            # walk-score units on [0, 6]; measured 0.14 on these maps, twice that is the bound
+            assert "target_met" in row and row["max_abs_error"] < 0.3
         if row["runtime"] == "TFLite Micro int8":
             # TFLM's reference kernels are LiteRT's built-in ones: the same int8 outputs.
             assert row["steps_vs_builtin"] == 0 and row["arena_bytes"] > 10 * 10 * 64
@@ -303,7 +305,9 @@ def test_fcn_flops_counts_twenty_convolutions_and_the_head():
 
 
 def test_latency_row_times_the_shipped_files_with_every_measure(exported):
-    from repro.latency import latency_row, latency_table
+    import math
+
+    from repro.latency import fcn_flops, latency_row, latency_table
 
     folder, _ = exported
     row = latency_row(10, 4, folder, peak={"float32": 1000.0, "int8": 1000.0})
@@ -316,9 +320,12 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
         "3 starts: one Planner.plan, LiteRT int8",
         "LiteRT float32 resizable, batch 64, 2 threads (maps/s)",
     ):
-        assert row[key] > 0, key
-    assert row["pure-Python A*, whole astar() call"] >= row["pure-Python A*, search only"]
-    assert 0 < row["int8: share of measured peak (1 thread), %"] < 100
+        assert isinstance(row[key], float) and math.isfinite(row[key]), key
+    # The derived figures follow from the measured ones and the files themselves.
+    achieved = fcn_flops(10) / (row["LiteRT int8 invoke, 1 thread"] / 1000) / 1e9
+    assert row["int8: share of measured peak (1 thread), %"] == pytest.approx(100 * achieved / 1000.0)
+    assert row["multiply-adds per forward pass (millions)"] == fcn_flops(10) / 2e6 == 70.272
+    assert row["file size int8, MB"] == (folder / "fcn_10_int8.tflite").stat().st_size / 1e6
     assert "| LiteRT float32 invoke, 1 thread |" in latency_table([row], {"float32": 1.0, "int8": 1.0})
 
 

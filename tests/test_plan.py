@@ -116,7 +116,12 @@ def test_plan_draws_the_paths_and_exits_0_when_all_are_found(tmp_path, models, c
     assert code == 0
     assert out.splitlines()[0].startswith("S") and "G" in out.splitlines()[5]
     assert "(A* fallback)" in out and "ratio 1.000" in out
-    assert (tmp_path / "plan.png").stat().st_size > 500
+    from PIL import Image
+
+    pixels = np.asarray(Image.open(tmp_path / "plan.png").convert("RGB")).astype(int)
+    spread = pixels.max(axis=2) - pixels.min(axis=2)  # 0 for greys, large for a coloured path
+    assert (pixels.sum(axis=2) < 150).any() and (pixels.min(axis=2) > 240).any()  # obstacles, free cells
+    assert (spread > 100).sum() > 50  # the paths' coloured lines
 
 
 def test_a_missed_path_exits_1_and_json_says_why(tmp_path, models, capsys):

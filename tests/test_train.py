@@ -45,7 +45,7 @@ def history(run_dir):
     return [row["epoch"] for row in json.loads((run_dir / "state.json").read_text())["history"]]
 
 
-def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
+def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path, capsys):
     from repro.nn.train import TrainOptions, train
 
     out = tmp_path / "run"
@@ -60,11 +60,19 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path):
     assert summary["best_val_accuracy"] == max(s["best_val_accuracy"] for s in summary["runs"])
 
     from repro.__main__ import main
+    from repro.api import open_predictor
+    from repro.paper.evaluate import evaluate_single
 
-    assert (
-        main(["evaluate", "--model", str(out / "fcn_10.keras"), "--data", str(tiny_data), "--split", "test"])
-        == 0
+    # evaluate prints what evaluate_single measures on the test split with the trained model.
+    test = dataset.load(tiny_data).split("test")
+    expected = evaluate_single(open_predictor(out / "fcn_10.keras"), test)["summary"]
+    capsys.readouterr()
+    code = main(
+        ["evaluate", "--model", str(out / "fcn_10.keras"), "--data", str(tiny_data), "--split", "test"]
     )
+    printed = json.loads(capsys.readouterr().out)
+    assert code == 0 and printed["paths"] == expected["paths"] == len(test) > 0
+    assert (printed["found"], printed["optimal"]) == (expected["found"], expected["optimal"])
 
 
 @pytest.mark.slow

@@ -106,7 +106,13 @@ def test_every_window_map_is_padded_to_the_window_with_obstacles():
 def test_a_network_that_finds_nothing_ends_within_its_budget():
     grid = np.zeros((64, 64), np.uint8)
     planned = plan_windows(grid, [(0, 0)], (63, 63), blind)
-    assert planned.paths == [None] and 0 < planned.passes < 1000
+    # The bound of windows._follow on the diagonal route: tries x (windows along it + 1) x
+    # (replans + 1) = 3 x 13 x 4 = 156 fine passes, and one coarse pass per route planned.
+    from repro.config import OURS
+
+    fine = OURS.window_tries * (math.ceil(63 * math.sqrt(2) / OURS.window_commit) + 1)
+    budget = (fine + 1) * (OURS.window_replans + 1)
+    assert planned.paths == [None] and OURS.window_tries * 2 <= planned.passes <= budget == 160
 
 
 def test_a_map_within_the_window_gets_the_papers_single_pass_first():
@@ -216,7 +222,11 @@ def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, 
     partial = tmp_path / "scale.md.partial.json"
     rows = scale.scale(sizes=(24,), maps=2, arena=None, partial=partial)
     assert {r["planner"] for r in rows} == set(scale.PLANNERS)
-    assert all(0 <= r["SR"] <= 100 and r["maps"] == 2 and r["passes"] >= 1 for r in rows)
+    for r in rows:  # 2 maps a row: SR is 0, 50 or 100; no path found is shorter than A*'s optimum
+        assert r["SR"] in (0.0, 50.0, 100.0) and r["maps"] == 2 and r["passes"] >= 1
+        assert (r["OP"] is None) == (r["SR"] == 0) and (r["LR"] is None or r["LR"] >= 1 - 1e-9)
+    one_pass = next(r for r in rows if r["planner"] == scale.PLANNERS[0])
+    assert one_pass["passes"] == 1.0
     monkeypatch.setattr(scale, "_score", lambda *a, **k: pytest.fail("a finished row was scored again"))
     assert scale.scale(sizes=(24,), maps=2, arena=None, partial=partial) == rows
     assert "| density 0.2-0.3, opposite corners | 24 | windows |" in scale.scale_table(rows)

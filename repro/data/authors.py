@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.config import PAPER
 from repro.core.astar import astar, path_length
 from repro.data.dataset import Dataset, load, statistics
 from repro.files import InputError, atomic_write_bytes
@@ -26,7 +27,7 @@ AUTHORS_DIR = Path(__file__).resolve().parents[2] / "data" / "authors"
 MULTI_FILE = "maze_15x15_multi.npz"
 FIGURES_FILE = "maze_10x10_figures.npz"
 RELEASED_FILES = ("outputs.dat", "outputs_2.dat", "outputs_3.dat")
-RELEASED_STARTS = ((0, 0), (14, 0), (0, 14))  # the order of the three outputs files
+RELEASED_STARTS = PAPER.multi_starts  # the order of the three outputs files
 RELEASED_GOAL = (7, 7)
 
 
@@ -36,23 +37,38 @@ def drawn_length(path_cells: np.ndarray, start, goal) -> float:
     return path_length(own) if own is not None else math.nan
 
 
-def multi_set(directory=AUTHORS_DIR) -> Dataset:
-    """The authors' released 1000 15x15 multi-path maps, as a ``Dataset``."""
+def optimum_lengths(maps, starts, goals) -> np.ndarray:
+    """Our A* optimum from each start of each map, (M, k): the one reference of every table."""
+    return np.array(
+        [
+            [path_length(astar(grid, tuple(int(v) for v in s), tuple(int(v) for v in goal))) for s in row]
+            for grid, row, goal in zip(maps, starts, goals)
+        ]
+    )
+
+
+def multi_set(directory=AUTHORS_DIR, reference: str = "ours") -> Dataset:
+    """The authors' released 1000 15x15 multi-path maps, as a ``Dataset``. Its lengths are our A*
+    optimum (``reference="ours"``, what every table scores against) or the lengths of the
+    authors' own A* paths (``"theirs"``, longer on some maps)."""
     with _open(Path(directory) / MULTI_FILE) as archive:
         maps, paths = archive["maps"], archive["paths"]
     count = len(maps)
     starts = np.tile(np.array(RELEASED_STARTS, dtype=np.int64), (count, 1, 1))
     goals = np.tile(np.array(RELEASED_GOAL, dtype=np.int64), (count, 1))
-    lengths = np.array(
-        [
-            [drawn_length(paths[i, k], s, RELEASED_GOAL) for k, s in enumerate(RELEASED_STARTS)]
-            for i in range(count)
-        ]
-    )
+    if reference == "ours":
+        lengths = optimum_lengths(maps, starts, goals)
+    else:
+        lengths = np.array(
+            [
+                [drawn_length(paths[i, k], s, RELEASED_GOAL) for k, s in enumerate(RELEASED_STARTS)]
+                for i in range(count)
+            ]
+        )
     return _dataset(maps, starts, goals, paths, lengths, "authors' released multi-path set")
 
 
-def figure_set(directory=AUTHORS_DIR) -> tuple[Dataset, np.ndarray]:
+def figure_set(directory=AUTHORS_DIR, reference: str = "ours") -> tuple[Dataset, np.ndarray]:
     """The 1000 10x10 figure maps as a single-path ``Dataset``, and the authors' network output.
 
     The dataset's paths and lengths are the authors' A* ground truth (the crosses of their
@@ -63,7 +79,10 @@ def figure_set(directory=AUTHORS_DIR) -> tuple[Dataset, np.ndarray]:
         paths, output = archive["authors_path"], archive["authors_output"]
     starts = starts.astype(np.int64)[:, None, :]
     goals = goals.astype(np.int64)
-    lengths = np.array([[drawn_length(paths[i], starts[i, 0], goals[i])] for i in range(len(maps))])
+    if reference == "ours":
+        lengths = optimum_lengths(maps, starts, goals)
+    else:
+        lengths = np.array([[drawn_length(paths[i], starts[i, 0], goals[i])] for i in range(len(maps))])
     data = _dataset(maps, starts, goals, paths[:, None], lengths, "authors' 10x10 figure maps")
     return data, output.astype(np.float32)
 

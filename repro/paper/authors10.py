@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 from repro.config import OURS
-from repro.core.astar import astar, path_length
 from repro.core.metrics import is_optimal, summarize
 from repro.data import authors
 from repro.data.dataset import Dataset
@@ -25,24 +24,14 @@ from repro.paper.scoring import Scorer
 AUTHORS_NETWORK = "the authors' network (read back from their figures)"
 
 
-def optimal_lengths(data: Dataset) -> np.ndarray:
-    """Our A* optimum per map, (M, 1)."""
-    return np.array(
-        [
-            [path_length(astar(grid, tuple(s[0]), tuple(g)))]
-            for grid, s, g in zip(data.maps, data.starts, data.goals)
-        ]
-    )
-
-
 def figure_maps(
     limit: int | None = None, authors_dir=authors.AUTHORS_DIR
 ) -> tuple[Dataset, Dataset, np.ndarray]:
     """(their maps with our A* optimum as lengths, the same with their A* lengths, their network's output)."""
-    theirs, output = authors.figure_set(authors_dir)
+    theirs, output = authors.figure_set(authors_dir, reference="theirs")
     if limit:
         theirs, output = theirs.subset(slice(0, limit)), output[:limit]
-    ours = optimal_lengths(theirs)
+    ours = authors.optimum_lengths(theirs.maps, theirs.starts, theirs.goals)
     data = Dataset(theirs.maps, theirs.starts, theirs.goals, theirs.paths, ours, theirs.manifest)
     return data, theirs, np.nan_to_num(output, nan=0.0)  # start and goal carry no dot; the walk zeroes them
 

@@ -119,11 +119,19 @@ def runtime_study(astar_timing: dict, fcn_seconds: np.ndarray, device: str) -> d
         "threads": os.cpu_count(),
         "astar_fit": a_fit.tolist(),
         "fcn_fit": f_fit.tolist(),
-        "crossing_steps": crossing(a_fit, f_fit),
+        # Only where it is measured: a root of the fits past the longest test path is extrapolation.
+        "crossing_steps": measured_crossing(a_fit, f_fit, steps),
+        "steps_range": [int(steps.min()), int(steps.max())],
         "astar_median_ms": 1000 * float(np.median(astar_timing["seconds"])),
         "fcn_median_ms": 1000 * float(np.median(fcn_seconds)),
         "maps": len(steps),
     }
+
+
+def measured_crossing(quadratic, linear, steps) -> float | None:
+    """``crossing`` where it lies within the measured path lengths, else None."""
+    point = crossing(quadratic, linear)
+    return point if point is not None and min(steps) <= point <= max(steps) else None
 
 
 def crossing(quadratic, linear) -> float | None:

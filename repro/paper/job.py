@@ -12,10 +12,7 @@ import json
 import platform
 from pathlib import Path
 
-import numpy as np
-
 from repro.config import OURS, PAPER
-from repro.core.astar import astar, path_length
 from repro.data import authors
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
@@ -72,7 +69,8 @@ def run_paper(
         outcome = scorer.multi(found[multi_size], f"multi {name}", data)
         results["multi"][name] = outcome["rows"]
         multi_details[name] = (outcome, data)
-    results["released_astar"] = compare_released_astar(multi_sets["released"])
+    theirs = authors.multi_set(authors_dir, reference="theirs")
+    results["released_astar"] = compare_released_astar(theirs.subset(slice(0, limit)) if limit else theirs)
     families = {
         "authors' released": multi_sets["released"],
         "ours, text generator (15x15 test)": tests[15],
@@ -123,15 +121,7 @@ def run_paper(
 
 def compare_released_astar(released) -> dict:
     """Our A* against the authors' paths on their released maps (NOTES.md: theirs is not always optimal)."""
-    ours = np.array(
-        [
-            [
-                path_length(astar(released.maps[i], tuple(s), tuple(released.goals[i])))
-                for s in released.starts[i]
-            ]
-            for i in range(len(released))
-        ]
-    )
+    ours = authors.optimum_lengths(released.maps, released.starts, released.goals)
     excess = released.lengths - ours
     return {
         "paths": int(excess.size),

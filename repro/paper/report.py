@@ -163,9 +163,18 @@ def runtime_table(study: dict) -> str:
         ["FCN prediction, median ms", f"{study['fcn_median_ms']:.3f}", "-"],
         ["A* fit (ms), 2nd order", polynomial([1e3 * c for c in a], [5, 5, 4]), "-"],
         ["FCN fit (ms), 1st order", polynomial([1e3 * c for c in f], [5, 4]), "-"],
-        ["fits cross at (steps)", _num(crossing), f"about {paper_numbers.RUNTIME_CROSSING_STEPS}"],
+        [
+            "fits cross at (steps)",
+            _num(crossing) if crossing is not None else _no_crossing(study),
+            f"about {paper_numbers.RUNTIME_CROSSING_STEPS}",
+        ],
     ]
     return markdown_table(["", "ours", "paper"], rows)
+
+
+def _no_crossing(study: dict) -> str:
+    low, high = study.get("steps_range") or ("?", "?")
+    return f"not within the measured {low}-{high} steps"
 
 
 def _sr_op(s: dict) -> str:
