@@ -290,44 +290,14 @@ def _bench(args) -> int:
 
     if args.out:
         check_output_path(args.out, (".md",), "--out")
-    if args.what == "training":
-        r = bench.training(args.size, args.samples)
-        text = (
-            f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
-            f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
-            f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
-            f"ratio {r['wall_ratio']:.3f}); repro train --precision mixed_bfloat16 "
-            f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
-        )
-    elif args.what == "parity":
-        from repro import parity
-
-        if args.samples < 1 or args.micro_maps < 0:
-            raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
-        rows = parity.parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
-        text = parity.parity_table(rows) + "\n\n" + parity.micro_table(rows) if rows else "no shipped model"
-    elif args.what == "scale":
-        from repro import scale
-
-        sizes = scale.parse_sizes(args.sizes)
-        if args.maps is not None and args.maps < 1:
-            raise InputError(f"--maps must be at least 1, got {args.maps}")
-        partial = Path(f"{args.out}.partial.json") if args.out else None
-        rows = scale.scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=partial)
-        text = scale.scale_table(rows)
-        if not any(r["size"] == 49 for r in rows):
-            text += f"\n\n{scale.ARENA} is absent here: no MovingAI rows."
-    else:
-        from repro import latency
-
-        rows, peak = latency.latency(repeats=args.repeats, models_dir=args.models)
-        text = latency.latency_table(rows, peak)
+    benchmark = bench.module(args.what)
+    text = benchmark.run(args)
     print(text, flush=True)
     if args.out:
-        header = f"# python -m repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
+        header = f"# repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
         atomic_write_bytes(args.out, (header + text + "\n").encode())
-        if args.what == "scale" and partial.is_file():
-            partial.unlink()  # the table is written: its rows need no keeping
+        if hasattr(benchmark, "written"):
+            benchmark.written(args)
     return 0
 
 

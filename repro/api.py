@@ -20,6 +20,7 @@ from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions, PlanResult
 from repro.core.predictor import Predictor
 from repro.files import InputError
+from repro.registry import Model, model_name
 
 __all__ = ["EXPORT_DIR", "PlanResult", "default_model", "open_predictor", "plan", "plan_scenarios"]
 
@@ -50,12 +51,13 @@ def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     side = max(shape)
     export_dir = Path(export_dir)
     for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
-        names = [f"fcn_{n}_float32.tflite"] if tuple(shape) == (n, n) else []
-        names += [f"fcn_{n}_float32_resizable.tflite", f"fcn_{n}.keras"]
-        for name in names:
-            if (export_dir / name).is_file():
-                return _relative(export_dir / name)
-    raise InputError(f"no shipped model fcn_{{10,15,20}} in {export_dir}; pass --model FILE")
+        model = Model(model_name(n), n, "", export_dir)
+        files = [model.tflite("float32")] if tuple(shape) == (n, n) else []
+        for path in [*files, model.tflite("float32_resizable"), model.keras]:
+            if path.is_file():
+                return _relative(path)
+    names = ", ".join(model_name(n) for n in PAPER.sizes)
+    raise InputError(f"no shipped model ({names}) in {export_dir}; pass --model FILE")
 
 
 def open_predictor(model_path, threads: int = 1) -> Predictor:

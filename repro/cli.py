@@ -9,9 +9,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from repro.bench import BENCHMARKS
 from repro.config import GENERATORS, MAX_STARTS, MODES, OURS, PAPER, PRECISIONS, SPLITS, SYMMETRY_COUNTS
-
-BENCHMARKS = ("training", "latency", "parity", "scale")
 
 DESCRIPTION = (
     "Command line: repro <stage> (or python -m repro <stage>), a thin shell over one function per stage."
@@ -329,7 +328,7 @@ def parser() -> argparse.ArgumentParser:
         "--maps",
         type=int,
         default=None,
-        help="scale: maps per family and size (default: repro.scale.default_maps)",
+        help="scale: maps per family and size (default: repro.bench.scale.default_maps)",
     )
     p.add_argument("--sizes", default="32,48,64,128,256", help="scale: map sides, comma-separated")
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")

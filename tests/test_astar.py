@@ -9,7 +9,8 @@ import pytest
 from oracle import dijkstra_costs
 
 from repro.core.astar import astar, astar_search, path_length
-from repro.core.grid import move_allowed, random_map
+from repro.core.grid import move_allowed
+from repro.data.grids import random_map
 
 SQRT2 = math.sqrt(2)
 

@@ -11,8 +11,8 @@ from oracle import dijkstra_costs
 
 from repro.config import MAX_STARTS
 from repro.core.astar import astar, path_length
-from repro.core.grid import forbidden_windows
 from repro.data import authors, dataset
+from repro.data.grids import forbidden_windows
 from repro.files import InputError
 
 

@@ -208,7 +208,7 @@ def test_bench_parity_runs_through_the_command_line(exported, capsys, tmp_path):
 def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported, tmp_path):
     import shutil
 
-    from repro.parity import parity
+    from repro.bench.parity import parity
 
     folder, _ = exported
     for path in folder.glob("fcn_10*"):
@@ -298,7 +298,7 @@ def test_reexport_reproduces_int8_byte_for_byte_or_refuses_other_calibration_map
 
 
 def test_fcn_flops_counts_twenty_convolutions_and_the_head():
-    from repro.latency import fcn_flops
+    from repro.bench.latency import fcn_flops
 
     # 2 x 10 x 10 cells x 9 taps x (3x64 + 19 x 64x64 + 64x1) multiply-adds, by hand
     assert fcn_flops(10) == 2 * 100 * 9 * (192 + 19 * 4096 + 64) == 140_544_000
@@ -307,7 +307,7 @@ def test_fcn_flops_counts_twenty_convolutions_and_the_head():
 def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     import math
 
-    from repro.latency import fcn_flops, latency_row, latency_table
+    from repro.bench.latency import fcn_flops, latency_row, latency_table
 
     folder, _ = exported
     row = latency_row(10, 4, folder, peak={"float32": 1000.0, "int8": 1000.0})

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from repro.core.grid import encode, encode_batch, forbidden_windows, random_map, repair_forbidden, sample_pair
+from repro.core.grid import encode, encode_batch
+from repro.data.grids import forbidden_windows, random_map, repair_forbidden, sample_pair
 
 
 def test_both_forbidden_patterns_are_detected():

@@ -7,9 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from repro.core.grid import forbidden_windows
 from repro.data import authors, placement, released
 from repro.data.dataset import build
+from repro.data.grids import forbidden_windows
 from repro.data.mapstats import SHAPES, compare, map_statistics, run_lengths, total_variation, window_patterns
 
 HAND = np.array(
@@ -113,7 +113,7 @@ def test_placement_weights_follow_the_fitted_factors():
 
 
 def test_text_generator_is_a_distribution_shift_from_the_released_maps():
-    from repro.core.grid import random_map
+    from repro.data.grids import random_map
 
     reference = map_statistics(authors.multi_set().maps)
     rng = np.random.default_rng(2)

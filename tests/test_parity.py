@@ -11,7 +11,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def rows():
-    from repro.parity import parity
+    from repro.bench.parity import parity
 
     found = parity(ROOT / "export", maps=500, micro_maps=20)
     if not found:

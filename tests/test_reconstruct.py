@@ -7,7 +7,7 @@ import pytest
 from oracle import is_legal_path
 
 from repro.core.astar import astar
-from repro.core.grid import path_map, random_map, sample_pair
+from repro.core.grid import path_map
 from repro.core.reconstruct import (
     reconstruct_path,
     reconstruct_paths,
@@ -15,6 +15,7 @@ from repro.core.reconstruct import (
     remove_zigzags,
     validate_path,
 )
+from repro.data.grids import random_map, sample_pair
 
 
 def test_perfect_path_map_returns_that_path():

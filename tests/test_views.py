@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from repro.core.astar import astar, path_length
-from repro.core.grid import encode, random_map
+from repro.core.grid import encode
 from repro.core.predictor import FunctionPredictor
 from repro.core.reconstruct import reconstruct_path
 from repro.core.views import Views, turn, turn_point
+from repro.data.grids import random_map
 from tests.conftest import ROOT
 from tests.oracle import Oracle
 

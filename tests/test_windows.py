@@ -217,7 +217,7 @@ def test_maze_rooms_and_random_maps_are_what_they_say():
 
 
 def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, monkeypatch):
-    from repro import scale
+    from repro.bench import scale
 
     partial = tmp_path / "scale.md.partial.json"
     rows = scale.scale(sizes=(24,), maps=2, arena=None, partial=partial)

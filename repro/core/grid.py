@@ -1,4 +1,4 @@
-"""Grid worlds of section 2.2: random obstacle maps, start/goal draws, the network encoding.
+"""Grid worlds of section 2.2: maps, points, the movement rule and the network encoding.
 
 A map is an ``(n, m)`` ``uint8`` array, 1 = obstacle, and points are zero-indexed ``(row, col)``.
 This module is numpy only: an embedded planner imports it without TensorFlow.
@@ -6,12 +6,10 @@ This module is numpy only: an embedded planner imports it without TensorFlow.
 
 from __future__ import annotations
 
-import math
 from enum import StrEnum
 
 import numpy as np
 
-from repro.config import PAPER
 from repro.files import InputError
 
 Point = tuple[int, int]
@@ -80,51 +78,6 @@ def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Move
     if movement.__class__ is not Movement:  # a name from a caller; the walk passes the member
         movement = Movement.parse(movement)
     return movement.allows(grid[a[0], b[1]], grid[b[0], a[1]])
-
-
-def forbidden_windows(grid: np.ndarray) -> np.ndarray:
-    """Boolean ``(n-1, m-1)`` mask of 2x2 windows showing either forbidden diagonal pattern."""
-    a, b = grid[:-1, :-1], grid[:-1, 1:]
-    c, d = grid[1:, :-1], grid[1:, 1:]
-    return (a == d) & (b == c) & (a != b)
-
-
-def repair_forbidden(grid: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Free one obstacle of each forbidden 2x2 window until none remains (section 2.2).
-
-    Windows are repaired in row-major order; freeing a cell can create a new forbidden window
-    next to it, so we rescan after every repair. Each repair frees one of the window's two
-    obstacle cells, chosen by ``rng``.
-    """
-    grid = grid.copy()
-    while True:
-        bad = np.argwhere(forbidden_windows(grid))
-        if len(bad) == 0:
-            return grid
-        r, c = bad[0]
-        if grid[r, c]:  # obstacles on the main diagonal
-            cells = ((r, c), (r + 1, c + 1))
-        else:  # obstacles on the anti-diagonal
-            cells = ((r, c + 1), (r + 1, c))
-        grid[cells[int(rng.integers(2))]] = 0
-
-
-def random_map(n: int, rng: np.random.Generator, p_obstacle: float = PAPER.obstacle_probability):
-    """An n x n map: each cell an obstacle with probability ``p_obstacle``, then repaired."""
-    raw = (rng.random((n, n)) < p_obstacle).astype(np.uint8)
-    return repair_forbidden(raw, rng)
-
-
-def sample_pair(grid: np.ndarray, rng: np.random.Generator, min_distance: float):
-    """Draw distinct free start and goal at Euclidean distance >= ``min_distance``, or None."""
-    free = np.argwhere(grid == 0)
-    if len(free) < 2:
-        return None
-    i, j = rng.choice(len(free), size=2, replace=False)
-    start, goal = tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
-    if math.dist(start, goal) < min_distance:
-        return None
-    return start, goal
 
 
 def encode(grid: np.ndarray, starts, goal) -> np.ndarray:

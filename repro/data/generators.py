@@ -22,8 +22,8 @@ import numpy as np
 from repro.config import GENERATORS as GENERATOR_NAMES
 from repro.config import OURS, PAPER
 from repro.core.astar import astar
-from repro.core.grid import random_map, sample_pair
 from repro.data import placement, released
+from repro.data.grids import random_map, sample_pair
 
 
 @dataclass(frozen=True)

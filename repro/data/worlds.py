@@ -15,7 +15,7 @@ import numpy as np
 
 from repro.config import PAPER
 from repro.core.astar import astar
-from repro.core.grid import random_map, repair_forbidden, sample_pair
+from repro.data.grids import random_map, repair_forbidden, sample_pair
 
 
 def random_density(n: int, rng: np.random.Generator, low: float = 0.2, high: float = 0.3) -> np.ndarray:

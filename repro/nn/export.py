@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
 import tempfile
 from pathlib import Path
 
@@ -27,11 +26,13 @@ import tensorflow as tf
 from ai_edge_litert.interpreter import Interpreter
 
 from repro.config import OURS, PAPER, VARIANTS
-from repro.core.grid import encode, encode_batch, random_map, sample_pair
+from repro.core.grid import encode, encode_batch
 from repro.data.dataset import load
+from repro.data.grids import random_map, sample_pair
 from repro.files import InputError, atomic_write_bytes, atomic_write_json, check_output_folder, sha256_file
 from repro.nn.integer import activation_caps, integer_ready
 from repro.nn.model import load_model
+from repro.registry import size_from_name
 
 CHANNELS = ["obstacles", "start", "goal"]
 
@@ -45,9 +46,9 @@ def model_size(model_path: Path, size: int | None = None) -> int:
         record = json.loads(summary.read_text())
         if record.get("model") == model_path.name and record.get("size"):
             return int(record["size"])
-    match = re.match(r"fcn_(\d+)", model_path.name)
-    if match:
-        return int(match.group(1))
+    size = size_from_name(model_path.name)
+    if size:
+        return size
     raise InputError(f"cannot tell the map size of {model_path.name}: pass --size N")
 
 

@@ -32,6 +32,7 @@ from repro.core.grid import encode_batch
 from repro.data.dataset import Dataset, load
 from repro.files import InputError, atomic_path, atomic_write_bytes, atomic_write_json, read_json
 from repro.nn.model import build_model, compile_model, strip_optimizer
+from repro.registry import model_name
 
 
 def set_seed(seed: int) -> None:
@@ -259,7 +260,7 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     best = max(states, key=lambda s: s["best_val_accuracy"])
     model = build_model(config)
     load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
-    final = out_dir / f"fcn_{size}.keras"
+    final = out_dir / f"{model_name(size)}.keras"
     atomic_save_model(strip_optimizer(model, config), final)
     summary = {
         "finished": True,

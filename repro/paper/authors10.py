@@ -20,6 +20,7 @@ from repro.data.dataset import Dataset
 from repro.data.mapstats import LENGTH_BINS, length_bin
 from repro.paper import evaluate
 from repro.paper.scoring import Scorer
+from repro.registry import shipped
 
 AUTHORS_NETWORK = "the authors' network (read back from their figures)"
 
@@ -50,7 +51,7 @@ def authors_ten(
         if not cleanup:
             per_length[AUTHORS_NETWORK] = _op_by_length(scored["fcn_lengths"][:, 0], ours[:, 0])
     best, best_op = None, -1.0
-    for path in sorted(Path(models_dir).glob("fcn_*.keras")):
+    for path in (model.keras for model in shipped(models_dir).values()):
         for cleanup in (False, True):
             outcome = scorer.single(path, "authors' 10x10 figure maps", data, cleanup=cleanup)
             rows[path.stem + (" + clean-up" if cleanup else "")] = outcome["summary"]

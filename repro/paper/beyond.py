@@ -15,20 +15,22 @@ from pathlib import Path
 from repro.config import OURS, PAPER
 from repro.data.dataset import test_split
 from repro.paper.scoring import Scorer
+from repro.registry import find
 
 
 def released_comparison(scorer: Scorer, models_dir: Path, text_tests: dict, multi_sets: dict, limit=None):
     """Text vs released-style models on both map families and the multi-path sets."""
-    sizes = [n for n in PAPER.sizes if (models_dir / f"fcn_{n}_released.keras").is_file()]
+    sizes = [n for n in PAPER.sizes if find(models_dir, n, "_released")]
     if not sizes:
         return None
     table = {"single": {}, "multi": {}}
     for n in sizes:
         families = {"text": text_tests[n], "released-style": test_split(n, "released", limit)}
-        for kind in ("", "_released"):
-            path = models_dir / f"fcn_{n}{kind}.keras"
-            if not path.is_file():
+        for family in ("", "_released"):
+            model = find(models_dir, n, family)
+            if model is None:
                 continue
+            path = model.keras
             table["single"][path.stem] = {
                 family: scorer.single(path, f"{family} {n}", data)["summary"]
                 for family, data in families.items()
@@ -65,9 +67,10 @@ def beyond_the_paper(scorer: Scorer, models_dir: Path, multi_sets: dict, single_
     tests = {"text": single_test}
     variants = {}
     for family, name, label, stem in rows:
-        path = models_dir / f"fcn_{n}{name}.keras"
-        if not path.is_file():
+        model = find(models_dir, n, name)
+        if model is None:
             continue
+        path = model.keras
         if family not in tests:
             tests[family] = test_split(n, "released", limit)
         variants[label] = (path, 0, family)

@@ -23,10 +23,12 @@ from repro.paper import beyond, evaluate, joins, plots, symmetric
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
+from repro.registry import find
 
 
 def shipped_models(models_dir: Path) -> dict[int, Path]:
-    return {n: models_dir / f"fcn_{n}.keras" for n in PAPER.sizes if (models_dir / f"fcn_{n}.keras").exists()}
+    """The paper's three models (section 2.3) that ``models_dir`` holds, by map size."""
+    return {n: model.keras for n in PAPER.sizes if (model := find(models_dir, n))}
 
 
 def run_paper(

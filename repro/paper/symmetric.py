@@ -16,6 +16,7 @@ import numpy as np
 from repro.config import PAPER
 from repro.paper import evaluate
 from repro.paper.scoring import Scorer
+from repro.registry import FAMILIES, find, shipped
 
 VIEWS = 8
 TIMED_MAPS = 100  # maps per cell timed one at a time (a batch of one, as a robot would call it)
@@ -48,18 +49,21 @@ def single_views(scorer: Scorer, models: dict[int, Path], tests: dict) -> dict:
 def authors_views(scorer: Scorer, models_dir: Path, data) -> dict:
     """Every shipped model on the authors' 10x10 figure maps, 8 views, no clean-up."""
     return {
-        label(path.stem): scorer.single(path, "authors' 10x10 figure maps", data, symmetries=VIEWS)["summary"]
-        for path in sorted(Path(models_dir).glob("fcn_*.keras"))
+        label(name): scorer.single(model.keras, "authors' 10x10 figure maps", data, symmetries=VIEWS)[
+            "summary"
+        ]
+        for name, model in shipped(models_dir).items()
     }
 
 
 def multi_views(scorer: Scorer, models_dir: Path, multi_sets: dict) -> dict:
     """The paper's multi-path model and the released-style ones on both multi-path sets, 1 and 8 views."""
     table = {}
-    for suffix in ("", "_released", "_multi", "_multi_released"):
-        path = Path(models_dir) / f"fcn_{PAPER.multi_size}{suffix}.keras"
-        if not path.is_file():
+    for family in FAMILIES:
+        model = find(models_dir, PAPER.multi_size, family)
+        if model is None:
             continue
+        path = model.keras
         for views in (1, VIEWS):
             name = path.stem if views == 1 else label(path.stem)
             table[name] = {

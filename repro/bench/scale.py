@@ -187,3 +187,25 @@ def scale_table(rows: list) -> str:
         for r in rows
     ]
     return markdown_table(header, body)
+
+
+def _partial(args) -> Path | None:
+    """Finished rows are kept beside ``--out`` until the table is written."""
+    return Path(f"{args.out}.partial.json") if args.out else None
+
+
+def run(args) -> str:
+    sizes = parse_sizes(args.sizes)
+    if args.maps is not None and args.maps < 1:
+        raise InputError(f"--maps must be at least 1, got {args.maps}")
+    rows = scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=_partial(args))
+    text = scale_table(rows)
+    if not any(r["size"] == 49 for r in rows):
+        text += f"\n\n{ARENA} is absent here: no MovingAI rows."
+    return text
+
+
+def written(args) -> None:
+    partial = _partial(args)
+    if partial is not None:
+        partial.unlink(missing_ok=True)  # the table is written: its rows need no keeping

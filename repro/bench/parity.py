@@ -29,12 +29,12 @@ from repro.core.micro import MicroPredictor
 from repro.core.runtime import LiteRTPredictor, quantize
 from repro.data.authors import multi_set
 from repro.data.dataset import test_split
-from repro.nn.export import model_size
 from repro.nn.integer import integer_ready
 from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper.evaluate import score_paths
 from repro.paper.report import markdown_table
+from repro.registry import shipped
 
 SR_MARGIN, OP_MARGIN = 1.0, 2.0  # issue targets for int8 against float32, in points
 
@@ -68,11 +68,11 @@ def _sets(n: int, maps: int) -> list[tuple[str, object]]:
 def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list[dict]:
     """One row per shipped model, map set and runtime (see the module docstring)."""
     rows, cache = [], {}
-    for source in tqdm(sorted(Path(models_dir).glob("fcn_*.keras")), desc="parity", unit="model"):
-        lite = {v: source.with_name(f"{source.stem}_{v}.tflite") for v in VARIANTS}
-        if not all(path.is_file() for path in lite.values()):
+    for shipped_model in tqdm(list(shipped(models_dir).values()), desc="parity", unit="model"):
+        if not shipped_model.has_tflite():
             continue
-        n = model_size(source)
+        source, n = shipped_model.keras, shipped_model.size
+        lite = {v: shipped_model.tflite(v) for v in VARIANTS}
         model = load_model(source)
         keras_out, keras_score = keras_predictor(model), keras_predictor(integer_ready(model)[0])
         for label, data in cache.setdefault(n, _sets(n, maps)):
@@ -98,7 +98,8 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
                         "op": summary["op"],
                     }
                 )
-            float32, int8 = rows[-3], rows[-1]
+            here = {r["runtime"]: r for r in rows if r["model"] == source.stem and r["maps"] == label}
+            float32, int8 = here["LiteRT float32"], here["LiteRT int8"]
             int8["target_met"] = bool(
                 int8["sr"] >= float32["sr"] - SR_MARGIN and int8["op"] >= float32["op"] - OP_MARGIN
             )
@@ -172,3 +173,12 @@ def micro_table(rows: list[dict]) -> str:
         if "arena_bytes" in r
     ]
     return markdown_table(header, lines)
+
+
+def run(args) -> str:
+    from repro.files import InputError
+
+    if args.samples < 1 or args.micro_maps < 0:
+        raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
+    rows = parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
+    return parity_table(rows) + "\n\n" + micro_table(rows) if rows else "no shipped model"

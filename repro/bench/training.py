@@ -1,10 +1,7 @@
-"""Benchmarks that print figures (never timed assertions): training input pipeline and latency.
+"""``repro bench training`` (``make bench-train``): a figure, never a timed assertion.
 
-``training``: our ``train`` path against a bare ``model.fit`` on the same in-memory arrays
-(section 2.3's protocol), as samples per second, and our path with ``--precision
-mixed_bfloat16``. ``latency``: single-map latency of Keras, LiteRT float32 / float16 / int8 with
-1 and 2 threads, and pure-Python A*, at 10, 15 and 20, plus batch throughput and file sizes (the
-deployment path of the export stage).
+Our ``train`` path (section 2.3's protocol) against a bare ``model.fit`` on the same in-memory
+arrays, as samples per second, and our path with ``--precision mixed_bfloat16``.
 """
 
 from __future__ import annotations
@@ -80,3 +77,14 @@ def steady_rate(run_dir: Path, samples: int, epochs: int) -> float:
     """Samples/s over the epochs after the first, from a run's history."""
     rows = json.loads((run_dir / "run_0" / "state.json").read_text())["history"][1:]
     return samples * (epochs - 1) / sum(row["seconds"] for row in rows)
+
+
+def run(args) -> str:
+    r = training(args.size, args.samples)
+    return (
+        f"{r['size']}x{r['size']}, {r['samples']} samples: bare model.fit {r['bare_fit']:.1f} samples/s, "
+        f"repro train {r['ours']:.1f} samples/s, ratio {r['ratio']:.3f} "
+        f"(whole runs with fixed costs: {r['bare_wall']:.1f} vs {r['ours_wall']:.1f}, "
+        f"ratio {r['wall_ratio']:.3f}); repro train --precision mixed_bfloat16 "
+        f"{r['ours_mixed_bfloat16']:.1f} samples/s, {r['bfloat16_speedup']:.2f}x float32"
+    )

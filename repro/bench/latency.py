@@ -41,6 +41,7 @@ from repro.nn.integer import integer_ready
 from repro.nn.model import build_model, load_model
 from repro.nn.predict import keras_predictor
 from repro.paper.report import markdown_table
+from repro.registry import TFLITE_FILES, find, model_name
 
 PROBE = (256, 1024, 1024)  # rows, depth, columns of the peak probe's matrix product
 
@@ -122,13 +123,10 @@ def peak_gflops() -> dict:
 
 
 def _files(n: int, models_dir: Path, tmp: str) -> tuple[str, Path, dict]:
-    shipped = models_dir / f"fcn_{n}.keras"
-    names = {
-        v: models_dir / f"fcn_{n}_{v}.tflite" for v in ("float32", "float16", "int8", "float32_resizable")
-    }
-    if shipped.is_file() and all(p.is_file() for p in names.values()):
-        return "shipped", shipped, names
-    model_path = Path(tmp) / f"fcn_{n}.keras"
+    model = find(models_dir, n)
+    if model is not None and model.has_tflite():
+        return "shipped", model.keras, {v: model.tflite(v) for v in TFLITE_FILES}
+    model_path = Path(tmp) / f"{model_name(n)}.keras"
     build_model().save(model_path)
     files = export_model(model_path, tmp, size=n, calibration=50)
     return "untrained", model_path, {p.stem.split("_", 2)[-1]: p for p in files}
@@ -234,3 +232,8 @@ def latency_table(rows: list[dict], peak: dict) -> str:
     lines = [[key, *(f"{r[key]:.3f}" if r[key] < 100 else f"{r[key]:.0f}" for r in rows)] for key in keys]
     note = f"\n\nPeak probe (LiteRT, 1 thread, {PROBE[0]}x{PROBE[1]} by {PROBE[1]}x{PROBE[2]}): "
     return markdown_table(header, lines) + note + ", ".join(f"{v} {g:.1f} GFLOP/s" for v, g in peak.items())
+
+
+def run(args) -> str:
+    rows, peak = latency(repeats=args.repeats, models_dir=args.models)
+    return latency_table(rows, peak)

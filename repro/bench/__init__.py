@@ -1,0 +1,21 @@
+"""The benchmarks, ``repro bench NAME``: they print figures (a Markdown table) and assert nothing.
+
+One registry: each name's module has ``run(args) -> str``, the text printed and, with ``--out``,
+written; a module may add ``written(args)`` for what follows the write (scale drops its partial
+rows). Modules load on use, so naming the benchmarks loads no TensorFlow.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+BENCHMARKS = {
+    "training": "repro.bench.training",  # samples/s of repro train against a bare model.fit
+    "latency": "repro.bench.latency",  # ms per map of every runtime beside A* (make bench)
+    "parity": "repro.bench.parity",  # the TFLite files against Keras (make parity)
+    "scale": "repro.bench.scale",  # maps of any size (make bench-scale)
+}
+
+
+def module(name: str):
+    return importlib.import_module(BENCHMARKS[name])

@@ -1,0 +1,85 @@
+"""The model registry: which models are shipped, what each is, and the one rule for their file names.
+
+A shipped model is ``{name}.keras`` with its TFLite variants ``{name}_{variant}.tflite`` in
+``export/``; ``export/MANIFEST.json`` records each (size, dataset, runs). The paper's three
+models are ``fcn_{n}`` (section 2.3); the models beyond the paper add a family suffix:
+``_released`` (maps fitted to the authors' release), ``_multi`` (1-3 starts, section 4),
+``_multi_released`` (both). A folder without a manifest (a test's, a fresh training's) is read
+from the ``.keras`` files it holds. No TensorFlow: the device layer and the CLI use it too.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from repro.config import VARIANTS
+
+FAMILIES = ("", "_released", "_multi", "_multi_released")  # the paper's, then beyond it
+TFLITE_FILES = (*VARIANTS, "float32_resizable")  # the TFLite files of every shipped model
+NAME = re.compile(r"^fcn_(\d+)(" + "|".join(f for f in FAMILIES if f) + ")?$")
+
+
+def model_name(size: int, family: str = "") -> str:
+    """``fcn_15``, ``fcn_15_released``, ...: the one place the naming rule lives."""
+    if family not in FAMILIES:
+        raise ValueError(f"unknown model family {family!r}")
+    return f"fcn_{size}{family}"
+
+
+@dataclass(frozen=True)
+class Model:
+    """One shipped model: its name, map size, family and folder."""
+
+    name: str
+    size: int
+    family: str
+    folder: Path
+
+    @property
+    def keras(self) -> Path:
+        return self.folder / f"{self.name}.keras"
+
+    def tflite(self, variant: str) -> Path:
+        if variant not in TFLITE_FILES:
+            raise ValueError(f"unknown TFLite variant {variant!r}")
+        return self.folder / f"{self.name}_{variant}.tflite"
+
+    def has_tflite(self) -> bool:
+        return all(self.tflite(v).is_file() for v in TFLITE_FILES)
+
+
+def size_from_name(name: str) -> int | None:
+    """The map size a model's name starts with (``fcn_20...`` -> 20), or None."""
+    match = re.match(r"fcn_(\d+)", name)
+    return int(match.group(1)) if match else None
+
+
+def parse_name(name: str) -> tuple[int, str] | None:
+    """(size, family) of a model name, or None where it does not follow the rule."""
+    match = NAME.match(name)
+    return (int(match.group(1)), match.group(2) or "") if match else None
+
+
+def shipped(folder="export") -> dict[str, Model]:
+    """Every model in ``folder`` by name: the manifest's where it lists them, else the ``.keras``
+    files present; only those whose ``.keras`` file is there."""
+    folder = Path(folder)
+    manifest = folder / "MANIFEST.json"
+    records = json.loads(manifest.read_text())["models"] if manifest.is_file() else {}
+    names = set(records) | {path.stem for path in folder.glob("fcn_*.keras")}
+    models = {}
+    for name in sorted(names):
+        parsed = parse_name(name)
+        if parsed is None or not (folder / f"{name}.keras").is_file():
+            continue
+        size = int(records.get(name, {}).get("size") or parsed[0])
+        models[name] = Model(name, size, parsed[1], folder)
+    return models
+
+
+def find(folder, size: int, family: str = "") -> Model | None:
+    """The shipped model of ``size`` and ``family`` in ``folder``, if there is one."""
+    return shipped(folder).get(model_name(size, family))
