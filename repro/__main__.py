@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from repro.cli import joined_negative_points, parser
-from repro.files import InputError, atomic_write_bytes, check_output_path
+from repro.files import InputError, atomic_write_bytes, check_output_path, json_ready
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -145,7 +145,6 @@ def _evaluate(args) -> int:
     from repro.core.views import Views
     from repro.data.authors import read_any
     from repro.paper import evaluate
-    from repro.paper.job import clean
 
     data = read_any(args.data)
     if args.split:
@@ -170,7 +169,7 @@ def _evaluate(args) -> int:
     else:
         result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["summary"]
-    print(json.dumps(clean(result), indent=2))
+    print(json.dumps(json_ready(result), indent=2))
     return 0
 
 

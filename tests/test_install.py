@@ -91,3 +91,23 @@ def test_the_command_calls_itself_repro():
     from repro.cli import parser
 
     assert parser().format_usage().startswith("usage: repro ")
+
+
+def test_evaluate_scores_a_tflite_file_without_tensorflow_or_matplotlib():
+    script = (
+        "import sys, json, io, contextlib\n"
+        "for name in ('tensorflow', 'keras', 'matplotlib'):\n"
+        "    sys.modules[name] = None\n"
+        "from repro.__main__ import main\n"
+        "argv = ['evaluate', '--model', 'export/fcn_10_float32.tflite', '--data',\n"
+        "        'data/authors/maze_10x10_figures.npz', '--limit', '20', '--symmetries', '4']\n"
+        "sys.exit(main(argv))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    import json
+
+    summary = json.loads(done.stdout)
+    assert summary["paths"] == 20 and summary["found"] == 20
