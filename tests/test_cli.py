@@ -103,12 +103,16 @@ def test_evaluate_with_the_join_cleanup_walks_as_the_planner_does(tiny_file, cap
     assert joined["optimal"] == optimal >= walked["optimal"]
 
 
-def test_every_sub_command_has_a_stage_function():
-    from repro.__main__ import STAGES
-    from repro.cli import parser
+def test_every_sub_command_has_its_handler_beside_its_options():
+    import inspect
 
-    choices = parser()._subparsers._group_actions[0].choices
-    assert set(choices) == set(STAGES)
+    from repro.cli import GROUPS, stages
+
+    handlers = stages()
+    assert len(handlers) == 11 and all(callable(h) for h in handlers.values())
+    for name, handler in handlers.items():  # each handler lives in the module that adds its parser
+        module = inspect.getmodule(handler)
+        assert module.__name__.rsplit(".", 1)[-1] in GROUPS and f'"{name}"' in inspect.getsource(module.add)
 
 
 def test_unknown_stage_and_bad_point_exit_2_with_one_line(capsys):
@@ -119,16 +123,16 @@ def test_unknown_stage_and_bad_point_exit_2_with_one_line(capsys):
 
 
 def test_every_stage_help_has_a_description_an_example_and_its_defaults(capsys):
-    from repro.__main__ import STAGES
+    from repro.cli import stages
 
-    for stage in STAGES:
+    for stage in stages():
         assert main([stage, "--help"]) == 0
         text = capsys.readouterr().out
-        assert f"Example: python -m repro {stage}" in text.replace("\n", " "), stage
+        assert f"Example: repro {stage}" in text.replace("\n", " "), stage
         assert text.split("\n\n")[1].strip().endswith("."), stage  # the one-line description
     main(["plan", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "from 0 at the top left" in text and "Exit codes: 0" in text and "below 128" in text
+    assert "from 0 at the top left" in text and "Exit codes: 0" in text and "brightness below half" in text
     main(["data", "--help"])
     assert "(default: 30000)" in " ".join(capsys.readouterr().out.split())
 

@@ -6,7 +6,7 @@
   their prediction figures, with their A* paths and their network's output per cell.
 
 Provenance is in ``data/README.md``. These are test sets: statistics may be fitted on them,
-models are never trained on them. ``python -m repro authors`` repacks them from the workspace's
+models are never trained on them. ``repro authors`` repacks them from the workspace's
 ``../shared/paper-data``; everything else reads the packed copies.
 """
 
@@ -111,7 +111,7 @@ def _open(path: Path):
 
 
 def pack(paper_data, out=AUTHORS_DIR) -> list[Path]:
-    """Pack ``../shared/paper-data``'s two authors' sets into ``out`` (``python -m repro authors``)."""
+    """Pack ``../shared/paper-data``'s two authors' sets into ``out`` (``repro authors``)."""
     paper_data, out = Path(paper_data), Path(out)
     released = paper_data / "maze_15x15_multi"
     if not (released / "inputs.dat").is_file():

@@ -1,4 +1,4 @@
-"""Fitting the released-style generator to the authors' maps (``python -m repro fit-released``).
+"""Fitting the released-style generator to the authors' maps (``repro fit-released``).
 
 Three tables go into ``repro/data/released_fit.json``: the obstacle mesh of the multi-path set
 and of the 10x10 single-path maps (``repro.data.released``), and the start/goal placement of

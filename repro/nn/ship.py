@@ -1,6 +1,6 @@
 """Shipping trained models: ``export/`` holds the final artifacts and ``MANIFEST.json``.
 
-``python -m repro ship --run runs/fcn_10`` copies the run's best model (no optimizer state) to
+``repro ship --run runs/fcn_10`` copies the run's best model (no optimizer state) to
 ``export/fcn_10.keras``, writes its TFLite variants, and records in the manifest the sha256 of
 every shipped file, the dataset's sha256, epochs, best validation accuracy, wall time, hardware,
 and every run the model is the best of.

@@ -1,0 +1,248 @@
+"""Command line: ``repro <stage>`` (``python -m repro <stage>``), a thin shell over one function a stage.
+
+Each group of stages is one module here, each stage's options beside its handler: ``data``,
+``training``, ``evaluation``, ``planning``, ``benchmarks``. This module holds what they share:
+the parser's conventions, the optional-dependency check, and the error contract. Bad input (an
+``InputError``) ends with one line on stderr and exit code 2; any other exception is a bug and
+shows its traceback. Each stage imports its modules when it runs, so that ``plan`` with a
+``.tflite`` model and the data stages never load TensorFlow.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import importlib
+import importlib.util
+import os
+import sys
+
+from repro.config import SYMMETRY_COUNTS
+from repro.files import InputError
+
+os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
+
+GROUPS = ("data", "training", "evaluation", "planning", "benchmarks")  # modules of repro.cli, in --help order
+
+DESCRIPTION = (
+    "Command line: repro <stage> (or python -m repro <stage>), a thin shell over one function per stage."
+)
+
+
+def point(text: str) -> tuple[int, int]:
+    try:
+        row, col = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected ROW,COL, got {text!r}") from None
+    return row, col
+
+
+def nonempty(text: str) -> str:
+    if not text:
+        raise argparse.ArgumentTypeError("expected a file name, got an empty one")
+    return text
+
+
+class Once(argparse.Action):
+    """An option given at most once: a second value is refused, not silently taken."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if getattr(namespace, self.dest, None) is not None:
+            parser.error(f"{option_string} given twice; give it once")
+        setattr(namespace, self.dest, values)
+
+
+def joined_negative_points(argv: list[str]) -> list[str]:
+    """``--start -1,0`` as ``--start=-1,0``: argparse would take ``-1,0`` for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in ("--start", "--goal") and i + 1 < len(argv) and argv[i + 1][:2].lstrip("-").isdigit():
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's own errors exit 2 too, with one line instead of the usage text."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message}\n")
+
+
+def reconstruction_options(p: argparse.ArgumentParser) -> None:
+    """The options of section 2.4's reconstruction, shared by evaluate and plan."""
+    clean = p.add_mutually_exclusive_group()
+    clean.add_argument("--cleanup", action="store_true", help="the authors' loop and zig-zag removal")
+    clean.add_argument(
+        "--join-cleanup",
+        action="store_true",
+        help="the same removal only near where the two walks meet (not in the paper; not with --repredict)",
+    )
+    p.add_argument(
+        "--repredict",
+        type=int,
+        default=0,
+        metavar="K",
+        help="re-predict from where a walk got stuck, up to K rounds (not in the paper)",
+    )
+    p.add_argument(
+        "--symmetries",
+        type=int,
+        choices=SYMMETRY_COUNTS,
+        default=1,
+        help="views of the map averaged before the walk: 1 the paper's, 4 quarter turns, "
+        "8 turns and mirrors (not in the paper)",
+    )
+
+
+class _Formatter(argparse.HelpFormatter):
+    """Each option's default after its help, where it has one worth saying."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "default" in text or action.required:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def stage(sub, name: str, text: str, epilog: str) -> argparse.ArgumentParser:
+    """One stage's parser: its line in the stage list, that line atop its --help, defaults shown."""
+    return sub.add_parser(
+        name,
+        help=text,
+        description=text[0].upper() + text[1:] + ".",
+        epilog=epilog,
+        formatter_class=_Formatter,
+    )
+
+
+def cleanup_option(args):
+    """--cleanup (whole path), --join-cleanup (near the join only) or neither (the paper)."""
+    from repro.core.reconstruct import Cleanup
+
+    if args.join_cleanup and args.repredict:
+        raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
+    return Cleanup.JOIN if args.join_cleanup else Cleanup.parse(bool(args.cleanup))
+
+
+def parser() -> argparse.ArgumentParser:
+    from repro import __version__
+
+    top = _Parser(prog="repro", description=DESCRIPTION)
+    top.add_argument("--version", action="version", version=f"repro {__version__}")
+    sub = top.add_subparsers(dest="stage", required=True, parser_class=_Parser)
+    for group in GROUPS:
+        importlib.import_module(f"repro.cli.{group}").add(sub)
+    return top
+
+
+def stages() -> dict:
+    """Every stage's name and handler, as the parser holds them."""
+    choices = parser()._subparsers._group_actions[0].choices
+    return {name: sub.get_default("handler") for name, sub in choices.items()}
+
+
+# Stages that load TensorFlow; its C++ start-up log lines ignore TF_CPP_MIN_LOG_LEVEL.
+TENSORFLOW_STAGES = {"train", "export", "paper", "ship", "bench"}
+
+# The optional modules of each extra in pyproject.toml: the base install (numpy, LiteRT) plans
+# with .tflite files; everything else says which extra to install, before any output.
+EXTRAS = {
+    "pipeline": ("tensorflow", "keras", "scipy", "matplotlib", "PIL", "tqdm"),
+    "micro": ("tflite_micro",),
+    "bench": ("tcod",),
+}
+
+
+def _installed(module: str) -> bool:
+    if module in sys.modules:
+        return sys.modules[module] is not None  # None: blocked, as a test blocks it
+    return importlib.util.find_spec(module) is not None
+
+
+def _needed(args) -> list[tuple[str, str]]:
+    """(module, what needs it) for this command."""
+    keras_model = str(getattr(args, "model", None) or "").endswith(".keras")
+    if args.stage == "plan":
+        from repro.data.mapio import IMAGE_SUFFIXES
+
+        needs = [("matplotlib", "--png")] if args.png else []
+        if str(args.map).lower().endswith(IMAGE_SUFFIXES):
+            needs.append(("PIL", "a picture map"))
+        return needs + (
+            [("tensorflow", "a .keras model"), ("keras", "a .keras model")] if keras_model else []
+        )
+    what = f"the {args.stage} stage"
+    if args.stage == "evaluate":
+        modules = ("scipy", "tqdm", *(("tensorflow", "keras") if keras_model else ()))
+        return [(m, what) for m in modules]
+    needs = [(m, what) for m in EXTRAS["pipeline"]]
+    if args.stage == "bench" and args.what == "parity":
+        needs.append(("tflite_micro", "bench parity"))
+    if args.stage == "bench" and args.what == "latency":
+        needs.append(("tcod", "bench latency"))
+    return needs
+
+
+def check_extras(args) -> None:
+    """One line naming the extra to install where an optional module is missing."""
+    for module, what in _needed(args):
+        if not _installed(module):
+            extra = next(name for name, modules in EXTRAS.items() if module in modules)
+            raise InputError(f'{what} needs {module}, which is not installed: pip install "repro[{extra}]"')
+
+
+def _quiet_tensorflow_start() -> None:
+    """Import TensorFlow and probe its devices with file descriptor 2 pointed at /dev/null.
+
+    Its start-up lines (oneDNN, CUDA probing) would otherwise bury the one-line errors and the
+    progress bars this command prints; errors raised later still reach stderr.
+    """
+    from repro.core.runtime import silenced
+
+    sys.stderr.flush()
+    with silenced(2):
+        import tensorflow as tf
+
+        tf.config.list_physical_devices("GPU")
+
+
+def main(argv=None) -> int:
+    for name in ("stdout", "stderr"):  # started with >&- or 2>&-: what would be printed goes nowhere
+        if getattr(sys, name) is None:
+            setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives until exit
+    try:
+        args = parser().parse_args(joined_negative_points(list(sys.argv[1:] if argv is None else argv)))
+    except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
+        return int(stop.code or 0)
+    try:
+        check_extras(args)
+        keras_model = args.stage in ("plan", "evaluate") and str(args.model).endswith(".keras")
+        if args.stage in TENSORFLOW_STAGES or keras_model:  # the default model is TFLite
+            _quiet_tensorflow_start()
+        code = args.handler(args)
+        sys.stdout.flush()  # a full disk or a closed pipe shows here, not at interpreter exit
+        return code
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EPIPE):
+            raise
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives until exit, so the exit flush cannot fail
+        if error.errno == errno.EPIPE:  # the reader left (| head): no error of the user's, as in other tools
+            return 128 + 13  # what a shell reports for a command ended by SIGPIPE
+        print(f"error: cannot write: {error.strerror}", file=sys.stderr)
+        return 2
+    except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        hint = "; rerun the same command with --resume to continue" if args.stage == "train" else ""
+        print(f"interrupted{hint}", file=sys.stderr)
+        return 130
+
+
+def console() -> None:
+    """The ``repro`` command a ``pip install`` puts on the PATH."""
+    sys.exit(main())

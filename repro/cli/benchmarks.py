@@ -1,0 +1,51 @@
+"""``repro bench NAME``: the benchmarks of ``repro.bench``, which print figures.
+
+Each stage's options and its handler side by side; the handler is a thin shell over one
+function of the pipeline.
+"""
+
+from __future__ import annotations
+
+import platform
+
+from repro.bench import BENCHMARKS
+from repro.cli import stage
+from repro.files import atomic_write_bytes, check_output_path
+
+
+def _bench(args) -> int:
+    from repro import bench
+    from repro.nn.train import hardware
+
+    if args.out:
+        check_output_path(args.out, (".md",), "--out")
+    benchmark = bench.module(args.what)
+    text = benchmark.run(args)
+    print(text, flush=True)
+    if args.out:
+        header = f"# repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
+        atomic_write_bytes(args.out, (header + text + "\n").encode())
+        if hasattr(benchmark, "written"):
+            benchmark.written(args)
+    return 0
+
+
+def add(sub) -> None:
+    p = stage(sub, "bench", "benchmarks that print figures", "Example: repro bench latency --repeats 200")
+    p.add_argument("what", choices=BENCHMARKS, help="which benchmark")
+    p.add_argument("--size", type=int, default=10, help="training: map side n")
+    p.add_argument("--samples", type=int, default=4096, help="training: samples; parity: test maps per model")
+    p.add_argument("--repeats", type=int, default=200, help="latency: maps timed per size")
+    p.add_argument(
+        "--maps",
+        type=int,
+        default=None,
+        help="scale: maps per family and size (default: repro.bench.scale.default_maps)",
+    )
+    p.add_argument("--sizes", default="32,48,64,128,256", help="scale: map sides, comma-separated")
+    p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
+    p.add_argument(
+        "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"
+    )
+    p.add_argument("--out", default=None, help="also write the table to this Markdown file")
+    p.set_defaults(handler=_bench)

@@ -1,0 +1,100 @@
+"""Evaluation stages (sections 2.5 and 3): score one model, every table of the paper.
+
+Each stage's options and its handler side by side; the handler is a thin shell over one
+function of the pipeline.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from repro.cli import cleanup_option, reconstruction_options, stage
+from repro.config import SPLITS
+from repro.files import InputError, json_ready
+
+
+def _evaluate(args) -> int:
+    from repro.api import open_predictor
+    from repro.core.views import Views
+    from repro.data.authors import read_any
+    from repro.paper import evaluate
+
+    data = read_any(args.data)
+    if args.split:
+        data = data.split(args.split)
+    if args.limit is not None:
+        if args.limit < 1:
+            raise InputError(f"--limit must be at least 1, got {args.limit}")
+        if args.limit > len(data):
+            print(
+                f"note: {args.split or 'the whole'} set holds {len(data)} maps, "
+                f"fewer than --limit {args.limit}",
+                file=sys.stderr,
+            )
+        data = data.subset(slice(0, args.limit))
+    if len(data) == 0:
+        raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
+    cleanup = cleanup_option(args)
+    predict = Views(open_predictor(args.model), args.symmetries)  # .keras, or .tflite through LiteRT
+    if data.starts.shape[1] > 1:
+        result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = result["rows"]
+    else:
+        result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = result["summary"]
+    print(json.dumps(json_ready(result), indent=2))
+    return 0
+
+
+def _paper(args) -> int:
+    import time
+
+    from repro.nn.train import hardware
+    from repro.paper.job import run_paper
+
+    clock = time.perf_counter()
+    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
+    minutes = (time.perf_counter() - clock) / 60
+    print(
+        f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
+        f"in {minutes:.1f} min ({hardware()})"
+    )
+    return 0
+
+
+def add(sub) -> None:
+    p = stage(
+        sub,
+        "evaluate",
+        "score one model on one dataset (section 2.5)",
+        "Example: repro evaluate --model export/fcn_15.keras --data data/authors/maze_15x15_multi.npz",
+    )
+    p.add_argument("--model", required=True, help="a .keras model, or a .tflite file (run by LiteRT)")
+    p.add_argument(
+        "--data",
+        required=True,
+        help="dataset .npz (single or multi-path), or one of the authors' sets in data/authors/",
+    )
+    p.add_argument(
+        "--split",
+        choices=SPLITS,
+        default=None,
+        help="score only this split (default: the whole file)",
+    )
+    p.add_argument("--limit", type=int, default=None, help="score only the first N maps (of the split)")
+    reconstruction_options(p)
+    p.set_defaults(handler=_evaluate)
+    p = stage(
+        sub,
+        "paper",
+        "every table and figure of section 3 from the shipped models",
+        "Example: repro paper --reproduction REPRODUCTION.md",
+    )
+    p.add_argument("--models", default="export", help="folder with fcn_{10,15,20}.keras")
+    p.add_argument("--out", default="results", help="output folder of tables, results.json and figures")
+    p.add_argument("--limit", type=int, default=None, help="maps per test set (a quick smoke run)")
+    p.add_argument(
+        "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
+    )
+    p.set_defaults(handler=_paper)

@@ -1,0 +1,104 @@
+"""``repro plan``: the one planner (sections 2.3-2.4) on your own map.
+
+Each stage's options and its handler side by side; the handler is a thin shell over one
+function of the pipeline.
+"""
+
+from __future__ import annotations
+
+import json
+
+from repro.cli import Once, cleanup_option, nonempty, point, reconstruction_options, stage
+from repro.config import MODES, OURS
+from repro.files import InputError, check_output_path
+
+
+def _plan(args) -> int:
+    from repro.api import plan, plan_scenarios, scenario_summary
+    from repro.data.mapio import read_map, read_scenarios
+    from repro.drawing import draw, save_png
+
+    if args.png:
+        check_output_path(args.png, (".png",), "--png")
+    options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
+    options["movement"], options["symmetries"] = args.corner_rule, args.symmetries
+    options["mode"], options["window"] = args.mode, args.window
+    if args.scen:
+        if args.start or args.goal or args.png:
+            raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
+        grid = read_map(args.map)
+        summary = plan_scenarios(
+            grid, read_scenarios(args.scen), model=args.model, threads=args.threads, **options
+        )
+        print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
+        return 0 if summary["found"] == summary["tasks"] else 1
+    if not args.start or args.goal is None:
+        raise InputError("give --start and --goal (or --scen FILE)")
+    grid = read_map(args.map)
+    result = plan(
+        grid, args.start, args.goal, model=args.model, compare=args.compare, threads=args.threads, **options
+    )
+    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
+    if args.png:  # after the result, so that a failing picture does not hide it
+        save_png(result, args.png)
+    return 0 if result.complete else 1
+
+
+def add(sub) -> None:
+    p = stage(
+        sub,
+        "plan",
+        "the network's paths on your own map",
+        "Cells are ROW,COL from 0 at the top left. An image map: one pixel a cell, brightness below "
+        "half (8- or 16-bit) or a transparent pixel an obstacle. Exit codes: 0 every path found, "
+        "1 some path not found or unreachable, 2 bad input. "
+        "Example: repro plan --map tests/maps/rooms.txt --start 0,0 --goal 5,4 "
+        "--compare",
+    )
+    p.add_argument(
+        "--map",
+        required=True,
+        help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy; "
+        "- reads a text or .map grid from stdin",
+    )
+    p.add_argument("--threads", type=int, default=1, help="LiteRT threads for a .tflite model")
+    p.add_argument(
+        "--start", type=point, action="append", help="ROW,COL (repeatable; required without --scen)"
+    )
+    p.add_argument("--goal", type=point, action=Once, help="ROW,COL (required without --scen)")
+    p.add_argument(
+        "--scen",
+        default=None,
+        help="a MovingAI .scen file: plan each of its tasks and compare with its listed optimal length",
+    )
+    p.add_argument(
+        "--corner-rule",
+        choices=("paper", "none"),
+        default="paper",
+        help="diagonal steps: paper (refused only between two diagonal obstacles) or none "
+        "(no corner cutting, as MovingAI lists its optima)",
+    )
+    p.add_argument(
+        "--model",
+        default=None,
+        help=".keras or .tflite (default: the shipped float32 .tflite of the nearest size)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=MODES,
+        default="auto",
+        help="single: the paper's one pass; windows: a coarse route and windows the network sees whole "
+        "(not in the paper); auto: windows where the map's larger side passes --window",
+    )
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help=f"window side for --mode windows (default {OURS.window}, or the side a fixed-size model takes)",
+    )
+    reconstruction_options(p)
+    p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
+    p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
+    p.add_argument("--png", type=nonempty, default=None, help="write a picture of the result")
+    p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
+    p.set_defaults(handler=_plan)

@@ -1,0 +1,135 @@
+"""Training stages (section 2.3): train, ship a finished run, export TFLite files.
+
+Each stage's options and its handler side by side; the handler is a thin shell over one
+function of the pipeline.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from repro.cli import stage
+from repro.config import OURS, PAPER, PRECISIONS
+from repro.files import InputError
+
+
+def _train(args) -> int:
+    from repro.nn import train
+
+    if not 0 <= args.seed <= 2**32 - args.runs:  # Keras seeds are 32-bit; run r uses seed + r
+        raise InputError(f"--seed must be 0 to {2**32 - args.runs} for {args.runs} runs, got {args.seed}")
+    if args.pause_after is not None and args.pause_after < 0:
+        raise InputError(f"--pause-after must be 0 or more minutes, got {args.pause_after}")
+
+    options = train.TrainOptions(
+        runs=args.runs,
+        epochs=args.epochs,
+        seed=args.seed,
+        resume=args.resume,
+        verbose=args.verbose,
+        precision=args.precision,
+        only_run=args.only_run,
+        pause_after=None if args.pause_after is None else 60 * args.pause_after,
+    )
+    summary = train.train(args.data, args.out, options)
+    if not summary["finished"]:
+        print(f"runs {summary['waiting_for']} have not finished; the best of {args.runs} waits for them")
+        return 0
+    print(
+        f"best run {summary['best_run']} of {summary['best_of']}: "
+        f"val_accuracy {summary['best_val_accuracy']:.5f} -> {args.out}/{summary['model']}"
+    )
+    return 0
+
+
+def _ship(args) -> int:
+    from repro.nn.ship import ship
+
+    record = ship(args.run, args.out, name=args.name, calibration=args.calibration)
+    print(
+        f"shipped {len(record['files'])} files, best run {record['best_run']} of {record['best_of_runs']}, "
+        f"val_accuracy {record['best_val_accuracy']:.5f}"
+    )
+    return 0
+
+
+def _export(args) -> int:
+    from repro.nn.ship import reexport
+
+    for path in reexport(args.model, args.out, size=args.size, data=args.data, calibration=args.calibration):
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
+
+
+def add(sub) -> None:
+    p = stage(
+        sub,
+        "train",
+        "train the FCN (section 2.3)",
+        "Example: repro train --data data/single_10.npz --out runs/fcn_10 --runs 5 --resume",
+    )
+    p.add_argument("--data", required=True, help="dataset .npz")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--runs", type=int, default=PAPER.runs, help="independent runs; the best is kept")
+    p.add_argument(
+        "--epochs", type=int, default=OURS.max_epochs, help="epoch cap (early stopping normally ends first)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the first run; run r uses seed + r")
+    p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
+    p.add_argument(
+        "--only-run",
+        type=int,
+        default=None,
+        help="train run R alone (seed + R); the best of --runs is written once every run has finished",
+    )
+    p.add_argument(
+        "--pause-after",
+        type=float,
+        default=None,
+        metavar="MINUTES",
+        help="after this many minutes, stop at the first epoch that is the run's best (resumable; "
+        "its checkpoint.keras and state.json alone carry it)",
+    )
+    p.add_argument(
+        "--verbose",
+        type=int,
+        default=1 if sys.stdout is not None and sys.stdout.isatty() else 2,
+        help="Keras: 1 a progress bar, 2 a line per epoch",
+    )
+    p.add_argument(
+        "--precision",
+        choices=PRECISIONS,
+        default=None,
+        help="arithmetic of the hidden layers (default: float32 for a new run, a resumed run keeps its own); "
+        "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json",
+    )
+    p.set_defaults(handler=_train)
+    p = stage(
+        sub,
+        "ship",
+        "copy a finished run's model to export/ with TFLite and manifest",
+        "Example: repro ship --run runs/fcn_10 --name fcn_10",
+    )
+    p.add_argument("--run", required=True, help="a training output folder with summary.json")
+    p.add_argument("--out", default="export", help="the folder of shipped models")
+    p.add_argument("--name", default=None, help="shipped name (default: fcn_{n})")
+    p.add_argument("--calibration", type=int, default=OURS.calibration_maps, help="calibration maps for int8")
+    p.set_defaults(handler=_ship)
+    p = stage(
+        sub,
+        "export",
+        "TFLite float32 / float16 / int8 for LiteRT",
+        "Example: repro export --model export/fcn_20.keras --out /tmp/tflite",
+    )
+    p.add_argument("--model", required=True, help="a .keras model")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
+        "--size", type=int, default=None, help="map side n (default: from the training record or name)"
+    )
+    p.add_argument(
+        "--data",
+        default=None,
+        help="dataset whose train maps calibrate int8 (default: a shipped model's own, else generated maps)",
+    )
+    p.add_argument("--calibration", type=int, default=OURS.calibration_maps, help="calibration maps for int8")
+    p.set_defaults(handler=_export)
