@@ -21,6 +21,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from repro.config import PAPER
+
 RINGS = 4  # border, second ring, third ring, everything further in
 DISTANCE_BINS = 9  # below 5 (only on maps larger than 10x10), then 5-6, ..., 11-12, 12 and more
 FACTORS = ("ring_start", "ring_goal", "corner_start", "corner_goal", "distance")
@@ -80,7 +82,7 @@ def weights(features: dict[str, np.ndarray], table: dict) -> np.ndarray:
     return w
 
 
-def fit(maps, starts, goals, min_distance: float = 5.0) -> dict:
+def fit(maps, starts, goals, min_distance: float = PAPER.min_start_goal_distance) -> dict:
     """The factor table that makes weighted uniform pairs match the given pairs' shares."""
     maps = np.asarray(maps)
     size = maps.shape[1]
