@@ -133,6 +133,8 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
         if by_network
         else None,
         "mean_passes": float(np.mean([t["passes"] for t in tasks])),
+        "movement": planner.options.movement.value,
+        "fallback": planner.options.fallback,
         "paths": tasks,
     }
 
@@ -140,13 +142,16 @@ def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) 
 def scenario_summary(summary: dict) -> str:
     """One line per measure of ``plan_scenarios``."""
     network = summary["found_by_network"]
+    rule = summary["movement"]
     lines = [
-        f"{summary['tasks']} tasks, model {summary['model']}",
+        f"{summary['tasks']} tasks, model {summary['model']}, corner rule {rule}"
+        + (" (as MovingAI's listed optima)" if rule == "none" else " (MovingAI's optima assume none)"),
         f"found by the network: {network} ({100 * network / summary['tasks']:.1f} %)",
-        f"found in all (with the fallback): {summary['found']}",
-        f"network passes per task: {summary['mean_passes']:.1f} on average "
-        f"(mode {summary['paths'][0]['mode']})",
     ]
+    if summary["fallback"]:
+        lines.append(f"found in all (with the {summary['fallback']} fallback): {summary['found']}")
+    mode = summary["paths"][0]["mode"]
+    lines.append(f"network passes per task: {summary['mean_passes']:.1f} on average (mode {mode})")
     if network:
         lines.append(
             f"optimal against the listed length: {summary['optimal_of_network_paths']} of {network} "

@@ -153,7 +153,7 @@ def test_movingai_arena_optimal_lengths_under_no_corner_cutting(movingai_dir):
     from repro.data.mapio import read_map, read_scenarios
 
     grid = read_map(movingai_dir / "arena.map")
-    scenarios = read_scenarios(movingai_dir / "arena.map.scen")
+    scenarios = read_scenarios(movingai_dir / "arena.map.scen").tasks
     assert grid.shape == (49, 49) and len(scenarios) == 130
     for scenario in scenarios:
         path = astar(grid, scenario.start, scenario.goal, movement="none")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -566,3 +567,58 @@ def test_a_closed_pipe_or_closed_streams_end_quietly(tmp_path):
             f"{' '.join(command)} --json {closed}", shell=True, capture_output=True, text=True, cwd=ROOT
         )
         assert "Traceback" not in done.stderr and done.returncode in (0, 141), done.stderr
+
+
+def write_open_scenarios(folder, name="open.map", size=(10, 10), separator="\t", field="9"):
+    (folder / "open.map").write_text("type octile\nheight 10\nwidth 10\nmap\n" + "..........\n" * 10)
+    line = separator.join(["0", name, str(size[0]), str(size[1]), "0", "0", field, "9", "12.72792206"])
+    (folder / "open.map.scen").write_text(f"version 1\n{line}\n")
+    return ["--map", str(folder / "open.map"), "--scen", str(folder / "open.map.scen")]
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"separator": " "}, "expected 9 (fields are separated by tabs)"),
+        ({"field": "9.5"}, "must be integers"),
+        ({"name": "other.map"}, "the scenario file is for other.map, not open.map"),
+        ({"size": (12, 10)}, "lists maps of 12x10 (width x height), this map is 10x10"),
+    ],
+)
+def test_a_scenario_file_for_another_map_or_with_bad_fields_is_one_line(tmp_path, capsys, kwargs, message):
+    code, out, err = run(capsys, *write_open_scenarios(tmp_path, **kwargs))
+    assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_scenario_file_plans_by_movingais_rule_and_names_it(tmp_path, capsys):
+    argv = write_open_scenarios(tmp_path)
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and "corner rule none (as MovingAI's listed optima)" in out and "fallback" not in out
+    code, out, _ = run(capsys, *argv, "--corner-rule", "paper", "--fallback", "astar")
+    assert "corner rule paper (MovingAI's optima assume none)" in out and "with the astar fallback" in out
+
+
+@pytest.mark.parametrize(
+    "name, make, message",
+    [
+        ("fifo.txt", lambda p: os.mkfifo(p), "is not a regular file"),
+        ("empty.txt", lambda p: p.write_bytes(b""), "is empty"),
+        ("map.npz", lambda p: np.savez(p, grid=np.zeros((3, 3))), "an .npz archive is a dataset"),
+        ("map.webp", lambda p: p.write_bytes(b"RIFF"), "WebP is not read"),
+        ("renamed.npy", lambda p: p.write_bytes(_npz_bytes()), "is an .npz archive, not one .npy array"),
+        ("complex.npy", lambda p: np.save(p, np.zeros((3, 3), complex)), "dtype complex128 is not a grid"),
+        ("records.npy", lambda p: np.save(p, np.zeros((3, 3), [("a", "i4")])), "is not a grid of 0 and 1"),
+    ],
+)
+def test_a_map_file_that_is_no_map_says_what_it_is(tmp_path, capsys, name, make, message):
+    make(tmp_path / name)
+    code, out, err = run(capsys, "--map", str(tmp_path / name), "--start", "0,0", "--goal", "2,2")
+    assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+def _npz_bytes() -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    np.savez(buffer, grid=np.zeros((3, 3)))
+    return buffer.getvalue()

@@ -104,7 +104,7 @@ def arena_tasks(path: Path = ARENA) -> list:
     """The MovingAI ``arena.map`` scenarios as tasks against their listed optima (no corner cutting)."""
     grid = read_map(path)
     out = []
-    for scenario in read_scenarios(Path(f"{path}.scen")):
+    for scenario in read_scenarios(Path(f"{path}.scen")).tasks:
         clock = time.perf_counter()
         astar(grid, scenario.start, scenario.goal, movement="none")
         out.append(

@@ -15,21 +15,23 @@ from repro.files import InputError, check_output_path
 
 def _plan(args) -> int:
     from repro.api import plan, plan_scenarios, scenario_summary
-    from repro.data.mapio import read_map, read_scenarios
+    from repro.data.mapio import check_scenarios, read_map, read_scenarios
     from repro.drawing import draw, save_png
 
     if args.png:
         check_output_path(args.png, (".png",), "--png")
     options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
-    options["movement"], options["symmetries"] = args.corner_rule, args.symmetries
+    # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.
+    movement = args.corner_rule or ("none" if args.scen else "paper")
+    options["movement"], options["symmetries"] = movement, args.symmetries
     options["mode"], options["window"] = args.mode, args.window
     if args.scen:
         if args.start or args.goal or args.png:
             raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
+        scenarios = read_scenarios(args.scen)
         grid = read_map(args.map)
-        summary = plan_scenarios(
-            grid, read_scenarios(args.scen), model=args.model, threads=args.threads, **options
-        )
+        tasks = check_scenarios(scenarios, args.map, grid)
+        summary = plan_scenarios(grid, tasks, model=args.model, threads=args.threads, **options)
         print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
         return 0 if summary["found"] == summary["tasks"] else 1
     if not args.start or args.goal is None:
@@ -74,9 +76,9 @@ def add(sub) -> None:
     p.add_argument(
         "--corner-rule",
         choices=("paper", "none"),
-        default="paper",
+        default=None,
         help="diagonal steps: paper (refused only between two diagonal obstacles) or none "
-        "(no corner cutting, as MovingAI lists its optima)",
+        "(no corner cutting, as MovingAI lists its optima); default: paper, none with --scen",
     )
     p.add_argument(
         "--model",

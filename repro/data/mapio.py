@@ -36,11 +36,10 @@ def read_map(path, stdin=None) -> np.ndarray:
             else parse_text_grid(text, "standard input")
         )
     path = Path(path)
-    if path.is_dir():
-        raise InputError(f"map file {path} is a directory")
-    if not path.is_file():
-        raise InputError(f"map file {path} does not exist")
+    check_regular_file(path, "map file")
     suffix = path.suffix.lower()
+    if suffix in OTHER_SUFFIXES:
+        raise InputError(f"map file {path}: {OTHER_SUFFIXES[suffix]}")
     if suffix == ".npy":
         return read_npy(path)
     if suffix in IMAGE_SUFFIXES:
@@ -49,6 +48,27 @@ def read_map(path, stdin=None) -> np.ndarray:
     if suffix == ".map" or text.startswith("type "):
         return parse_movingai(text, path)
     return parse_text_grid(text, path)
+
+
+# Formats a user may try that are not maps here, and what to do instead.
+OTHER_SUFFIXES = {
+    ".npz": "an .npz archive is a dataset, not a map: save one 2-D array with numpy.save as .npy",
+    ".webp": "WebP is not read: convert the picture to .png",
+    ".ppm": "PPM is not read: convert the picture to .png",
+    ".svg": "a vector drawing is not read: rasterize it to .png, one pixel a cell",
+}
+
+
+def check_regular_file(path: Path, what: str) -> None:
+    """Refuse, in words that say what it is, a path that is not a regular readable file."""
+    if path.is_dir():
+        raise InputError(f"{what} {path} is a directory")
+    if not path.exists():
+        raise InputError(f"{what} {path} does not exist")
+    if not path.is_file():
+        raise InputError(f"{what} {path} is not a regular file (a pipe or a device)")
+    if path.stat().st_size == 0:
+        raise InputError(f"{what} {path} is empty")
 
 
 def _read_text(path: Path) -> str:
@@ -147,6 +167,11 @@ def read_npy(path: Path) -> np.ndarray:
         array = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError):
         raise InputError(f"map file {path} is not a readable .npy array") from None
+    if not isinstance(array, np.ndarray):  # an .npz archive under a .npy name
+        array.close()
+        raise InputError(f"map file {path} is an .npz archive, not one .npy array")
+    if array.dtype.kind not in "biuf":  # structured, complex, strings, objects: no 0/1 grid
+        raise InputError(f"map file {path}: dtype {array.dtype} is not a grid of 0 and 1 numbers")
     if array.ndim != 2:
         raise InputError(f"map file {path}: array must be 2-D, got shape {array.shape}")
     if not np.isin(array, (0, 1)).all():
@@ -165,18 +190,56 @@ class Scenario:
     optimal_length: float
 
 
-def read_scenarios(path) -> list[Scenario]:
+@dataclass(frozen=True)
+class ScenarioFile:
+    """A MovingAI ``.scen`` file: its tasks, and the map name and size each one names."""
+
+    tasks: list
+    map_names: set
+    sizes: set  # (width, height) as the file lists them
+
+
+def read_scenarios(path) -> ScenarioFile:
     """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
-    lines = Path(path).read_text(encoding="utf-8-sig").splitlines()
+    path = Path(path)
+    check_regular_file(path, "scenario file")
+    lines = _read_text(path).splitlines()
     if not lines or not lines[0].startswith("version"):
         raise InputError(f"{path}: a .scen file starts with a 'version' line")
-    scenarios = []
+    tasks, names, sizes = [], set(), set()
     for number, line in enumerate(lines[1:], start=2):
-        fields = line.split("\t")
         if not line.strip():
             continue
+        fields = line.split("\t")
         if len(fields) != 9:
-            raise InputError(f"{path}: line {number} has {len(fields)} fields, expected 9")
-        bucket, name, _, _, sx, sy, gx, gy, optimal = fields
-        scenarios.append(Scenario(int(bucket), name, (int(sy), int(sx)), (int(gy), int(gx)), float(optimal)))
-    return scenarios
+            hint = " (fields are separated by tabs)" if len(line.split()) == 9 else ""
+            raise InputError(
+                f"{path}: line {number} has {len(fields)} tab-separated fields, expected 9{hint}"
+            )
+        bucket, name, width, height, sx, sy, gx, gy, optimal = fields
+        try:
+            numbers = [int(v) for v in (bucket, width, height, sx, sy, gx, gy)]
+            length = float(optimal)
+        except ValueError:
+            raise InputError(
+                f"{path}: line {number}: bucket, size and cells must be integers, the length a number"
+            ) from None
+        bucket, width, height, sx, sy, gx, gy = numbers
+        tasks.append(Scenario(bucket, name, (sy, sx), (gy, gx), length))
+        names.add(Path(name).name)
+        sizes.add((width, height))
+    return ScenarioFile(tasks, names, sizes)
+
+
+def check_scenarios(scenarios: ScenarioFile, map_path, grid: np.ndarray) -> list:
+    """The tasks, where the file names this map and its size; else one line saying what differs."""
+    rows, cols = grid.shape
+    if scenarios.sizes and scenarios.sizes != {(cols, rows)}:
+        listed = ", ".join(f"{w}x{h}" for w, h in sorted(scenarios.sizes))
+        raise InputError(
+            f"the scenario file lists maps of {listed} (width x height), this map is {cols}x{rows}"
+        )
+    name = Path(str(map_path)).name
+    if str(map_path) != "-" and scenarios.map_names and name not in scenarios.map_names:
+        raise InputError(f"the scenario file is for {', '.join(sorted(scenarios.map_names))}, not {name}")
+    return scenarios.tasks
