@@ -341,3 +341,16 @@ def test_export_refuses_an_output_folder_on_a_file_before_any_work(
     monkeypatch.setattr(export, "load_model", lambda path: pytest.fail("work started"))
     assert main(["export", "--model", str(folder / "fcn_10.keras"), "--out", str(tmp_path / out)]) == 2
     assert "is a file" in capsys.readouterr().err and (tmp_path / "file.txt").read_text() == "keep me"
+
+
+def test_a_shipped_model_exported_elsewhere_still_calibrates_on_its_own_dataset(tmp_path, monkeypatch):
+    from repro.files import InputError
+    from repro.nn.ship import reexport
+
+    manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())["models"]["fcn_10"]
+    monkeypatch.chdir(tmp_path)  # the manifest's dataset path (data/single_10.npz) is missing here
+    with pytest.raises(
+        InputError, match=f"calibrated on {manifest['calibration']['dataset']}, which is missing"
+    ):
+        reexport(ROOT / "export" / "fcn_10.keras", tmp_path / "elsewhere")
+    assert not (tmp_path / "elsewhere").exists()

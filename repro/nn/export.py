@@ -163,7 +163,7 @@ def export_model(
         "calibration": {
             "maps": len(calibration_maps),
             "activation_quantile": OURS.activation_quantile,
-            "dataset": str(data) if data else "generated (repro.core.grid.random_map, seed 0)",
+            "dataset": str(data) if data else "generated (repro.data.grids.random_map, seed 0)",
             "dataset_sha256": sha256_file(data) if data else None,
         }
     }

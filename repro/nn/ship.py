@@ -71,15 +71,16 @@ def reexport(
     calibrate on other maps.
     """
     model_path, out_dir = Path(model_path), Path(out_dir)
-    manifest_file = out_dir / "MANIFEST.json"
+    # The manifest beside the model knows its dataset, wherever the files are written.
+    manifest_file = model_path.parent / "MANIFEST.json"
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
     record = manifest["models"].get(model_path.stem)
-    shipped = record is not None and model_path.resolve() == (out_dir / model_path.name).resolve()
+    in_place = record is not None and out_dir.resolve() == model_path.parent.resolve()
     known = (record or {}).get("calibration") or {
         "dataset": (record or {}).get("dataset"),
         "dataset_sha256": (record or {}).get("dataset_sha256"),
     }
-    if shipped and data is None and known["dataset"]:
+    if record is not None and data is None and known["dataset"]:
         if not Path(known["dataset"]).is_file():
             # Generated maps would calibrate int8 differently and silently change a shipped file.
             raise InputError(
@@ -92,10 +93,10 @@ def reexport(
                 f"(sha256 {known['dataset_sha256'][:12]}...): rebuild it, or pass --data to calibrate anew"
             )
         data = known["dataset"]
-    if shipped and size is None:
+    if record is not None and size is None:
         size = record.get("size")
     files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
-    if shipped:
+    if in_place:
         record["calibration"] = _calibration(data, calibration)
         record["files"].update(_hashes(files))
         atomic_write_json(manifest_file, manifest)
