@@ -138,10 +138,12 @@ reproduce: $(STAMP)
 paper: $(STAMP)
 	$(PY) -m repro paper --models export --out results --reproduction REPRODUCTION.md
 
-# The same evaluation on freshly trained models: make evaluate MODELS=runs/all
+# The same evaluation on freshly trained models: make evaluate MODELS=runs/all writes
+# results-runs-all/ (never the shipped results/ unless MODELS=export).
 MODELS ?= export
+EVALUATE_OUT = $(if $(filter export,$(MODELS)),results,results-$(subst /,-,$(MODELS)))
 evaluate: $(STAMP)
-	$(PY) -m repro paper --models $(MODELS) --out results
+	$(PY) -m repro paper --models $(MODELS) --out $(EVALUATE_OUT)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

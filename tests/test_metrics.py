@@ -95,3 +95,23 @@ def test_fitted_polynomials_print_their_signs_once():
 
     assert polynomial([1.3e-4, 8.7e-3, -0.025], [5, 5, 4]) == "0.00013 s^2 + 0.00870 s - 0.0250"
     assert polynomial([-0.00321, 6.6738], [5, 4]) == "-0.00321 s + 6.6738"
+
+
+def test_a_length_ratio_from_few_paths_prints_its_count_and_no_interval_below_one():
+    from repro.paper.report import MIN_LR_PATHS, _ci
+
+    few = {"lr": 1.598, "lr_ci": (-3.925, 7.121), "non_optimal": 2}
+    assert _ci(few, "lr", 3) == "1.598 (n=2)"
+    many = {"lr": 1.05, "lr_ci": (0.97, 1.13), "non_optimal": MIN_LR_PATHS}
+    assert _ci(many, "lr", 3) == "1.050 [1.000, 1.130]"
+
+
+def test_the_tables_say_which_models_they_come_from():
+    from repro.paper.report import tables_markdown
+
+    fit = {"astar_fit": [0, 0, 0], "fcn_fit": [0, 0], "crossing_steps": None, "steps_range": [4, 43]}
+    runtime = {**fit, "device": "CPU", "threads": 2, "astar_median_ms": 1.0, "fcn_median_ms": 2.0}
+    base = {"single": {}, "multi": {}, "runtime": runtime}
+    assert "models in `runs/all/`;" in tables_markdown({**base, "models_dir": "runs/all"}).split("\n")[2]
+    text = tables_markdown({**base, "models_dir": "export"})
+    assert "(the shipped models)" in text and "| not within the measured 4-43 steps |" in text

@@ -53,6 +53,12 @@ def _paper(args) -> int:
     from repro.nn.train import hardware
     from repro.paper.job import run_paper
 
+    if args.tables_only:
+        from repro.paper.job import write_tables
+
+        write_tables(args.out, args.reproduction)
+        print(f"wrote {args.out}/tables.md from {args.out}/results.json (nothing scored again)")
+        return 0
     clock = time.perf_counter()
     run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
     minutes = (time.perf_counter() - clock) / 60
@@ -96,5 +102,10 @@ def add(sub) -> None:
     p.add_argument("--limit", type=int, default=None, help="maps per test set (a quick smoke run)")
     p.add_argument(
         "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
+    )
+    p.add_argument(
+        "--tables-only",
+        action="store_true",
+        help="rewrite tables.md (and --reproduction's block) from --out's results.json; nothing is scored",
     )
     p.set_defaults(handler=_paper)

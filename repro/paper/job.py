@@ -16,7 +16,7 @@ from repro.config import OURS, PAPER
 from repro.data import authors
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
-from repro.files import InputError, atomic_write_bytes
+from repro.files import InputError, atomic_write_bytes, read_json
 from repro.files import json_ready as clean
 from repro.nn.train import hardware
 from repro.paper import beyond, evaluate, joins, plots, symmetric
@@ -50,6 +50,7 @@ def run_paper(
     scorer = Scorer()
     tests = {n: test_split(n, limit=limit) for n in PAPER.sizes}
     results = {"models": {n: str(p) for n, p in found.items()}, "limit": limit, "single": {}, "multi": {}}
+    results["models_dir"] = models_dir.as_posix()
     manifest = models_dir / "MANIFEST.json"
     if manifest.is_file():
         results["manifest"] = json.loads(manifest.read_text())["models"]
@@ -115,10 +116,17 @@ def run_paper(
     results["evaluations"] = scorer.evaluations
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
-    atomic_write_bytes(out_dir / "tables.md", tables_markdown(clean(results)).encode())
-    if reproduction:
-        update_reproduction(reproduction, clean(results), out_dir.name)
+    write_tables(out_dir, reproduction)
     return results
+
+
+def write_tables(out_dir, reproduction=None) -> None:
+    """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``."""
+    out_dir = Path(out_dir)
+    results = read_json(out_dir / "results.json", "results file of repro paper")
+    atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
+    if reproduction:
+        update_reproduction(reproduction, results, out_dir.name)
 
 
 def compare_released_astar(released) -> dict:
