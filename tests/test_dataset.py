@@ -179,3 +179,41 @@ def test_start_counts_and_workers_out_of_range_are_refused():
     for bad in ({"max_starts": 0}, {"max_starts": MAX_STARTS + 1}, {"workers": -1}):
         with pytest.raises(InputError):
             dataset.build(10, 2, seed=1, **bad)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda d: d.starts.__setitem__((0, 0), (10, 3)), "a start (10, 3) lies outside the 10x10 grid"),
+        (lambda d: d.goals.__setitem__(1, (-2, 0)), "a goal (-2, 0) lies outside the 10x10 grid"),
+    ],
+)
+def test_a_dataset_with_points_off_its_grid_is_refused_by_every_stage(tmp_path, capsys, change, message):
+    from repro.__main__ import main
+
+    data = dataset.build(10, 6, seed=2, workers=1)
+    change(data)
+    path = tmp_path / "bad.npz"
+    dataset.save(data, path)
+    for argv in (["mapstats", str(path)], ["train", "--data", str(path), "--out", str(tmp_path / "r")]):
+        assert main(argv) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_an_empty_dataset_or_a_garbage_archive_is_one_line(tmp_path, capsys):
+    from repro.__main__ import main
+
+    empty = dataset.build(10, 1, seed=2, workers=1).subset(slice(0, 0))
+    dataset.save(empty, tmp_path / "empty.npz")
+    assert main(["mapstats", str(tmp_path / "empty.npz")]) == 2
+    assert "holds no maps" in capsys.readouterr().err
+    import json
+
+    from repro.files import sha256_file
+
+    np.savez(tmp_path / "junk.npz", things=np.array([object()], dtype=object))
+    (tmp_path / "junk.json").write_text(json.dumps({"sha256": sha256_file(tmp_path / "junk.npz")}))
+    assert main(["mapstats", str(tmp_path / "junk.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "not a dataset" in err and "allow_pickle" not in err and len(err.strip().splitlines()) == 1

@@ -126,3 +126,30 @@ def test_atomic_path_reports_its_own_write_failures_only(tmp_path):
         with atomic_path(target):
             open(tmp_path / "missing" / "resource.bin", "rb")  # noqa: SIM115
     assert not target.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_stages_given_the_wrong_thing_say_what_it_is_in_one_line(tmp_path, capsys):
+    import keras
+
+    inputs = keras.Input((None, None, 3))
+    keras.Model(inputs, keras.layers.Conv2D(1, 1)(inputs)).save(tmp_path / "fcn_10.keras")
+    cases = [
+        (
+            ["export", "--model", str(tmp_path / "fcn_10.keras"), "--out", str(tmp_path / "x")],
+            "is not the paper's FCN",
+        ),
+        (
+            ["export", "--model", str(tmp_path / "missing.keras"), "--out", str(tmp_path / "x")],
+            "does not exist",
+        ),
+        (["ship", "--run", str(tmp_path / "runs" / "fcn_10")], "does not exist: train it first"),
+        (
+            ["authors", "--paper-data", str(tmp_path / "nowhere"), "--out", str(tmp_path / "a")],
+            "come with the project's workspace",
+        ),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "x").exists() and not (tmp_path / "a").exists()

@@ -114,6 +114,11 @@ def pack(paper_data, out=AUTHORS_DIR) -> list[Path]:
     """Pack ``../shared/paper-data``'s two authors' sets into ``out`` (``repro authors``)."""
     paper_data, out = Path(paper_data), Path(out)
     released = paper_data / "maze_15x15_multi"
+    if not paper_data.is_dir():
+        raise InputError(
+            f"{paper_data} does not exist: the authors' originals come with the project's workspace "
+            "(../shared/paper-data); a clone already has them packed in data/authors/"
+        )
     if not (released / "inputs.dat").is_file():
         raise InputError(f"{released} holds no inputs.dat: not the authors' released multi-path set")
     maps = _read_dat(released / "inputs.dat")

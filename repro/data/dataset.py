@@ -257,13 +257,32 @@ def load(path, *, verify: bool = True) -> Dataset:
     try:
         with np.load(path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in ARRAYS}
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError) as error:  # numpy's many kinds
-        raise InputError(f"dataset {path} is truncated or not a dataset: {error}") from None
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile, EOFError):  # numpy's many kinds
+        names = ", ".join(ARRAYS)
+        raise InputError(f"dataset {path} is truncated or not a dataset (an .npz of {names})") from None
     check_shapes(arrays, path)
+    check_points(arrays, path)
     return Dataset(**arrays, manifest=manifest)
 
 
+def check_points(arrays: dict, origin) -> None:
+    """Every start (but the (-1, -1) padding) and goal on the grid, on a free cell."""
+    maps = arrays["maps"]
+    if len(maps) == 0:
+        raise InputError(f"dataset {origin} holds no maps")
+    rows, cols = maps.shape[1:]
+    starts, goals = arrays["starts"], arrays["goals"]
+    used = starts[..., 0] >= 0
+    for name, points in (("start", starts[used]), ("goal", goals)):
+        inside = (points[:, 0] >= 0) & (points[:, 0] < rows) & (points[:, 1] >= 0) & (points[:, 1] < cols)
+        if not inside.all():
+            bad = tuple(int(v) for v in points[np.argmin(inside)])
+            raise InputError(f"dataset {origin}: a {name} {bad} lies outside the {rows}x{cols} grid")
+
+
 def check_shapes(arrays: dict, origin) -> None:
+    if arrays["maps"].ndim != 3 or arrays["starts"].ndim != 3:
+        raise InputError(f"dataset {origin}: maps must be (M, n, m) and starts (M, k, 2)")
     count, rows, cols = arrays["maps"].shape
     k = arrays["starts"].shape[1]
     expected = {
@@ -274,4 +293,5 @@ def check_shapes(arrays: dict, origin) -> None:
     }
     for name, shape in expected.items():
         if arrays[name].shape != shape:
-            raise InputError(f"dataset {origin}: {name} has shape {arrays[name].shape}, expected {shape}")
+            found, wanted = [int(v) for v in arrays[name].shape], [int(v) for v in shape]
+            raise InputError(f"dataset {origin}: {name} has shape {found}, expected {wanted}")

@@ -145,6 +145,20 @@ def sidecar(
     return record
 
 
+def check_is_fcn(model, model_path) -> None:
+    """Refuse a Keras model that is not section 2.3's FCN: the int8 export rewrites its layers."""
+    from repro.config import PAPER
+
+    names = {layer.name for layer in model.layers}
+    needed = {"deconv", "batch_norm_out", *(f"conv_{i}" for i in range(1, PAPER.conv_layers + 1))}
+    missing = sorted(needed - names)
+    if missing:
+        raise InputError(
+            f"{model_path} is not the paper's FCN (repro.nn.model.build_model): "
+            f"it lacks {', '.join(missing[:3])}"
+        )
+
+
 def export_model(
     model_path, out_dir, *, size=None, data=None, calibration: int = OURS.calibration_maps
 ) -> list[Path]:
@@ -155,8 +169,9 @@ def export_model(
     if size is not None and size < 1:
         raise InputError(f"--size must be positive, got {size}")
     check_output_folder(out_dir, "--out")
+    model = load_model(model_path)  # a missing or broken file is said first, before its size
     n = model_size(model_path, size)
-    model = load_model(model_path)
+    check_is_fcn(model, model_path)
     stem = model_path.stem
     calibration_maps = calibration_inputs(n, calibration, data)
     calibration_record = {

@@ -22,6 +22,8 @@ def ship(
     """Copy a finished run's model into ``export_dir`` with its TFLite variants and manifest entry."""
     run_dir, export_dir = Path(run_dir), Path(export_dir)
     summary_file = run_dir / "summary.json"
+    if not run_dir.is_dir():
+        raise InputError(f"{run_dir} does not exist: train it first (make train, make train-released)")
     if not summary_file.is_file():
         raise InputError(f"{run_dir} has no summary.json: the training has not finished")
     summary = read_json(summary_file, "training summary")
