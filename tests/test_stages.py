@@ -153,3 +153,23 @@ def test_stages_given_the_wrong_thing_say_what_it_is_in_one_line(tmp_path, capsy
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
     assert not (tmp_path / "x").exists() and not (tmp_path / "a").exists()
+
+
+def test_data_and_train_refuse_a_place_they_cannot_write_before_any_work(tmp_path, capsys):
+    import os
+
+    (tmp_path / "file").write_text("")
+    assert main(["train", "--data", str(tmp_path / "d.npz"), "--out", str(tmp_path / "file" / "runs")]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err  # said before the missing dataset
+    assert main(["data", "--size", "10", "--samples", "30", "--out", str(tmp_path / "file" / "d.npz")]) == 2
+    assert "cannot write below" in capsys.readouterr().err  # before any map is drawn
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    os.chmod(locked, 0o500)
+    try:
+        if os.access(locked, os.W_OK):
+            pytest.skip("this user writes anywhere (root without a read-only mount)")
+        assert main(["data", "--size", "10", "--samples", "30", "--out", str(locked / "d.npz")]) == 2
+        assert "cannot write below" in capsys.readouterr().err
+    finally:
+        os.chmod(locked, 0o700)

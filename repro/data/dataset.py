@@ -28,7 +28,14 @@ from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS
 from repro.core.astar import path_length
 from repro.core.grid import path_map
 from repro.data.generators import make_chunk
-from repro.files import InputError, atomic_write_bytes, atomic_write_json, read_json, sha256_file
+from repro.files import (
+    InputError,
+    atomic_write_bytes,
+    atomic_write_json,
+    check_output_path,
+    read_json,
+    sha256_file,
+)
 
 ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.uint8, "lengths": np.float64}
 
@@ -218,6 +225,7 @@ def check_dataset_path(path) -> None:
         )
     if path.is_dir():
         raise InputError(f"{path} is a directory, not a dataset file name")
+    check_output_path(path, (".npz",), "--out")  # a read-only place is said before any map is drawn
 
 
 def save(dataset: Dataset, path) -> dict:

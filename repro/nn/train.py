@@ -30,7 +30,14 @@ import tensorflow as tf
 from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
 from repro.core.grid import encode_batch
 from repro.data.dataset import Dataset, load
-from repro.files import InputError, atomic_path, atomic_write_bytes, atomic_write_json, read_json
+from repro.files import (
+    InputError,
+    atomic_path,
+    atomic_write_bytes,
+    atomic_write_json,
+    check_output_folder,
+    read_json,
+)
 from repro.nn.model import build_model, compile_model, strip_optimizer
 from repro.registry import model_name
 
@@ -234,11 +241,10 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         raise InputError("runs and epochs must be positive")
     if options.precision not in (None, *PRECISIONS):
         raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
+    out_dir = Path(out_dir)
+    check_output_folder(out_dir, "--out")  # a file, or a read-only place, before anything is read
     dataset = load(data_path)
     size = dataset.maps.shape[1]
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {out_dir} is a file; training writes a folder")
     train_split, validation_split = dataset.split("train"), dataset.split("validation")
     if len(train_split) == 0 or len(validation_split) == 0:
         raise InputError(
