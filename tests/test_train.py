@@ -164,6 +164,8 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
     before = (tmp_path / "out" / "run_0" / "state.json").read_text()
     train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, resume=True, verbose=0))
     assert (tmp_path / "out" / "run_0" / "state.json").read_text() == before
+    with pytest.raises(ValueError, match="stopped at the epoch cap of 1; .* --epochs 3 cannot extend it"):
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=3, resume=True, verbose=0))
     with pytest.raises(ValueError, match="--resume"):
         train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
     with pytest.raises(ValueError, match="another dataset"):

@@ -187,6 +187,12 @@ def train_run(
         if state.get("dataset_sha256") != dataset_sha256:
             raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
         if state["finished"]:
+            if state.get("stopped_by") == "epoch cap" and options.epochs > state["epoch"]:
+                raise InputError(
+                    f"run {run} in {run_dir} stopped at the epoch cap of {state['epoch']}; a finished "
+                    f"run keeps no optimizer state, so --epochs {options.epochs} cannot extend it: "
+                    "use a new --out"
+                )
             print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
             return state
         if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
