@@ -60,6 +60,10 @@ class Choices:
     # 2000 x 2000 map, so it is budgeted as if all 20 blocks' 64 float32 channels stayed live.
     # ``plan`` refuses a map that would not fit in the memory available now.
     bytes_per_cell: tuple = (("litert", 2400), ("keras", 5200))
+    # Not in the paper: our choice. plan draws a map in the terminal up to this many cells a side
+    # (past it, --draw asks), and --png keeps its picture within figure_inches a side.
+    draw_cells: int = 120
+    figure_inches: float = 12.0
     # --- Maps past the network's reach (repro.core.windows; not in the paper: our choices) ------
     window: int = 20  # every pass sees at most this many cells a side: the largest size trained on
     coarse_factor_max: int = 4  # cells a side pooled into one coarse cell, per coarse level

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from repro.config import OURS
 from repro.core.planner import PlanResult
 
 # Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
@@ -23,8 +24,13 @@ def label(index: int, single: bool) -> str:
     return LABELS[index - 1] if index <= len(LABELS) else "+"
 
 
-def draw(result: PlanResult) -> str:
-    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared)."""
+def draw(result: PlanResult, force: bool = False) -> str:
+    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared).
+    A map past ``OURS.draw_cells`` a side is left out unless ``force``; the path lines stay."""
+    rows, cols = result.grid.shape
+    if max(rows, cols) > OURS.draw_cells and not force:
+        head = [f"the {rows}x{cols} map is not drawn (over {OURS.draw_cells} cells a side; --draw draws it)"]
+        return "\n".join(head + _path_lines(result, len(result.paths) == 1))
     canvas = [["#" if v else "." for v in row] for row in result.grid]
     single = len(result.paths) == 1
     for index, p in enumerate(result.paths, start=1):
@@ -40,6 +46,11 @@ def draw(result: PlanResult) -> str:
         lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
     if result.mode == "windows":
         lines.append(f"windows mode: {result.passes} network passes")
+    return "\n".join(lines + _path_lines(result, single))
+
+
+def _path_lines(result: PlanResult, single: bool) -> list[str]:
+    lines = []
     for index, p in enumerate(result.paths, start=1):
         mark = label(index, single)
         if p.found:
@@ -49,12 +60,14 @@ def draw(result: PlanResult) -> str:
             text = f"path {mark} from {p.start}: not found"
             if p.start in result.unreachable:
                 text += " (the goal is unreachable)"
+            elif p.source is None:
+                text += " (the goal is reachable: the network missed it)"
         if p.astar_length is not None and not math.isinf(p.astar_length):
             text += f"; A* optimum {p.astar_length:.3f}"
             if p.ratio is not None:
                 text += f", ratio {p.ratio:.3f}"
         lines.append(text)
-    return "\n".join(lines)
+    return lines
 
 
 def save_png(result: PlanResult, path) -> None:
@@ -70,13 +83,19 @@ def plan_figure(result: PlanResult):
     from repro.paper import plots  # matplotlib loads only when a picture is asked for
 
     rows, cols = result.grid.shape
-    fig, ax = plots.plt.subplots(figsize=(max(4, cols / 3.5), max(3, rows / 4)))
+    limit = OURS.figure_inches
+    width, height = min(limit, max(4, cols / 3.5)), min(limit, max(3, rows / 4))
+    fig, ax = plots.plt.subplots(figsize=(width, height))
+    # Markers and lines shrink with the cells once the picture stops growing with the map.
+    scale = min(1.0, width / (cols / 3.5), height / (rows / 4))
     ax.imshow(1 - result.grid, cmap="gray", vmin=0, vmax=1, origin="upper")
     values = np.asarray(result.prediction, dtype=float) * (1 - result.grid)
     peak = values.max()
     if peak > 0:  # any output scale (the int8 file's walk score runs to 6): dot size by share of the peak
         r, c = np.nonzero(values > 0.05 * peak)
-        ax.scatter(c, r, s=60 * values[r, c] / peak, color="tab:blue", alpha=0.35, label="network output")
+        ax.scatter(
+            c, r, s=60 * scale**2 * values[r, c] / peak, color="tab:blue", alpha=0.35, label="network output"
+        )
     colours = plots.plt.get_cmap("tab10")
     single = len(result.paths) == 1
     for index, p in enumerate(result.paths, start=1):
@@ -85,17 +104,19 @@ def plan_figure(result: PlanResult):
             r, c = zip(*p.path)
             style = "--" if p.source == "astar" else "-"
             kind = "A* fallback" if p.source == "astar" else "FCN"
-            ax.plot(c, r, style, color=colours((index - 1) % 10), linewidth=2, label=f"{name} ({kind})")
+            colour = colours((index - 1) % 10)
+            ax.plot(c, r, style, color=colour, linewidth=max(0.5, 2 * scale), label=f"{name} ({kind})")
         else:
             ax.plot([], [], " ", label=f"{name}: not found")
     ax.scatter(
         *zip(*[(p.start[1], p.start[0]) for p in result.paths]),
-        s=60,
+        s=max(4.0, 60 * scale**2),
         color="tab:green",
         zorder=3,
         label="start",
     )
-    ax.scatter([result.goal[1]], [result.goal[0]], s=60, color="tab:red", zorder=3, label="goal")
+    goal_size = max(4.0, 60 * scale**2)
+    ax.scatter([result.goal[1]], [result.goal[0]], s=goal_size, color="tab:red", zorder=3, label="goal")
     ax.set_xticks([])
     ax.set_yticks([])
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=7, frameon=False)

@@ -622,3 +622,54 @@ def _npz_bytes() -> bytes:
     buffer = io.BytesIO()
     np.savez(buffer, grid=np.zeros((3, 3)))
     return buffer.getvalue()
+
+
+def test_a_walled_off_goal_is_said_unreachable_without_compare(tmp_path, models, capsys):
+    grid = np.zeros((8, 8), np.uint8)
+    grid[:, 4] = 1  # a wall from top to bottom
+    (tmp_path / "m.txt").write_text("\n".join("".join("#" if v else "." for v in row) for row in grid))
+    argv = ["--map", str(tmp_path / "m.txt"), "--model", str(models / "blind.keras"), "--goal", "0,7"]
+    code, out, _ = run(capsys, *argv, "--start", "0,0", "--start", "7,5", "--json")
+    paths = json.loads(out)["paths"]
+    assert (
+        code == 1
+        and [p["unreachable"] for p in paths] == [True, False]
+        and not any(p["found"] for p in paths)
+    )
+    code, out, _ = run(capsys, *argv, "--start", "0,0", "--start", "7,5")
+    assert "(0, 0): not found (the goal is unreachable)" in out
+    assert "(7, 5): not found (the goal is reachable: the network missed it)" in out
+
+
+def test_the_flood_reaches_what_an_independent_dijkstra_reaches(tmp_path):
+    from oracle import dijkstra_costs
+
+    from repro.core.astar import reachable
+    from repro.data.grids import random_map
+
+    rng = np.random.default_rng(7)
+    for rule in ("paper", "none"):
+        for _ in range(5):
+            grid = random_map(12, rng)
+            free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
+            goal = free[0]
+            expected = {cell for cell in free if np.isfinite(dijkstra_costs(grid, goal, rule)[cell])}
+            assert reachable(grid, goal, movement=rule) == expected
+
+
+def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp_path, capsys):
+    from PIL import Image
+
+    from repro.core.planner import PathResult, PlanResult
+    from repro.drawing import draw, save_png
+
+    grid = np.zeros((300, 300), np.uint8)
+    path = [(i, i) for i in range(300)]
+    result = PlanResult(grid, (299, 299), [PathResult((0, 0), path, "fcn")], np.zeros((300, 300)), "m")
+    text = draw(result)
+    assert text.splitlines()[0] == "the 300x300 map is not drawn (over 120 cells a side; --draw draws it)"
+    assert "path * from (0, 0): 299 steps" in text and len(text) < 300
+    assert len(draw(result, force=True).splitlines()) > 300
+    save_png(result, tmp_path / "big.png")
+    width, height = Image.open(tmp_path / "big.png").size
+    assert max(width, height) <= 12 * 110 * 1.5  # 12 inches at 110 dpi, the legend beside

@@ -40,7 +40,7 @@ def _plan(args) -> int:
     result = plan(
         grid, args.start, args.goal, model=args.model, compare=args.compare, threads=args.threads, **options
     )
-    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result), flush=True)
+    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
         save_png(result, args.png)
     return 0 if result.complete else 1
@@ -103,4 +103,9 @@ def add(sub) -> None:
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
     p.add_argument("--png", type=nonempty, default=None, help="write a picture of the result")
     p.add_argument("--json", action="store_true", help="machine-readable output instead of the drawing")
+    p.add_argument(
+        "--draw",
+        action="store_true",
+        help=f"draw the map in the terminal past {OURS.draw_cells} cells a side too",
+    )
     p.set_defaults(handler=_plan)

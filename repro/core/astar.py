@@ -108,3 +108,30 @@ def astar_search(grid, start, goal, *, movement: Movement | str = Movement.PAPER
 def astar(grid, start, goal, *, movement: Movement | str = Movement.PAPER) -> list[Point] | None:
     """The shortest path from ``start`` to ``goal`` inclusive, or None when unreachable."""
     return astar_search(grid, start, goal, movement=movement).path
+
+
+def reachable(grid, source, *, movement: Movement | str = Movement.PAPER) -> set[Point]:
+    """Every cell a path from ``source`` can reach under ``movement`` (a breadth-first flood).
+
+    Moves are symmetric under every rule, so the set reached from the goal is the set of starts
+    that can reach it: one flood answers "can this start reach the goal at all" for every start.
+    """
+    grid = check_grid(grid)
+    source = check_point(grid, source, "goal")
+    allows = Movement.parse(movement).allows
+    rows, cols = grid.shape
+    blocked = grid.tolist()
+    seen, frontier = {source}, [source]
+    while frontier:
+        following = []
+        for r, c in frontier:
+            for dr, dc in MOVES:
+                nr, nc = r + dr, c + dc
+                if not (0 <= nr < rows and 0 <= nc < cols) or blocked[nr][nc] or (nr, nc) in seen:
+                    continue
+                if dr and dc and not allows(blocked[r][nc], blocked[nr][c]):
+                    continue
+                seen.add((nr, nc))
+                following.append((nr, nc))
+        frontier = following
+    return seen

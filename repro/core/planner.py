@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.config import OURS, SYMMETRY_COUNTS
-from repro.core.astar import astar, path_length
+from repro.core.astar import astar, path_length, reachable
 from repro.core.grid import Movement, check_grid, check_point, encode
 from repro.core.metrics import is_optimal
 from repro.core.predictor import Counted, Predictor, as_predictor
@@ -136,8 +136,8 @@ class PlanResult:
                     else p.astar_length,
                     "ratio": p.ratio,
                     "optimal": p.optimal,
-                    # True / False where A* ran (--compare or the fallback), None where unknown
-                    "unreachable": None if p.astar_length is None else p.start in self.unreachable,
+                    # whether no path at all joins this start to the goal (A* or a flood said so)
+                    "unreachable": p.start in self.unreachable,
                     "path": [list(c) for c in p.path] if p.path else None,
                 }
                 for p in self.paths
@@ -255,6 +255,10 @@ class Planner:
         seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
         paths = dict(zip(walked, found, strict=True))
         results, unreachable = [], []
+        if any(path is None for path in paths.values()) and not options.compare:
+            # Whether a missed start could reach the goal at all: one flood from the goal.
+            cut_off = set(walked) - reachable(grid, goal, movement=options.movement)
+            unreachable.extend(s for s in walked if s in cut_off)
         for start in starts:
             if start == goal:
                 results.append(PathResult(start, [start], TRIVIAL, 0.0 if options.compare else None))
@@ -264,7 +268,7 @@ class Planner:
             if options.compare or (options.fallback and path is None):
                 optimum = astar(grid, start, goal, movement=options.movement)
                 result.astar_length = path_length(optimum) if optimum else math.inf
-                if optimum is None:
+                if optimum is None and start not in unreachable:
                     unreachable.append(start)
                 elif path is None and options.fallback:
                     result.path, result.source = optimum, "astar"
