@@ -50,6 +50,7 @@ def authors_ten(
         rows[label] = summarize(scored["fcn_lengths"][:, 0], ours[:, 0])
         if not cleanup:
             per_length[AUTHORS_NETWORK] = _op_by_length(scored["fcn_lengths"][:, 0], ours[:, 0])
+            walked = scored["fcn_lengths"][:, 0]
     best, best_op = None, -1.0
     for path in (model.keras for model in shipped(models_dir).values()):
         for cleanup in (False, True):
@@ -60,6 +61,9 @@ def authors_ten(
                 per_length[path.stem] = _op_by_length(outcome["fcn_lengths"][:, 0], ours[:, 0])
     per_length = {name: per_length[name] for name in (best, AUTHORS_NETWORK) if name}
     difference = theirs.lengths[:, 0] - ours[:, 0]
+    # Where their network is not optimal, is its path as long as their own (non-optimal) A*'s?
+    missed = np.isfinite(walked) & ~is_optimal(walked, ours[:, 0])
+    copies = np.abs(walked[missed] - theirs.lengths[missed, 0]) <= OURS.length_tolerance
     return {
         "rows": rows,
         "best_model": best,
@@ -70,6 +74,8 @@ def authors_ten(
             "theirs_longer": int((difference > OURS.length_tolerance).sum()),
             "ours_longer": int((difference < -OURS.length_tolerance).sum()),
             "max_excess": float(difference.max()),
+            "network_non_optimal": int(missed.sum()),
+            "network_as_long_as_their_astar": int(copies.sum()),
         },
     }
 

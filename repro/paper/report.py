@@ -372,7 +372,13 @@ def tables_markdown(results: dict) -> str:
             authors_table(results["authors_10"]),
             "",
             f"Their A* ground truth is longer than ours on {truth['theirs_longer']} of {truth['maps']} maps "
-            f"(by at most {truth['max_excess']:.3f}) and shorter on {truth['ours_longer']}.",
+            f"(by at most {truth['max_excess']:.3f}) and shorter on {truth['ours_longer']}."
+            + (
+                f" Of their network's {truth['network_non_optimal']} non-optimal paths, "
+                f"{truth['network_as_long_as_their_astar']} are exactly as long as their own A*'s."
+                if "network_non_optimal" in truth
+                else ""
+            ),
             "",
             "OP by A* path length (no clean-up):",
             "",
