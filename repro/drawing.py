@@ -30,6 +30,8 @@ def draw(result: PlanResult, force: bool = False) -> str:
     rows, cols = result.grid.shape
     if max(rows, cols) > OURS.draw_cells and not force:
         head = [f"the {rows}x{cols} map is not drawn (over {OURS.draw_cells} cells a side; --draw draws it)"]
+        if result.mode == "windows":
+            head.append(f"windows mode: {result.passes} network passes")
         return "\n".join(head + _path_lines(result, len(result.paths) == 1))
     canvas = [["#" if v else "." for v in row] for row in result.grid]
     single = len(result.paths) == 1

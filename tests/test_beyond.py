@@ -37,9 +37,11 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
 
     ten = results["authors_10"]
     assert ten["rows"][AUTHORS_NETWORK]["paths"] == 4 and ten["rows"]["fcn_15_multi + clean-up"]["paths"] == 4
-    assert set(ten["op_by_length"]) == {ten["best_model"], AUTHORS_NETWORK}
+    # Untrained models on 4 maps may find no path at all: then no model is best.
+    assert AUTHORS_NETWORK in ten["op_by_length"]
+    assert set(ten["op_by_length"]) <= {ten["best_model"], AUTHORS_NETWORK}
     assert ten["rows"]["fcn_10_released, 8 views"]["paths"] == 4  # beside, not instead of, the one view
-    assert "fcn_10_released" in ten["rows"] and ten["best_model"] in ten["rows"]
+    assert "fcn_10_released" in ten["rows"] and ten["best_model"] in (None, *ten["rows"])
 
     views = results["views"]
     assert views["single"][10][20]["paths"] == 4 and set(views["single"]) == {10, 15}

@@ -195,7 +195,7 @@ def test_bench_parity_runs_through_the_command_line(exported, capsys, tmp_path):
     argv = ["bench", "parity", "--models", str(folder), "--samples", "3", "--micro-maps", "2"]
     assert main([*argv, "--out", str(tmp_path / "parity.md")]) == 0
     table = capsys.readouterr().out
-    assert (tmp_path / "parity.md").read_text().startswith("# python -m repro bench parity\n")
+    assert (tmp_path / "parity.md").read_text().startswith("# repro bench parity\n")
     assert table.strip() in (tmp_path / "parity.md").read_text()
     assert (
         table.count("| fcn_10 | test (3) |") == 4

@@ -173,7 +173,7 @@ def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, ca
     code, out, _ = run(capsys, *argv, "--model", str(models / "blind.keras"), "--compare")
     assert code == 1 and json.loads(out)["paths"][0]["unreachable"] is True
     code, out, _ = run(capsys, *argv, "--model", str(models / "blind.keras"))
-    assert json.loads(out)["paths"][0]["unreachable"] is None  # A* did not run: unknown
+    assert json.loads(out)["paths"][0]["unreachable"] is True  # no A*: the flood from the goal says so
 
 
 @pytest.mark.parametrize("model", ["fcn_10.keras", "fcn_10_float32_resizable.tflite"])

@@ -12,7 +12,14 @@ import shutil
 from pathlib import Path
 
 from repro.config import OURS
-from repro.files import InputError, atomic_path, atomic_write_json, read_json, sha256_file
+from repro.files import (
+    InputError,
+    atomic_path,
+    atomic_write_json,
+    check_output_folder,
+    read_json,
+    sha256_file,
+)
 from repro.nn.export import export_model
 
 
@@ -73,6 +80,7 @@ def reexport(
     calibrate on other maps.
     """
     model_path, out_dir = Path(model_path), Path(out_dir)
+    check_output_folder(out_dir, "--out")  # before anything else is looked at
     # The manifest beside the model knows its dataset, wherever the files are written.
     manifest_file = model_path.parent / "MANIFEST.json"
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
