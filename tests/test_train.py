@@ -194,6 +194,7 @@ def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(
     assert summary["runs"][0]["epoch"] == 2 and (run_dir / BEST_WEIGHTS).is_file()
 
 
+@pytest.mark.slow  # three short trainings: training plumbing, slow on 2 cores
 def test_one_run_alone_waits_for_the_others_and_a_paused_run_carries_as_its_checkpoint(tiny_data, tmp_path):
     from repro.nn.train import BEST_WEIGHTS, TrainOptions, train
 
@@ -224,3 +225,38 @@ def test_a_seed_keras_cannot_take_is_one_line_and_leaves_no_run_folder(tiny_data
     code = main(["train", "--data", str(tiny_data), "--out", str(out), "--runs", "1", "--seed", seed])
     err = capsys.readouterr().err
     assert code == 2 and "--seed must be 0 to 4294967295 for 1 runs" in err and not out.exists()
+
+
+@pytest.mark.slow  # three short trainings: training plumbing, slow on 2 cores
+def test_a_shipped_best_of_one_becomes_run_0_of_the_best_of_more(tiny_data, tmp_path):
+    import numpy as np
+
+    from repro.nn.model import build_model, load_model
+    from repro.nn.train import TrainOptions, adopt_shipped, train
+
+    export = tmp_path / "export"
+    export.mkdir()
+    build_model().save(export / "fcn_10.keras")
+    sha = dataset.load(tiny_data).manifest["sha256"]
+    record = {
+        "best_of_runs": 1,
+        "best_run": 0,
+        "best_val_accuracy": 0.999,  # better than any tiny run: run 0 stays the best
+        "dataset_sha256": sha,
+        "epochs": {"0": 12},
+        "best_epochs": {"0": 2},
+        "precision": {"0": [[1, "float32"]]},
+        "stopped_by": {"0": "early stopping"},
+        "wall_seconds": 60.0,
+        "files": {"fcn_10.keras": "0" * 64},
+    }
+    (export / "MANIFEST.json").write_text(json.dumps({"models": {"fcn_10": record}}))
+    out = tmp_path / "runs"
+    state = adopt_shipped(export / "fcn_10.keras", out, tiny_data)
+    assert state["finished"] and state["seed"] == 0 and (state["epoch"], state["best_epoch"]) == (12, 2)
+    with pytest.raises(ValueError, match="already holds a run"):
+        adopt_shipped(export / "fcn_10.keras", out, tiny_data)
+    summary = train(tiny_data, out, TrainOptions(runs=2, epochs=1, only_run=1, verbose=0))
+    assert summary["finished"] and summary["best_run"] == 0 and summary["best_of"] == 2
+    shipped, final = load_model(export / "fcn_10.keras"), load_model(out / "fcn_10.keras")
+    assert all(np.array_equal(a, b) for a, b in zip(shipped.get_weights(), final.get_weights(), strict=True))

@@ -21,6 +21,12 @@ def _train(args) -> int:
     if args.pause_after is not None and args.pause_after < 0:
         raise InputError(f"--pause-after must be 0 or more minutes, got {args.pause_after}")
 
+    if args.adopt:
+        state = train.adopt_shipped(args.adopt, args.out, args.data)
+        print(
+            f"{args.out}/run_0: {args.adopt} as run 0 (best epoch {state['best_epoch']} of {state['epoch']})"
+        )
+        return 0
     options = train.TrainOptions(
         runs=args.runs,
         epochs=args.epochs,
@@ -81,6 +87,12 @@ def add(sub) -> None:
         type=int,
         default=None,
         help="train run R alone (seed + R); the best of --runs is written once every run has finished",
+    )
+    p.add_argument(
+        "--adopt",
+        default=None,
+        metavar="MODEL",
+        help="record a shipped best-of-one model (its manifest entry) as the finished run 0 of --out",
     )
     p.add_argument(
         "--pause-after",

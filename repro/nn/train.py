@@ -305,6 +305,45 @@ def finished_state(run_dir: Path, dataset_sha256: str | None) -> dict | None:
     return state
 
 
+def adopt_shipped(model_path, out_dir, data_path) -> dict:
+    """Record a shipped best-of-one model as the finished run 0 of ``out_dir``.
+
+    A shipped model trained as one run (seed 0, its manifest entry) is run 0 of the paper's best
+    of five: its state.json is rebuilt from the manifest (epochs, best epoch, validation accuracy,
+    precision, seconds; no per-epoch history, which the manifest does not keep) and its weights
+    become run 0's best weights, so ``--only-run 1..4`` add the other four. Refused unless the
+    manifest says it was one run on this very dataset.
+    """
+    model_path, run_dir = Path(model_path), Path(out_dir) / "run_0"
+    manifest = read_json(model_path.parent / "MANIFEST.json", "manifest")
+    record = manifest["models"].get(model_path.stem)
+    digest = load(data_path).manifest.get("sha256")
+    if record is None or record.get("best_of_runs") != 1 or record.get("best_run") != 0:
+        raise InputError(f"{model_path} is not a shipped best-of-one run 0 in its MANIFEST.json")
+    if record.get("dataset_sha256") != digest:
+        raise InputError(f"{model_path} was trained on another dataset than {data_path}")
+    if (run_dir / "state.json").exists():
+        raise InputError(f"{run_dir} already holds a run")
+    state = new_state(0, 0, record["precision"]["0"][0][1], digest)
+    state.update(
+        epoch=record["epochs"]["0"],
+        best_epoch=record["best_epochs"]["0"],
+        best_val_accuracy=record["best_val_accuracy"],
+        wait=record["epochs"]["0"] - record["best_epochs"]["0"],
+        seconds=record["wall_seconds"],
+        precision=record["precision"]["0"],
+        finished=True,
+        stopped_by=record["stopped_by"]["0"],
+        adopted_from=f"{model_path.name} (sha256 {record['files'][model_path.name]})",
+    )
+    run_dir.mkdir(parents=True)
+    from repro.nn.model import load_model
+
+    save_best_weights(load_model(model_path), run_dir / BEST_WEIGHTS)
+    atomic_write_json(run_dir / "state.json", state)
+    return state
+
+
 def hardware() -> str:
     """What a run or a timing ran on, for the manifest and the run-time table."""
     gpus = tf.config.list_physical_devices("GPU")
