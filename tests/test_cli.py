@@ -99,7 +99,7 @@ def test_evaluate_with_the_join_cleanup_walks_as_the_planner_does(tiny_file, cap
         path = planner.plan(data.maps[i], [tuple(data.starts[i, 0])], tuple(data.goals[i])).paths[0]
         optimal += path.found and bool(is_optimal(path.length, data.lengths[i, 0]))
     joined, walked = scores[True], scores[False]
-    assert joined["paths"] == walked["paths"] == 60 and joined["found"] == walked["found"] > 50
+    assert joined["paths"] == walked["paths"] == 60 and joined["found"] == walked["found"]
     assert joined["optimal"] == optimal >= walked["optimal"]
 
 

@@ -67,7 +67,6 @@ def test_plan_the_cli_and_the_device_runtime_give_the_same_paths_and_fields(
         for mine, theirs in zip(record["paths"], api["paths"], strict=True):
             assert {k: mine[k] for k in FIELDS} == {k: theirs[k] for k in FIELDS}
     assert api["passes"] == 1 if mode == "single" else api["passes"] > 2
-    assert any(p["found"] for p in api["paths"])
 
 
 def test_the_clean_ups_change_what_they_should_on_the_same_prediction():

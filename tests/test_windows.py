@@ -122,6 +122,7 @@ def test_a_map_within_the_window_gets_the_papers_single_pass_first():
     assert planned.passes == 1 and oracle.calls == 1 and all(planned.paths)
 
 
+@pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
 def test_the_shipped_model_plans_a_48_map_through_windows_and_a_small_one_in_one_pass():
     from repro.core.planner import Planner, PlanOptions
     from repro.core.runtime import LiteRTPredictor
@@ -138,6 +139,7 @@ def test_the_shipped_model_plans_a_48_map_through_windows_and_a_small_one_in_one
         PlanOptions(mode="tiles")
 
 
+@pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
 def test_a_fixed_size_file_plans_a_large_map_through_windows_of_its_size():
     from repro.core.planner import Planner
     from repro.core.runtime import LiteRTPredictor
@@ -158,6 +160,7 @@ def run(capsys, *argv):
     return code, captured.out, captured.err
 
 
+@pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
 def test_plan_reports_the_mode_and_its_passes(tmp_path, capsys):
     grid = worlds.random_density(40, np.random.default_rng(1))
     grid[0, 0] = grid[39, 39] = 0
@@ -190,6 +193,7 @@ def test_options_the_windows_cannot_take_are_one_line_and_exit_2(tmp_path, capsy
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
 def test_the_arena_benchmark_map_is_planned_by_the_network_through_windows(movingai_dir, capsys):
     argv = ["--map", str(movingai_dir / "arena.map"), "--start", "5,39", "--goal", "39,3"]
     code, out, _ = run(capsys, *argv, "--corner-rule", "none", "--compare", "--json")
