@@ -253,6 +253,7 @@ def test_int8_is_fully_integer_and_the_check_refuses_a_float_model(exported):
     assert record["output_meaning"].startswith("walk score") and record["calibration"]["maps"] == 50
 
 
+@pytest.mark.slow  # two full exports with int8 calibration: 40-90 s on 2 cores
 def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
     from repro.files import atomic_write_json, sha256_file
     from repro.nn.ship import reexport, verify
@@ -271,6 +272,7 @@ def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
         reexport(folder / "fcn_10.keras", folder, calibration=10)
 
 
+@pytest.mark.slow  # two full exports with int8 calibration: 40-90 s on 2 cores
 def test_reexport_reproduces_int8_byte_for_byte_or_refuses_other_calibration_maps(exported, tmp_path):
     import shutil
 
