@@ -49,6 +49,9 @@ class Choices:
     pair_attempts: int = 100  # start/goal draws per map before a new map
     repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
     length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
+    # Not in this paper: the journal version's abstract counts a path "near-optimal" when it is
+    # less than 22% longer than the optimum (repro.paper.evaluate.evaluate_goals).
+    near_optimal_ratio: float = 1.22
     calibration_maps: int = 300  # int8 calibration maps, from the model's own training split
     # Not in the paper: our choice. int8 clips each block's activations per channel at this quantile of
     # the calibration maps' (repro.nn.integer.activation_caps): their heavy tail would cost the rest

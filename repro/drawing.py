@@ -25,7 +25,7 @@ def label(index: int, single: bool) -> str:
 
 
 def draw(result: PlanResult, force: bool = False) -> str:
-    """The map in text: # obstacle, . free, S starts, G goal, 1-9 and a-z the paths (& shared).
+    """The map in text: # obstacle, . free, S starts, G goals, 1-9 and a-z the paths (& shared).
     A map past ``OURS.draw_cells`` a side is left out unless ``force``; the path lines stay."""
     rows, cols = result.grid.shape
     if max(rows, cols) > OURS.draw_cells and not force:
@@ -40,27 +40,35 @@ def draw(result: PlanResult, force: bool = False) -> str:
             canvas[r][c] = "&" if canvas[r][c] not in ".#" else label(index, single)
     for p in result.paths:
         canvas[p.start[0]][p.start[1]] = "S"
-    canvas[result.goal[0]][result.goal[1]] = "G"
+    for goal in result.goals:
+        canvas[goal[0]][goal[1]] = "G"
     lines = [" ".join(row) for row in canvas]
     if any(cell == "&" for row in canvas for cell in row):
         lines.append("& marks a cell on more than one path")
     if len(result.paths) > len(LABELS):
         lines.append(f"paths past the {len(LABELS)}th are all drawn as +")
+    if len(result.goals) > 1:
+        lines.append("S the start, G the goals; paths numbered by length, shortest first")
     if result.mode == "windows":
         lines.append(f"windows mode: {result.passes} network passes")
     return "\n".join(lines + _path_lines(result, single))
 
 
+def _name(result: PlanResult, p, mark: str) -> str:
+    """ "path 1 from (0, 0)", and its goal where the plan has several."""
+    return f"path {mark} from {p.start}" + (f" to {p.goal}" if len(result.goals) > 1 else "")
+
+
 def _path_lines(result: PlanResult, single: bool) -> list[str]:
     lines = []
     for index, p in enumerate(result.paths, start=1):
-        mark = label(index, single)
+        name = _name(result, p, label(index, single))
         if p.found:
-            text = f"path {mark} from {p.start}: {len(p.path) - 1} steps, length {p.length:.3f}"
+            text = f"{name}: {len(p.path) - 1} steps, length {p.length:.3f}"
             text += " (A* fallback)" if p.source == "astar" else " (FCN)"
         else:
-            text = f"path {mark} from {p.start}: not found"
-            if p.start in result.unreachable:
+            text = f"{name}: not found"
+            if p.unreachable:
                 text += " (the goal is unreachable)"
             elif p.source is None:
                 text += " (the goal is reachable: the network missed it)"
@@ -69,6 +77,9 @@ def _path_lines(result: PlanResult, single: bool) -> list[str]:
             if p.ratio is not None:
                 text += f", ratio {p.ratio:.3f}"
         lines.append(text)
+    if len(result.goals) > 1:
+        nearest = result.nearest_goal
+        lines.append(f"nearest goal: {nearest}" if nearest else "nearest goal: none reached")
     return lines
 
 
@@ -81,7 +92,7 @@ def save_png(result: PlanResult, path) -> None:
 
 def plan_figure(result: PlanResult):
     """A picture: obstacles, the network's output as dots, each path in its own colour with a
-    legend (an A* fallback path dashed), starts and goal."""
+    legend (an A* fallback path dashed), starts and goals."""
     from repro.paper import plots  # matplotlib loads only when a picture is asked for
 
     rows, cols = result.grid.shape
@@ -101,7 +112,7 @@ def plan_figure(result: PlanResult):
     colours = plots.plt.get_cmap("tab10")
     single = len(result.paths) == 1
     for index, p in enumerate(result.paths, start=1):
-        name = f"path {label(index, single)} from {p.start}"
+        name = _name(result, p, label(index, single))
         if p.path:
             r, c = zip(*p.path)
             style = "--" if p.source == "astar" else "-"
@@ -118,7 +129,9 @@ def plan_figure(result: PlanResult):
         label="start",
     )
     goal_size = max(4.0, 60 * scale**2)
-    ax.scatter([result.goal[1]], [result.goal[0]], s=goal_size, color="tab:red", zorder=3, label="goal")
+    name = "goals" if len(result.goals) > 1 else "goal"
+    cells = [(g[1], g[0]) for g in result.goals]
+    ax.scatter(*zip(*cells), s=goal_size, color="tab:red", zorder=3, label=name)
     ax.set_xticks([])
     ax.set_yticks([])
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1), fontsize=7, frameon=False)

@@ -57,7 +57,7 @@ def is_legal_path(grid: np.ndarray, path, start, goal) -> bool:
 
 
 class Oracle:
-    """A perfect network: each map's output is the union of A*'s paths from its starts to its goal.
+    """A perfect network: each map's output is the union of A*'s paths from its starts to its goal(s).
 
     It lets the tests check the stitching alone, whatever a trained network would predict.
     """
@@ -70,11 +70,12 @@ class Oracle:
         for b, sample in enumerate(x):
             self.calls += 1
             grid = sample[..., 0].astype(np.uint8)
-            goal = tuple(int(v) for v in np.argwhere(sample[..., 2] > 0)[0])
+            goals = [tuple(int(v) for v in g) for g in np.argwhere(sample[..., 2] > 0)]
             for start in np.argwhere(sample[..., 1] > 0):
-                path = astar(grid, tuple(int(v) for v in start), goal, movement=self.movement)
-                if path:
-                    out[b] = np.maximum(out[b], path_map(grid.shape, path))
+                for goal in goals:
+                    path = astar(grid, tuple(int(v) for v in start), goal, movement=self.movement)
+                    if path:
+                        out[b] = np.maximum(out[b], path_map(grid.shape, path))
         return out
 
 

@@ -58,6 +58,12 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     ]
     assert views["multi"]["fcn_15, 8 views"]["released"][3]["paths"] == 12  # 4 maps x 3 searched paths
 
+    goals = results["goals"]  # issue 30: one start to 1-3 goals, both sets read in reverse
+    assert list(goals)[:2] == ["fcn_15", "fcn_15, 8 views"]
+    assert set(goals["fcn_15"]) == {"generated", "released"}
+    assert goals["fcn_15_multi_released, 8 views"]["released"][3]["paths"] == 12
+    assert {"near_optimal_all", "nearest_right"} <= set(goals["fcn_15"]["generated"][2])
+
     beyond = results["beyond"]
     assert list(beyond["multi"]) == [
         "paper model",
@@ -77,6 +83,7 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
     assert "| 10x10 | 20x20 | 4 |" in text and "](results/bars_single.png)" in text
     assert "| 10x10, 8 views | 20x20 | 4 |" in text and "| fcn_15_released, 8 views |" in text
+    assert "## One start to several goals" in text and "released multi-path set read in reverse" in text
     for figure in (
         "examples_single",
         "bars_single",

@@ -542,7 +542,7 @@ def test_a_picture_past_pillows_pixel_limit_is_one_line(tmp_path, monkeypatch, c
     "args, message",
     [
         (["--start", "-1,0", "--goal", "1,1"], "start (-1, 0) is outside the 2x3 grid"),
-        (["--start", "0,0", "--goal", "1,1", "--goal", "1,2"], "--goal given twice"),
+        (["--start", "0,0", "--start", "0,1", "--goal", "1,1", "--goal", "1,2"], "not 2 starts and 2 goals"),
         (["--start", "0,0", "--goal", "1,1", "--png", ""], "--png: expected a file name"),
         (["--start", "0,0", "--goal", "1,1", "--window", "0"], "--window must be at least 2"),
     ],

@@ -10,7 +10,6 @@ from repro.core.astar import astar
 from repro.core.grid import path_map
 from repro.core.reconstruct import (
     reconstruct_path,
-    reconstruct_paths,
     remove_loops,
     remove_zigzags,
     validate_path,
@@ -100,11 +99,11 @@ def test_validation_rejects_each_kind_of_bad_path():
     assert not validate_path(squeeze, [(0, 0), (1, 1)], (0, 0), (1, 1))
 
 
-def test_several_starts_get_one_path_each():
+def test_several_starts_walk_the_same_prediction_each_afresh():
     grid = np.zeros((5, 5), np.uint8)
     prediction = np.zeros((5, 5))
     prediction[0, :] = prediction[:, 0] = 1.0  # an L from (0,4) over (0,0) down to (4,0)
-    paths = reconstruct_paths(prediction, grid, [(0, 4), (4, 0), (4, 4)], (0, 0))
+    paths = [reconstruct_path(prediction, grid, s, (0, 0)) for s in [(0, 4), (4, 0), (4, 4)]]
     assert paths[0] == [(0, 4), (0, 3), (0, 2), (0, 1), (0, 0)]
     assert paths[1] == [(4, 0), (3, 0), (2, 0), (1, 0), (0, 0)]
     assert paths[2] is None

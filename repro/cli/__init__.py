@@ -43,15 +43,6 @@ def nonempty(text: str) -> str:
     return text
 
 
-class Once(argparse.Action):
-    """An option given at most once: a second value is refused, not silently taken."""
-
-    def __call__(self, parser, namespace, values, option_string=None):
-        if getattr(namespace, self.dest, None) is not None:
-            parser.error(f"{option_string} given twice; give it once")
-        setattr(namespace, self.dest, values)
-
-
 def joined_negative_points(argv: list[str]) -> list[str]:
     """``--start -1,0`` as ``--start=-1,0``: argparse would take ``-1,0`` for an option."""
     out, i = [], 0

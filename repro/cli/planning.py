@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 
-from repro.cli import Once, cleanup_option, nonempty, point, reconstruction_options, stage
+from repro.cli import cleanup_option, nonempty, point, reconstruction_options, stage
 from repro.config import MODES, OURS
 from repro.files import InputError, check_output_path
 
@@ -34,11 +34,12 @@ def _plan(args) -> int:
         summary = plan_scenarios(grid, tasks, model=args.model, threads=args.threads, **options)
         print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
         return 0 if summary["found"] == summary["tasks"] else 1
-    if not args.start or args.goal is None:
+    if not args.start or not args.goal:
         raise InputError("give --start and --goal (or --scen FILE)")
     grid = read_map(args.map)
+    goal = args.goal[0] if len(args.goal) == 1 else args.goal
     result = plan(
-        grid, args.start, args.goal, model=args.model, compare=args.compare, threads=args.threads, **options
+        grid, args.start, goal, model=args.model, compare=args.compare, threads=args.threads, **options
     )
     print(json.dumps(result.to_json(), indent=2) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
@@ -67,7 +68,13 @@ def add(sub) -> None:
     p.add_argument(
         "--start", type=point, action="append", help="ROW,COL (repeatable; required without --scen)"
     )
-    p.add_argument("--goal", type=point, action=Once, help="ROW,COL (required without --scen)")
+    p.add_argument(
+        "--goal",
+        type=point,
+        action="append",
+        help="ROW,COL (required without --scen); repeated with one --start: a path to each goal, "
+        "shortest first (the journal's one-to-many direction)",
+    )
     p.add_argument(
         "--scen",
         default=None,

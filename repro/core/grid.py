@@ -81,28 +81,30 @@ def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Move
 
 
 def encode(grid: np.ndarray, starts, goal) -> np.ndarray:
-    """The network input: float32 ``(n, m, 3)``, channels (obstacles, start(s), goal)."""
+    """The network input: float32 ``(n, m, 3)``, channels (obstacles, start(s), goal(s)).
+
+    ``goal`` is one ``(row, col)`` or, for the journal's one-to-many direction, several."""
     x = np.zeros(grid.shape + (3,), dtype=np.float32)
     x[..., 0] = grid
     for row, col in starts:
         x[row, col, 1] = 1.0
-    x[goal[0], goal[1], 2] = 1.0
+    for row, col in np.asarray(goal, dtype=np.int64).reshape(-1, 2):
+        x[row, col, 2] = 1.0
     return x
 
 
 def encode_batch(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2).
+    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2) or (M,j,2).
 
-    A start of (-1, -1) is padding (a map with fewer starts than k) and is left out.
+    A point of (-1, -1) is padding (a map with fewer starts or goals than k) and is left out.
     """
-    count = len(maps)
     x = np.zeros(maps.shape + (3,), dtype=np.float32)
     x[..., 0] = maps
-    index = np.arange(count)
-    for k in range(starts.shape[1]):
-        used = starts[:, k, 0] >= 0
-        x[index[used], starts[used, k, 0], starts[used, k, 1], 1] = 1.0
-    x[index, goals[:, 0], goals[:, 1], 2] = 1.0
+    index = np.arange(len(maps))
+    for channel, points in ((1, starts), (2, goals.reshape(len(maps), -1, 2))):
+        for k in range(points.shape[1]):
+            used = points[:, k, 0] >= 0
+            x[index[used], points[used, k, 0], points[used, k, 1], channel] = 1.0
     return x
 
 

@@ -24,7 +24,7 @@ from repro.core.astar import astar, path_length, reachable
 from repro.core.grid import Movement, check_grid, check_point, encode
 from repro.core.metrics import is_optimal
 from repro.core.predictor import Counted, Predictor, as_predictor
-from repro.core.reconstruct import Cleanup, reconstruct_paths
+from repro.core.reconstruct import Cleanup, reconstruct_path
 from repro.core.views import Views
 from repro.core.windows import choose_mode, plan_windows
 from repro.files import InputError
@@ -71,6 +71,8 @@ class PathResult:
     path: list | None  # the returned path, None when not found
     source: str | None  # "fcn", "astar" (fallback), "trivial" (start is the goal) or None
     astar_length: float | None = None  # the optimum, when compared or needed for the fallback
+    goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
+    unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
 
     @property
     def found(self) -> bool:
@@ -97,20 +99,36 @@ class PathResult:
 @dataclass
 class PlanResult:
     grid: np.ndarray
-    goal: tuple[int, int]
-    paths: list[PathResult]
+    goal: tuple[int, int] | None  # the one goal; None where several were given (``goals``)
+    paths: list[PathResult]  # in the order of the starts; by length, shortest first, for several goals
     prediction: np.ndarray
     model: str
     model_sha256: str | None = None
-    unreachable: list = field(default_factory=list)
     seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
     mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
     passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
     symmetries: int = 1  # views averaged in each pass
+    goals: list = field(default_factory=list)  # every goal, as given
+
+    def __post_init__(self):
+        for p in self.paths:
+            p.goal = p.goal or self.goal
+        self.goals = self.goals or [self.goal]
 
     @property
     def complete(self) -> bool:
         return all(p.found for p in self.paths)
+
+    @property
+    def unreachable(self) -> list:
+        """The starts (one goal) or goals (several) that no path joins to the other end."""
+        return [p.goal if len(self.goals) > 1 else p.start for p in self.paths if p.unreachable]
+
+    @property
+    def nearest_goal(self) -> tuple[int, int] | None:
+        """The goal the shortest found path reaches (the journal's "which goal first")."""
+        found = [p for p in self.paths if p.found]
+        return min(found, key=lambda p: p.length).goal if found else None
 
     def to_json(self) -> dict:
         """One schema in every mode (README: "plan --json")."""
@@ -122,11 +140,14 @@ class PlanResult:
             "symmetries": self.symmetries,
             "seconds": self.seconds,
             "shape": list(self.grid.shape),
-            "goal": list(self.goal),
+            "goal": list(self.goal) if self.goal else None,
+            "goals": [list(g) for g in self.goals],
+            "nearest_goal": list(self.nearest_goal) if self.nearest_goal else None,
             "complete": self.complete,
             "paths": [
                 {
                     "start": list(p.start),
+                    "goal": list(p.goal),
                     "found": p.found,
                     "source": p.source,
                     "length": p.length,
@@ -136,13 +157,25 @@ class PlanResult:
                     else p.astar_length,
                     "ratio": p.ratio,
                     "optimal": p.optimal,
-                    # whether no path at all joins this start to the goal (A* or a flood said so)
-                    "unreachable": p.start in self.unreachable,
+                    "unreachable": p.unreachable,
                     "path": [list(c) for c in p.path] if p.path else None,
                 }
                 for p in self.paths
             ],
         }
+
+
+def as_goals(grid: np.ndarray, goal) -> list:
+    """``goal`` (one ``(row, col)`` or a list of them) as a checked list of points."""
+    many = np.ndim(goal) == 2 or (
+        isinstance(goal, (list, tuple))
+        and goal
+        and all(isinstance(g, (list, tuple, np.ndarray)) for g in goal)
+    )
+    goals = [check_point(grid, g, "goal") for g in goal] if many else [check_point(grid, goal, "goal")]
+    if not goals:
+        raise InputError("give at least one goal")
+    return goals
 
 
 # LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.
@@ -211,78 +244,101 @@ class Planner:
         return mode
 
     def plan(self, grid, starts, goal) -> PlanResult:
-        """Paths from each start to ``goal`` on ``grid`` (1 = obstacle)."""
+        """Paths from each start to ``goal`` on ``grid`` (1 = obstacle).
+
+        ``goal`` may be several goals with one start (the journal's other direction, not in this
+        paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
         grid = check_grid(grid)
         if not starts:
             raise InputError("give at least one start")
         starts = [check_point(grid, s, "start") for s in starts]
-        goal = check_point(grid, goal, "goal")
+        goals = as_goals(grid, goal)
+        if len(goals) > 1 and len(starts) > 1:
+            raise InputError(
+                f"give several starts with one goal, or one start with several goals, not {len(starts)} "
+                f"starts and {len(goals)} goals: the method does not say which start serves which goal"
+            )
+        tasks = [(s, goals[0]) for s in starts] if len(goals) == 1 else [(starts[0], g) for g in goals]
         mode = self.mode_for(grid.shape)
         if mode == "single":
             views = options.symmetries if self.predictor.batches else 1
             check_memory(grid.shape, self.predictor.backend, maps=views)
-        walked = list(dict.fromkeys(s for s in starts if s != goal))
+        walked = list(dict.fromkeys(t for t in tasks if t[0] != t[1]))
         counted = Counted(self.views)
         clock = time.perf_counter()
-        prediction, found = np.zeros(grid.shape, np.float32), []
-        if walked and mode == "windows":
-            planned = plan_windows(
-                grid,
-                walked,
-                goal,
-                counted,
-                window=self.window,
-                cleanup=options.cleanup,
-                movement=options.movement,
-                tighten=options.tighten,
-                straighten=options.straighten,
-            )
-            prediction, found = planned.output, planned.paths
-        elif walked:
-            prediction = counted(encode(grid, walked, goal)[None])[0]
-            found = reconstruct_paths(
-                prediction,
-                grid,
-                walked,
-                goal,
-                cleanup=options.cleanup,
-                repredict=options.repredict,
-                predictor=counted,
-                movement=options.movement,
-            )
+        prediction, found = np.zeros(grid.shape, np.float32), {}
+        if walked:
+            prediction, found = self._walk(grid, walked, counted, mode)
         total = time.perf_counter() - clock
         seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
-        paths = dict(zip(walked, found, strict=True))
-        results, unreachable = [], []
-        if any(path is None for path in paths.values()) and not options.compare:
-            # Whether a missed start could reach the goal at all: one flood from the goal.
-            cut_off = set(walked) - reachable(grid, goal, movement=options.movement)
-            unreachable.extend(s for s in walked if s in cut_off)
-        for start in starts:
-            if start == goal:
-                results.append(PathResult(start, [start], TRIVIAL, 0.0 if options.compare else None))
-                continue
-            path = paths[start]
-            result = PathResult(start, path, "fcn" if path else None)
-            if options.compare or (options.fallback and path is None):
-                optimum = astar(grid, start, goal, movement=options.movement)
-                result.astar_length = path_length(optimum) if optimum else math.inf
-                if optimum is None and start not in unreachable:
-                    unreachable.append(start)
-                elif path is None and options.fallback:
-                    result.path, result.source = optimum, "astar"
-            results.append(result)
+        cut_off = set()
+        if any(path is None for path in found.values()) and not options.compare:
+            # Whether a missed end could reach the other at all: one flood from the shared end.
+            shared = goals[0] if len(goals) == 1 else starts[0]
+            ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
+            cut_off = ends - reachable(grid, shared, movement=options.movement)
+        results = [self._result(grid, task, found, cut_off, len(goals) > 1) for task in tasks]
+        if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
+            results.sort(key=lambda r: math.inf if r.length is None else r.length)
         return PlanResult(
             grid,
-            goal,
+            goals[0] if len(goals) == 1 else None,
             results,
             prediction,
             self.predictor.name,
             self.predictor.sha256,
-            unreachable,
             seconds,
             mode,
             counted.maps,
             options.symmetries,
+            goals,
         )
+
+    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict]:
+        """The output and the walked path (or None) of each (start, goal) task: one pass."""
+        options = self.options
+        starts = list(dict.fromkeys(t[0] for t in tasks))
+        goals = list(dict.fromkeys(t[1] for t in tasks))
+        if mode == "windows":
+            # The windows pose their own one-goal tasks: several goals are planned from each
+            # goal to the start and turned round (a step is legal both ways, so is the path).
+            reverse = len(goals) > 1
+            ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
+            kwargs = {"tighten": options.tighten, "straighten": options.straighten}
+            planned = plan_windows(
+                grid,
+                ends,
+                target,
+                counted,
+                window=self.window,
+                cleanup=options.cleanup,
+                movement=options.movement,
+                **kwargs,
+            )
+            paths = [p[::-1] if p and reverse else p for p in planned.paths]
+            keys = [(target, e) if reverse else (e, target) for e in ends]
+            return planned.output, dict(zip(keys, paths, strict=True))
+        prediction = counted(encode(grid, starts, goals)[None])[0]
+        kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
+        paths = {
+            (s, g): reconstruct_path(prediction, grid, s, g, predictor=counted, **kwargs) for s, g in tasks
+        }
+        return prediction, paths
+
+    def _result(self, grid, task, found, cut_off, by_goal) -> PathResult:
+        """One task's ``PathResult``: its path, and A*'s optimum where compared or for a fallback."""
+        options = self.options
+        start, goal = task
+        if start == goal:
+            return PathResult(start, [start], TRIVIAL, 0.0 if options.compare else None, goal)
+        path = found[task]
+        result = PathResult(start, path, "fcn" if path else None, goal=goal)
+        result.unreachable = (goal if by_goal else start) in cut_off
+        if options.compare or (options.fallback and path is None):
+            optimum = astar(grid, start, goal, movement=options.movement)
+            result.astar_length = path_length(optimum) if optimum else math.inf
+            result.unreachable = optimum is None
+            if path is None and optimum is not None and options.fallback:
+                result.path, result.source = optimum, "astar"
+        return result

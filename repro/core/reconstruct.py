@@ -236,30 +236,3 @@ def reconstruct_path(
     if path is None:
         return None
     return path if validate_path(grid, path, start, goal, movement) else None
-
-
-def reconstruct_paths(
-    prediction,
-    grid,
-    starts,
-    goal,
-    *,
-    cleanup: Cleanup = Cleanup.NONE,
-    repredict: int = 0,
-    predictor=None,
-    movement=Movement.PAPER,
-) -> list:
-    """One path (or None) per start, each walked on a fresh copy of the same prediction."""
-    return [
-        reconstruct_path(
-            prediction,
-            grid,
-            s,
-            goal,
-            cleanup=cleanup,
-            repredict=repredict,
-            predictor=predictor,
-            movement=movement,
-        )
-        for s in starts
-    ]

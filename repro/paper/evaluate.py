@@ -15,12 +15,14 @@ import time
 import numpy as np
 from tqdm import tqdm
 
+from repro.config import OURS
 from repro.core.astar import astar_search, path_length
 from repro.core.grid import encode_batch
 from repro.core.metrics import at_least_found, path_steps, summarize
 from repro.core.predictor import Predictor
-from repro.core.reconstruct import reconstruct_paths
+from repro.core.reconstruct import reconstruct_path
 from repro.data.dataset import Dataset
+from repro.data.goals import GoalSet
 
 
 def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc: str = "") -> np.ndarray:
@@ -37,24 +39,28 @@ def score_paths(
 
     ``repredict`` rounds use ``predict`` (a batch predictor) on the stuck ends (section 4).
     """
-    count = len(data)
-    fcn = np.full((count, k), math.inf)
+    tasks = [[(s, goal) for s in starts[:k]] for starts, goal in zip(data.starts, data.goals)]
+    fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict)
+    return {"fcn_lengths": fcn, "astar_lengths": data.lengths[:, :k], "paths": paths}
+
+
+def walk_tasks(predictions, maps, tasks, cleanup=False, repredict=0, predict=None):
+    """Section 2.4's walk for each (start, goal) of ``tasks[i]`` on map i's one prediction:
+    the lengths (M, k; inf where not found) and the paths."""
+    fcn = np.full((len(maps), len(tasks[0]) if tasks else 0), math.inf)
     paths = []
-    for i in range(count):
-        found = reconstruct_paths(
-            predictions[i],
-            data.maps[i],
-            data.starts[i, :k],
-            data.goals[i],
-            cleanup=cleanup,
-            repredict=repredict,
-            predictor=predict,
-        )
+    for i, pairs in enumerate(tasks):
+        found = [
+            reconstruct_path(
+                predictions[i], maps[i], s, g, cleanup=cleanup, repredict=repredict, predictor=predict
+            )
+            for s, g in pairs
+        ]
         paths.append(found)
         for j, path in enumerate(found):
             if path is not None:
                 fcn[i, j] = path_length(path)
-    return {"fcn_lengths": fcn, "astar_lengths": data.lengths[:, :k], "paths": paths}
+    return fcn, paths
 
 
 def evaluate_single(
@@ -83,6 +89,38 @@ def evaluate_multi(
         rows[k] = summary
         details[k] = {"predictions": predictions, **scored}
     return {"rows": rows, "details": details}
+
+
+def evaluate_goals(
+    predict: Predictor, data: GoalSet, cleanup: bool = False, desc: str = "", repredict: int = 0
+) -> dict:
+    """The journal's one-to-many direction: for 1, 2, 3 goals in one pass, >=j found, OP / LR
+    over every searched path, the share of maps with every path optimal or near it (the
+    journal's "< 22% longer", ``OURS.near_optimal_ratio``), and how often the shortest path
+    the network finds leads to the nearest goal."""
+    rows, details = {}, {}
+    for k in range(1, data.goals.shape[1] + 1):
+        x = encode_batch(data.maps, data.starts[:, None], data.goals[:, :k])
+        predictions = predict_in_batches(predict, x, desc=f"{desc} {k} goal(s)")
+        tasks = [[(tuple(s), tuple(g)) for g in goals[:k]] for s, goals in zip(data.starts, data.goals)]
+        fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict)
+        best = data.lengths[:, :k]
+        found = np.isfinite(fcn)
+        summary = summarize(fcn.ravel(), best.ravel())
+        summary.update({f"found_at_least_{j}": at_least_found(found, j) for j in range(1, k + 1)})
+        near = found & (fcn < OURS.near_optimal_ratio * best)
+        summary["near_optimal_all"] = 100.0 * float(near.all(axis=1).mean())
+        summary["nearest_right"] = 100.0 * float(np.mean(nearest_right(fcn, best)))
+        rows[k] = summary
+        details[k] = {"predictions": predictions, "fcn_lengths": fcn, "astar_lengths": best, "paths": paths}
+    return {"rows": rows, "details": details}
+
+
+def nearest_right(fcn: np.ndarray, best: np.ndarray) -> np.ndarray:
+    """Per map: some path found, and the goal of the shortest one is a nearest goal by A*."""
+    chosen = np.argmin(fcn, axis=1)
+    picked = best[np.arange(len(best)), chosen]
+    return np.isfinite(fcn).any(axis=1) & (picked <= best.min(axis=1) + OURS.length_tolerance)
 
 
 def time_astar(data: Dataset) -> dict:

@@ -13,7 +13,7 @@ import platform
 from pathlib import Path
 
 from repro.config import OURS, PAPER
-from repro.data import authors
+from repro.data import authors, goals
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes, read_json
@@ -21,6 +21,7 @@ from repro.files import json_ready as clean
 from repro.nn.train import hardware
 from repro.paper import beyond, evaluate, joins, plots, symmetric
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
+from repro.paper.goals import one_to_many
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
 from repro.registry import find
@@ -97,6 +98,11 @@ def run_paper(
         "single": symmetric.single_views(scorer, found, tests),
         "multi": symmetric.multi_views(scorer, models_dir, multi_sets),
     }
+    goal_sets = {
+        "generated": goals.reversed_set(multi_sets["generated"], "our generated multi-path test set"),
+        "released": goals.reversed_set(multi_sets["released"]),
+    }
+    results["goals"] = one_to_many(scorer, models_dir, goal_sets)
     results["released_comparison"] = beyond.released_comparison(scorer, models_dir, tests, multi_sets, limit)
     results["beyond"] = beyond.beyond_the_paper(
         scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit

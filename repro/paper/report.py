@@ -344,6 +344,16 @@ def tables_markdown(results: dict) -> str:
         "Journal version: two / three paths all found "
         f"{paper_numbers.JOURNAL_MULTI[2]} / {paper_numbers.JOURNAL_MULTI[3]} %.",
         "",
+    ]
+    if results.get("goals"):
+        from repro.paper.goals import goals_tables  # it draws with markdown_table of this module
+
+        parts += [
+            "## One start to several goals (the journal version's other direction; not in this paper)",
+            "",
+            *goals_tables(results["goals"]),
+        ]
+    parts += [
         "## Run time (20x20 test maps; reconstruction excluded)",
         "",
         runtime_table(results["runtime"]),

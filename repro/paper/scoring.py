@@ -17,6 +17,12 @@ from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
+EVALUATIONS = {
+    "single": evaluate.evaluate_single,
+    "multi": evaluate.evaluate_multi,
+    "goals": evaluate.evaluate_goals,
+}
+
 
 class Scorer:
     """Scores shipped ``.keras`` models on named test sets, each combination once."""
@@ -45,10 +51,14 @@ class Scorer:
         """``evaluate.evaluate_multi`` of one model on the multi-path set called ``set_name``."""
         return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries)
 
+    def goals(self, model_path, set_name: str, data, *, symmetries=1) -> dict:
+        """``evaluate.evaluate_goals`` (one start, 1-3 goals) of one model on a ``GoalSet``."""
+        return self._score("goals", model_path, set_name, data, False, 0, symmetries)
+
     def _score(self, kind, model_path, set_name, data, cleanup, repredict, symmetries) -> dict:
         key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries)
         if key not in self._outcomes:
-            evaluate_set = evaluate.evaluate_single if kind == "single" else evaluate.evaluate_multi
+            evaluate_set = EVALUATIONS[kind]
             desc = f"{Path(model_path).stem} on {set_name}" + (f", K={repredict}" if repredict else "")
             desc += f", {symmetries} views" if symmetries > 1 else ""
             self._outcomes[key] = evaluate_set(
@@ -64,6 +74,8 @@ class Scorer:
             path, set_name, kind, cleanup, repredict, symmetries = key
             if cleanup or repredict or symmetries > 1:
                 continue
+            if kind == "goals":
+                continue  # the join study reads many-to-one walks
             if kind == "single":
                 yield f"{path.stem} on {set_name}", self._sets[key], outcome["predictions"], 1
             else:
