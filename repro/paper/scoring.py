@@ -17,13 +17,6 @@ from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
-EVALUATIONS = {
-    "single": evaluate.evaluate_single,
-    "multi": evaluate.evaluate_multi,
-    "goals": evaluate.evaluate_goals,
-}
-
-
 class Scorer:
     """Scores shipped ``.keras`` models on named test sets, each combination once."""
 
@@ -58,7 +51,7 @@ class Scorer:
     def _score(self, kind, model_path, set_name, data, cleanup, repredict, symmetries) -> dict:
         key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries)
         if key not in self._outcomes:
-            evaluate_set = EVALUATIONS[kind]
+            evaluate_set = getattr(evaluate, f"evaluate_{kind}")  # single, multi or goals
             desc = f"{Path(model_path).stem} on {set_name}" + (f", K={repredict}" if repredict else "")
             desc += f", {symmetries} views" if symmetries > 1 else ""
             self._outcomes[key] = evaluate_set(
