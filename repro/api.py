@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import PAPER
+from repro.config import OPENVINO_PRECISIONS, PAPER, RUNTIMES
 from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions, PlanResult
 from repro.core.predictor import Predictor
@@ -60,19 +60,50 @@ def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     raise InputError(f"no shipped model ({names}) in {export_dir}; pass --model FILE")
 
 
-def open_predictor(model_path, threads: int = 1) -> Predictor:
-    """A ``.tflite`` file (LiteRT, no TensorFlow) or a ``.keras`` model, opened once."""
+def choose_runtime(runtime: str, model_path) -> str:
+    """``litert`` or ``openvino`` for a ``.tflite`` file; ``auto`` by README's rule: OpenVINO in
+    bfloat16 for a float file where OpenVINO is installed and the CPU has bfloat16 units (AMX or
+    AVX-512 BF16), else LiteRT (the int8 file, every other CPU)."""
+    if runtime not in RUNTIMES:
+        raise InputError(f"--runtime must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
+    if runtime != "auto":
+        return runtime
+    from repro.core import openvino_runtime
+    from repro.core.runtime import LiteRTPredictor
+
+    if openvino_runtime.installed() and openvino_runtime.cpu_has_bf16():
+        if LiteRTPredictor(model_path).precision == "f32":  # int8 runs faster on LiteRT (README)
+            return "openvino"
+    return "litert"
+
+
+def open_predictor(model_path, threads: int = 1, runtime: str = "auto", precision: str = "auto") -> Predictor:
+    """A ``.tflite`` file (LiteRT or OpenVINO: ``choose_runtime``; no TensorFlow) or a ``.keras``
+    model, opened once. ``precision`` is OpenVINO's (``f32``, ``bf16``; ``auto``: bf16 where the
+    CPU has it); LiteRT and Keras compute as the file says."""
     model_path = Path(model_path)
     if threads < 1:
         raise InputError(f"--threads must be at least 1, got {threads}")
+    if precision not in OPENVINO_PRECISIONS:
+        raise InputError(f"--precision must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
     if not model_path.is_file():
         raise InputError(f"model file {model_path} does not exist")
     if model_path.suffix == ".tflite":
+        if choose_runtime(runtime, model_path) == "openvino":
+            from repro.core.openvino_runtime import OpenVINOPredictor
+
+            return OpenVINOPredictor(model_path, num_threads=threads, precision=precision)
+        if precision != "auto":
+            raise InputError("--precision is OpenVINO's: give it with --runtime openvino")
         from repro.core.runtime import LiteRTPredictor
 
         return LiteRTPredictor(model_path, num_threads=threads)
     if model_path.suffix != ".keras":
         raise InputError(f"model file {model_path} must be a .keras or .tflite file")
+    if runtime not in ("auto", "keras") or precision != "auto":
+        raise InputError(
+            "--runtime and --precision choose how a .tflite file runs; a .keras model runs in Keras"
+        )
     # TensorFlow loads only here: planning with a .tflite file never imports it.
     from repro.nn.model import load_model
     from repro.nn.predict import KerasPredictor
@@ -81,7 +112,16 @@ def open_predictor(model_path, threads: int = 1) -> Predictor:
 
 
 def plan(
-    grid, starts, goal, *, model=None, predictor: Predictor | None = None, threads: int = 1, **options
+    grid,
+    starts,
+    goal,
+    *,
+    model=None,
+    predictor: Predictor | None = None,
+    threads: int = 1,
+    runtime: str = "auto",
+    precision: str = "auto",
+    **options,
 ) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass.
 
@@ -89,21 +129,26 @@ def plan(
     ``"windows"``), ``window``, ``cleanup`` (``"none"``, ``"path"``, ``"join"``, or a bool),
     ``repredict``, ``fallback`` (``"astar"``), ``compare``, ``movement`` (``"paper"`` or
     ``"none"``: no corner cutting) and ``symmetries`` (1, 4 or 8 views). ``predictor`` reuses a
-    model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened.
+    model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened,
+    on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at ``precision`` (OpenVINO's).
+    ``goal`` may be a list of goals with one start (one path to each, shortest first).
     """
     planner_options = PlanOptions(**options)  # checked before any model is opened
     if predictor is None:
-        predictor = open_predictor(model if model else default_model(np.shape(grid)), threads)
+        model = model if model else default_model(np.shape(grid))
+        predictor = open_predictor(model, threads, runtime, precision)
     return Planner(predictor, planner_options).plan(grid, starts, goal)
 
 
-def plan_scenarios(grid, scenarios, *, model=None, threads: int = 1, **options) -> dict:
+def plan_scenarios(
+    grid, scenarios, *, model=None, threads: int = 1, runtime="auto", precision="auto", **options
+) -> dict:
     """Every task of a MovingAI scenario file planned on ``grid``, against the listed optimum."""
     if not scenarios:
         raise InputError("the scenario file lists no task")
-    planner = Planner(
-        open_predictor(model if model else default_model(np.shape(grid)), threads), PlanOptions(**options)
-    )
+    options = PlanOptions(**options)
+    model = model if model else default_model(np.shape(grid))
+    planner = Planner(open_predictor(model, threads, runtime, precision), options)
     tasks = []
     for scenario in scenarios:
         result = planner.plan(grid, [scenario.start], scenario.goal)

@@ -95,6 +95,10 @@ PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat1
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model
 # plan: the paper's one pass, windows of the trained size (not in the paper), or by map size
 MODES = ("auto", "single", "windows")
+# plan and evaluate: the runtime of a .tflite file (repro.api.open_predictor states the auto rule),
+# and OpenVINO's arithmetic (repro.core.openvino_runtime; not in the paper)
+RUNTIMES = ("auto", "litert", "openvino")
+OPENVINO_PRECISIONS = ("auto", "f32", "bf16")
 # plan and evaluate: views of the map averaged (repro.core.views; not in the paper): 1 is the paper's
 SYMMETRY_COUNTS = (1, 4, 8)
 # Not in the paper: our cap on --max-starts. Distinct starts at distance >= 5 from one goal get

@@ -197,8 +197,10 @@ def test_bench_parity_runs_through_the_command_line(exported, capsys, tmp_path):
     table = capsys.readouterr().out
     assert (tmp_path / "parity.md").read_text().startswith("# repro bench parity\n")
     assert table.strip() in (tmp_path / "parity.md").read_text()
-    assert (
-        table.count("| fcn_10 | test (3) |") == 4
+    from repro.core.openvino_runtime import measurable_precisions
+
+    assert (  # Keras, LiteRT's three files, and OpenVINO's precisions where installed
+        table.count("| fcn_10 | test (3) |") == 4 + len(measurable_precisions())
         and "| fcn_10 | test (first 2) | TFLite Micro int8 |" in table
     )
     assert "RAM (tensor arena bytes)" in table
@@ -216,7 +218,10 @@ def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported
         shutil.copy(path, tmp_path / path.name.replace("fcn_10", "fcn_10_multi"))
     shutil.copy(folder / "fcn_10.keras", tmp_path / "fcn_10_released.keras")  # no TFLite files
     rows = parity(tmp_path, maps=4, micro_maps=3)
-    runtimes = ["Keras", "LiteRT float32", "LiteRT float16", "LiteRT int8", "TFLite Micro int8"]
+    from repro.core.openvino_runtime import measurable_precisions
+
+    runtimes = ["Keras", "LiteRT float32", "LiteRT float16", "LiteRT int8"]
+    runtimes += [f"OpenVINO {p}" for p in measurable_precisions()] + ["TFLite Micro int8"]
     assert [(r["model"], r["runtime"]) for r in rows] == [
         (model, runtime) for model in ("fcn_10", "fcn_10_multi") for runtime in runtimes
     ]
@@ -227,6 +232,8 @@ def test_parity_covers_every_shipped_model_and_skips_one_without_tflite(exported
         if row["runtime"] == "LiteRT int8":
             # walk-score units on [0, 6]; measured 0.14 on these maps, twice that is the bound
             assert "target_met" in row and row["max_abs_error"] < 0.3
+        if row["runtime"] == "OpenVINO f32":
+            assert row["max_abs_error"] < 1e-4 and row["same_paths"] == 1.0 and "target_met" in row
         if row["runtime"] == "TFLite Micro int8":
             # TFLM's reference kernels are LiteRT's built-in ones: the same int8 outputs.
             assert row["steps_vs_builtin"] == 0 and row["arena_bytes"] > 10 * 10 * 64
@@ -325,7 +332,19 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
         assert isinstance(row[key], float) and math.isfinite(row[key]), key
     # The derived figures follow from the measured ones and the files themselves.
     achieved = fcn_flops(10) / (row["LiteRT int8 invoke, 1 thread"] / 1000) / 1e9
-    assert row["int8: share of measured peak (1 thread), %"] == pytest.approx(100 * achieved / 1000.0)
+    assert row["LiteRT int8: share of LiteRT's matrix product (1 thread), %"] == pytest.approx(
+        100 * achieved / 1000.0
+    )
+    from repro.bench.peak import read_cpu
+
+    peak = read_cpu().peak_gops()["int8"]
+    assert row["LiteRT int8: share of the core's peak (1 thread), %"] == pytest.approx(100 * achieved / peak)
+    assert any(key.startswith("Planner.plan --runtime auto (litert f32)") for key in row)  # no bf16 units
+    for key in (
+        "OpenVINO f32 infer, 2 threads",
+        "Planner.plan 8 views, OpenVINO f32 resizable (one batch), 1 thread",
+    ):
+        assert math.isfinite(row[key]), key
     assert row["multiply-adds per forward pass (millions)"] == fcn_flops(10) / 2e6 == 70.272
     assert row["file size int8, MB"] == (folder / "fcn_10_int8.tflite").stat().st_size / 1e6
     assert "| LiteRT float32 invoke, 1 thread |" in latency_table([row], {"float32": 1.0, "int8": 1.0})

@@ -11,8 +11,12 @@ timed side by side in one interleaved loop:
   compiled grid A* (``tcod.path``, C) a user could pick instead;
 - one prediction for 3 starts against 3 ``astar()`` calls;
 - batch throughput (maps/s);
-- the fraction of this CPU's measured peak that float32 and int8 inference reach, the peak being
-  LiteRT's own speed on one large matrix product (1 thread).
+- OpenVINO (where installed; not in the paper): each precision the CPU runs natively, 1 and 2
+  threads, the whole plan with ``--runtime auto`` and on OpenVINO, 8 views as one batch, batch
+  throughput;
+- the share of two peaks that each forward pass reaches (1 thread): LiteRT's own speed on one
+  large matrix product, and the core's hardware peak from its units and clock
+  (``repro.bench.peak``).
 
 A benchmark: it prints figures and asserts nothing.
 """
@@ -30,10 +34,11 @@ import tensorflow as tf
 from ai_edge_litert.interpreter import Interpreter
 from tqdm import tqdm
 
+from repro.bench.peak import FMA_UNITS, read_cpu
 from repro.config import PAPER
 from repro.core.astar import astar, astar_search
 from repro.core.grid import encode_batch
-from repro.core.planner import Planner
+from repro.core.planner import Planner, PlanOptions
 from repro.core.runtime import LiteRTPredictor, quantize, silenced
 from repro.data import dataset
 from repro.nn.export import convert, export_model
@@ -168,6 +173,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
         timers["3 starts: three astar() calls"] = _call_timer(
             lambda i: [astar(multi.maps[i], s, tuple(multi.goals[i])) for s in starts[i]]
         )
+        timers.update(_openvino_timers(files, single, pairs))
         timers["Keras traced call, 1 map"] = _call_timer(lambda i: direct(single[i][None]))
         row = {"n": n, "model": source, **interleaved(timers, repeats)}
         row["Keras model.predict, 1 map"] = interleaved(
@@ -175,13 +181,55 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
         )["predict"]
         row.update(_throughput(model, files, single))
         row["multiply-adds per forward pass (millions)"] = fcn_flops(n) / 2e6
+        hardware = read_cpu().peak_gops()
         for v in ("float32", "int8"):
             achieved = fcn_flops(n) / (row[f"LiteRT {v} invoke, 1 thread"] / 1000) / 1e9
-            row[f"{v}: share of measured peak (1 thread), %"] = 100 * achieved / peak[v]
+            row[f"LiteRT {v}: share of LiteRT's matrix product (1 thread), %"] = 100 * achieved / peak[v]
+            row[f"LiteRT {v}: share of the core's peak (1 thread), %"] = 100 * achieved / hardware[v]
+        for precision, kind in (("f32", "float32"), ("bf16", "bfloat16"), ("int8", "int8")):
+            key = f"OpenVINO {precision} infer, 1 thread"
+            if key in row and kind in hardware:
+                achieved = fcn_flops(n) / (row[key] / 1000) / 1e9
+                row[f"OpenVINO {precision}: share of the core's peak (1 thread), %"] = (
+                    100 * achieved / hardware[kind]
+                )
         for v in ("float32", "float16", "int8"):
             row[f"file size {v}, MB"] = files[v].stat().st_size / 1e6
         keras.backend.clear_session()
     return row
+
+
+def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
+    """OpenVINO beside LiteRT (where installed): each precision this CPU runs natively, 1 and 2
+    threads; the whole plan with ``--runtime auto`` and on OpenVINO; 8 views as one batch."""
+    from repro.api import choose_runtime, open_predictor
+    from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
+
+    timers = {}
+    for precision in measurable_precisions():
+        file = files["int8" if precision == "int8" else "float32"]
+        for t in (1, 2):
+            predictor = OpenVINOPredictor(file, num_threads=t, precision=precision)
+            timers[f"OpenVINO {precision} infer, {t} thread{'s' * (t > 1)}"] = _call_timer(
+                lambda i, p=predictor: p(single[i][None])
+            )
+    auto = Planner(open_predictor(files["float32"], 1, "auto"))
+    chosen = choose_runtime("auto", files["float32"])
+    planners = {
+        f"Planner.plan --runtime auto ({chosen} {auto.predictor.precision}), float32 file, 1 thread": auto
+    }
+    views = PlanOptions(symmetries=8)
+    planners["Planner.plan 8 views, LiteRT float32 resizable (one batch), 1 thread"] = Planner(
+        LiteRTPredictor(files["float32_resizable"]), views
+    )
+    if measurable_precisions():
+        best = "bf16" if "bf16" in measurable_precisions() else "f32"
+        planners[f"Planner.plan 8 views, OpenVINO {best} resizable (one batch), 1 thread"] = Planner(
+            OpenVINOPredictor(files["float32_resizable"], precision=best), views
+        )
+    for name, planner in planners.items():
+        timers[name] = _call_timer(lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2]))
+    return timers
 
 
 def _folded_float(model, n: int, tmp: str) -> Path:
@@ -210,6 +258,11 @@ def _throughput(model, files: dict, x: np.ndarray) -> dict:
         "LiteRT float32 resizable, batch 64, 2 threads (maps/s)": lambda: resizable(x, chunk=64),
         "LiteRT int8, map by map, 2 threads (maps/s)": lambda: int8(x),
     }
+    from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
+
+    for precision in [p for p in measurable_precisions() if p != "int8"]:
+        batch = OpenVINOPredictor(files["float32_resizable"], num_threads=2, precision=precision)
+        runs[f"OpenVINO {precision} resizable, batch 64, 2 threads (maps/s)"] = lambda b=batch: b(x, chunk=64)
     out = {}
     for name, run in runs.items():
         run()
@@ -231,7 +284,15 @@ def latency_table(rows: list[dict], peak: dict) -> str:
     keys = [k for k in rows[0] if k not in ("n", "model")]
     lines = [[key, *(f"{r[key]:.3f}" if r[key] < 100 else f"{r[key]:.0f}" for r in rows)] for key in keys]
     note = f"\n\nPeak probe (LiteRT, 1 thread, {PROBE[0]}x{PROBE[1]} by {PROBE[1]}x{PROBE[2]}): "
-    return markdown_table(header, lines) + note + ", ".join(f"{v} {g:.1f} GFLOP/s" for v, g in peak.items())
+    note += ", ".join(f"{v} {g:.1f} GFLOP/s" for v, g in peak.items())
+    cpu = read_cpu()
+    note += (
+        f". Hardware peak of one core (repro.bench.peak: lanes x 2 x {FMA_UNITS} FMA units x clock, "
+        f"{cpu.ghz:.2f} GHz {cpu.clock_source}; {cpu.units()}): "
+        + ", ".join(f"{v} {g:.0f} G{'OP' if v == 'int8' else 'FLOP'}/s" for v, g in cpu.peak_gops().items())
+        + "."
+    )
+    return markdown_table(header, lines) + note
 
 
 def run(args) -> str:

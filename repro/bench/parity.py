@@ -8,10 +8,13 @@ Per shipped model with TFLite variants, on the text generator's test maps of its
   walk score it computes; its paths against the Keras model's paths;
 - TensorFlow Lite for Microcontrollers on the int8 file, on the first ``micro_maps`` maps (its
   reference kernels are slow on a PC), in int8 steps against LiteRT with and without XNNPACK,
-  with its flash (model bytes) and RAM (tensor arena) needs.
+  with its flash (model bytes) and RAM (tensor arena) needs;
+- OpenVINO (where installed; not in the paper) on the same files: f32 and, on a CPU with
+  bfloat16 units, bf16 on the float32 file, and the int8 file as it is.
 
-SR and OP beside every row, and the targets of int8: SR within 1 point and OP within 2 of
-LiteRT float32. A benchmark: it prints, it asserts nothing.
+SR and OP beside every row, and the targets: int8 SR within 1 point and OP within 2 of LiteRT
+float32; an OpenVINO precision, to be a default, the same paths as Keras on 99% of the maps, SR
+within 0.5 and OP within 1 of Keras. A benchmark: it prints, it asserts nothing.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from repro.config import VARIANTS
 from repro.core.grid import encode_batch
 from repro.core.metrics import summarize
 from repro.core.micro import MicroPredictor
+from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
 from repro.core.runtime import LiteRTPredictor, quantize
 from repro.data.authors import multi_set
 from repro.data.dataset import test_split
@@ -37,6 +41,9 @@ from repro.paper.report import markdown_table
 from repro.registry import shipped
 
 SR_MARGIN, OP_MARGIN = 1.0, 2.0  # issue targets for int8 against float32, in points
+# What a runtime and precision must reach to be a default (issue 28): same paths as Keras on 99%
+# of the maps, SR within 0.5 and OP within 1 point of Keras.
+DEFAULT_SAME_PATHS, DEFAULT_SR_MARGIN, DEFAULT_OP_MARGIN = 0.99, 0.5, 1.0
 
 
 def _scored(data, output) -> tuple[list, dict]:
@@ -83,21 +90,21 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
             rows.append(
                 {**base, "runtime": "Keras", "sr": summary["sr"], "op": summary["op"], "same_paths": 1.0}
             )
+            keras = {"paths": keras_paths, "sr": summary["sr"], "op": summary["op"]}
             for variant, path in lite.items():
-                output = LiteRTPredictor(path)(x)
                 against = keras_score(x) if variant == "int8" else reference
-                paths, summary = _scored(data, output)
-                rows.append(
-                    {
-                        **base,
-                        "runtime": f"LiteRT {variant}",
-                        "max_abs_error": float(np.abs(output - against).max()),
-                        "mean_abs_error": float(np.abs(output - against).mean()),
-                        "same_paths": float(np.mean([a == b for a, b in zip(paths, keras_paths)])),
-                        "sr": summary["sr"],
-                        "op": summary["op"],
-                    }
+                rows.append(_row(base, f"LiteRT {variant}", LiteRTPredictor(path)(x), against, data, keras))
+            for precision in measurable_precisions():
+                variant = "int8" if precision == "int8" else "float32"
+                output = OpenVINOPredictor(lite[variant], precision=precision)(x)
+                against = keras_score(x) if variant == "int8" else reference
+                row = _row(base, f"OpenVINO {precision}", output, against, data, keras)
+                row["target_met"] = bool(
+                    row["same_paths"] >= DEFAULT_SAME_PATHS
+                    and abs(row["sr"] - keras["sr"]) <= DEFAULT_SR_MARGIN
+                    and abs(row["op"] - keras["op"]) <= DEFAULT_OP_MARGIN
                 )
+                rows.append(row)
             here = {r["runtime"]: r for r in rows if r["model"] == source.stem and r["maps"] == label}
             float32, int8 = here["LiteRT float32"], here["LiteRT int8"]
             int8["target_met"] = bool(
@@ -106,6 +113,20 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
             if label.startswith("test") and micro_maps:
                 rows.append(_micro_row(base, lite["int8"], data.subset(slice(0, micro_maps)), x[:micro_maps]))
     return rows
+
+
+def _row(base: dict, runtime: str, output, against, data, keras: dict) -> dict:
+    """One runtime's output against its reference output, its paths against Keras's, SR and OP."""
+    paths, summary = _scored(data, output)
+    return {
+        **base,
+        "runtime": runtime,
+        "max_abs_error": float(np.abs(output - against).max()),
+        "mean_abs_error": float(np.abs(output - against).mean()),
+        "same_paths": float(np.mean([a == b for a, b in zip(paths, keras["paths"])])),
+        "sr": summary["sr"],
+        "op": summary["op"],
+    }
 
 
 def _micro_row(base: dict, path: Path, data, x: np.ndarray) -> dict:
@@ -138,7 +159,7 @@ def parity_table(rows: list[dict]) -> str:
         "same paths %",
         "SR %",
         "OP %",
-        "int8 target",
+        "target",
     ]
     lines = []
     for r in rows:
@@ -181,4 +202,14 @@ def run(args) -> str:
     if args.samples < 1 or args.micro_maps < 0:
         raise InputError("parity needs --samples of at least 1 and --micro-maps of 0 or more")
     rows = parity(args.models, maps=args.samples, micro_maps=args.micro_maps)
-    return parity_table(rows) + "\n\n" + micro_table(rows) if rows else "no shipped model"
+    if not rows:
+        return "no shipped model"
+    precisions = measurable_precisions()
+    note = (
+        'OpenVINO: not installed here (pip install "repro[openvino]"), no rows.'
+        if not precisions
+        else "OpenVINO bf16: not measured, this CPU has no bfloat16 units."
+        if "bf16" not in precisions
+        else ""
+    )
+    return "\n\n".join(part for part in (parity_table(rows), note, micro_table(rows)) if part)

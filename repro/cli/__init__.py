@@ -17,7 +17,7 @@ import importlib.util
 import os
 import sys
 
-from repro.config import SYMMETRY_COUNTS
+from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS
 from repro.files import InputError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
@@ -87,6 +87,29 @@ def reconstruction_options(p: argparse.ArgumentParser) -> None:
         help="views of the map averaged before the walk: 1 the paper's, 4 quarter turns, "
         "8 turns and mirrors (not in the paper)",
     )
+
+
+def runtime_arguments(p: argparse.ArgumentParser) -> None:
+    """How a ``.tflite`` file runs (``repro.api.open_predictor``), shared by evaluate and plan."""
+    p.add_argument("--threads", type=int, default=1, help="runtime threads for a .tflite model")
+    p.add_argument(
+        "--runtime",
+        choices=RUNTIMES,
+        default="auto",
+        help="for a .tflite model: LiteRT, or OpenVINO (an extra; not in the paper); auto: OpenVINO "
+        "in bf16 for a float file where it is installed and the CPU has bfloat16 units, else LiteRT",
+    )
+    p.add_argument(
+        "--precision",
+        choices=OPENVINO_PRECISIONS,
+        default="auto",
+        help="OpenVINO's arithmetic: f32, or bf16 on a CPU with bfloat16 units; auto: bf16 where "
+        "there are, else f32 (an int8 file runs as it is)",
+    )
+
+
+def runtime_options(args) -> dict:
+    return {"threads": args.threads, "runtime": args.runtime, "precision": args.precision}
 
 
 class _Formatter(argparse.HelpFormatter):

@@ -15,6 +15,7 @@ from repro.files import atomic_write_bytes, check_output_path
 
 def _bench(args) -> int:
     from repro import bench
+    from repro.bench.peak import heading, read_cpu
     from repro.nn.train import hardware
 
     if args.out:
@@ -23,7 +24,8 @@ def _bench(args) -> int:
     text = benchmark.run(args)
     print(text, flush=True)
     if args.out:
-        header = f"# repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}.\n\n"
+        cpu = heading(read_cpu())
+        header = f"# repro bench {args.what}\n\nOn {hardware()}, {platform.machine()}: {cpu}.\n\n"
         atomic_write_bytes(args.out, (header + text + "\n").encode())
         if hasattr(benchmark, "written"):
             benchmark.written(args)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 
-from repro.cli import cleanup_option, reconstruction_options, stage
+from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
 from repro.config import SPLITS
 from repro.files import InputError, json_ready
 
@@ -36,7 +36,8 @@ def _evaluate(args) -> int:
     if len(data) == 0:
         raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
     cleanup = cleanup_option(args)
-    predict = Views(open_predictor(args.model), args.symmetries)  # .keras, or .tflite through LiteRT
+    # .keras, or .tflite through LiteRT or OpenVINO
+    predict = Views(open_predictor(args.model, **runtime_options(args)), args.symmetries)
     if data.starts.shape[1] > 1:
         result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["rows"]
@@ -76,7 +77,7 @@ def add(sub) -> None:
         "score one model on one dataset (section 2.5)",
         "Example: repro evaluate --model export/fcn_15.keras --data data/authors/maze_15x15_multi.npz",
     )
-    p.add_argument("--model", required=True, help="a .keras model, or a .tflite file (run by LiteRT)")
+    p.add_argument("--model", required=True, help="a .keras model, or a .tflite file (LiteRT or OpenVINO)")
     p.add_argument(
         "--data",
         required=True,
@@ -90,6 +91,7 @@ def add(sub) -> None:
     )
     p.add_argument("--limit", type=int, default=None, help="score only the first N maps (of the split)")
     reconstruction_options(p)
+    runtime_arguments(p)
     p.set_defaults(handler=_evaluate)
     p = stage(
         sub,

@@ -8,7 +8,15 @@ from __future__ import annotations
 
 import json
 
-from repro.cli import cleanup_option, nonempty, point, reconstruction_options, stage
+from repro.cli import (
+    cleanup_option,
+    nonempty,
+    point,
+    reconstruction_options,
+    runtime_arguments,
+    runtime_options,
+    stage,
+)
 from repro.config import MODES, OURS
 from repro.files import InputError, check_output_path
 
@@ -31,7 +39,7 @@ def _plan(args) -> int:
         scenarios = read_scenarios(args.scen)
         grid = read_map(args.map)
         tasks = check_scenarios(scenarios, args.map, grid)
-        summary = plan_scenarios(grid, tasks, model=args.model, threads=args.threads, **options)
+        summary = plan_scenarios(grid, tasks, model=args.model, **runtime_options(args), **options)
         print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
         return 0 if summary["found"] == summary["tasks"] else 1
     if not args.start or not args.goal:
@@ -39,7 +47,7 @@ def _plan(args) -> int:
     grid = read_map(args.map)
     goal = args.goal[0] if len(args.goal) == 1 else args.goal
     result = plan(
-        grid, args.start, goal, model=args.model, compare=args.compare, threads=args.threads, **options
+        grid, args.start, goal, model=args.model, compare=args.compare, **runtime_options(args), **options
     )
     print(json.dumps(result.to_json(), indent=2) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
@@ -64,7 +72,7 @@ def add(sub) -> None:
         help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy; "
         "- reads a text or .map grid from stdin",
     )
-    p.add_argument("--threads", type=int, default=1, help="LiteRT threads for a .tflite model")
+    runtime_arguments(p)
     p.add_argument(
         "--start", type=point, action="append", help="ROW,COL (repeatable; required without --scen)"
     )

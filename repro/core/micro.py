@@ -56,6 +56,7 @@ class MicroPredictor(Predictor):
 
     backend = "tflite-micro"
     batches = False
+    precision = "int8"
 
     def __init__(self, model_path):
         model_path = Path(model_path)

@@ -109,6 +109,8 @@ class PlanResult:
     passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
     symmetries: int = 1  # views averaged in each pass
     goals: list = field(default_factory=list)  # every goal, as given
+    runtime: str | None = None  # the predictor's: "litert", "openvino", "keras", ...
+    precision: str | None = None  # its arithmetic: "f32", "bf16", "int8"
 
     def __post_init__(self):
         for p in self.paths:
@@ -135,6 +137,8 @@ class PlanResult:
         return {
             "model": self.model,
             "model_sha256": self.model_sha256,
+            "runtime": self.runtime,
+            "precision": self.precision,
             "mode": self.mode,
             "passes": self.passes,
             "symmetries": self.symmetries,
@@ -293,6 +297,8 @@ class Planner:
             counted.maps,
             options.symmetries,
             goals,
+            self.predictor.backend,
+            self.predictor.precision,
         )
 
     def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict]:

@@ -24,7 +24,8 @@ class Predictor:
     """Encoded maps (B, n, m, 3) to output maps (B, n, m); subclasses set the facts below."""
 
     path: Path | None = None  # the model file, None for an in-memory model
-    backend: str = "function"  # "litert", "keras" or "function": the memory check's budget
+    backend: str = "function"  # "litert", "openvino", "keras" or "function": the runtime
+    precision: str | None = None  # the arithmetic: "f32", "bf16" or "int8"; None where unknown
     map_shape: tuple[int, int] | None = None  # the shape a fixed-size file takes; None: any
     batches: bool = True  # whether a batch of maps runs in one call
 
@@ -71,6 +72,7 @@ class Counted(Predictor):
         self.inner = inner
         self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
         self.batches, self.maps, self.seconds = inner.batches, 0, 0.0
+        self.precision = inner.precision
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         clock = time.perf_counter()

@@ -68,6 +68,7 @@ class LiteRTPredictor(Predictor):
         fixed = tuple(int(v) for v in self.input["shape"][1:3])
         self.map_shape = None if (signature[1:3] < 0).any() else fixed
         self.batches = bool(signature[0] < 0)  # a resizable batch: __call__ runs maps together
+        self.precision = "f32" if self.input["dtype"] == np.float32 else "int8"
         self._shape = None
 
     def _prepare(self, shape: tuple[int, int], batch: int = 1) -> None:

@@ -50,7 +50,7 @@ class Views(Predictor):
             )
         self.inner, self.count = inner, count
         self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches = inner.batches
+        self.batches, self.precision = inner.batches, inner.precision
         if count > 1 and inner.map_shape is not None and inner.map_shape[0] != inner.map_shape[1]:
             raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
 

@@ -21,6 +21,7 @@ class KerasPredictor(Predictor):
     """``model(x, training=False)`` (dropout and batch norm in inference) on maps of any shape."""
 
     backend = "keras"
+    precision = "f32"
 
     def __init__(self, model: keras.Model, path=None, batch_size: int = 256):
         self.model, self.batch_size = model, batch_size

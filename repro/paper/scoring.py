@@ -17,6 +17,7 @@ from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
+
 class Scorer:
     """Scores shipped ``.keras`` models on named test sets, each combination once."""
 

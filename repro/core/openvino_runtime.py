@@ -1,0 +1,131 @@
+"""The network of section 2.3 on Intel's OpenVINO runtime (not in the paper): an optional x86 runtime.
+
+OpenVINO reads the shipped ``.tflite`` files as they are (fixed-size, resizable and int8), so a
+user's float32 file runs there with nothing converted or retrained. ``OpenVINOPredictor`` is
+model I/O only, like ``repro.core.runtime.LiteRTPredictor``: it takes the file's facts (map
+shape, batching, the int8 file's input and output quantization) from LiteRT, the base install,
+and runs the arithmetic in OpenVINO at a stated precision: ``f32``, or ``bf16`` where the CPU
+has bfloat16 units (AMX or AVX-512 BF16; elsewhere OpenVINO would emulate it, slower than f32,
+so it is refused). The int8 file runs as it is. ``openvino`` is an extra
+(``pip install "repro[openvino]"``); this module imports it only when a predictor is opened.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import numpy as np
+
+from repro.config import OPENVINO_PRECISIONS
+from repro.core.predictor import Predictor
+from repro.core.runtime import LiteRTPredictor, quantize
+from repro.files import InputError
+
+
+def _openvino():
+    try:
+        import openvino
+    except ImportError:
+        raise InputError(
+            'the OpenVINO runtime is not installed: pip install "repro[openvino]" (or --runtime litert)'
+        ) from None
+    return openvino
+
+
+def installed() -> bool:
+    """Whether the ``openvino`` package can be imported here."""
+    try:
+        _openvino()
+    except InputError:
+        return False
+    return True
+
+
+@cache
+def cpu_has_bf16() -> bool:
+    """Whether OpenVINO reports native bfloat16 on this CPU (``OPTIMIZATION_CAPABILITIES``)."""
+    core = _openvino().Core()
+    return "BF16" in core.get_property("CPU", "OPTIMIZATION_CAPABILITIES")
+
+
+def measurable_precisions() -> list[str]:
+    """The precisions this machine runs natively: none without OpenVINO; f32 and the int8 file
+    everywhere; bf16 only on a CPU with bfloat16 units."""
+    if not installed():
+        return []
+    return ["f32", *(["bf16"] if cpu_has_bf16() else []), "int8"]
+
+
+def choose_precision(precision: str, int8_file: bool) -> str:
+    """``f32``, ``bf16`` or ``int8`` (the int8 file as it is, whatever was asked) for a requested
+    precision; ``int8`` may be asked of an int8 file only."""
+    if precision not in (*OPENVINO_PRECISIONS, "int8"):
+        raise InputError(f"--precision must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
+    if int8_file:
+        return "int8"
+    if precision == "int8":
+        raise InputError("int8 is the int8 file's own arithmetic: open an fcn_*_int8.tflite file for it")
+    if precision == "auto":
+        return "bf16" if cpu_has_bf16() else "f32"
+    if precision == "bf16" and not cpu_has_bf16():
+        raise InputError(
+            "--precision bf16 needs a CPU with bfloat16 units (AMX or AVX-512 BF16); this one has "
+            "none, and emulated bf16 is slower than f32: use --precision f32"
+        )
+    return precision
+
+
+class OpenVINOPredictor(Predictor):
+    """A ``.tflite`` FCN on OpenVINO's CPU plug-in, compiled once per batch and map shape."""
+
+    backend = "openvino"
+
+    def __init__(self, model_path, num_threads: int = 1, precision: str = "auto"):
+        facts = LiteRTPredictor(model_path)  # the file's shape, batching and quantization
+        self.path, self.map_shape, self.batches = facts.path, facts.map_shape, facts.batches
+        self.input, self.output = facts.input, facts.output
+        self.precision = choose_precision(precision, self.input["dtype"] != np.float32)
+        openvino = _openvino()
+        self.core = openvino.Core()
+        self.model = self.core.read_model(str(self.path))
+        self.config = {
+            "INFERENCE_NUM_THREADS": int(num_threads),
+            "PERFORMANCE_HINT": "LATENCY",  # one map a call, as a robot calls it
+            # Stated, never left to the default: the default has given bf16 in one run, f32 in another.
+            "INFERENCE_PRECISION_HINT": "f32" if self.precision == "int8" else self.precision,
+        }
+        self._compiled: dict[tuple, object] = {}
+
+    def _request(self, shape: tuple[int, ...]):
+        if shape not in self._compiled:
+            if not self.resizable and tuple(shape[1:3]) != self.map_shape:
+                raise InputError(
+                    f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape[1:3]}"
+                )
+            model = self.model
+            if self.resizable or self.batches:
+                model = self.model.clone()
+                model.reshape({model.inputs[0]: list(shape)})
+            compiled = self.core.compile_model(model, "CPU", self.config)
+            self._compiled[shape] = compiled.create_infer_request()
+        return self._compiled[shape]
+
+    def _run(self, x: np.ndarray) -> np.ndarray:
+        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one inference."""
+        request = self._request(tuple(x.shape))
+        if self.precision == "int8":
+            scale, zero = self.input["quantization"]
+            x = quantize(x, scale, zero, self.input["dtype"])
+        y = request.infer([np.ascontiguousarray(x)])[0][..., 0]
+        if self.precision == "int8":
+            scale, zero = self.output["quantization"]
+            y = (y.astype(np.float32) - zero) * scale
+        return np.asarray(y, dtype=np.float32)
+
+    def __call__(self, x: np.ndarray, chunk: int = 64) -> np.ndarray:
+        """(B, n, m, 3) to (B, n, m): a resizable batch ``chunk`` maps a call, else one map."""
+        x = np.asarray(x, dtype=np.float32)
+        if not len(x):
+            return np.zeros(x.shape[:3], np.float32)
+        step = chunk if self.batches else 1
+        return np.concatenate([self._run(x[i : i + step]) for i in range(0, len(x), step)])
