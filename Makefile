@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-scale bench-train parity train ship export reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-scale bench-train parity train ship export export-check reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -113,12 +113,14 @@ VARIANT ?=
 ship: $(STAMP)
 	$(PY) -m repro ship --run runs/fcn_$(SIZE)$(VARIANT) --name fcn_$(SIZE)$(VARIANT)
 
-# Re-export the TFLite variants of every shipped .keras model.
+# Re-export the TFLite variants of every shipped .keras model, all or nothing (each model's
+# calibration dataset must be there: make data data-extra). The bytes depend on the CPU;
+# export-check compares a scratch re-export with the shipped files by outputs and paths.
 export: $(STAMP)
-	@for model in export/fcn_*.keras; do \
-	  [ -f "$$model" ] || { echo "no shipped model in export/"; exit 2; }; \
-	  $(PY) -m repro export --model $$model --out export || exit $$?; \
-	done
+	$(PY) -m repro export --all --out export
+
+export-check: $(STAMP)
+	$(PY) -m repro export --all --check --out export
 
 # The whole protocol from nothing: data, 5 runs x 3 sizes, ship, paper.
 reproduce: $(STAMP)

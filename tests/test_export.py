@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -375,3 +376,73 @@ def test_a_shipped_model_exported_elsewhere_still_calibrates_on_its_own_dataset(
     ):
         reexport(ROOT / "export" / "fcn_10.keras", tmp_path / "elsewhere")
     assert not (tmp_path / "elsewhere").exists()
+
+
+def _two_model_folder(tmp_path, datasets: dict) -> Path:
+    """An export folder of two tiny stand-in models, each with a manifest entry naming its dataset."""
+    from repro.files import atomic_write_json
+
+    folder = tmp_path / "export"
+    folder.mkdir()
+    models = {}
+    for name, data in datasets.items():
+        (folder / f"{name}.keras").write_bytes(b"model " + name.encode())
+        (folder / f"{name}_float32.tflite").write_bytes(b"old")
+        models[name] = {"size": 10, "dataset": data, "files": {f"{name}_float32.tflite": "0" * 64}}
+    atomic_write_json(folder / "MANIFEST.json", {"models": models})
+    return folder
+
+
+def _snapshot(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_make_export_checks_every_dataset_first_and_writes_nothing_on_a_problem(tmp_path, monkeypatch):
+    from repro.nn import ship
+
+    folder = _two_model_folder(tmp_path, {"fcn_10": None, "fcn_15": "data/absent_15.npz"})
+    before = _snapshot(folder)
+    monkeypatch.setattr(ship, "export_model", lambda *a, **k: pytest.fail("converted before checking"))
+    with pytest.raises(ValueError, match="nothing exported; 1 problem.*absent_15.npz, which is missing"):
+        ship.reexport_all(folder)
+    assert _snapshot(folder) == before
+
+
+def test_make_export_is_all_or_nothing_when_a_conversion_fails_half_way(tmp_path, monkeypatch):
+    from repro.nn import ship
+
+    folder = _two_model_folder(tmp_path, {"fcn_10": None, "fcn_15": None})
+    before = _snapshot(folder)
+    done = []
+
+    def fake_export(model_path, out_dir, **kwargs):
+        if done:
+            raise RuntimeError("the converter failed on the second model")
+        path = Path(out_dir) / f"{Path(model_path).stem}_float32.tflite"
+        path.write_bytes(b"new")
+        path.with_suffix(".json").write_text("{}")
+        done.append(path)
+        return [path]
+
+    monkeypatch.setattr(ship, "export_model", fake_export)
+    with pytest.raises(RuntimeError, match="second model"):
+        ship.reexport_all(folder)
+    assert _snapshot(folder) == before  # the first model's new file never replaced the old one
+    done.clear()
+    monkeypatch.setattr(ship, "export_model", lambda m, o, **k: done.clear() or fake_export(m, o))
+    written = ship.reexport_all(folder)
+    manifest = json.loads((folder / "MANIFEST.json").read_text())
+    assert sorted(p.name for p in written) == ["fcn_10_float32.tflite", "fcn_15_float32.tflite"]
+    assert (folder / "fcn_15_float32.tflite").read_bytes() == b"new" and "bytes_note" in manifest
+    assert manifest["models"]["fcn_10"]["exported_on"] and not list(folder.glob(".export-*"))
+
+
+@pytest.mark.slow  # a full export with int8 calibration: 40-90 s on 2 cores
+def test_export_check_finds_a_fresh_export_within_tolerance_and_touches_nothing(exported):
+    from repro.nn.ship import check_exports
+
+    folder, _ = exported
+    before = _snapshot(folder)
+    rows = check_exports(folder, maps=20, calibration=50)
+    assert {r["file"] for r in rows} >= {"fcn_10_int8.tflite", "fcn_10_float32_resizable.tflite"}
+    assert all(r["within"] for r in rows) and _snapshot(folder) == before

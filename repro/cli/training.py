@@ -60,9 +60,37 @@ def _ship(args) -> int:
 
 
 def _export(args) -> int:
-    from repro.nn.ship import reexport
+    from repro.nn.ship import check_exports, reexport, reexport_all
 
-    for path in reexport(args.model, args.out, size=args.size, data=args.data, calibration=args.calibration):
+    if (args.model is None) == (not args.all):
+        raise InputError("give --model FILE, or --all for every shipped model in --out")
+    if args.check and not args.all:
+        raise InputError("--check compares every shipped model: give it with --all")
+    if args.all and (args.data or args.size):
+        raise InputError(
+            "--all re-exports each model on its own recorded dataset and size: no --data or --size"
+        )
+    out = args.out or ("export" if args.all else None)
+    if out is None:
+        raise InputError("give --out FOLDER for the exported files")
+    if args.check:
+        rows = check_exports(out, maps=args.maps, calibration=args.calibration)
+        for row in rows:
+            detail = (
+                "identical bytes"
+                if row["identical"]
+                else (
+                    f"same paths {100 * row.get('same_paths', 0):.1f} %, "
+                    f"max output difference {row.get('max_abs_difference', float('nan')):.2e}"
+                )
+            )
+            print(f"{row['file']}: {detail}: {'within tolerance' if row['within'] else 'OUT OF TOLERANCE'}")
+        return 0 if all(row["within"] for row in rows) else 1
+    if args.all:
+        files = reexport_all(out, calibration=args.calibration)
+    else:
+        files = reexport(args.model, out, size=args.size, data=args.data, calibration=args.calibration)
+    for path in files:
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 
@@ -131,10 +159,26 @@ def add(sub) -> None:
         sub,
         "export",
         "TFLite float32 / float16 / int8 for LiteRT",
+        "TFLite bytes depend on the CPU that converts them; --all --check compares outputs and paths "
+        "with the shipped files instead. Exit codes: 0 done (--check: every file within tolerance), "
+        "1 some file out of tolerance, 2 bad input. "
         "Example: repro export --model export/fcn_20.keras --out /tmp/tflite",
     )
-    p.add_argument("--model", required=True, help="a .keras model")
-    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--model", default=None, help="a .keras model")
+    p.add_argument(
+        "--all",
+        action="store_true",
+        help="every model of --out's MANIFEST.json, all or nothing: every dataset checked first, "
+        "every file made before any is replaced",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="with --all: export into a scratch folder and compare with the shipped files (bytes, "
+        "else outputs and paths within tolerance); nothing is replaced",
+    )
+    p.add_argument("--maps", type=int, default=200, help="--check: test maps compared per file")
+    p.add_argument("--out", default=None, help="output folder (--all: the shipped folder, default export)")
     p.add_argument(
         "--size", type=int, default=None, help="map side n (default: from the training record or name)"
     )

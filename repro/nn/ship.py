@@ -8,8 +8,12 @@ and every run the model is the best of.
 
 from __future__ import annotations
 
+import os
 import shutil
+import tempfile
 from pathlib import Path
+
+import numpy as np
 
 from repro.config import OURS
 from repro.files import (
@@ -64,7 +68,9 @@ def ship(
         "hardware": summary.get("hardware"),
         "calibration": _calibration(data if data and Path(data).is_file() else None, calibration),
         "files": _hashes([target, *files]),
+        "exported_on": exporting_cpu(),
     }
+    manifest["bytes_note"] = BYTES_NOTE
     atomic_write_json(manifest_file, manifest)
     return manifest["models"][name]
 
@@ -75,42 +81,120 @@ def reexport(
     """Export one model's TFLite variants again; a shipped model's manifest entry follows.
 
     int8 calibrates on the dataset the manifest names, as at shipping, unless ``data`` says
-    otherwise, so a re-export of a shipped model reproduces what ``ship`` wrote byte for byte.
-    Where that dataset is missing or differs (by sha256), it refuses rather than silently
-    calibrate on other maps.
+    otherwise. Where that dataset is missing or differs (by sha256), it refuses rather than
+    silently calibrate on other maps. On the CPU that shipped it the bytes come out the same;
+    elsewhere they may not (``BYTES_NOTE``): ``check_exports`` compares what can be compared.
     """
     model_path, out_dir = Path(model_path), Path(out_dir)
     check_output_folder(out_dir, "--out")  # before anything else is looked at
-    # The manifest beside the model knows its dataset, wherever the files are written.
+    manifest_file, manifest, record = _record(model_path)
+    data = calibration_dataset(model_path, record, data)
+    if record is not None and size is None:
+        size = record.get("size")
+    files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
+    if record is not None and out_dir.resolve() == model_path.parent.resolve():
+        _update(record, data, calibration, files)
+        atomic_write_json(manifest_file, manifest)
+    return files
+
+
+# Said in the manifest and README: TFLite bytes depend on the CPU that converted them.
+BYTES_NOTE = (
+    "TFLite bytes depend on the CPU that converted them: the converter and the int8 calibration "
+    "compute in float arithmetic whose rounding follows the CPU's vector units, so a re-export "
+    "elsewhere may differ in bytes. `repro export --all --check` compares outputs and paths instead."
+)
+
+
+def _record(model_path: Path) -> tuple[Path, dict, dict | None]:
+    """The manifest beside ``model_path`` (it knows the model's dataset), and the model's entry."""
     manifest_file = model_path.parent / "MANIFEST.json"
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
-    record = manifest["models"].get(model_path.stem)
-    in_place = record is not None and out_dir.resolve() == model_path.parent.resolve()
+    return manifest_file, manifest, manifest["models"].get(model_path.stem)
+
+
+def calibration_dataset(model_path: Path, record: dict | None, data=None):
+    """The dataset int8 calibrates on: ``data``, else the one the manifest names (checked), else None."""
     known = (record or {}).get("calibration") or {
         "dataset": (record or {}).get("dataset"),
         "dataset_sha256": (record or {}).get("dataset_sha256"),
     }
-    if record is not None and data is None and known["dataset"]:
-        if not Path(known["dataset"]).is_file():
-            # Generated maps would calibrate int8 differently and silently change a shipped file.
-            raise InputError(
-                f"{model_path.name} was calibrated on {known['dataset']}, which is missing: "
-                "build it first (make data or make data-extra) or pass --data"
+    if record is None or data is not None or not known["dataset"]:
+        return data
+    if not Path(known["dataset"]).is_file():
+        # Generated maps would calibrate int8 differently and silently change a shipped file.
+        raise InputError(
+            f"{model_path.name} was calibrated on {known['dataset']}, which is missing: "
+            "build it first (make data or make data-extra) or pass --data"
+        )
+    if known.get("dataset_sha256") and sha256_file(known["dataset"]) != known["dataset_sha256"]:
+        raise InputError(
+            f"{known['dataset']} is not the dataset {model_path.name} was calibrated on "
+            f"(sha256 {known['dataset_sha256'][:12]}...): rebuild it, or pass --data to calibrate anew"
+        )
+    return known["dataset"]
+
+
+def _update(record: dict, data, calibration: int, files: list[Path]) -> None:
+    record["calibration"] = _calibration(data, calibration)
+    record["files"].update(_hashes(files))
+    record["exported_on"] = exporting_cpu()
+
+
+def exporting_cpu() -> str:
+    from repro.bench.peak import read_cpu
+
+    cpu = read_cpu()
+    return f"{cpu.model} ({cpu.units()})"
+
+
+def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) -> list[Path]:
+    """``make export``: every shipped model's TFLite files again, all or nothing.
+
+    Every model's calibration dataset is checked before anything is converted; every file is
+    written to a staging folder inside ``export_dir`` first and moved into place, with one
+    manifest write, only once all of them were made. A failure leaves ``export_dir`` as it was.
+    """
+    from repro.registry import shipped
+
+    export_dir = Path(export_dir)
+    check_output_folder(export_dir, "--out")
+    manifest_file, manifest, _ = _record(export_dir / "x.keras")
+    models = [m for m in shipped(export_dir).values() if m.name in manifest["models"]]
+    if not models:
+        raise InputError(f"no shipped model in {export_dir}/ (MANIFEST.json lists none)")
+    datasets, problems = {}, []
+    for model in models:
+        try:
+            datasets[model.name] = calibration_dataset(model.keras, manifest["models"][model.name])
+        except InputError as error:
+            problems.append(str(error))
+    if problems:
+        raise InputError(f"nothing exported; {len(problems)} problem(s): " + "; ".join(problems))
+    staging = Path(tempfile.mkdtemp(prefix=".export-", dir=export_dir))
+    try:
+        staged = {}
+        for model in models:
+            record = manifest["models"][model.name]
+            staged[model.name] = export_model(
+                model.keras,
+                staging,
+                size=record.get("size"),
+                data=datasets[model.name],
+                calibration=calibration,
             )
-        if known.get("dataset_sha256") and sha256_file(known["dataset"]) != known["dataset_sha256"]:
-            raise InputError(
-                f"{known['dataset']} is not the dataset {model_path.name} was calibrated on "
-                f"(sha256 {known['dataset_sha256'][:12]}...): rebuild it, or pass --data to calibrate anew"
-            )
-        data = known["dataset"]
-    if record is not None and size is None:
-        size = record.get("size")
-    files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
-    if in_place:
-        record["calibration"] = _calibration(data, calibration)
-        record["files"].update(_hashes(files))
+        written = []
+        for name, files in staged.items():
+            _update(manifest["models"][name], datasets[name], calibration, files)
+            for path in files:
+                for file in (path, path.with_suffix(".json")):
+                    os.replace(file, export_dir / file.name)
+                written.append(export_dir / path.name)
+        manifest["bytes_note"] = BYTES_NOTE
         atomic_write_json(manifest_file, manifest)
-    return files
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return written
 
 
 def _calibration(data, maps: int) -> dict:
@@ -139,3 +223,57 @@ def verify(export_dir="export") -> list[str]:
             if not path.is_file() or sha256_file(path) != digest:
                 bad.append(name)
     return bad
+
+
+# What a re-export elsewhere must keep (``check_exports``): the same paths on this share of the
+# test maps, and outputs this close (output-map units; int8: walk-score units, 0.005-0.02 a step).
+SAME_PATHS_NEEDED = 0.99
+OUTPUT_TOLERANCE = {"float32": 1e-3, "float16": 1e-2, "int8": 0.5}
+
+
+def check_exports(
+    export_dir="export", maps: int = 200, calibration: int = OURS.calibration_maps
+) -> list[dict]:
+    """Export every shipped model again into a scratch folder and compare with the shipped files:
+    identical bytes, or else outputs within ``OUTPUT_TOLERANCE`` and the same paths on
+    ``SAME_PATHS_NEEDED`` of ``maps`` test maps. ``export_dir`` is not touched."""
+    export_dir = Path(export_dir)
+    names = read_json(export_dir / "MANIFEST.json", "manifest")["models"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        scratch = Path(tmp)
+        shutil.copy(export_dir / "MANIFEST.json", scratch / "MANIFEST.json")
+        for name in names:
+            if (export_dir / f"{name}.keras").is_file():
+                shutil.copy(export_dir / f"{name}.keras", scratch / f"{name}.keras")
+        for path in reexport_all(scratch, calibration):
+            rows.append(_compare(path, export_dir / path.name, maps))
+    return rows
+
+
+def _compare(fresh: Path, shipped_file: Path, maps: int) -> dict:
+    """One fresh file against the shipped one (the module docstring of ``check_exports``)."""
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPredictor
+    from repro.data.dataset import test_split
+    from repro.paper.evaluate import score_paths
+
+    facts = read_json(fresh.with_suffix(".json"), "sidecar")
+    row = {
+        "file": fresh.name,
+        "identical": shipped_file.is_file() and sha256_file(fresh) == sha256_file(shipped_file),
+    }
+    if row["identical"] or not shipped_file.is_file():
+        row["within"] = row["identical"]
+        return row
+    data = test_split(facts["n"], limit=maps)
+    x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+    ours, theirs = LiteRTPredictor(fresh)(x), LiteRTPredictor(shipped_file)(x)
+    pairs = zip(score_paths(data, ours, 1)["paths"], score_paths(data, theirs, 1)["paths"], strict=True)
+    row["same_paths"] = float(np.mean([a == b for a, b in pairs]))
+    row["max_abs_difference"] = float(np.abs(ours - theirs).max())
+    row["within"] = bool(
+        row["same_paths"] >= SAME_PATHS_NEEDED
+        and row["max_abs_difference"] <= OUTPUT_TOLERANCE[facts["variant"]]
+    )
+    return row
