@@ -163,3 +163,29 @@ def test_a_model_with_two_output_channels_is_refused(tmp_path, capsys):
     code = main(["plan", "--map", rooms, "--start", "0,0", "--goal", "5,4", "--model", str(path)])
     err = capsys.readouterr().err
     assert code == 2 and "is not one (n, m, 1) map" in err
+
+
+def test_every_stage_answers_a_missing_input_with_one_line_and_exit_2(tmp_path, capsys):
+    """README's exit-code table: bad input is 2 and one line, in every stage, before any work."""
+    from repro.cli import stages
+
+    missing = str(tmp_path / "missing")
+    argv = {
+        "data": ["--size", "0", "--out", f"{missing}.npz"],
+        "mapstats": [f"{missing}.npz"],
+        "fit-released": ["--authors", missing, "--out", str(tmp_path / "fit.json")],
+        "authors": ["--paper-data", missing, "--out", str(tmp_path / "authors")],
+        "train": ["--data", f"{missing}.npz", "--out", str(tmp_path / "run")],
+        "ship": ["--run", missing],
+        "export": ["--model", f"{missing}.keras", "--out", str(tmp_path / "out")],
+        "evaluate": ["--model", f"{missing}.tflite", "--data", f"{missing}.npz"],
+        "paper": ["--models", missing, "--out", str(tmp_path / "results")],
+        "plan": ["--map", f"{missing}.txt", "--start", "0,0", "--goal", "1,1"],
+        "bench": ["parity", "--models", str(tmp_path), "--micro-maps", "-1"],
+    }
+    assert set(argv) == set(stages())  # a new stage joins this table
+    for stage, args in argv.items():
+        code = main([stage, *args])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert code == 2 and len(err) == 1 and err[0].startswith("error: "), (stage, err)
+    assert not any(tmp_path.iterdir())  # nothing half-written
