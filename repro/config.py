@@ -71,6 +71,8 @@ class Choices:
     window: int = 20  # every pass sees at most this many cells a side: the largest size trained on
     coarse_factor_max: int = 4  # cells a side pooled into one coarse cell, per coarse level
     coarse_blocked_share: float = 0.5  # a coarse cell is blocked where this share of its cells is
+    # ... unless a passage of free cells crosses it, where the share alone cuts the route (issue 29)
+    coarse_keeps_corridors: bool = True
     window_margin: int = 2  # cells kept between each pass's goal and its window's far edge
     window_commit: int = 8  # steps of each pass's walk kept before the next pass
     window_slack: float = 0.05  # a pass's walk this much longer than the straight line tries nearer

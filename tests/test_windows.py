@@ -234,3 +234,16 @@ def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, 
     monkeypatch.setattr(scale, "_score", lambda *a, **k: pytest.fail("a finished row was scored again"))
     assert scale.scale(sizes=(24,), maps=2, arena=None, partial=partial) == rows
     assert "| density 0.2-0.3, opposite corners | 24 | windows |" in scale.scale_table(rows)
+
+
+def test_pooling_keeps_a_one_wide_corridor_that_the_share_alone_loses():
+    grid = np.ones((8, 8), np.uint8)
+    grid[1, :] = 0  # a corridor along row 1 ...
+    grid[1:, 6] = 0  # ... turning down column 6
+    assert coarse_grid(grid, 4).tolist() == [[1, 1], [1, 1]]  # 4 and 6 of 16 cells free: blocked
+    assert coarse_grid(grid, 4, corridors=True).tolist() == [[0, 0], [1, 0]]  # the L survives
+    dead_end = np.ones((3, 3), np.uint8)
+    dead_end[0, 1] = 0  # free cells touching one side only do not cross the block
+    assert coarse_grid(dead_end, 3, corridors=True).tolist() == [[1]]
+    dead_end[1:, 1] = 0  # top to bottom: they do
+    assert coarse_grid(dead_end, 3, corridors=True).tolist() == [[0]]

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from repro.config import MODES, OURS
-from repro.core.astar import path_length
+from repro.core.astar import path_length, reachable
 from repro.core.geometry import octile, pulled, straighten
 from repro.core.grid import Movement, Point, encode
 from repro.core.predictor import Predictor
@@ -81,16 +81,57 @@ def choose_mode(mode: str, shape, window: int) -> str:
     return mode
 
 
-def coarse_grid(grid: np.ndarray, factor: int, blocked_share: float | None = None) -> np.ndarray:
+def coarse_grid(
+    grid: np.ndarray, factor: int, blocked_share: float | None = None, corridors: bool = False
+) -> np.ndarray:
     """The map pooled by ``factor``: a coarse cell is blocked where at least ``blocked_share``
-    (``OURS.coarse_blocked_share``) of its cells is; cells past the map's edge count as blocked."""
+    (``OURS.coarse_blocked_share``) of its cells is; cells past the map's edge count as blocked.
+
+    With ``corridors`` (``_route`` asks for it where the share alone cuts the route), a mostly
+    blocked cell stays free where
+    a passage crosses it: a connected group of its free cells touching two of its sides (a
+    1-wide corridor through a 4 x 4 block is 4 of its 16 cells). Pooling by share alone loses
+    every corridor narrower than half a block, and with it the coarse route of a maze.
+    """
     blocked_share = OURS.coarse_blocked_share if blocked_share is None else blocked_share
     rows, cols = grid.shape
     up_rows, up_cols = -(-rows // factor) * factor, -(-cols // factor) * factor
     padded = np.ones((up_rows, up_cols), np.float32)
     padded[:rows, :cols] = grid
-    share = padded.reshape(up_rows // factor, factor, up_cols // factor, factor).mean(axis=(1, 3))
-    return (share >= blocked_share).astype(np.uint8)
+    blocks = padded.reshape(up_rows // factor, factor, up_cols // factor, factor).transpose(0, 2, 1, 3)
+    coarse = (blocks.mean(axis=(2, 3)) >= blocked_share).astype(np.uint8)
+    if corridors:
+        for r, c in np.argwhere(coarse & (blocks.min(axis=(2, 3)) == 0)):
+            coarse[r, c] = 0 if _crossed(blocks[r, c]) else 1
+    return coarse
+
+
+def _crossed(block: np.ndarray) -> bool:
+    """Whether a group of free cells, connected by king moves, touches two sides of ``block``."""
+    size = block.shape[0]
+    free = {(int(r), int(c)) for r, c in np.argwhere(block == 0)}
+    while free:
+        stack, sides = [free.pop()], set()
+        while stack:
+            r, c = stack.pop()
+            sides.update(
+                side
+                for side, on in (
+                    ("top", r == 0),
+                    ("bottom", r == size - 1),
+                    ("left", c == 0),
+                    ("right", c == size - 1),
+                )
+                if on
+            )
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    if (r + dr, c + dc) in free:
+                        free.discard((r + dr, c + dc))
+                        stack.append((r + dr, c + dc))
+        if len(sides) >= 2:
+            return True
+    return False
 
 
 def coarse_factor(shape, window: int) -> int:
@@ -102,13 +143,25 @@ def coarse_factor(shape, window: int) -> int:
 def _route(run: _Run, grid, starts, goal, blocked=()) -> list:
     """Each start's coarse route as fine points: start, coarse cell centres, goal (or None)."""
     factor = coarse_factor(grid.shape, run.window)
-    coarse = coarse_grid(grid, factor)
-    for cell in blocked:
-        coarse[cell] = 1
     coarse_starts = [(s[0] // factor, s[1] // factor) for s in starts]
     coarse_goal = (goal[0] // factor, goal[1] // factor)
-    for cell in (*coarse_starts, coarse_goal):
-        coarse[cell] = 0  # the ends lie in these cells, however crowded they are
+
+    def pooled(corridors: bool) -> np.ndarray:
+        coarse = coarse_grid(grid, factor, corridors=corridors)
+        for cell in blocked:
+            coarse[cell] = 1
+        for cell in (*coarse_starts, coarse_goal):
+            coarse[cell] = 0  # the ends lie in these cells, however crowded they are
+        return coarse
+
+    coarse = pooled(False)
+    # Where pooling by share cuts a start off the goal (a maze's corridors are narrower than a
+    # block), the passages are kept (``coarse_grid``); elsewhere they would open walls that a
+    # free strip runs along. A flood, not a plan: the route is still the network's.
+    if OURS.coarse_keeps_corridors and not set(coarse_starts) <= reachable(
+        coarse, coarse_goal, movement=run.movement
+    ):
+        coarse = pooled(True)
     moving = [s for s in coarse_starts if s != coarse_goal]
     found = dict(zip(moving, _plan(run, coarse, moving, coarse_goal))) if moving else {}
     # The route only says which way round the obstacles to go: its detours would become the path's.
