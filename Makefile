@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released bench-data bench bench-scale bench-train parity train ship export export-check reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship export export-check reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -106,6 +106,14 @@ train-multi: data/mixed_15.npz
 # The same on released-style maps: make ship SIZE=15 VARIANT=_multi_released
 train-multi-released: data/mixed_released_15.npz
 	$(PY) -m repro train --data $< --out runs/fcn_15_multi_released $(TRAIN_FLAGS)
+
+# The general-purpose model (issue 29, not in the paper): the paper's protocol on the mixture of
+# repro/data/general.py at 20x20; make ship SIZE=20 VARIANT=_general once it has finished.
+data/general_20.npz: | $(STAMP)
+	$(PY) -m repro data --size 20 --samples $(SAMPLES) --generator general --out $@
+
+train-general: data/general_20.npz
+	$(PY) -m repro train --data $< --out runs/fcn_20_general $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi]

@@ -82,6 +82,22 @@ class Choices:
     window_straighten: bool = True  # stretches of a path replaced by straight lines where shorter
     window_replans: int = 3  # coarse routes planned again per path when every window fails
 
+    # --- The general-purpose model (repro.data.general, issue 29; not in the paper: our choices) --
+    general_size: int = 20  # trained at the window size of repro.core.windows
+    general_seed: int = 2900  # the seed of its dataset (data/general_20.npz)
+    # (share, map family): open ground to mazes, the paper's own maps and the released-style ones
+    general_maps: tuple = (
+        (0.10, "open"),
+        (0.20, "density"),
+        (0.15, "text"),
+        (0.15, "released"),
+        (0.15, "rooms"),
+        (0.125, "maze1"),
+        (0.125, "maze2"),
+    )
+    # (share, start/goal placement): section 2.2's, far apart, and the windows' own tasks
+    general_pairs: tuple = ((0.5, "uniform"), (0.3, "far"), (0.2, "window"))
+
     def seed_for(self, size: int) -> int:
         """The seed of the paper dataset of side ``size`` (what ``make data`` builds): the size."""
         return size
@@ -91,7 +107,8 @@ PAPER = PaperConfig()
 OURS = Choices()
 
 # Names offered on the command line, defined once.
-GENERATORS = ("text", "released")  # section 2.2's i.i.d. maps, or maps fitted to the authors' maps
+# section 2.2's i.i.d. maps, maps fitted to the authors' maps, or the mixture of a general model
+GENERATORS = ("text", "released", "general")
 SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
 PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model

@@ -4,7 +4,7 @@ A shipped model is ``{name}.keras`` with its TFLite variants ``{name}_{variant}.
 ``export/``; ``export/MANIFEST.json`` records each (size, dataset, runs). The paper's three
 models are ``fcn_{n}`` (section 2.3); the models beyond the paper add a family suffix:
 ``_released`` (maps fitted to the authors' release), ``_multi`` (1-3 starts, section 4),
-``_multi_released`` (both). A folder without a manifest (a test's, a fresh training's) is read
+``_multi_released`` (both), ``_general`` (the mixture of ``repro.data.general``). A folder without a manifest (a test's, a fresh training's) is read
 from the ``.keras`` files it holds. No TensorFlow: the device layer and the CLI use it too.
 """
 
@@ -17,7 +17,8 @@ from pathlib import Path
 
 from repro.config import VARIANTS
 
-FAMILIES = ("", "_released", "_multi", "_multi_released")  # the paper's, then beyond it
+# the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
+FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
 TFLITE_FILES = (*VARIANTS, "float32_resizable")  # the TFLite files of every shipped model
 NAME = re.compile(r"^fcn_(\d+)(" + "|".join(f for f in FAMILIES if f) + ")?$")
 

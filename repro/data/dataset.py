@@ -80,6 +80,8 @@ def default_seed(size: int, multi: bool = False, generator: str = "text", max_st
     """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
     if multi:
         return OURS.multi_seed
+    if generator == "general":
+        return OURS.general_seed
     offset = OURS.released_seed_offset if generator == "released" else 0
     if max_starts > 1:
         return OURS.mixed_seed + offset

@@ -1,11 +1,13 @@
 """Sample generators of section 2.2: one map, its start(s) and goal, and the A* ground truth.
 
-Two map families, one ``Generator`` each in ``GENERATORS``:
+Map families, one ``Generator`` each in ``GENERATORS``:
 
 - ``text``: what section 2.2 says, i.i.d. obstacles with p_o = 0.6 (repaired) and uniform
   start/goal pairs at least 5 apart;
 - ``released``: maps like the authors' own (``repro.data.released``), and on single-path maps
-  start/goal pairs placed like theirs (``repro.data.placement``).
+  start/goal pairs placed like theirs (``repro.data.placement``);
+- ``general`` (not in the paper): a mixture from open ground to mazes with far-apart and
+  window-edge placements (``repro.data.general``), for a general-purpose model.
 
 Every maker takes the sample's own ``numpy.random.Generator``, so sample i depends on (seed, i)
 alone. Multi-path maps keep the paper's fixed corner starts and centre goal.
@@ -22,7 +24,7 @@ import numpy as np
 from repro.config import GENERATORS as GENERATOR_NAMES
 from repro.config import OURS, PAPER
 from repro.core.astar import astar
-from repro.data import placement, released
+from repro.data import general, placement, released
 from repro.data.grids import random_map, sample_pair
 
 
@@ -47,6 +49,7 @@ def _released_pair(grid: np.ndarray, rng: np.random.Generator):
 GENERATORS: dict[str, Generator] = {
     "text": Generator(lambda size, rng, table: random_map(size, rng), _uniform_pair),
     "released": Generator(released.released_map, _released_pair),
+    "general": Generator(general.general_map, general.general_pair),
 }
 assert tuple(GENERATORS) == GENERATOR_NAMES, "config.GENERATORS names the registry's entries"
 
