@@ -25,7 +25,7 @@ $(STAMP): requirements.txt pyproject.toml
 	touch $@
 
 test: $(STAMP)
-	$(PY) -m pytest -q -m "not slow" --durations=10
+	$(PY) -m pytest -q -m "not slow" -n auto --dist loadfile --durations=10
 
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow --durations=10
