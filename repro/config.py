@@ -63,6 +63,7 @@ class Choices:
     # 2000 x 2000 map, so it is budgeted as if all 20 blocks' 64 float32 channels stayed live.
     # ``plan`` refuses a map that would not fit in the memory available now.
     bytes_per_cell: tuple = (("litert", 2400), ("keras", 5200))
+    memory_check_floor: int = 256 * 2**20  # a pass needing less is not checked (about 100k cells)
     # Not in the paper: our choice. plan draws a map in the terminal up to this many cells a side
     # (past it, --draw asks), and --png keeps its picture within figure_inches a side.
     draw_cells: int = 120

@@ -4,8 +4,9 @@ A shipped model is ``{name}.keras`` with its TFLite variants ``{name}_{variant}.
 ``export/``; ``export/MANIFEST.json`` records each (size, dataset, runs). The paper's three
 models are ``fcn_{n}`` (section 2.3); the models beyond the paper add a family suffix:
 ``_released`` (maps fitted to the authors' release), ``_multi`` (1-3 starts, section 4),
-``_multi_released`` (both), ``_general`` (the mixture of ``repro.data.general``). A folder without a manifest (a test's, a fresh training's) is read
-from the ``.keras`` files it holds. No TensorFlow: the device layer and the CLI use it too.
+``_multi_released`` (both), ``_general`` (the mixture of ``repro.data.general``). A folder
+without a manifest (a test's, a fresh training's) is read from the ``.keras`` files it holds.
+No TensorFlow: the device layer and the CLI use it too.
 """
 
 from __future__ import annotations

@@ -673,3 +673,14 @@ def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp
     save_png(result, tmp_path / "big.png")
     width, height = Image.open(tmp_path / "big.png").size
     assert max(width, height) <= 12 * 110 * 1.5  # 12 inches at 110 dpi, the legend beside
+
+
+def test_a_small_map_does_not_read_the_free_memory_and_a_large_one_does(monkeypatch):
+    from repro.core import planner
+
+    reads = []
+    monkeypatch.setattr(planner, "available_memory", lambda: reads.append(1) or 2**40)
+    planner.check_memory((20, 20), "litert")  # 1 MB: below OURS.memory_check_floor
+    assert reads == []
+    planner.check_memory((400, 400), "litert")  # 384 MB
+    assert reads == [1]

@@ -52,7 +52,7 @@ def check_grid(grid) -> np.ndarray:
         raise InputError(f"grid must be 2-D, got shape {array.shape}")
     if array.size == 0:
         raise InputError("grid is empty")
-    if not np.isin(array, (0, 1)).all():
+    if not ((array == 0) | (array == 1)).all():  # np.isin's set logic costs more on small maps
         raise InputError("grid must contain only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8, copy=False)
 

@@ -213,6 +213,8 @@ def check_memory(shape, backend: str, available: int | None = None, maps: int = 
             f"a {shape[0]}x{shape[1]} map is too large for LiteRT: its largest tensor would pass 2 GiB "
             f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells)"
         )
+    if available is None and need < OURS.memory_check_floor:
+        return  # reading the free memory costs more than a small map's pass risks
     available = available_memory() if available is None else available
     if available is not None and need > 0.8 * available:
         raise InputError(
