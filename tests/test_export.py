@@ -336,7 +336,7 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     assert row["LiteRT int8: share of LiteRT's matrix product (1 thread), %"] == pytest.approx(
         100 * achieved / 1000.0
     )
-    from repro.bench.peak import read_cpu
+    from repro.core.cpu import read_cpu
 
     peak = read_cpu().peak_gops()["int8"]
     assert row["LiteRT int8: share of the core's peak (1 thread), %"] == pytest.approx(100 * achieved / peak)

@@ -16,7 +16,7 @@ timed side by side in one interleaved loop:
   throughput;
 - the share of two peaks that each forward pass reaches (1 thread): LiteRT's own speed on one
   large matrix product, and the core's hardware peak from its units and clock
-  (``repro.bench.peak``).
+  (``repro.core.cpu``).
 
 A benchmark: it prints figures and asserts nothing.
 """
@@ -34,9 +34,9 @@ import tensorflow as tf
 from ai_edge_litert.interpreter import Interpreter
 from tqdm import tqdm
 
-from repro.bench.peak import FMA_UNITS, read_cpu
 from repro.config import PAPER
 from repro.core.astar import astar, astar_search
+from repro.core.cpu import FMA_UNITS, read_cpu
 from repro.core.grid import encode_batch
 from repro.core.planner import Planner, PlanOptions
 from repro.core.runtime import LiteRTPredictor, quantize, silenced
@@ -287,7 +287,7 @@ def latency_table(rows: list[dict], peak: dict) -> str:
     note += ", ".join(f"{v} {g:.1f} GFLOP/s" for v, g in peak.items())
     cpu = read_cpu()
     note += (
-        f". Hardware peak of one core (repro.bench.peak: lanes x 2 x {FMA_UNITS} FMA units x clock, "
+        f". Hardware peak of one core (repro.core.cpu: lanes x 2 x {FMA_UNITS} FMA units x clock, "
         f"{cpu.ghz:.2f} GHz {cpu.clock_source}; {cpu.units()}): "
         + ", ".join(f"{v} {g:.0f} G{'OP' if v == 'int8' else 'FLOP'}/s" for v, g in cpu.peak_gops().items())
         + "."

@@ -15,7 +15,7 @@ from repro.files import atomic_write_bytes, check_output_path
 
 def _bench(args) -> int:
     from repro import bench
-    from repro.bench.peak import heading, read_cpu
+    from repro.core.cpu import heading, read_cpu
     from repro.nn.train import hardware
 
     if args.out:

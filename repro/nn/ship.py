@@ -142,7 +142,7 @@ def _update(record: dict, data, calibration: int, files: list[Path]) -> None:
 
 
 def exporting_cpu() -> str:
-    from repro.bench.peak import read_cpu
+    from repro.core.cpu import read_cpu
 
     cpu = read_cpu()
     return f"{cpu.model} ({cpu.units()})"

@@ -1,4 +1,6 @@
-"""What this CPU could do at most: its peak arithmetic from its own flags (``make bench``; not in the paper).
+"""What this CPU is and could do at most: its flags and its peak arithmetic (not in the paper).
+
+``make bench`` prints the peak, ``repro export`` names the CPU in the manifest.
 
 The runtime's own matrix product says how fast a runtime is; it does not say how much of the
 chip is left unused. This module reads the CPU's model name, flags and clock (Linux
