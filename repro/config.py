@@ -81,6 +81,8 @@ class Choices:
     window_tries: int = 3  # free cells tried near each pass's goal before a shorter lookahead
     window_tighten: bool = True  # a second sweep of windows along the path, kept where shorter
     window_straighten: bool = True  # stretches of a path replaced by straight lines where shorter
+    window_batched: bool = True  # window goals fixed along the coarse route, their windows one batch
+    window_station_spacing: int = 9  # cells between those goals: each window has room around its leg
     window_replans: int = 3  # coarse routes planned again per path when every window fails
 
     # --- The general-purpose model (repro.data.general, issue 29; not in the paper: our choices) --

@@ -118,7 +118,9 @@ def test_views_are_counted_once_and_averaged_in_every_mode():
     assert single.passes == 1 and seen == [8] and single.symmetries == 8
     windows = Planner(FunctionPredictor(spy), PlanOptions(symmetries=4, mode="windows", window=12))
     result = windows.plan(grid, [(0, 0)], (29, 29))
-    assert result.complete and set(seen[1:]) == {4} and result.passes == len(seen) - 1
+    # Each window comes as its 4 views; a batch of windows as 4 views of each.
+    assert result.complete and all(n % 4 == 0 for n in seen[1:]) and max(seen[1:]) > 4
+    assert result.passes == sum(seen[1:]) // 4
 
 
 @pytest.mark.parametrize(

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from repro.core.astar import path_length
+from repro.core.coarse import coarse_grid
 from repro.core.geometry import line, octile, pulled, straighten
 from repro.core.views import turn
-from repro.core.windows import coarse_grid, plan_windows
+from repro.core.windows import plan_windows
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
@@ -100,19 +101,27 @@ def test_every_window_map_is_padded_to_the_window_with_obstacles():
 
     grid = np.zeros((10, 30), np.uint8)
     planned = plan_windows(grid, [(0, 0)], (9, 29), spy, window=12)
-    assert planned.paths[0] is not None and set(seen) == {(1, 12, 12, 3)}
+    assert planned.paths[0] is not None and {shape[1:] for shape in seen} == {(12, 12, 3)}
+    assert sum(shape[0] for shape in seen) == planned.passes > len(seen) == planned.calls  # batches
 
 
 def test_a_network_that_finds_nothing_ends_within_its_budget():
-    grid = np.zeros((64, 64), np.uint8)
-    planned = plan_windows(grid, [(0, 0)], (63, 63), blind)
-    # The bound of windows._follow on the diagonal route: tries x (windows along it + 1) x
-    # (replans + 1) = 3 x 13 x 4 = 156 fine passes, and one coarse pass per route planned.
     from repro.config import OURS
 
+    grid = np.zeros((64, 64), np.uint8)
+    receding = plan_windows(grid, [(0, 0)], (63, 63), blind, batched=False)
+    # The bound of windows._follow on the diagonal route: tries x (windows along it + 1) x
+    # (replans + 1) = 3 x 13 x 4 = 156 fine passes, and one coarse pass per route planned.
     fine = OURS.window_tries * (math.ceil(63 * math.sqrt(2) / OURS.window_commit) + 1)
     budget = (fine + 1) * (OURS.window_replans + 1)
-    assert planned.paths == [None] and OURS.window_tries * 2 <= planned.passes <= budget == 160
+    assert receding.paths == [None] and OURS.window_tries * 2 <= receding.passes <= budget == 160
+    # Batched, the 7 legs (63 cells, 9 apart) are tried in each of the 4 views before the
+    # receding window takes over: at most 28 passes more, in 4 calls more.
+    batched = plan_windows(grid, [(0, 0)], (63, 63), blind)
+    legs = math.ceil(63 / OURS.window_station_spacing)
+    extra = len(OURS.window_symmetries) * legs
+    assert batched.paths == [None] and legs == 7 and extra == 28
+    assert batched.passes == receding.passes + extra and batched.calls == receding.calls + 4
 
 
 def test_a_map_within_the_window_gets_the_papers_single_pass_first():
@@ -247,3 +256,50 @@ def test_pooling_keeps_a_one_wide_corridor_that_the_share_alone_loses():
     assert coarse_grid(dead_end, 3, corridors=True).tolist() == [[1]]
     dead_end[1:, 1] = 0  # top to bottom: they do
     assert coarse_grid(dead_end, 3, corridors=True).tolist() == [[0]]
+
+
+def test_window_goals_fixed_along_the_route_are_free_and_within_one_spacing():
+    from repro.config import OURS
+    from repro.core.windows import _stations
+
+    grid = np.zeros((40, 60), np.uint8)
+    grid[5:35, 30] = 1  # a wall the route passes below
+    route = [(0, 0), (37, 30), (39, 59)]
+    spacing = OURS.window_station_spacing
+    stations = _stations(grid, route, (0, 0), (39, 59), 20, spacing)
+    assert stations[0] == (0, 0) and stations[-1] == (39, 59) and len(set(stations)) == len(stations)
+    assert all(grid[s] == 0 for s in stations)
+    gaps = [max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(stations, stations[1:])]
+    assert max(gaps) <= spacing and min(gaps[:-1]) >= spacing - 1  # as far apart as the spacing lets
+    assert math.ceil(39 / spacing) <= len(stations) - 1 <= 2 * math.ceil(59 / spacing)
+    assert any(s[0] >= 35 for s in stations if 25 <= s[1] <= 35)  # they follow the route round the wall
+
+
+def test_the_batched_windows_give_the_paths_of_the_windows_one_by_one():
+    from repro.core.predictor import FunctionPredictor
+    from repro.core.runtime import LiteRTPredictor
+
+    model = LiteRTPredictor(RESIZABLE)
+    one_by_one = FunctionPredictor(lambda x: np.concatenate([model(x[i : i + 1]) for i in range(len(x))]))
+    for seed in (3, 4):
+        grid, start, goal, _, _ = worlds.tasks("density 0.2-0.3, opposite corners", 48, 1, seed=seed)[0]
+        batched = plan_windows(grid, [start], goal, model)
+        single = plan_windows(grid, [start], goal, one_by_one)
+        assert batched.paths == single.paths and batched.passes == single.passes
+        assert batched.calls < batched.passes and np.array_equal(batched.output, single.output)
+        if batched.paths[0] is not None:
+            assert is_legal_path(grid, batched.paths[0], start, goal)
+
+
+def test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes_than_the_receding_window():
+    grid = worlds.random_density(64, np.random.default_rng(2))
+    start, goal = (0, 0), (63, 63)
+    grid[start] = grid[goal] = 0
+    cost = dijkstra_costs(grid, start)[goal]
+    assert np.isfinite(cost)
+    receding = plan_windows(grid, [start], goal, Oracle(), batched=False)
+    batched = plan_windows(grid, [start], goal, Oracle())
+    for planned in (receding, batched):
+        path = planned.paths[0]
+        assert is_legal_path(grid, path, start, goal) and path_length(path) <= 1.05 * cost
+    assert receding.calls == receding.passes and batched.calls < batched.passes < receding.passes

@@ -3,14 +3,17 @@
 Per map side and family (``repro.data.worlds``), on the same tasks side by side:
 
 - the paper's model alone: section 2.4's one pass over the whole map;
-- windows (``repro.core.windows``): a coarse route, the receding window, the second sweep and
-  the straightening, every pass 20 x 20;
+- windows (``repro.core.windows``): a coarse route, the windows between goals fixed along it
+  (one batch), the second sweep and the straightening, every pass 20 x 20;
 - windows, walk only: the same without the second sweep and the straightening (what the
   network's walks alone give), on the family of the targets and on ``arena.map``;
+- windows, receding: one window at a time from where the path is (the planner before the
+  batches), on the same two;
 - pure-Python A*: the whole ``astar()`` call.
 
 Columns: SR, OP (of the paths found), mean length ratio against the A* optimum (of the paths
-found), network passes, milliseconds per plan. The MovingAI ``arena.map`` with its 130
+found), network passes and predictor calls (a batch of windows is one call), milliseconds per
+plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
 All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
@@ -29,6 +32,7 @@ from tqdm import tqdm
 from repro.core.astar import astar, path_length
 from repro.core.metrics import summarize
 from repro.core.planner import Planner, PlanOptions
+from repro.core.predictor import Counted
 from repro.core.runtime import LiteRTPredictor
 from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
@@ -38,7 +42,7 @@ from repro.paper.report import markdown_table
 MODEL = "fcn_20_float32_resizable.tflite"
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
-PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only")
+PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
 SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
 
 
@@ -66,23 +70,31 @@ def default_maps(n: int, family: str) -> int:
 
 
 def _planner(predictors: dict, name: str, movement) -> Planner:
-    """The planner of one row: the paper's one pass, windows, or windows without the finishing."""
+    """The planner of one row: the paper's one pass, windows, windows without the finishing, or
+    the receding window."""
     if name == PLANNERS[0]:
         return Planner(predictors["single"], PlanOptions(mode="single", movement=movement))
     walk_only = name == PLANNERS[2]
-    options = PlanOptions(mode="windows", movement=movement, tighten=not walk_only, straighten=not walk_only)
+    options = PlanOptions(
+        mode="windows",
+        movement=movement,
+        tighten=not walk_only,
+        straighten=not walk_only,
+        batched=name != PLANNERS[3],
+    )
     return Planner(predictors["windows"], options)
 
 
 def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> dict:
     """One row: ``tasks`` are (map, start, goal, optimum length, A* seconds)."""
     planner = _planner(predictors, name, movement)
-    lengths, passes, seconds = [], [], []
+    lengths, passes, calls, seconds = [], [], [], []
     for grid, start, goal, _, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
-        clock = time.perf_counter()
+        before, clock = planner.predictor.calls, time.perf_counter()
         result = planner.plan(grid, [start], goal)
         seconds.append(time.perf_counter() - clock)
         passes.append(result.passes)
+        calls.append(planner.predictor.calls - before)
         lengths.append(result.paths[0].length if result.paths[0].found else np.inf)
     optima = np.array([t[3] for t in tasks], float)
     summary = summarize(lengths, optima)
@@ -95,6 +107,7 @@ def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> di
         "OP": summary["op"] if summary["found"] else None,
         "LR": float(np.mean(ratios)) if ratios.size else None,
         "passes": float(np.mean(passes)),
+        "calls": float(np.mean(calls)),
         "ms": 1000.0 * float(np.mean(seconds)),
         "astar_ms": 1000.0 * float(np.mean([t[4] for t in tasks])),
     }
@@ -117,8 +130,8 @@ def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=AR
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
     model = Path(models_dir) / MODEL
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
-    predictors = {"single": LiteRTPredictor(model), "windows": LiteRTPredictor(model)}
-    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 1}
+    predictors = {"single": Counted(LiteRTPredictor(model)), "windows": Counted(LiteRTPredictor(model))}
+    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 2}
     done = {}
     if partial and Path(partial).is_file():
         saved = json.loads(Path(partial).read_text())
@@ -170,7 +183,8 @@ def _cell(value, digits=1) -> str:
 
 
 def scale_table(rows: list) -> str:
-    header = ["map", "n", "planner", "maps", "SR %", "OP %", "mean LR", "passes", "ms / plan", "A* ms / plan"]
+    header = ["map", "n", "planner", "maps", "SR %", "OP %", "mean LR", "passes", "calls", "ms / plan"]
+    header.append("A* ms / plan")
     body = [
         [
             r["family"],
@@ -181,6 +195,7 @@ def scale_table(rows: list) -> str:
             _cell(r["OP"]),
             _cell(r["LR"], 3),
             _cell(r["passes"]),
+            _cell(r.get("calls")),
             _cell(r["ms"]),
             _cell(r["astar_ms"], 2),
         ]

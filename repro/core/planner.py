@@ -46,6 +46,7 @@ class PlanOptions:
     symmetries: int = 1  # 1: the paper's one view; 4 or 8: views averaged (not in the paper)
     tighten: bool = OURS.window_tighten  # windows: a second sweep along the path (repro.core.windows)
     straighten: bool = OURS.window_straighten  # windows: straight lines where legal and shorter
+    batched: bool = OURS.window_batched  # windows: goals fixed along the route, one batch (else receding)
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
@@ -314,6 +315,7 @@ class Planner:
             reverse = len(goals) > 1
             ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
             kwargs = {"tighten": options.tighten, "straighten": options.straighten}
+            kwargs["batched"] = options.batched
             planned = plan_windows(
                 grid,
                 ends,

@@ -66,12 +66,12 @@ def as_predictor(predictor) -> Predictor:
 
 
 class Counted(Predictor):
-    """Another predictor, with the maps it predicted and the seconds it spent counted."""
+    """Another predictor, with the maps it predicted, its calls and the seconds it spent counted."""
 
     def __init__(self, inner: Predictor):
         self.inner = inner
         self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches, self.maps, self.seconds = inner.batches, 0, 0.0
+        self.batches, self.maps, self.calls, self.seconds = inner.batches, 0, 0, 0.0
         self.precision = inner.precision
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -79,4 +79,5 @@ class Counted(Predictor):
         y = self.inner(x)
         self.seconds += time.perf_counter() - clock
         self.maps += len(x)
+        self.calls += 1
         return y

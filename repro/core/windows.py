@@ -1,4 +1,4 @@
-"""Maps past the network's reach (not in the paper): a coarse route, then a receding window.
+"""Maps past the network's reach (not in the paper): a coarse route, then windows along it.
 
 Section 2.3's network sees 43 cells (20 convolutions of 3x3 and the 3x3 head) and learnt on maps
 of at most 20 x 20; on larger maps its single pass breaks (issue 18's table). Here every pass
@@ -8,11 +8,16 @@ each pass:
 1. **Coarse route.** The map pooled by ``factor`` (a coarse cell is blocked when at least
    ``blocked_share`` of its cells are) is planned the same way, one pass for every start where
    it fits the window, else recursively. It says which way round the large obstacles to go.
-2. **Receding window.** From where the path is now, the pass's goal is the free cell nearest the
-   point ``lookahead`` cells further along the coarse route (the real goal once it fits in the
-   window with the path's end). The window is cut around both; the walk's first ``commit``
-   steps are kept and the next pass starts there. A failed walk tries the next nearest free
-   cells, then half the lookahead; where all fail, that coarse cell is blocked and the route
+2. **Windows between stations** (``OURS.window_batched``). The window goals are fixed in
+   advance along the coarse route, ``window_station_spacing`` cells apart (each the free cell
+   nearest its point of the route); the window round each pair of neighbours is predicted, all of
+   them as one batch (then the other views of the legs not walked, as one batch each), and the
+   walks are joined. From a leg no view walks, the receding window below takes over.
+3. **Receding window** (one at a time). From where the path is now, the pass's goal is the free
+   cell nearest the point ``lookahead`` cells further along the coarse route (the real goal once
+   it fits in the window with the path's end). The window is cut around both; the walk's first
+   ``commit`` steps are kept and the next pass starts there. A failed walk tries the next nearest
+   free cells, then half the lookahead; where all fail, that coarse cell is blocked and the route
    planned again from here.
 
 Every step lies inside one window, where the walk keeps to legal moves, so the joined path is
@@ -31,6 +36,7 @@ import numpy as np
 
 from repro.config import MODES, OURS
 from repro.core.astar import path_length, reachable
+from repro.core.coarse import coarse_factor, coarse_grid
 from repro.core.geometry import octile, pulled, straighten
 from repro.core.grid import Movement, Point, encode
 from repro.core.predictor import Predictor
@@ -45,6 +51,7 @@ class WindowPlan:
 
     paths: list
     passes: int = 0  # network forward passes, coarse ones included
+    calls: int = 0  # predictor calls: a batch of windows is one
     output: np.ndarray | None = None  # the largest output each cell received in any fine window
 
 
@@ -58,18 +65,30 @@ class _Run:
     top: np.ndarray  # the caller's map
     tighten: bool = True  # see plan_windows
     straighten: bool = True
+    batched: bool = False  # see plan_windows
     passes: int = 0
+    calls: int = 0  # predictor calls: a batch of windows is one
     outputs: list = field(default_factory=list)
 
     def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
-        """One pass on a map of at most window x window, padded to it with obstacles, seen
-        turned by ``symmetry`` (``turn``) and its output turned back."""
-        rows, cols = grid.shape
-        padded = np.ones((self.window, self.window), np.uint8)
-        padded[:rows, :cols] = grid
-        self.passes += 1
-        x = turn(encode(padded, starts, goal), symmetry)
-        return turn(self.predictor(x[None])[0], symmetry, inverse=True)[:rows, :cols]
+        """One pass on a map of at most window x window (``predict_many`` of one)."""
+        return self.predict_many([(grid, starts, goal)], symmetry)[0]
+
+    def predict_many(self, tasks, symmetry: int = 0) -> list:
+        """One predictor call for ``tasks`` (map, starts, goal), each map at most window x window,
+        padded to it with obstacles, seen turned by ``symmetry`` (``turn``), its output turned back."""
+        batch = []
+        for grid, starts, goal in tasks:
+            padded = np.ones((self.window, self.window), np.uint8)
+            padded[: grid.shape[0], : grid.shape[1]] = grid
+            batch.append(turn(encode(padded, starts, goal), symmetry))
+        self.passes += len(batch)
+        self.calls += 1
+        outputs = self.predictor(np.stack(batch))
+        return [
+            turn(y, symmetry, inverse=True)[: grid.shape[0], : grid.shape[1]]
+            for y, (grid, _, _) in zip(outputs, tasks, strict=True)
+        ]
 
 
 def choose_mode(mode: str, shape, window: int) -> str:
@@ -79,65 +98,6 @@ def choose_mode(mode: str, shape, window: int) -> str:
     if mode == "auto":
         return "single" if max(shape) <= window else "windows"
     return mode
-
-
-def coarse_grid(
-    grid: np.ndarray, factor: int, blocked_share: float | None = None, corridors: bool = False
-) -> np.ndarray:
-    """The map pooled by ``factor``: a coarse cell is blocked where at least ``blocked_share``
-    (``OURS.coarse_blocked_share``) of its cells is; cells past the map's edge count as blocked.
-
-    With ``corridors`` (``_route`` asks for it where the share alone cuts the route), a mostly
-    blocked cell stays free where
-    a passage crosses it: a connected group of its free cells touching two of its sides (a
-    1-wide corridor through a 4 x 4 block is 4 of its 16 cells). Pooling by share alone loses
-    every corridor narrower than half a block, and with it the coarse route of a maze.
-    """
-    blocked_share = OURS.coarse_blocked_share if blocked_share is None else blocked_share
-    rows, cols = grid.shape
-    up_rows, up_cols = -(-rows // factor) * factor, -(-cols // factor) * factor
-    padded = np.ones((up_rows, up_cols), np.float32)
-    padded[:rows, :cols] = grid
-    blocks = padded.reshape(up_rows // factor, factor, up_cols // factor, factor).transpose(0, 2, 1, 3)
-    coarse = (blocks.mean(axis=(2, 3)) >= blocked_share).astype(np.uint8)
-    if corridors:
-        for r, c in np.argwhere(coarse & (blocks.min(axis=(2, 3)) == 0)):
-            coarse[r, c] = 0 if _crossed(blocks[r, c]) else 1
-    return coarse
-
-
-def _crossed(block: np.ndarray) -> bool:
-    """Whether a group of free cells, connected by king moves, touches two sides of ``block``."""
-    size = block.shape[0]
-    free = {(int(r), int(c)) for r, c in np.argwhere(block == 0)}
-    while free:
-        stack, sides = [free.pop()], set()
-        while stack:
-            r, c = stack.pop()
-            sides.update(
-                side
-                for side, on in (
-                    ("top", r == 0),
-                    ("bottom", r == size - 1),
-                    ("left", c == 0),
-                    ("right", c == size - 1),
-                )
-                if on
-            )
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    if (r + dr, c + dc) in free:
-                        free.discard((r + dr, c + dc))
-                        stack.append((r + dr, c + dc))
-        if len(sides) >= 2:
-            return True
-    return False
-
-
-def coarse_factor(shape, window: int) -> int:
-    """The pooling factor: the smallest that brings the map within the window, at most
-    ``OURS.coarse_factor_max`` (larger maps take several coarse levels)."""
-    return min(OURS.coarse_factor_max, max(2, -(-max(shape) // window)))
 
 
 def _route(run: _Run, grid, starts, goal, blocked=()) -> list:
@@ -196,7 +156,8 @@ def _plan(run: _Run, grid, starts, goal) -> list:
         return paths
     routes = _route(run, grid, starts, goal)
     # Without a coarse route, the straight line: the windows and their re-planning go round.
-    return [_follow(run, grid, start, goal, route or [start, goal]) for start, route in zip(starts, routes)]
+    walk = _batched if run.batched else _follow
+    return [walk(run, grid, start, goal, route or [start, goal]) for start, route in zip(starts, routes)]
 
 
 def _ahead(route: list, progress: int, here: Point, reach: float) -> tuple[int, tuple[float, float]]:
@@ -248,21 +209,67 @@ def _candidates(grid, corner, window: int, here: Point, target, count: int) -> l
 
 def _window_path(run: _Run, grid, corner, here: Point, target: Point):
     """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
-    r0, c0 = corner
-    view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
-    local_start, local_goal = (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)
+    return _window_paths(run, grid, [(corner, here, target)])[0]
+
+
+def _window_paths(run: _Run, grid, legs) -> list:
+    """``_window_path`` of each (corner, here, target) leg, the legs' windows as one batch per
+    view: the legs not yet walked are tried again in the next view of ``OURS.window_symmetries``."""
+    found = [None] * len(legs)
+    local = []
+    for (r0, c0), here, target in legs:
+        view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
+        local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
     for symmetry in OURS.window_symmetries:
-        prediction = run.predict(view, [local_start], local_goal, symmetry)
-        path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
-        if path is not None:
-            if grid is run.top:  # coarse levels' windows are in their own coordinates
-                run.outputs.append((corner, prediction))
-            return [(r + r0, c + c0) for r, c in path]
-    return None
+        missing = [i for i, path in enumerate(found) if path is None]
+        if not missing:
+            break
+        tasks = [(local[i][0], [local[i][1]], local[i][2]) for i in missing]
+        for i, prediction in zip(missing, run.predict_many(tasks, symmetry), strict=True):
+            view, local_start, local_goal = local[i]
+            path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
+            if path is not None:
+                r0, c0 = legs[i][0]
+                if grid is run.top:  # coarse levels' windows are in their own coordinates
+                    run.outputs.append(((r0, c0), prediction))
+                found[i] = [(r + r0, c + c0) for r, c in path]
+    return found
 
 
-def _follow(run: _Run, grid, start: Point, goal: Point, route: list):
-    """The receding window along ``route``: the joined path, or None."""
+def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: int):
+    """Window goals fixed in advance: from ``start``, the free cell nearest the furthest point of
+    ``route`` within ``reach``, and so on to ``goal``; None where they stop moving on."""
+    stations, progress = [start], 0
+    while max(abs(goal[0] - stations[-1][0]), abs(goal[1] - stations[-1][1])) > reach:
+        here = stations[-1]
+        progress, point = _ahead(route, progress, here, reach)
+        corner = _box(grid.shape, here, point, window)
+        cells = _candidates(grid, corner, window, here, point, 1)
+        if not cells or cells[0] in stations or len(stations) > grid.size:
+            return None
+        stations.append(cells[0])
+    return [*stations, goal] if stations[-1] != goal else stations
+
+
+def _batched(run: _Run, grid, start: Point, goal: Point, route: list):
+    """The windows between stations fixed along ``route`` (``_stations``), walked as one batch
+    and joined; from the first leg no view walks, the receding window takes over."""
+    spacing = min(OURS.window_station_spacing, run.window - 1 - OURS.window_margin)
+    stations = _stations(grid, route, start, goal, run.window, spacing)
+    if stations is None:
+        return _follow(run, grid, start, goal, route)
+    legs = [(_box(grid.shape, a, b, run.window), a, b) for a, b in zip(stations, stations[1:])]
+    path = [start]
+    for leg in _window_paths(run, grid, legs):
+        if leg is None:
+            return _follow(run, grid, start, goal, route, path)
+        path += leg[1:]
+    return _finish(run, grid, path, start, goal)
+
+
+def _follow(run: _Run, grid, start: Point, goal: Point, route: list, prefix=None):
+    """The receding window along ``route``, on from the path ``prefix`` (a legal walk from
+    ``start``) where given: the joined path, or None."""
     lookahead = run.window - 1 - OURS.window_margin
     factor = coarse_factor(grid.shape, run.window)
     arc = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
@@ -270,7 +277,8 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list):
     budget = run.passes + OURS.window_tries * (math.ceil(arc / OURS.window_commit) + 1) * (
         OURS.window_replans + 1
     )
-    path, here, progress, blocked, seen = [start], start, 0, [], {start}
+    path = list(prefix or [start])
+    here, progress, blocked, seen = path[-1], 0, [], set(path)
     while run.passes < budget:
         segment, point, tried = None, None, []
         for distance in (lookahead, lookahead / 2):
@@ -309,26 +317,57 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list):
 def _tighten(run: _Run, grid, path: list, reach: int) -> list:
     """A second sweep of windows along the joined path: each stretch that fits one window is
     predicted again between its two ends, and the new walk replaces it where it is shorter.
-    Windows overlap by half, so each join of the first sweep lies inside one of them."""
+    Windows overlap by half, so each join of the first sweep lies inside one of them. Batched
+    (``plan_windows``), the sweep is two batches of stretches end to end, the second shifted by
+    half a stretch."""
+    if run.batched:
+        for first in (0, None):
+            stretches = _stretches(path, reach, first)
+            legs = [(_box(grid.shape, path[i], path[j], run.window), path[i], path[j]) for i, j in stretches]
+            # From the end backwards, so that the indices of the stretches before stay right.
+            for (i, j), fresh in reversed(list(zip(stretches, _window_paths(run, grid, legs)))):
+                path = _shorter(path, i, j, fresh)
+        return path
     i = 0
     while i < len(path) - 2:
-        j = i + 1
-        while (
-            j + 1 < len(path)
-            and max(abs(path[j + 1][0] - path[i][0]), abs(path[j + 1][1] - path[i][1])) <= reach
-        ):
-            j += 1
+        j = _reach(path, i, reach)
         if j - i >= 2:
             corner = _box(grid.shape, path[i], path[j], run.window)
-            fresh = _window_path(run, grid, corner, path[i], path[j])
-            if (
-                fresh is not None
-                and path_length(fresh) < path_length(path[i : j + 1]) - OURS.length_tolerance
-            ):
-                path = path[:i] + fresh + path[j + 1 :]
+            path = _shorter(path, i, j, _window_path(run, grid, corner, path[i], path[j]))
         if j + 1 >= len(path):
             break
         i += max(1, (j - i) // 2)
+    return path
+
+
+def _reach(path: list, i: int, reach: int) -> int:
+    """The last index j after i with path[i + 1 .. j] all within ``reach`` of path[i] in both axes."""
+    j = i + 1
+    while (
+        j + 1 < len(path) and max(abs(path[j + 1][0] - path[i][0]), abs(path[j + 1][1] - path[i][1])) <= reach
+    ):
+        j += 1
+    return j
+
+
+def _stretches(path: list, reach: int, first: int | None) -> list:
+    """Stretches (i, j) of at least two steps, end to end from index ``first`` (None: half the
+    first stretch from 0, so that the joins of the stretches from 0 lie inside these)."""
+    if first is None:
+        first = max(1, _reach(path, 0, reach) // 2)
+    stretches, i = [], first
+    while i < len(path) - 2:
+        j = _reach(path, i, reach)
+        if j - i >= 2:
+            stretches.append((i, j))
+        i = j
+    return stretches
+
+
+def _shorter(path: list, i: int, j: int, fresh) -> list:
+    """``path`` with its stretch i..j replaced by ``fresh`` where that is shorter."""
+    if fresh is not None and path_length(fresh) < path_length(path[i : j + 1]) - OURS.length_tolerance:
+        return path[:i] + fresh + path[j + 1 :]
     return path
 
 
@@ -352,11 +391,15 @@ def plan_windows(
     movement=Movement.PAPER,
     tighten: bool = OURS.window_tighten,
     straighten: bool = OURS.window_straighten,
+    batched: bool = OURS.window_batched,
 ) -> WindowPlan:
     """Paths from each start to ``goal`` on a map of any size, every pass within ``window``.
 
     ``tighten``: a second sweep of windows along each joined path (``_tighten``). ``straighten``:
-    stretches replaced by straight lines where legal and shorter (``straighten``). ``cleanup``:
+    stretches replaced by straight lines where legal and shorter (``straighten``). ``batched``:
+    the window goals fixed in advance along the coarse route (``_stations``) and their windows
+    run as one batch, the second sweep as two (``_tighten``); a leg no view walks hands over to
+    the receding window. ``cleanup``:
     ``Cleanup.PATH`` adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the
     single pass's (a windowed path has one join per pass) and is refused. ``movement`` as
     everywhere (``reconstruct``)."""
@@ -364,7 +407,7 @@ def plan_windows(
     if cleanup is Cleanup.JOIN:
         raise InputError("the join clean-up works on the single pass of section 2.4, not with windows")
     grid = np.asarray(grid, dtype=np.uint8)
-    run = _Run(predictor, int(window), Movement.parse(movement), grid, tighten, straighten)
+    run = _Run(predictor, int(window), Movement.parse(movement), grid, tighten, straighten, batched)
     starts = [tuple(int(v) for v in s) for s in starts]
     goal = tuple(int(v) for v in goal)
     paths = _plan(run, grid, starts, goal)
@@ -374,4 +417,4 @@ def plan_windows(
     for (r0, c0), prediction in run.outputs:
         view = output[r0 : r0 + prediction.shape[0], c0 : c0 + prediction.shape[1]]
         np.maximum(view, prediction, out=view)
-    return WindowPlan(paths, run.passes, output)
+    return WindowPlan(paths, run.passes, run.calls, output)
