@@ -58,11 +58,11 @@ def parse_sizes(text: str) -> list[int]:
 
 def default_maps(n: int, family: str) -> int:
     """Maps per row: 100 on the targets' family (a 99% success rate is then one miss) and to
-    48 x 48; past that 50, on mazes 20, and at 256 x 256 10, where the one-pass baseline and
+    32 x 32; past that 50, on mazes 20, and at 256 x 256 10, where the one-pass baseline and
     A* take seconds a map and a failing window search spends its whole pass budget."""
     if family == TARGET_FAMILY and n <= 128:
         return 100
-    if n <= 48:
+    if n <= 32:
         return 100
     if n >= 256:
         return 10
@@ -126,7 +126,7 @@ def arena_tasks(path: Path = ARENA) -> list:
     return out
 
 
-def scale(sizes=(32, 48, 64, 128, 256), maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
+def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
     model = Path(models_dir) / MODEL
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.

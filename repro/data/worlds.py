@@ -1,7 +1,8 @@
 """Large test maps for ``make bench-scale`` (not in the paper: issue 18's map families).
 
 Section 2.2's maps are at most 20 x 20. These families reach 256 x 256 and look like the grids a
-robot meets: i.i.d. obstacles at a chosen density, rooms joined by doors, and mazes. Each maker
+robot meets: empty and open ground, i.i.d. obstacles at a chosen density, rooms joined by doors,
+and mazes with corridors 2 and 1 cells wide (issue 29's user-map suite). Each maker
 takes the map's own ``numpy.random.Generator``; each task is (map, start, goal), the goal
 reachable (checked with A*, which the benchmark runs anyway).
 """
@@ -106,10 +107,13 @@ def _paper_pair(grid: np.ndarray, rng: np.random.Generator):
 
 # name -> (map maker, start/goal placement); the placement may free the cells it picks.
 FAMILIES: dict[str, tuple[Callable, Callable]] = {
+    "empty, opposite corners": (lambda n, rng: np.zeros((n, n), np.uint8), _corners),
+    "open ground 5%, opposite corners": (lambda n, rng: random_density(n, rng, 0.05, 0.05), _corners),
     "text generator, pairs >= 5 apart": (lambda n, rng: random_map(n, rng), _paper_pair),
     "density 0.2-0.3, opposite corners": (random_density, _corners),
     "rooms, pairs >= n/2 apart": (rooms, _far_pair),
-    "mazes, pairs >= n/2 apart": (maze, _far_pair),
+    "mazes 2 wide, pairs >= n/2 apart": (maze, _far_pair),
+    "mazes 1 wide, pairs >= n/2 apart": (lambda n, rng: maze(n, rng, corridor=1), _far_pair),
 }
 
 
