@@ -13,9 +13,12 @@ from tests.conftest import ROOT
 
 
 def _random_network(seed: int, head_offset: float):
-    """A small FCN with random batch norms, negative scales included, and a chosen head offset."""
+    """A small FCN with random batch norms, negative scales included, and a chosen head offset;
+    the same network in every process (its kernels start from Keras's seeded initializers)."""
     from repro.nn.model import build_model
+    from repro.nn.train import set_seed
 
+    set_seed(seed)
     model = build_model(dataclasses.replace(PAPER, conv_layers=4, filters=8))
     rng = np.random.default_rng(seed)
     for layer in model.layers:
