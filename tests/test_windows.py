@@ -266,7 +266,7 @@ def test_window_goals_fixed_along_the_route_are_free_and_within_one_spacing():
     grid[5:35, 30] = 1  # a wall the route passes below
     route = [(0, 0), (37, 30), (39, 59)]
     spacing = OURS.window_station_spacing
-    stations = _stations(grid, route, (0, 0), (39, 59), 20, spacing)
+    stations = _stations(grid, route, (0, 0), (39, 59), 20, spacing, "paper")
     assert stations[0] == (0, 0) and stations[-1] == (39, 59) and len(set(stations)) == len(stations)
     assert all(grid[s] == 0 for s in stations)
     gaps = [max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(stations, stations[1:])]
@@ -303,3 +303,31 @@ def test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes_than_t
         path = planned.paths[0]
         assert is_legal_path(grid, path, start, goal) and path_length(path) <= 1.05 * cost
     assert receding.calls == receding.passes and batched.calls < batched.passes < receding.passes
+
+
+# Mazes and the text generator's p_o = 0.6 maps are left out: their corridors' topology is lost
+# in the pooled map, so even a perfect network's coarse route can lead into a wall (README, "Maps
+# of any size"); a perfect network there found 3-8 of 10 paths at 32 x 32, 0-6 at 64 x 64.
+SUITE_WINDOWS_HOLD = [f for f in worlds.FAMILIES if not f.startswith(("mazes", "text generator"))]
+
+
+@pytest.mark.parametrize("family", SUITE_WINDOWS_HOLD)
+def test_every_open_family_of_the_user_map_suite_is_planned_through_windows_by_a_perfect_network(family):
+    # The suite's machinery on each family at a small size: with a perfect network the windows
+    # reach the goal near the optimum, in batches.
+    for grid, start, goal, optimum, _ in worlds.tasks(family, 40, 3, seed=29):
+        planned = plan_windows(grid, [start], goal, Oracle())
+        path = planned.paths[0]
+        assert path is not None and is_legal_path(grid, path, start, goal)
+        assert path_length(path) <= 1.05 * path_length(optimum) + 1e-9 and planned.calls < planned.passes
+
+
+def test_a_window_goal_is_one_a_path_inside_the_window_reaches():
+    from repro.core.windows import _candidates
+
+    grid = np.zeros((10, 10), np.uint8)
+    grid[:, 5] = 1  # a wall: the cells right of it are nearer the target but cut off in this window
+    cells = _candidates(grid, (0, 0), 10, (0, 0), (0, 9), 3, "paper")
+    assert cells and all(c[1] < 5 for c in cells) and cells[0] == (0, 4)
+    grid[9, 5] = 0  # a gap at the bottom joins both sides inside the window
+    assert _candidates(grid, (0, 0), 10, (0, 0), (0, 9), 1, "paper") == [(0, 9)]

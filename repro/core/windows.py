@@ -9,8 +9,8 @@ each pass:
    ``blocked_share`` of its cells are) is planned the same way, one pass for every start where
    it fits the window, else recursively. It says which way round the large obstacles to go.
 2. **Windows between stations** (``OURS.window_batched``). The window goals are fixed in
-   advance along the coarse route, ``window_station_spacing`` cells apart (each the free cell
-   nearest its point of the route); the window round each pair of neighbours is predicted, all of
+   advance along the coarse route, ``window_station_spacing`` cells apart (each the cell nearest
+   its point of the route that the window joins to the one before, ``_candidates``); the window round each pair of neighbours is predicted, all of
    them as one batch (then the other views of the legs not walked, as one batch each), and the
    walks are joined. From a leg no view walks, the receding window below takes over.
 3. **Receding window** (one at a time). From where the path is now, the pass's goal is the free
@@ -197,11 +197,14 @@ def _box(grid_shape, here: Point, target, window: int) -> tuple[int, int]:
     return corner[0], corner[1]
 
 
-def _candidates(grid, corner, window: int, here: Point, target, count: int) -> list:
-    """The ``count`` free cells of the window nearest ``target`` (map coordinates), not ``here``."""
+def _candidates(grid, corner, window: int, here: Point, target, count: int, movement) -> list:
+    """The ``count`` cells of the window nearest ``target`` (map coordinates) that a path inside
+    the window joins to ``here``, not ``here``. A flood, not a plan: a pass goal cut off within
+    its window (a maze's next corridor) is one that no network could walk to."""
     r0, c0 = corner
     view = grid[r0 : r0 + window, c0 : c0 + window]
-    free = np.argwhere(view == 0) + (r0, c0)
+    joined = reachable(view, (here[0] - r0, here[1] - c0), movement=movement)
+    free = np.array(sorted(joined), dtype=int).reshape(-1, 2) + (r0, c0)
     order = np.argsort(np.hypot(free[:, 0] - target[0], free[:, 1] - target[1]), kind="stable")
     cells = [tuple(int(v) for v in free[i]) for i in order[: count + 1]]
     return [c for c in cells if c != tuple(here)][:count]
@@ -236,7 +239,7 @@ def _window_paths(run: _Run, grid, legs) -> list:
     return found
 
 
-def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: int):
+def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: int, movement):
     """Window goals fixed in advance: from ``start``, the free cell nearest the furthest point of
     ``route`` within ``reach``, and so on to ``goal``; None where they stop moving on."""
     stations, progress = [start], 0
@@ -244,7 +247,7 @@ def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: 
         here = stations[-1]
         progress, point = _ahead(route, progress, here, reach)
         corner = _box(grid.shape, here, point, window)
-        cells = _candidates(grid, corner, window, here, point, 1)
+        cells = _candidates(grid, corner, window, here, point, 1, movement)
         if not cells or cells[0] in stations or len(stations) > grid.size:
             return None
         stations.append(cells[0])
@@ -255,7 +258,7 @@ def _batched(run: _Run, grid, start: Point, goal: Point, route: list):
     """The windows between stations fixed along ``route`` (``_stations``), walked as one batch
     and joined; from the first leg no view walks, the receding window takes over."""
     spacing = min(OURS.window_station_spacing, run.window - 1 - OURS.window_margin)
-    stations = _stations(grid, route, start, goal, run.window, spacing)
+    stations = _stations(grid, route, start, goal, run.window, spacing, run.movement)
     if stations is None:
         return _follow(run, grid, start, goal, route)
     legs = [(_box(grid.shape, a, b, run.window), a, b) for a, b in zip(stations, stations[1:])]
@@ -284,7 +287,7 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list, prefix=None
         for distance in (lookahead, lookahead / 2):
             at, point = _ahead(route, progress, here, distance)
             corner = _box(grid.shape, here, point, run.window)
-            for target in _candidates(grid, corner, run.window, here, point, OURS.window_tries):
+            for target in _candidates(grid, corner, run.window, here, point, OURS.window_tries, run.movement):
                 found = _window_path(run, grid, corner, here, target)
                 if found is not None:
                     tried.append((path_length(found) / octile(here, target), found, at))
