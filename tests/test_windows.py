@@ -331,3 +331,19 @@ def test_a_window_goal_is_one_a_path_inside_the_window_reaches():
     assert cells and all(c[1] < 5 for c in cells) and cells[0] == (0, 4)
     grid[9, 5] = 0  # a gap at the bottom joins both sides inside the window
     assert _candidates(grid, (0, 0), 10, (0, 0), (0, 9), 1, "paper") == [(0, 9)]
+
+
+def test_a_map_within_one_window_gets_the_straight_lines_of_the_finishing():
+    # A network that wanders: its output marks a detour along the top and right edges.
+    def wandering(x):
+        out = np.zeros(x.shape[:3], np.float32)
+        out[:, 0, :] = out[:, :, -1] = 1.0
+        return out
+
+    grid = np.zeros((12, 12), np.uint8)
+    walked = plan_windows(grid, [(0, 0)], (11, 11), wandering, window=12, straighten=False)
+    straight = plan_windows(grid, [(0, 0)], (11, 11), wandering, window=12)
+    assert math.isclose(path_length(walked.paths[0]), 20 + math.sqrt(2))  # along two edges
+    assert math.isclose(path_length(straight.paths[0]), 11 * math.sqrt(2))  # the diagonal
+    assert is_legal_path(grid, straight.paths[0], (0, 0), (11, 11)) and straight.passes == 1
+    assert straight.output.max() == 1.0  # the pass's output is the plan's

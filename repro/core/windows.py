@@ -10,9 +10,10 @@ each pass:
    it fits the window, else recursively. It says which way round the large obstacles to go.
 2. **Windows between stations** (``OURS.window_batched``). The window goals are fixed in
    advance along the coarse route, ``window_station_spacing`` cells apart (each the cell nearest
-   its point of the route that the window joins to the one before, ``_candidates``); the window round each pair of neighbours is predicted, all of
-   them as one batch (then the other views of the legs not walked, as one batch each), and the
-   walks are joined. From a leg no view walks, the receding window below takes over.
+   its point of the route that the window joins to the one before, ``_candidates``); the window
+   round each pair of neighbours is predicted, all of them as one batch (then the other views of
+   the legs not walked, as one batch each), and the walks are joined. From a leg no view walks,
+   the receding window below takes over. A map within one window gets one shared pass.
 3. **Receding window** (one at a time). From where the path is now, the pass's goal is the free
    cell nearest the point ``lookahead`` cells further along the coarse route (the real goal once
    it fits in the window with the path's end). The window is cut around both; the walk's first
@@ -153,6 +154,16 @@ def _plan(run: _Run, grid, starts, goal) -> list:
             prediction = run.predict(grid, [starts[i] for i in missing], goal, symmetry)
             for i in missing:
                 paths[i] = reconstruct_path(prediction, grid, starts[i], goal, movement=run.movement)
+            if grid is run.top:
+                run.outputs.append(((0, 0), prediction))
+        if grid is run.top and run.straighten:
+            # The caller's own map fits one window: its walks get the finishing's straight lines
+            # too (on open ground the network's walk wanders; a line is legal and shorter).
+            paths = [p and straighten(remove_loops(p), grid, run.movement) for p in paths]
+            paths = [
+                p if p and validate_path(grid, p, s, goal, run.movement) else None
+                for p, s in zip(paths, starts)
+            ]
         return paths
     routes = _route(run, grid, starts, goal)
     # Without a coarse route, the straight line: the windows and their re-planning go round.
