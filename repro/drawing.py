@@ -31,7 +31,7 @@ def draw(result: PlanResult, force: bool = False) -> str:
     if max(rows, cols) > OURS.draw_cells and not force:
         head = [f"the {rows}x{cols} map is not drawn (over {OURS.draw_cells} cells a side; --draw draws it)"]
         if result.mode == "windows":
-            head.append(f"windows mode: {result.passes} network passes")
+            head.append(_passes(result))
         return "\n".join(head + _path_lines(result, len(result.paths) == 1))
     canvas = [["#" if v else "." for v in row] for row in result.grid]
     single = len(result.paths) == 1
@@ -50,8 +50,12 @@ def draw(result: PlanResult, force: bool = False) -> str:
     if len(result.goals) > 1:
         lines.append("S the start, G the goals; paths numbered by length, shortest first")
     if result.mode == "windows":
-        lines.append(f"windows mode: {result.passes} network passes")
+        lines.append(_passes(result))
     return "\n".join(lines + _path_lines(result, single))
+
+
+def _passes(result) -> str:
+    return f"windows mode: {result.passes} network pass{'' if result.passes == 1 else 'es'}"
 
 
 def _name(result: PlanResult, p, mark: str) -> str:

@@ -176,7 +176,7 @@ def test_plan_reports_the_mode_and_its_passes(tmp_path, capsys):
     (tmp_path / "m.txt").write_text("\n".join("".join("#" if v else "." for v in row) for row in grid))
     argv = ["--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "39,39", "--compare"]
     code, out, _ = run(capsys, *argv)
-    assert code == 0 and "windows mode:" in out and "network passes" in out
+    assert code == 0 and "windows mode:" in out and "network passes" in out  # several: plural
     code, out, _ = run(capsys, *argv, "--json")
     record = json.loads(out)
     assert record["mode"] == "windows" and record["passes"] > 1 and record["paths"][0]["source"] == "fcn"
