@@ -323,14 +323,14 @@ def test_every_open_family_of_the_user_map_suite_is_planned_through_windows_by_a
 
 
 def test_a_window_goal_is_one_a_path_inside_the_window_reaches():
-    from repro.core.windows import _candidates
+    from repro.core.passes import candidates
 
     grid = np.zeros((10, 10), np.uint8)
     grid[:, 5] = 1  # a wall: the cells right of it are nearer the target but cut off in this window
-    cells = _candidates(grid, (0, 0), 10, (0, 0), (0, 9), 3, "paper")
+    cells = candidates(grid, (0, 0), 10, (0, 0), (0, 9), 3, "paper")
     assert cells and all(c[1] < 5 for c in cells) and cells[0] == (0, 4)
     grid[9, 5] = 0  # a gap at the bottom joins both sides inside the window
-    assert _candidates(grid, (0, 0), 10, (0, 0), (0, 9), 1, "paper") == [(0, 9)]
+    assert candidates(grid, (0, 0), 10, (0, 0), (0, 9), 1, "paper") == [(0, 9)]
 
 
 def test_a_map_within_one_window_gets_the_straight_lines_of_the_finishing():

@@ -10,7 +10,7 @@ each pass:
    it fits the window, else recursively. It says which way round the large obstacles to go.
 2. **Windows between stations** (``OURS.window_batched``). The window goals are fixed in
    advance along the coarse route, ``window_station_spacing`` cells apart (each the cell nearest
-   its point of the route that the window joins to the one before, ``_candidates``); the window
+   its point of the route that the window joins to the one before, ``candidates``); the window
    round each pair of neighbours is predicted, all of them as one batch (then the other views of
    the legs not walked, as one batch each), and the walks are joined. From a leg no view walks,
    the receding window below takes over. A map within one window gets one shared pass.
@@ -31,18 +31,19 @@ so a fixed-size model file works as well as a resizable one.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from repro.config import MODES, OURS
 from repro.core.astar import path_length, reachable
 from repro.core.coarse import coarse_factor, coarse_grid
+from repro.core.finishing import finish
 from repro.core.geometry import octile, pulled, straighten
-from repro.core.grid import Movement, Point, encode
+from repro.core.grid import Movement, Point
+from repro.core.passes import WindowRun, box, candidates, window_path, window_paths
 from repro.core.predictor import Predictor
 from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags, validate_path
-from repro.core.views import turn
 from repro.files import InputError
 
 
@@ -56,42 +57,6 @@ class WindowPlan:
     output: np.ndarray | None = None  # the largest output each cell received in any fine window
 
 
-@dataclass
-class _Run:
-    """State shared by one call's passes."""
-
-    predictor: Predictor
-    window: int
-    movement: Movement
-    top: np.ndarray  # the caller's map
-    tighten: bool = True  # see plan_windows
-    straighten: bool = True
-    batched: bool = False  # see plan_windows
-    passes: int = 0
-    calls: int = 0  # predictor calls: a batch of windows is one
-    outputs: list = field(default_factory=list)
-
-    def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
-        """One pass on a map of at most window x window (``predict_many`` of one)."""
-        return self.predict_many([(grid, starts, goal)], symmetry)[0]
-
-    def predict_many(self, tasks, symmetry: int = 0) -> list:
-        """One predictor call for ``tasks`` (map, starts, goal), each map at most window x window,
-        padded to it with obstacles, seen turned by ``symmetry`` (``turn``), its output turned back."""
-        batch = []
-        for grid, starts, goal in tasks:
-            padded = np.ones((self.window, self.window), np.uint8)
-            padded[: grid.shape[0], : grid.shape[1]] = grid
-            batch.append(turn(encode(padded, starts, goal), symmetry))
-        self.passes += len(batch)
-        self.calls += 1
-        outputs = self.predictor(np.stack(batch))
-        return [
-            turn(y, symmetry, inverse=True)[: grid.shape[0], : grid.shape[1]]
-            for y, (grid, _, _) in zip(outputs, tasks, strict=True)
-        ]
-
-
 def choose_mode(mode: str, shape, window: int) -> str:
     """``auto``: section 2.4's single pass on maps within the window, windows past it."""
     if mode not in MODES:
@@ -101,7 +66,7 @@ def choose_mode(mode: str, shape, window: int) -> str:
     return mode
 
 
-def _route(run: _Run, grid, starts, goal, blocked=()) -> list:
+def _route(run: WindowRun, grid, starts, goal, blocked=()) -> list:
     """Each start's coarse route as fine points: start, coarse cell centres, goal (or None)."""
     factor = coarse_factor(grid.shape, run.window)
     coarse_starts = [(s[0] // factor, s[1] // factor) for s in starts]
@@ -142,7 +107,7 @@ def _route(run: _Run, grid, starts, goal, blocked=()) -> list:
     return routes
 
 
-def _plan(run: _Run, grid, starts, goal) -> list:
+def _plan(run: WindowRun, grid, starts, goal) -> list:
     """Paths on ``grid``: one shared pass where it fits the window (then other views of it for
     the starts not found), else coarse to fine."""
     if max(grid.shape) <= run.window:
@@ -197,59 +162,6 @@ def _ahead(route: list, progress: int, here: Point, reach: float) -> tuple[int, 
     return segment, tuple(point)
 
 
-def _box(grid_shape, here: Point, target, window: int) -> tuple[int, int]:
-    """Top-left corner of the window holding ``here`` and ``target``, centred on both."""
-    corner = []
-    for axis in range(2):
-        size = min(window, grid_shape[axis])
-        middle = (here[axis] + target[axis]) / 2
-        low = int(round(middle - (size - 1) / 2))
-        corner.append(min(max(low, 0), grid_shape[axis] - size))
-    return corner[0], corner[1]
-
-
-def _candidates(grid, corner, window: int, here: Point, target, count: int, movement) -> list:
-    """The ``count`` cells of the window nearest ``target`` (map coordinates) that a path inside
-    the window joins to ``here``, not ``here``. A flood, not a plan: a pass goal cut off within
-    its window (a maze's next corridor) is one that no network could walk to."""
-    r0, c0 = corner
-    view = grid[r0 : r0 + window, c0 : c0 + window]
-    joined = reachable(view, (here[0] - r0, here[1] - c0), movement=movement)
-    free = np.array(sorted(joined), dtype=int).reshape(-1, 2) + (r0, c0)
-    order = np.argsort(np.hypot(free[:, 0] - target[0], free[:, 1] - target[1]), kind="stable")
-    cells = [tuple(int(v) for v in free[i]) for i in order[: count + 1]]
-    return [c for c in cells if c != tuple(here)][:count]
-
-
-def _window_path(run: _Run, grid, corner, here: Point, target: Point):
-    """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
-    return _window_paths(run, grid, [(corner, here, target)])[0]
-
-
-def _window_paths(run: _Run, grid, legs) -> list:
-    """``_window_path`` of each (corner, here, target) leg, the legs' windows as one batch per
-    view: the legs not yet walked are tried again in the next view of ``OURS.window_symmetries``."""
-    found = [None] * len(legs)
-    local = []
-    for (r0, c0), here, target in legs:
-        view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
-        local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
-    for symmetry in OURS.window_symmetries:
-        missing = [i for i, path in enumerate(found) if path is None]
-        if not missing:
-            break
-        tasks = [(local[i][0], [local[i][1]], local[i][2]) for i in missing]
-        for i, prediction in zip(missing, run.predict_many(tasks, symmetry), strict=True):
-            view, local_start, local_goal = local[i]
-            path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
-            if path is not None:
-                r0, c0 = legs[i][0]
-                if grid is run.top:  # coarse levels' windows are in their own coordinates
-                    run.outputs.append(((r0, c0), prediction))
-                found[i] = [(r + r0, c + c0) for r, c in path]
-    return found
-
-
 def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: int, movement):
     """Window goals fixed in advance: from ``start``, the free cell nearest the furthest point of
     ``route`` within ``reach``, and so on to ``goal``; None where they stop moving on."""
@@ -257,31 +169,31 @@ def _stations(grid, route: list, start: Point, goal: Point, window: int, reach: 
     while max(abs(goal[0] - stations[-1][0]), abs(goal[1] - stations[-1][1])) > reach:
         here = stations[-1]
         progress, point = _ahead(route, progress, here, reach)
-        corner = _box(grid.shape, here, point, window)
-        cells = _candidates(grid, corner, window, here, point, 1, movement)
+        corner = box(grid.shape, here, point, window)
+        cells = candidates(grid, corner, window, here, point, 1, movement)
         if not cells or cells[0] in stations or len(stations) > grid.size:
             return None
         stations.append(cells[0])
     return [*stations, goal] if stations[-1] != goal else stations
 
 
-def _batched(run: _Run, grid, start: Point, goal: Point, route: list):
+def _batched(run: WindowRun, grid, start: Point, goal: Point, route: list):
     """The windows between stations fixed along ``route`` (``_stations``), walked as one batch
     and joined; from the first leg no view walks, the receding window takes over."""
     spacing = min(OURS.window_station_spacing, run.window - 1 - OURS.window_margin)
     stations = _stations(grid, route, start, goal, run.window, spacing, run.movement)
     if stations is None:
         return _follow(run, grid, start, goal, route)
-    legs = [(_box(grid.shape, a, b, run.window), a, b) for a, b in zip(stations, stations[1:])]
+    legs = [(box(grid.shape, a, b, run.window), a, b) for a, b in zip(stations, stations[1:])]
     path = [start]
-    for leg in _window_paths(run, grid, legs):
+    for leg in window_paths(run, grid, legs):
         if leg is None:
             return _follow(run, grid, start, goal, route, path)
         path += leg[1:]
-    return _finish(run, grid, path, start, goal)
+    return finish(run, grid, path, start, goal)
 
 
-def _follow(run: _Run, grid, start: Point, goal: Point, route: list, prefix=None):
+def _follow(run: WindowRun, grid, start: Point, goal: Point, route: list, prefix=None):
     """The receding window along ``route``, on from the path ``prefix`` (a legal walk from
     ``start``) where given: the joined path, or None."""
     lookahead = run.window - 1 - OURS.window_margin
@@ -297,9 +209,9 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list, prefix=None
         segment, point, tried = None, None, []
         for distance in (lookahead, lookahead / 2):
             at, point = _ahead(route, progress, here, distance)
-            corner = _box(grid.shape, here, point, run.window)
-            for target in _candidates(grid, corner, run.window, here, point, OURS.window_tries, run.movement):
-                found = _window_path(run, grid, corner, here, target)
+            corner = box(grid.shape, here, point, run.window)
+            for target in candidates(grid, corner, run.window, here, point, OURS.window_tries, run.movement):
+                found = window_path(run, grid, corner, here, target)
                 if found is not None:
                     tried.append((path_length(found) / octile(here, target), found, at))
                     break
@@ -320,78 +232,12 @@ def _follow(run: _Run, grid, start: Point, goal: Point, route: list, prefix=None
             progress = 0
             continue
         if segment[-1] == goal:
-            return _finish(run, grid, path + segment[1:], start, goal)
+            return finish(run, grid, path + segment[1:], start, goal)
         kept = segment[1 : OURS.window_commit + 1]
         path += kept
         seen.update(kept)
         here = path[-1]
     return None
-
-
-def _tighten(run: _Run, grid, path: list, reach: int) -> list:
-    """A second sweep of windows along the joined path: each stretch that fits one window is
-    predicted again between its two ends, and the new walk replaces it where it is shorter.
-    Windows overlap by half, so each join of the first sweep lies inside one of them. Batched
-    (``plan_windows``), the sweep is two batches of stretches end to end, the second shifted by
-    half a stretch."""
-    if run.batched:
-        for first in (0, None):
-            stretches = _stretches(path, reach, first)
-            legs = [(_box(grid.shape, path[i], path[j], run.window), path[i], path[j]) for i, j in stretches]
-            # From the end backwards, so that the indices of the stretches before stay right.
-            for (i, j), fresh in reversed(list(zip(stretches, _window_paths(run, grid, legs)))):
-                path = _shorter(path, i, j, fresh)
-        return path
-    i = 0
-    while i < len(path) - 2:
-        j = _reach(path, i, reach)
-        if j - i >= 2:
-            corner = _box(grid.shape, path[i], path[j], run.window)
-            path = _shorter(path, i, j, _window_path(run, grid, corner, path[i], path[j]))
-        if j + 1 >= len(path):
-            break
-        i += max(1, (j - i) // 2)
-    return path
-
-
-def _reach(path: list, i: int, reach: int) -> int:
-    """The last index j after i with path[i + 1 .. j] all within ``reach`` of path[i] in both axes."""
-    j = i + 1
-    while (
-        j + 1 < len(path) and max(abs(path[j + 1][0] - path[i][0]), abs(path[j + 1][1] - path[i][1])) <= reach
-    ):
-        j += 1
-    return j
-
-
-def _stretches(path: list, reach: int, first: int | None) -> list:
-    """Stretches (i, j) of at least two steps, end to end from index ``first`` (None: half the
-    first stretch from 0, so that the joins of the stretches from 0 lie inside these)."""
-    if first is None:
-        first = max(1, _reach(path, 0, reach) // 2)
-    stretches, i = [], first
-    while i < len(path) - 2:
-        j = _reach(path, i, reach)
-        if j - i >= 2:
-            stretches.append((i, j))
-        i = j
-    return stretches
-
-
-def _shorter(path: list, i: int, j: int, fresh) -> list:
-    """``path`` with its stretch i..j replaced by ``fresh`` where that is shorter."""
-    if fresh is not None and path_length(fresh) < path_length(path[i : j + 1]) - OURS.length_tolerance:
-        return path[:i] + fresh + path[j + 1 :]
-    return path
-
-
-def _finish(run: _Run, grid, path: list, start: Point, goal: Point):
-    path = remove_loops(path)
-    if run.tighten:
-        path = remove_loops(_tighten(run, grid, path, run.window - 1 - OURS.window_margin))
-    if run.straighten:
-        path = straighten(path, grid, run.movement)
-    return path if validate_path(grid, path, start, goal, run.movement) else None
 
 
 def plan_windows(
@@ -409,10 +255,10 @@ def plan_windows(
 ) -> WindowPlan:
     """Paths from each start to ``goal`` on a map of any size, every pass within ``window``.
 
-    ``tighten``: a second sweep of windows along each joined path (``_tighten``). ``straighten``:
+    ``tighten``: a second sweep of windows along each joined path (``tighten``). ``straighten``:
     stretches replaced by straight lines where legal and shorter (``straighten``). ``batched``:
     the window goals fixed in advance along the coarse route (``_stations``) and their windows
-    run as one batch, the second sweep as two (``_tighten``); a leg no view walks hands over to
+    run as one batch, the second sweep as two (``tighten``); a leg no view walks hands over to
     the receding window. ``cleanup``:
     ``Cleanup.PATH`` adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the
     single pass's (a windowed path has one join per pass) and is refused. ``movement`` as
@@ -421,7 +267,7 @@ def plan_windows(
     if cleanup is Cleanup.JOIN:
         raise InputError("the join clean-up works on the single pass of section 2.4, not with windows")
     grid = np.asarray(grid, dtype=np.uint8)
-    run = _Run(predictor, int(window), Movement.parse(movement), grid, tighten, straighten, batched)
+    run = WindowRun(predictor, int(window), Movement.parse(movement), grid, tighten, straighten, batched)
     starts = [tuple(int(v) for v in s) for s in starts]
     goal = tuple(int(v) for v in goal)
     paths = _plan(run, grid, starts, goal)

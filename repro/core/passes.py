@@ -1,0 +1,108 @@
+"""One pass of ``repro.core.windows`` (not in the paper: our choice): section 2.3's network on a
+window of the map, the window's goal, and section 2.4's walk read from it. numpy only.
+
+``WindowRun`` holds one call's passes (the predictor, the window, the counts and outputs);
+``window_paths`` runs a batch of windows as one predictor call per view.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from repro.config import OURS
+from repro.core.astar import reachable
+from repro.core.grid import Movement, Point, encode
+from repro.core.predictor import Predictor
+from repro.core.reconstruct import reconstruct_path
+from repro.core.views import turn
+
+
+@dataclass
+class WindowRun:
+    """State shared by one call's passes (``repro.core.windows.plan_windows``)."""
+
+    predictor: Predictor
+    window: int
+    movement: Movement
+    top: np.ndarray  # the caller's map
+    tighten: bool = True  # see plan_windows
+    straighten: bool = True
+    batched: bool = False  # see plan_windows
+    passes: int = 0
+    calls: int = 0  # predictor calls: a batch of windows is one
+    outputs: list = field(default_factory=list)
+
+    def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
+        """One pass on a map of at most window x window (``predict_many`` of one)."""
+        return self.predict_many([(grid, starts, goal)], symmetry)[0]
+
+    def predict_many(self, tasks, symmetry: int = 0) -> list:
+        """One predictor call for ``tasks`` (map, starts, goal), each map at most window x window,
+        padded to it with obstacles, seen turned by ``symmetry`` (``turn``), its output turned back."""
+        batch = []
+        for grid, starts, goal in tasks:
+            padded = np.ones((self.window, self.window), np.uint8)
+            padded[: grid.shape[0], : grid.shape[1]] = grid
+            batch.append(turn(encode(padded, starts, goal), symmetry))
+        self.passes += len(batch)
+        self.calls += 1
+        outputs = self.predictor(np.stack(batch))
+        return [
+            turn(y, symmetry, inverse=True)[: grid.shape[0], : grid.shape[1]]
+            for y, (grid, _, _) in zip(outputs, tasks, strict=True)
+        ]
+
+
+def box(grid_shape, here: Point, target, window: int) -> tuple[int, int]:
+    """Top-left corner of the window holding ``here`` and ``target``, centred on both."""
+    corner = []
+    for axis in range(2):
+        size = min(window, grid_shape[axis])
+        middle = (here[axis] + target[axis]) / 2
+        low = int(round(middle - (size - 1) / 2))
+        corner.append(min(max(low, 0), grid_shape[axis] - size))
+    return corner[0], corner[1]
+
+
+def candidates(grid, corner, window: int, here: Point, target, count: int, movement) -> list:
+    """The ``count`` cells of the window nearest ``target`` (map coordinates) that a path inside
+    the window joins to ``here``, not ``here``. A flood, not a plan: a pass goal cut off within
+    its window (a maze's next corridor) is one that no network could walk to."""
+    r0, c0 = corner
+    view = grid[r0 : r0 + window, c0 : c0 + window]
+    joined = reachable(view, (here[0] - r0, here[1] - c0), movement=movement)
+    free = np.array(sorted(joined), dtype=int).reshape(-1, 2) + (r0, c0)
+    order = np.argsort(np.hypot(free[:, 0] - target[0], free[:, 1] - target[1]), kind="stable")
+    cells = [tuple(int(v) for v in free[i]) for i in order[: count + 1]]
+    return [c for c in cells if c != tuple(here)][:count]
+
+
+def window_path(run: WindowRun, grid, corner, here: Point, target: Point):
+    """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
+    return window_paths(run, grid, [(corner, here, target)])[0]
+
+
+def window_paths(run: WindowRun, grid, legs) -> list:
+    """``window_path`` of each (corner, here, target) leg, the legs' windows as one batch per
+    view: the legs not yet walked are tried again in the next view of ``OURS.window_symmetries``."""
+    found = [None] * len(legs)
+    local = []
+    for (r0, c0), here, target in legs:
+        view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
+        local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
+    for symmetry in OURS.window_symmetries:
+        missing = [i for i, path in enumerate(found) if path is None]
+        if not missing:
+            break
+        tasks = [(local[i][0], [local[i][1]], local[i][2]) for i in missing]
+        for i, prediction in zip(missing, run.predict_many(tasks, symmetry), strict=True):
+            view, local_start, local_goal = local[i]
+            path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
+            if path is not None:
+                r0, c0 = legs[i][0]
+                if grid is run.top:  # coarse levels' windows are in their own coordinates
+                    run.outputs.append(((r0, c0), prediction))
+                found[i] = [(r + r0, c + c0) for r, c in path]
+    return found
