@@ -22,10 +22,11 @@ each pass:
    planned again from here.
 
 Every step lies inside one window, where the walk keeps to legal moves, so the joined path is
-legal on the whole map; its loops are cut and it is validated like any other. The straight lines,
-string pulling and symmetries are in ``repro.core.geometry``. numpy only: it runs beside LiteRT
-on a device. Window maps smaller than the window are padded with obstacles,
-so a fixed-size model file works as well as a resizable one.
+legal on the whole map; its loops are cut and it is validated like any other. The pieces: the
+coarse map in ``repro.core.coarse``, one window's pass in ``repro.core.passes``, the second sweep
+and straightening in ``repro.core.finishing``, the straight lines and string pulling in
+``repro.core.geometry``. numpy only: it runs beside LiteRT on a device. Window maps smaller than
+the window are padded with obstacles, so a fixed-size model file works as well as a resizable one.
 """
 
 from __future__ import annotations
