@@ -70,10 +70,11 @@ def _shorter(path: list, i: int, j: int, fresh) -> list:
     return path
 
 
-def finish(run: WindowRun, grid, path: list, start: Point, goal: Point):
-    """The joined path with its loops cut, swept again, straightened, and validated (or None)."""
+def finish(run: WindowRun, grid, path: list, start: Point, goal: Point, sweep: bool = True):
+    """The joined path with its loops cut, swept again (``sweep``, where the run tightens),
+    straightened, and validated (or None)."""
     path = remove_loops(path)
-    if run.tighten:
+    if sweep and run.tighten:
         path = remove_loops(tighten(run, grid, path, run.window - 1 - OURS.window_margin))
     if run.straighten:
         path = straighten(path, grid, run.movement)

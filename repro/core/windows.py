@@ -40,11 +40,11 @@ from repro.config import MODES, OURS
 from repro.core.astar import path_length, reachable
 from repro.core.coarse import coarse_factor, coarse_grid
 from repro.core.finishing import finish
-from repro.core.geometry import octile, pulled, straighten
+from repro.core.geometry import octile, pulled
 from repro.core.grid import Movement, Point
 from repro.core.passes import WindowRun, box, candidates, window_path, window_paths
 from repro.core.predictor import Predictor
-from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags, validate_path
+from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags
 from repro.files import InputError
 
 
@@ -125,11 +125,7 @@ def _plan(run: WindowRun, grid, starts, goal) -> list:
         if grid is run.top and run.straighten:
             # The caller's own map fits one window: its walks get the finishing's straight lines
             # too (on open ground the network's walk wanders; a line is legal and shorter).
-            paths = [p and straighten(remove_loops(p), grid, run.movement) for p in paths]
-            paths = [
-                p if p and validate_path(grid, p, s, goal, run.movement) else None
-                for p, s in zip(paths, starts)
-            ]
+            paths = [p and finish(run, grid, p, s, goal, sweep=False) for p, s in zip(paths, starts)]
         return paths
     routes = _route(run, grid, starts, goal)
     # Without a coarse route, the straight line: the windows and their re-planning go round.
