@@ -70,7 +70,7 @@ def test_at_least_k_found_over_maps():
 
 
 def test_models_table_names_the_arithmetic_of_each_epoch_range():
-    from repro.paper.report import models_table, precision_text
+    from repro.paper.tables import models_table, precision_text
 
     assert precision_text([[1, "float32"]], 40) == "float32"
     switched = [[1, "float32"], [11, "mixed_bfloat16"]]
@@ -91,14 +91,14 @@ def test_models_table_names_the_arithmetic_of_each_epoch_range():
 
 
 def test_fitted_polynomials_print_their_signs_once():
-    from repro.paper.report import polynomial
+    from repro.paper.tables import polynomial
 
     assert polynomial([1.3e-4, 8.7e-3, -0.025], [5, 5, 4]) == "0.00013 s^2 + 0.00870 s - 0.0250"
     assert polynomial([-0.00321, 6.6738], [5, 4]) == "-0.00321 s + 6.6738"
 
 
 def test_a_length_ratio_from_few_paths_prints_its_count_and_no_interval_below_one():
-    from repro.paper.report import MIN_LR_PATHS, _ci
+    from repro.paper.tables import MIN_LR_PATHS, _ci
 
     few = {"lr": 1.598, "lr_ci": (-3.925, 7.121), "non_optimal": 2}
     assert _ci(few, "lr", 3) == "1.598 (n=2)"

@@ -45,7 +45,7 @@ from repro.nn.export import convert, export_model
 from repro.nn.integer import integer_ready
 from repro.nn.model import build_model, load_model
 from repro.nn.predict import keras_predictor
-from repro.paper.report import markdown_table
+from repro.paper.tables import markdown_table
 from repro.registry import TFLITE_FILES, find, model_name
 
 PROBE = (256, 1024, 1024)  # rows, depth, columns of the peak probe's matrix product

@@ -37,7 +37,7 @@ from repro.nn.integer import integer_ready
 from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper.evaluate import score_paths
-from repro.paper.report import markdown_table
+from repro.paper.tables import markdown_table
 from repro.registry import shipped
 
 SR_MARGIN, OP_MARGIN = 1.0, 2.0  # issue targets for int8 against float32, in points

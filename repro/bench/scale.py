@@ -37,7 +37,7 @@ from repro.core.runtime import LiteRTPredictor
 from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
 from repro.files import InputError, atomic_write_json, sha256_file
-from repro.paper.report import markdown_table
+from repro.paper.tables import markdown_table
 
 MODEL = "fcn_20_float32_resizable.tflite"
 ARENA = Path("../shared/benchmarks/movingai/arena.map")

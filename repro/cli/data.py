@@ -42,7 +42,7 @@ def _data(args) -> int:
 def _mapstats(args) -> int:
     from repro.data.authors import read_any
     from repro.data.mapstats import map_statistics
-    from repro.paper.report import statistics_table
+    from repro.paper.tables import statistics_table
 
     columns = {}
     for name in args.files:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from repro.config import OURS, PAPER
 from repro.paper.numbers import JOURNAL_MULTI
-from repro.paper.report import markdown_table
+from repro.paper.tables import markdown_table
 from repro.registry import FAMILIES, find
 
 
