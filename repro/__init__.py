@@ -13,7 +13,7 @@ _API = {
     "read_map": "repro.data.mapio",
     "Planner": "repro.core.planner",
     "PlanOptions": "repro.core.planner",
-    "PlanResult": "repro.core.planner",
+    "PlanResult": "repro.core.result",
     "Cleanup": "repro.core.reconstruct",
 }
 __all__ = ["__version__", *_API]

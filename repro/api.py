@@ -17,8 +17,9 @@ import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS, PAPER, RUNTIMES
 from repro.core.metrics import is_optimal
-from repro.core.planner import Planner, PlanOptions, PlanResult
+from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
+from repro.core.result import PlanResult
 from repro.files import InputError
 from repro.registry import Model, model_name
 

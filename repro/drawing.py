@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from repro.config import OURS
-from repro.core.planner import PlanResult
+from repro.core.result import PlanResult
 
 # Path labels in text drawings: unique for 35 paths; "+" past them, "&" where paths share a cell.
 LABELS = "123456789abcdefghijklmnopqrstuvwxyz"

@@ -256,7 +256,7 @@ def test_a_directory_or_an_oversized_single_pass_is_refused_in_one_line(tmp_path
 
 
 def test_the_size_guard_follows_the_backends_memory():
-    from repro.core.planner import check_memory
+    from repro.core.memory import check_memory
     from repro.files import InputError
 
     check_memory((500, 500), "keras", available=2**34)  # 1.2 GiB of 16: fine
@@ -340,7 +340,7 @@ def test_the_shipped_rooms_map_reads_and_has_its_hand_counted_optimum():
 
 
 def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
-    from repro.core.planner import PathResult, PlanResult
+    from repro.core.result import PathResult, PlanResult
     from repro.drawing import LABELS, draw
 
     grid = np.zeros((12, 12), np.uint8)
@@ -460,7 +460,7 @@ def test_a_scenario_file_plans_every_task_against_its_listed_optimum(tmp_path, c
 
 
 def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
-    from repro.core.planner import PathResult, PlanResult
+    from repro.core.result import PathResult, PlanResult
     from repro.drawing import plan_figure, save_png
 
     grid = np.zeros((6, 6), np.uint8)
@@ -660,7 +660,7 @@ def test_the_flood_reaches_what_an_independent_dijkstra_reaches(tmp_path):
 def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp_path, capsys):
     from PIL import Image
 
-    from repro.core.planner import PathResult, PlanResult
+    from repro.core.result import PathResult, PlanResult
     from repro.drawing import draw, save_png
 
     grid = np.zeros((300, 300), np.uint8)
@@ -676,11 +676,11 @@ def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp
 
 
 def test_a_small_map_does_not_read_the_free_memory_and_a_large_one_does(monkeypatch):
-    from repro.core import planner
+    from repro.core import memory
 
     reads = []
-    monkeypatch.setattr(planner, "available_memory", lambda: reads.append(1) or 2**40)
-    planner.check_memory((20, 20), "litert")  # 1 MB: below OURS.memory_check_floor
+    monkeypatch.setattr(memory, "available_memory", lambda: reads.append(1) or 2**40)
+    memory.check_memory((20, 20), "litert")  # 1 MB: below OURS.memory_check_floor
     assert reads == []
-    planner.check_memory((400, 400), "litert")  # 384 MB
+    memory.check_memory((400, 400), "litert")  # 384 MB
     assert reads == [1]

@@ -12,19 +12,18 @@ numpy only: it runs on a device beside LiteRT.
 from __future__ import annotations
 
 import math
-import os
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
 from repro.config import OURS, SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.grid import Movement, check_grid, check_point, encode
-from repro.core.metrics import is_optimal
+from repro.core.memory import check_memory
 from repro.core.predictor import Counted, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, reconstruct_path
+from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
 from repro.core.windows import choose_mode, plan_windows
 from repro.files import InputError
@@ -66,110 +65,6 @@ class PlanOptions:
             raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
 
 
-@dataclass
-class PathResult:
-    start: tuple[int, int]
-    path: list | None  # the returned path, None when not found
-    source: str | None  # "fcn", "astar" (fallback), "trivial" (start is the goal) or None
-    astar_length: float | None = None  # the optimum, when compared or needed for the fallback
-    goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
-    unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
-
-    @property
-    def found(self) -> bool:
-        return self.path is not None
-
-    @property
-    def length(self) -> float | None:
-        return path_length(self.path) if self.path else None
-
-    @property
-    def ratio(self) -> float | None:
-        if self.path is None or not self.astar_length:
-            return None
-        return self.length / self.astar_length
-
-    @property
-    def optimal(self) -> bool | None:
-        """As long as A*'s path (``repro.core.metrics.is_optimal``); None where A* did not run."""
-        if self.astar_length is None or math.isinf(self.astar_length):
-            return None
-        return bool(is_optimal(self.length if self.found else math.inf, self.astar_length))
-
-
-@dataclass
-class PlanResult:
-    grid: np.ndarray
-    goal: tuple[int, int] | None  # the one goal; None where several were given (``goals``)
-    paths: list[PathResult]  # in the order of the starts; by length, shortest first, for several goals
-    prediction: np.ndarray
-    model: str
-    model_sha256: str | None = None
-    seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
-    mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
-    passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
-    symmetries: int = 1  # views averaged in each pass
-    goals: list = field(default_factory=list)  # every goal, as given
-    runtime: str | None = None  # the predictor's: "litert", "openvino", "keras", ...
-    precision: str | None = None  # its arithmetic: "f32", "bf16", "int8"
-
-    def __post_init__(self):
-        for p in self.paths:
-            p.goal = p.goal or self.goal
-        self.goals = self.goals or [self.goal]
-
-    @property
-    def complete(self) -> bool:
-        return all(p.found for p in self.paths)
-
-    @property
-    def unreachable(self) -> list:
-        """The starts (one goal) or goals (several) that no path joins to the other end."""
-        return [p.goal if len(self.goals) > 1 else p.start for p in self.paths if p.unreachable]
-
-    @property
-    def nearest_goal(self) -> tuple[int, int] | None:
-        """The goal the shortest found path reaches (the journal's "which goal first")."""
-        found = [p for p in self.paths if p.found]
-        return min(found, key=lambda p: p.length).goal if found else None
-
-    def to_json(self) -> dict:
-        """One schema in every mode (README: "plan --json")."""
-        return {
-            "model": self.model,
-            "model_sha256": self.model_sha256,
-            "runtime": self.runtime,
-            "precision": self.precision,
-            "mode": self.mode,
-            "passes": self.passes,
-            "symmetries": self.symmetries,
-            "seconds": self.seconds,
-            "shape": list(self.grid.shape),
-            "goal": list(self.goal) if self.goal else None,
-            "goals": [list(g) for g in self.goals],
-            "nearest_goal": list(self.nearest_goal) if self.nearest_goal else None,
-            "complete": self.complete,
-            "paths": [
-                {
-                    "start": list(p.start),
-                    "goal": list(p.goal),
-                    "found": p.found,
-                    "source": p.source,
-                    "length": p.length,
-                    "steps": len(p.path) - 1 if p.path else None,
-                    "astar_length": None
-                    if p.astar_length is None or math.isinf(p.astar_length)
-                    else p.astar_length,
-                    "ratio": p.ratio,
-                    "optimal": p.optimal,
-                    "unreachable": p.unreachable,
-                    "path": [list(c) for c in p.path] if p.path else None,
-                }
-                for p in self.paths
-            ],
-        }
-
-
 def as_goals(grid: np.ndarray, goal) -> list:
     """``goal`` (one ``(row, col)`` or a list of them) as a checked list of points."""
     many = np.ndim(goal) == 2 or (
@@ -181,47 +76,6 @@ def as_goals(grid: np.ndarray, goal) -> list:
     if not goals:
         raise InputError("give at least one goal")
     return goals
-
-
-# LiteRT sizes tensors with 32-bit byte counts; the float32 unfolded 3x3 x 64 input is the largest.
-LITERT_TENSOR_BYTES = 2**31 - 1
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available now (Linux ``MemAvailable``), or None where unknown."""
-    try:
-        for line in Path("/proc/meminfo").read_text().splitlines():
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def check_memory(shape, backend: str, available: int | None = None, maps: int = 1) -> None:
-    """Refuse a map whose forward pass (over ``maps`` maps at once) would not fit: in memory, or
-    in LiteRT's tensor sizes. A backend without a measured budget is not checked."""
-    budget = dict(OURS.bytes_per_cell).get(backend)
-    if budget is None:
-        return
-    cells = int(shape[0]) * int(shape[1]) * maps
-    need = cells * budget
-    if backend == "litert" and cells * 9 * 64 * 4 > LITERT_TENSOR_BYTES:
-        raise InputError(
-            f"a {shape[0]}x{shape[1]} map is too large for LiteRT: its largest tensor would pass 2 GiB "
-            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells)"
-        )
-    if available is None and need < OURS.memory_check_floor:
-        return  # reading the free memory costs more than a small map's pass risks
-    available = available_memory() if available is None else available
-    if available is not None and need > 0.8 * available:
-        raise InputError(
-            f"a {shape[0]}x{shape[1]} map needs about {need / 2**30:.1f} GiB for one {backend} forward pass, "
-            f"more than the {0.8 * available / 2**30:.1f} GiB free to use here"
-        )
 
 
 class Planner:

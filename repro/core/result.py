@@ -1,0 +1,118 @@
+"""What the planner returns (``repro.core.planner``): each start's path with its source and
+section 2.5's measures against A* (length, ratio, optimal), and the plan's one JSON schema.
+numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from repro.core.astar import path_length
+from repro.core.metrics import is_optimal
+
+
+@dataclass
+class PathResult:
+    start: tuple[int, int]
+    path: list | None  # the returned path, None when not found
+    source: str | None  # "fcn", "astar" (fallback), "trivial" (start is the goal) or None
+    astar_length: float | None = None  # the optimum, when compared or needed for the fallback
+    goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
+    unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
+
+    @property
+    def found(self) -> bool:
+        return self.path is not None
+
+    @property
+    def length(self) -> float | None:
+        return path_length(self.path) if self.path else None
+
+    @property
+    def ratio(self) -> float | None:
+        if self.path is None or not self.astar_length:
+            return None
+        return self.length / self.astar_length
+
+    @property
+    def optimal(self) -> bool | None:
+        """As long as A*'s path (``repro.core.metrics.is_optimal``); None where A* did not run."""
+        if self.astar_length is None or math.isinf(self.astar_length):
+            return None
+        return bool(is_optimal(self.length if self.found else math.inf, self.astar_length))
+
+
+@dataclass
+class PlanResult:
+    grid: np.ndarray
+    goal: tuple[int, int] | None  # the one goal; None where several were given (``goals``)
+    paths: list[PathResult]  # in the order of the starts; by length, shortest first, for several goals
+    prediction: np.ndarray
+    model: str
+    model_sha256: str | None = None
+    seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
+    mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
+    passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
+    symmetries: int = 1  # views averaged in each pass
+    goals: list = field(default_factory=list)  # every goal, as given
+    runtime: str | None = None  # the predictor's: "litert", "openvino", "keras", ...
+    precision: str | None = None  # its arithmetic: "f32", "bf16", "int8"
+
+    def __post_init__(self):
+        for p in self.paths:
+            p.goal = p.goal or self.goal
+        self.goals = self.goals or [self.goal]
+
+    @property
+    def complete(self) -> bool:
+        return all(p.found for p in self.paths)
+
+    @property
+    def unreachable(self) -> list:
+        """The starts (one goal) or goals (several) that no path joins to the other end."""
+        return [p.goal if len(self.goals) > 1 else p.start for p in self.paths if p.unreachable]
+
+    @property
+    def nearest_goal(self) -> tuple[int, int] | None:
+        """The goal the shortest found path reaches (the journal's "which goal first")."""
+        found = [p for p in self.paths if p.found]
+        return min(found, key=lambda p: p.length).goal if found else None
+
+    def to_json(self) -> dict:
+        """One schema in every mode (README: "plan --json")."""
+        return {
+            "model": self.model,
+            "model_sha256": self.model_sha256,
+            "runtime": self.runtime,
+            "precision": self.precision,
+            "mode": self.mode,
+            "passes": self.passes,
+            "symmetries": self.symmetries,
+            "seconds": self.seconds,
+            "shape": list(self.grid.shape),
+            "goal": list(self.goal) if self.goal else None,
+            "goals": [list(g) for g in self.goals],
+            "nearest_goal": list(self.nearest_goal) if self.nearest_goal else None,
+            "complete": self.complete,
+            "paths": [
+                {
+                    "start": list(p.start),
+                    "goal": list(p.goal),
+                    "found": p.found,
+                    "source": p.source,
+                    "length": p.length,
+                    "steps": len(p.path) - 1 if p.path else None,
+                    "astar_length": None
+                    if p.astar_length is None or math.isinf(p.astar_length)
+                    else p.astar_length,
+                    "ratio": p.ratio,
+                    "optimal": p.optimal,
+                    "unreachable": p.unreachable,
+                    "path": [list(c) for c in p.path] if p.path else None,
+                }
+                for p in self.paths
+            ],
+        }
