@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship export export-check reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -120,6 +120,11 @@ train-general: data/general_20.npz
 VARIANT ?=
 ship: $(STAMP)
 	$(PY) -m repro ship --run runs/fcn_$(SIZE)$(VARIANT) --name fcn_$(SIZE)$(VARIANT)
+
+# Each run of a best of five scored on the authors' 10x10 maps: results/runs_<name>.json, which
+# make paper puts into REPRODUCTION.md. make runs SIZE=10 VARIANT=_released
+runs: $(STAMP)
+	$(PY) -m repro runs --run runs/fcn_$(SIZE)$(VARIANT)
 
 # Re-export the TFLite variants of every shipped .keras model, all or nothing (each model's
 # calibration dataset must be there: make data data-extra). The bytes depend on the CPU;

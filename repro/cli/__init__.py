@@ -160,7 +160,7 @@ def stages() -> dict:
 
 
 # Stages that load TensorFlow; its C++ start-up log lines ignore TF_CPP_MIN_LOG_LEVEL.
-TENSORFLOW_STAGES = {"train", "export", "paper", "ship", "bench"}
+TENSORFLOW_STAGES = {"train", "export", "paper", "ship", "bench", "runs"}
 
 # The optional modules of each extra in pyproject.toml: the base install (numpy, LiteRT) plans
 # with .tflite files; everything else says which extra to install, before any output.

@@ -70,6 +70,15 @@ def _paper(args) -> int:
     return 0
 
 
+def _runs(args) -> int:
+    from repro.paper.runs import runs_table, spread, write_runs
+
+    target, scored = write_runs(args.run, args.out, limit=args.limit)
+    print(runs_table(scored))
+    print(f"\n{spread(scored)}\nwrote {target}")
+    return 0
+
+
 def add(sub) -> None:
     p = stage(
         sub,
@@ -111,3 +120,13 @@ def add(sub) -> None:
         help="rewrite tables.md (and --reproduction's block) from --out's results.json; nothing is scored",
     )
     p.set_defaults(handler=_paper)
+    p = stage(
+        sub,
+        "runs",
+        "each run of a best of five: its best epoch, validation accuracy and OP on the authors' 10x10 maps",
+        "Example: repro runs --run runs/fcn_10_released (writes results/runs_fcn_10_released.json)",
+    )
+    p.add_argument("--run", required=True, help="a training output folder (repro train --out) with run_*/")
+    p.add_argument("--out", default="results", help="folder of runs_<name>.json, which make paper reads")
+    p.add_argument("--limit", type=int, default=None, help="score only the first N maps (a quick smoke run)")
+    p.set_defaults(handler=_runs)

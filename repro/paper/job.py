@@ -120,16 +120,26 @@ def run_paper(
         ]
     )
     results["evaluations"] = scorer.evaluations
+    results["runs"] = scored_runs(out_dir)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
     write_tables(out_dir, reproduction)
     return results
 
 
+def scored_runs(out_dir: Path) -> dict:
+    """The best-of-five records ``repro runs`` left in ``out_dir`` (``runs_<name>.json``), by name."""
+    return {
+        path.stem.removeprefix("runs_"): read_json(path, "runs record of repro runs")
+        for path in sorted(Path(out_dir).glob("runs_*.json"))
+    }
+
+
 def write_tables(out_dir, reproduction=None) -> None:
     """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``."""
     out_dir = Path(out_dir)
     results = read_json(out_dir / "results.json", "results file of repro paper")
+    results["runs"] = scored_runs(out_dir)  # repro runs may have written one since
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
     if reproduction:
         update_reproduction(reproduction, results, out_dir.name)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
+from repro.paper.runs import runs_table, spread
 from repro.paper.tables import (
     authors_table,
     beyond_table,
@@ -37,6 +38,16 @@ def tables_markdown(results: dict) -> str:
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
     if results.get("manifest"):
         parts += ["## Shipped models (export/MANIFEST.json)", "", models_table(results["manifest"]), ""]
+    for name, scored in (results.get("runs") or {}).items():
+        parts += [
+            f"## The best of {len(scored['runs'])} runs of {name} (section 2.3), run by run",
+            "",
+            f"Written by `repro runs --run runs/{name}`; each run's best weights on the authors' "
+            f"{scored['maps']} 10x10 figure maps, scored against our A* optimum. {spread(scored)}",
+            "",
+            runs_table(scored),
+            "",
+        ]
     parts += ["## Single paths", "", single_table(results["single"]), ""]
     views = results.get("views")
     if views:

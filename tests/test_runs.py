@@ -1,0 +1,109 @@
+"""The best of five run by run (``repro runs``, ``repro.paper.runs``): section 2.3's runs scored."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+
+SHIPPED = ROOT / "export" / "fcn_10_released.keras"
+MAPS = 12  # the first maps of the authors' 10x10 figure set: enough to tell two networks apart
+
+
+def fake_runs(out):
+    """run 0: the shipped model's weights, finished; run 1: a seeded untrained network, unfinished
+    but with the better validation accuracy (an unfinished run is never the one shipped)."""
+    from repro.files import atomic_write_json
+    from repro.nn.model import build_model, load_model
+    from repro.nn.train import BEST_WEIGHTS, new_state, save_best_weights, set_seed
+
+    for run, model, finished, accuracy in ((0, None, True, 0.95), (1, "fresh", False, 0.99)):
+        run_dir = out / f"run_{run}"
+        run_dir.mkdir(parents=True)
+        if model is None:
+            network = load_model(SHIPPED)
+        else:
+            set_seed(5)
+            network = build_model()
+        save_best_weights(network, run_dir / BEST_WEIGHTS)
+        state = new_state(run, run, "float32", "digest")
+        state.update(
+            epoch=30 + run,
+            best_epoch=20 + run,
+            best_val_accuracy=accuracy,
+            finished=finished,
+            seconds=7200.0,
+            stopped_by="early stopping" if finished else None,
+        )
+        atomic_write_json(run_dir / "state.json", state)
+    return out
+
+
+def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_shipped(tmp_path):
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
+    from repro.paper import evaluate
+    from repro.paper.authors10 import figure_maps
+    from repro.paper.runs import runs_table, score_runs
+
+    scored = score_runs(fake_runs(tmp_path / "fcn_10_released"), limit=MAPS)
+    # run 0 carries the shipped weights: its scores are the shipped model's, scored the other way
+    data = figure_maps(MAPS)[0]
+    shipped = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data)["summary"]
+    first, second = scored["runs"]
+    assert scored["maps"] == MAPS and scored["name"] == "fcn_10_released"
+    assert first["op"] == pytest.approx(shipped["op"]) and first["sr"] == pytest.approx(shipped["sr"])
+    # an untrained network finds next to nothing: its row is its own
+    assert second["sr"] < first["sr"]
+    assert scored["best_run"] == 0  # run 1's accuracy is higher, but it has not finished
+    table = runs_table(scored)
+    assert "**0 (0), shipped**" in table and "31 (21), running" in table and "2.0 h, float32" in table
+
+
+def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
+    from repro.paper.job import write_tables
+
+    record = {
+        "name": "fcn_10_released",
+        "maps": 2000,
+        "views": 8,
+        "best_run": 1,
+        "runs": [
+            {
+                "run": r,
+                "seed": r,
+                "epochs": 60 + r,
+                "best_epoch": 50 + r,
+                "best_val_accuracy": acc,
+                "finished": True,
+                "stopped_by": "early stopping",
+                "hours": 5.0,
+                "precision": "float32",
+                "adopted": False,
+                "sr": 100.0,
+                "op": op,
+                "op_views": 98.0,
+                "sr_views": 100.0,
+            }
+            for r, acc, op in ((0, 0.990, 95.0), (1, 0.991, 96.5))
+        ],
+    }
+    # make paper's committed results, drawn again with a runs record beside them
+    (tmp_path / "results.json").write_text((ROOT / "results" / "results.json").read_text())
+    (tmp_path / "runs_fcn_10_released.json").write_text(json.dumps(record))
+    write_tables(tmp_path)
+    text = (tmp_path / "tables.md").read_text()
+    assert "## The best of 2 runs of fcn_10_released" in text
+    assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), shipped**" in text
+
+
+def test_runs_of_a_folder_without_runs_is_one_line_and_exit_2(tmp_path, capsys):
+    from repro.cli import main
+
+    assert main(["runs", "--run", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "holds no run with best.weights.npz" in err
+    assert not np.any([p.name.startswith("runs_") for p in tmp_path.iterdir()])
