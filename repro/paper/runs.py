@@ -30,6 +30,10 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
     from repro.nn.train import BEST_WEIGHTS, load_best_weights
 
     run_dir = Path(run_dir)
+    if limit is not None and limit < 1:
+        raise InputError(f"--limit must be at least 1, got {limit}")
+    if not run_dir.is_dir():
+        raise InputError(f"{run_dir} does not exist: train it first (repro train --out {run_dir})")
     states = sorted(run_dir.glob("run_*/state.json"), key=lambda p: int(p.parent.name.split("_")[1]))
     states = [s for s in states if (s.parent / BEST_WEIGHTS).is_file()]
     if not states:
