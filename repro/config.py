@@ -84,6 +84,10 @@ class Choices:
     window_batched: bool = True  # window goals fixed along the coarse route, their windows one batch
     window_station_spacing: int = 9  # cells between those goals: each window has room around its leg
     window_replans: int = 3  # coarse routes planned again per path when every window fails
+    window_search: bool = True  # where the windows find no way, the exit search (repro.core.search)
+    # times a leg no view walks is searched again with boxes half the size, while they reach at
+    # least 2 cells (a leg of one step would be the search's, not the network's)
+    search_levels: int = 1
 
     # --- The general-purpose model (repro.data.general, issue 29; not in the paper: our choices) --
     general_size: int = 20  # trained at the window size of repro.core.windows

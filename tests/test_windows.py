@@ -109,7 +109,8 @@ def test_a_network_that_finds_nothing_ends_within_its_budget():
     from repro.config import OURS
 
     grid = np.zeros((64, 64), np.uint8)
-    receding = plan_windows(grid, [(0, 0)], (63, 63), blind, batched=False)
+    # Without the exit search, which tests/test_search.py bounds on its own.
+    receding = plan_windows(grid, [(0, 0)], (63, 63), blind, batched=False, search=False)
     # The bound of windows._follow on the diagonal route: tries x (windows along it + 1) x
     # (replans + 1) = 3 x 13 x 4 = 156 fine passes, and one coarse pass per route planned.
     fine = OURS.window_tries * (math.ceil(63 * math.sqrt(2) / OURS.window_commit) + 1)
@@ -117,7 +118,7 @@ def test_a_network_that_finds_nothing_ends_within_its_budget():
     assert receding.paths == [None] and OURS.window_tries * 2 <= receding.passes <= budget == 160
     # Batched, the 7 legs (63 cells, 9 apart) are tried in each of the 4 views before the
     # receding window takes over: at most 28 passes more, in 4 calls more.
-    batched = plan_windows(grid, [(0, 0)], (63, 63), blind)
+    batched = plan_windows(grid, [(0, 0)], (63, 63), blind, search=False)
     legs = math.ceil(63 / OURS.window_station_spacing)
     extra = len(OURS.window_symmetries) * legs
     assert batched.paths == [None] and legs == 7 and extra == 28
@@ -305,9 +306,9 @@ def test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes_than_t
     assert receding.calls == receding.passes and batched.calls < batched.passes < receding.passes
 
 
-# Mazes and the text generator's p_o = 0.6 maps are left out: their corridors' topology is lost
-# in the pooled map, so even a perfect network's coarse route can lead into a wall (README, "Maps
-# of any size"); a perfect network there found 3-8 of 10 paths at 32 x 32, 0-6 at 64 x 64.
+# Mazes and the text generator's p_o = 0.6 maps are left out here: their corridors' topology is
+# lost in the pooled map, so even a perfect network's coarse route can lead into a wall (README,
+# "Maps of any size"); the exit search plans them (tests/test_search.py).
 SUITE_WINDOWS_HOLD = [f for f in worlds.FAMILIES if not f.startswith(("mazes", "text generator"))]
 
 

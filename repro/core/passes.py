@@ -30,9 +30,11 @@ class WindowRun:
     tighten: bool = True  # see plan_windows
     straighten: bool = True
     batched: bool = False  # see plan_windows
+    search: bool = False  # see plan_windows
     passes: int = 0
     calls: int = 0  # predictor calls: a batch of windows is one
     outputs: list = field(default_factory=list)
+    searched: set = field(default_factory=set)  # the starts whose path the exit search found
 
     def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
         """One pass on a map of at most window x window (``predict_many`` of one)."""

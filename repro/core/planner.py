@@ -46,6 +46,7 @@ class PlanOptions:
     tighten: bool = OURS.window_tighten  # windows: a second sweep along the path (repro.core.windows)
     straighten: bool = OURS.window_straighten  # windows: straight lines where legal and shorter
     batched: bool = OURS.window_batched  # windows: goals fixed along the route, one batch (else receding)
+    search: bool = OURS.window_search  # windows: the exit search where the route's windows find no way
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
@@ -128,9 +129,9 @@ class Planner:
         walked = list(dict.fromkeys(t for t in tasks if t[0] != t[1]))
         counted = Counted(self.views)
         clock = time.perf_counter()
-        prediction, found = np.zeros(grid.shape, np.float32), {}
+        prediction, found, searched = np.zeros(grid.shape, np.float32), {}, set()
         if walked:
-            prediction, found = self._walk(grid, walked, counted, mode)
+            prediction, found, searched = self._walk(grid, walked, counted, mode)
         total = time.perf_counter() - clock
         seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
         cut_off = set()
@@ -140,6 +141,8 @@ class Planner:
             ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
             cut_off = ends - reachable(grid, shared, movement=options.movement)
         results = [self._result(grid, task, found, cut_off, len(goals) > 1) for task in tasks]
+        for task, result in zip(tasks, results, strict=True):
+            result.searched = task in searched
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
             results.sort(key=lambda r: math.inf if r.length is None else r.length)
         return PlanResult(
@@ -158,8 +161,9 @@ class Planner:
             self.predictor.precision,
         )
 
-    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict]:
-        """The output and the walked path (or None) of each (start, goal) task: one pass."""
+    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set]:
+        """The output, the walked path (or None) of each (start, goal) task, and the tasks whose
+        stations came from the windows' exit search."""
         options = self.options
         starts = list(dict.fromkeys(t[0] for t in tasks))
         goals = list(dict.fromkeys(t[1] for t in tasks))
@@ -170,6 +174,7 @@ class Planner:
             ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
             kwargs = {"tighten": options.tighten, "straighten": options.straighten}
             kwargs["batched"] = options.batched
+            kwargs["search"] = options.search
             planned = plan_windows(
                 grid,
                 ends,
@@ -182,13 +187,14 @@ class Planner:
             )
             paths = [p[::-1] if p and reverse else p for p in planned.paths]
             keys = [(target, e) if reverse else (e, target) for e in ends]
-            return planned.output, dict(zip(keys, paths, strict=True))
+            searched = {key for key, flag in zip(keys, planned.searched, strict=True) if flag}
+            return planned.output, dict(zip(keys, paths, strict=True)), searched
         prediction = counted(encode(grid, starts, goals)[None])[0]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
         paths = {
             (s, g): reconstruct_path(prediction, grid, s, g, predictor=counted, **kwargs) for s, g in tasks
         }
-        return prediction, paths
+        return prediction, paths, set()
 
     def _result(self, grid, task, found, cut_off, by_goal) -> PathResult:
         """One task's ``PathResult``: its path, and A*'s optimum where compared or for a fallback."""

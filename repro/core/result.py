@@ -22,6 +22,7 @@ class PathResult:
     astar_length: float | None = None  # the optimum, when compared or needed for the fallback
     goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
     unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
+    searched: bool = False  # windows: the network's walks between stations of the exit search
 
     @property
     def found(self) -> bool:
@@ -111,6 +112,7 @@ class PlanResult:
                     "ratio": p.ratio,
                     "optimal": p.optimal,
                     "unreachable": p.unreachable,
+                    "searched": p.searched,
                     "path": [list(c) for c in p.path] if p.path else None,
                 }
                 for p in self.paths

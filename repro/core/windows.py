@@ -20,6 +20,9 @@ each pass:
    ``commit`` steps are kept and the next pass starts there. A failed walk tries the next nearest
    free cells, then half the lookahead; where all fail, that coarse cell is blocked and the route
    planned again from here.
+4. **Exit search** (``OURS.window_search``). Where both find no way (a maze), the stations come
+   from a search over the edges of small flooded boxes (``repro.core.search``) instead of the
+   coarse route, and the network walks each leg in its window.
 
 Every step lies inside one window, where the walk keeps to legal moves, so the joined path is
 legal on the whole map; its loops are cut and it is validated like any other. The pieces: the
@@ -32,7 +35,7 @@ the window are padded with obstacles, so a fixed-size model file works as well a
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -45,6 +48,7 @@ from repro.core.grid import Movement, Point
 from repro.core.passes import WindowRun, box, candidates, window_path, window_paths
 from repro.core.predictor import Predictor
 from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags
+from repro.core.search import searched_path
 from repro.files import InputError
 
 
@@ -56,6 +60,7 @@ class WindowPlan:
     passes: int = 0  # network forward passes, coarse ones included
     calls: int = 0  # predictor calls: a batch of windows is one
     output: np.ndarray | None = None  # the largest output each cell received in any fine window
+    searched: list = field(default_factory=list)  # per start: its stations came from the exit search
 
 
 def choose_mode(mode: str, shape, window: int) -> str:
@@ -126,11 +131,28 @@ def _plan(run: WindowRun, grid, starts, goal) -> list:
             # The caller's own map fits one window: its walks get the finishing's straight lines
             # too (on open ground the network's walk wanders; a line is legal and shorter).
             paths = [p and finish(run, grid, p, s, goal, sweep=False) for p, s in zip(paths, starts)]
-        return paths
+        return _searched(run, grid, starts, goal, paths)
     routes = _route(run, grid, starts, goal)
     # Without a coarse route, the straight line: the windows and their re-planning go round.
     walk = _batched if run.batched else _follow
-    return [walk(run, grid, start, goal, route or [start, goal]) for start, route in zip(starts, routes)]
+    paths = [walk(run, grid, start, goal, route or [start, goal]) for start, route in zip(starts, routes)]
+    return _searched(run, grid, starts, goal, paths)
+
+
+def _searched(run: WindowRun, grid, starts, goal: Point, paths: list) -> list:
+    """On the caller's map, each path not found there taken from the exit search
+    (``repro.core.search``) where ``run.search``; the coarse levels keep their own."""
+    if grid is not run.top or not run.search:
+        return paths
+    out = []
+    for start, path in zip(starts, paths, strict=True):
+        if path is None and start != goal:
+            joined = searched_path(run, grid, start, goal)
+            path = joined and finish(run, grid, joined, start, goal)
+            if path is not None:
+                run.searched.add(start)
+        out.append(path)
+    return out
 
 
 def _ahead(route: list, progress: int, here: Point, reach: float) -> tuple[int, tuple[float, float]]:
@@ -249,6 +271,7 @@ def plan_windows(
     tighten: bool = OURS.window_tighten,
     straighten: bool = OURS.window_straighten,
     batched: bool = OURS.window_batched,
+    search: bool = OURS.window_search,
 ) -> WindowPlan:
     """Paths from each start to ``goal`` on a map of any size, every pass within ``window``.
 
@@ -256,15 +279,18 @@ def plan_windows(
     stretches replaced by straight lines where legal and shorter (``straighten``). ``batched``:
     the window goals fixed in advance along the coarse route (``_stations``) and their windows
     run as one batch, the second sweep as two (``tighten``); a leg no view walks hands over to
-    the receding window. ``cleanup``:
-    ``Cleanup.PATH`` adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the
+    the receding window. ``search``: a path the windows do not find is taken from the exit search
+    (``repro.core.search``: stations found by flooding small boxes, each leg the network's walk).
+    ``cleanup``: ``Cleanup.PATH`` adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the
     single pass's (a windowed path has one join per pass) and is refused. ``movement`` as
     everywhere (``reconstruct``)."""
     cleanup = Cleanup.parse(cleanup)
     if cleanup is Cleanup.JOIN:
         raise InputError("the join clean-up works on the single pass of section 2.4, not with windows")
     grid = np.asarray(grid, dtype=np.uint8)
-    run = WindowRun(predictor, int(window), Movement.parse(movement), grid, tighten, straighten, batched)
+    run = WindowRun(
+        predictor, int(window), Movement.parse(movement), grid, tighten, straighten, batched, search
+    )
     starts = [tuple(int(v) for v in s) for s in starts]
     goal = tuple(int(v) for v in goal)
     paths = _plan(run, grid, starts, goal)
@@ -274,4 +300,4 @@ def plan_windows(
     for (r0, c0), prediction in run.outputs:
         view = output[r0 : r0 + prediction.shape[0], c0 : c0 + prediction.shape[1]]
         np.maximum(view, prediction, out=view)
-    return WindowPlan(paths, run.passes, run.calls, output)
+    return WindowPlan(paths, run.passes, run.calls, output, [s in run.searched for s in starts])
