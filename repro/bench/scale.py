@@ -4,7 +4,8 @@ Per map side and family (``repro.data.worlds``), on the same tasks side by side:
 
 - the paper's model alone: section 2.4's one pass over the whole map;
 - windows (``repro.core.windows``): a coarse route, the windows between goals fixed along it
-  (one batch), the second sweep and the straightening, every pass 20 x 20;
+  (one batch), the second sweep and the straightening, every pass 20 x 20; where they find no
+  way, the exit search's stations (``repro.core.search``), each leg the network's walk;
 - windows, walk only: the same without the second sweep and the straightening (what the
   network's walks alone give), on the family of the targets and on ``arena.map``;
 - windows, receding: one window at a time from where the path is (the planner before the
@@ -12,8 +13,9 @@ Per map side and family (``repro.data.worlds``), on the same tasks side by side:
 - pure-Python A*: the whole ``astar()`` call.
 
 Columns: SR, OP (of the paths found), mean length ratio against the A* optimum (of the paths
-found), network passes and predictor calls (a batch of windows is one call), milliseconds per
-plan. The MovingAI ``arena.map`` with its 130
+found), the share of maps whose path the exit search's stations carried (SR less this is what
+the coarse route's windows found alone), network passes and predictor calls (a batch of windows
+is one call), milliseconds per plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
 All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
@@ -88,12 +90,13 @@ def _planner(predictors: dict, name: str, movement) -> Planner:
 def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> dict:
     """One row: ``tasks`` are (map, start, goal, optimum length, A* seconds)."""
     planner = _planner(predictors, name, movement)
-    lengths, passes, calls, seconds = [], [], [], []
+    lengths, passes, calls, seconds, searched = [], [], [], [], []
     for grid, start, goal, _, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
         before, clock = planner.predictor.calls, time.perf_counter()
         result = planner.plan(grid, [start], goal)
         seconds.append(time.perf_counter() - clock)
         passes.append(result.passes)
+        searched.append(result.paths[0].searched)
         calls.append(planner.predictor.calls - before)
         lengths.append(result.paths[0].length if result.paths[0].found else np.inf)
     optima = np.array([t[3] for t in tasks], float)
@@ -106,6 +109,7 @@ def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> di
         "SR": summary["sr"],
         "OP": summary["op"] if summary["found"] else None,
         "LR": float(np.mean(ratios)) if ratios.size else None,
+        "searched": 100.0 * float(np.mean(searched)),
         "passes": float(np.mean(passes)),
         "calls": float(np.mean(calls)),
         "ms": 1000.0 * float(np.mean(seconds)),
@@ -131,7 +135,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
     model = Path(models_dir) / MODEL
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
     predictors = {"single": Counted(LiteRTPredictor(model)), "windows": Counted(LiteRTPredictor(model))}
-    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 2}
+    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 3}
     done = {}
     if partial and Path(partial).is_file():
         saved = json.loads(Path(partial).read_text())
@@ -183,7 +187,8 @@ def _cell(value, digits=1) -> str:
 
 
 def scale_table(rows: list) -> str:
-    header = ["map", "n", "planner", "maps", "SR %", "OP %", "mean LR", "passes", "calls", "ms / plan"]
+    header = ["map", "n", "planner", "maps", "SR %", "OP %", "mean LR", "by search %", "passes", "calls"]
+    header.append("ms / plan")
     header.append("A* ms / plan")
     body = [
         [
@@ -194,6 +199,7 @@ def scale_table(rows: list) -> str:
             _cell(r["SR"]),
             _cell(r["OP"]),
             _cell(r["LR"], 3),
+            _cell(r.get("searched")),
             _cell(r["passes"]),
             _cell(r.get("calls")),
             _cell(r["ms"]),

@@ -7,9 +7,10 @@ so no coarse map within the window keeps it (README, "Maps of any size"). The se
 pool: it floods a box round each station (a flood, not a plan: it says which cells a path inside
 the box reaches, not the path) and takes as the next stations the cells on the box's edge next
 to a free cell that no flood has reached yet, the ones nearest the goal first, until a box holds
-the goal. Every cell a flood reaches is adjacent to a station's box, and a cell next to a
-reached one is either inside that box (reached too) or next to a station taken on its edge, so
-where a path exists the search finds a chain of stations to it. The box reaches a third of the
+the goal. A free cell next to a flooded one lies inside that flood's box (so it is flooded too)
+or just past the box's edge, beside a station taken there (or within two steps of one, which
+its own box reaches): the floods spread to every cell a path reaches, so where a path joins the
+ends the search finds a chain of stations, and where none does it says so. The box reaches a third of the
 window from its station, so the window of each leg (centred between its ends) holds its whole
 box and a path the network can walk. A leg that no view of the network walks is searched again
 with boxes half the size, ``OURS.search_levels`` times, never with legs under two steps: a
