@@ -96,7 +96,7 @@ def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
     (tmp_path / "runs_fcn_10_released.json").write_text(json.dumps(record))
     write_tables(tmp_path)
     text = (tmp_path / "tables.md").read_text()
-    assert "## The best of 2 runs of fcn_10_released" in text
+    assert "## fcn_10_released, run by run (2 of section 2.3's 5 runs finished)" in text
     assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), shipped**" in text
 
 

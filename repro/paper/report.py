@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from repro.config import PAPER
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
 from repro.paper.runs import runs_table, spread
@@ -40,7 +41,8 @@ def tables_markdown(results: dict) -> str:
         parts += ["## Shipped models (export/MANIFEST.json)", "", models_table(results["manifest"]), ""]
     for name, scored in (results.get("runs") or {}).items():
         parts += [
-            f"## The best of {len(scored['runs'])} runs of {name} (section 2.3), run by run",
+            f"## {name}, run by run ({sum(r['finished'] for r in scored['runs'])} of section 2.3's "
+            f"{PAPER.runs} runs finished)",
             "",
             f"Written by `repro runs --run runs/{name}`; each run's best weights on the authors' "
             f"{scored['maps']} 10x10 figure maps, scored against our A* optimum. {spread(scored)}",
