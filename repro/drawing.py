@@ -70,6 +70,7 @@ def _path_lines(result: PlanResult, single: bool) -> list[str]:
         if p.found:
             text = f"{name}: {len(p.path) - 1} steps, length {p.length:.3f}"
             text += " (A* fallback)" if p.source == "astar" else " (FCN)"
+            text += "; its stations from the exit search" if p.searched else ""
         else:
             text = f"{name}: not found"
             if p.unreachable:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -119,10 +120,9 @@ def test_the_shipped_model_walks_a_maze_past_its_window_through_the_search(tmp_p
     text = tmp_path / "maze.txt"
     text.write_text("\n".join("".join("#" if v else "." for v in row) for row in grid) + "\n")
     code = main(["plan", "--map", str(text), "--start", "0,0", "--goal", "31,0", "--json", "--compare"])
-    out = capsys.readouterr().out
-    import json
-
-    result = json.loads(out)["paths"][0]
+    result = json.loads(capsys.readouterr().out)["paths"][0]
     assert code == 0 and result["found"] and result["source"] == "fcn" and result["searched"]
     assert result["optimal"] and math.isclose(result["length"], result["astar_length"])
     assert is_legal_path(grid, result["path"], (0, 0), (31, 0))
+    assert main(["plan", "--map", str(text), "--start", "0,0", "--goal", "31,0"]) == 0
+    assert "(FCN); its stations from the exit search" in capsys.readouterr().out
