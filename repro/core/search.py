@@ -9,12 +9,12 @@ the box reaches, not the path) and takes as the next stations the cells on the b
 to a free cell that no flood has reached yet, the ones nearest the goal first, until a box holds
 the goal. A free cell next to a flooded one lies inside that flood's box (so it is flooded too)
 or just past the box's edge, beside a station taken there (or within two steps of one, which
-its own box reaches): the floods spread to every cell a path reaches, so where a path joins the
-ends the search finds a chain of stations, and where none does it says so. The box reaches a third of the
-window from its station, so the window of each leg (centred between its ends) holds its whole
-box and a path the network can walk. A leg that no view of the network walks is searched again
-with boxes half the size, ``OURS.search_levels`` times, never with legs under two steps: a
-leg of one step needs no network, and the path would be the search's.
+its own box reaches): the floods spread to every cell a path reaches, so where a path joins
+the ends the search finds a chain of stations, and where none does it says so. The box reaches
+a third of the window from its station, so the window of each leg (centred between its ends)
+holds its whole box and a path the network can walk. A leg that no view of the network walks is
+searched again with boxes half the size, ``OURS.search_levels`` times, never with legs under two
+steps: a leg of one step needs no network, and the path would be the search's.
 """
 
 from __future__ import annotations
