@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from repro.core.geometry import line, octile, pulled, straighten
 from repro.core.views import turn
 from repro.core.windows import plan_windows
 from repro.data import worlds
+from repro.files import InputError
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
 
@@ -244,6 +246,27 @@ def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, 
     monkeypatch.setattr(scale, "_score", lambda *a, **k: pytest.fail("a finished row was scored again"))
     assert scale.scale(sizes=(24,), maps=2, arena=None, partial=partial) == rows
     assert "| density 0.2-0.3, opposite corners | 24 | windows |" in scale.scale_table(rows)
+
+
+def test_the_scale_benchmark_adds_the_general_models_rows_where_it_is_shipped(tmp_path):
+    from repro.bench import scale
+
+    # The paper's file twice, once under the general model's name: the same network, the same scores.
+    paper = ROOT / "export" / "fcn_20_float32_resizable.tflite"
+    shutil.copy(paper, tmp_path / paper.name)
+    shutil.copy(paper, tmp_path / "fcn_20_general_float32_resizable.tflite")
+    rows = scale.scale(sizes=(24,), maps=2, models_dir=tmp_path, arena=None)
+    by_planner = {(r["family"], r["planner"]): r for r in rows}
+    assert {r["planner"] for r in rows} == {*scale.PLANNERS, *scale.GENERAL_PLANNERS}
+    for family in {r["family"] for r in rows}:
+        for general, paper_row in zip(scale.GENERAL_PLANNERS, scale.PLANNERS):
+            got, expected = by_planner[family, general], by_planner[family, paper_row]
+            assert [got[k] for k in ("SR", "OP", "LR", "passes")] == [
+                expected[k] for k in ("SR", "OP", "LR", "passes")
+            ]
+    (tmp_path / paper.name).unlink()
+    with pytest.raises(InputError, match="fcn_20_float32_resizable.tflite is absent"):
+        scale.scale(sizes=(24,), maps=2, models_dir=tmp_path, arena=None)
 
 
 def test_pooling_keeps_a_one_wide_corridor_that_the_share_alone_loses():

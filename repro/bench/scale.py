@@ -17,7 +17,9 @@ found), the share of maps whose path the exit search's stations carried (SR less
 the coarse route's windows found alone), network passes and predictor calls (a batch of windows
 is one call), milliseconds per plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
-All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread. A benchmark: it prints
+All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread; where the general model
+(``fcn_20_general``, issue 29) is shipped, its one pass and its windows on every family beside
+them. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
 an interrupted run resumes.
 """
@@ -31,6 +33,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from repro.config import OURS
 from repro.core.astar import astar, path_length
 from repro.core.metrics import summarize
 from repro.core.planner import Planner, PlanOptions
@@ -40,11 +43,15 @@ from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
 from repro.files import InputError, atomic_write_json, sha256_file
 from repro.paper.tables import markdown_table
+from repro.registry import Model, model_name
 
-MODEL = "fcn_20_float32_resizable.tflite"
+PAPER_MODEL = model_name(OURS.window)  # the windows' size: the largest the paper trained on
+GENERAL_MODEL = model_name(OURS.window, "_general")
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
 PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
+# the general model's rows: its one pass and its windows, on every family
+GENERAL_PLANNERS = (f"{GENERAL_MODEL} alone (one pass)", f"{GENERAL_MODEL}, windows")
 SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
 
 
@@ -73,7 +80,11 @@ def default_maps(n: int, family: str) -> int:
 
 def _planner(predictors: dict, name: str, movement) -> Planner:
     """The planner of one row: the paper's one pass, windows, windows without the finishing, or
-    the receding window."""
+    the receding window; the general model's one pass or windows."""
+    if name in GENERAL_PLANNERS:
+        predictors, name = predictors[GENERAL_MODEL], PLANNERS[GENERAL_PLANNERS.index(name)]
+    else:
+        predictors = predictors[PAPER_MODEL]
     if name == PLANNERS[0]:
         return Planner(predictors["single"], PlanOptions(mode="single", movement=movement))
     walk_only = name == PLANNERS[2]
@@ -132,10 +143,26 @@ def arena_tasks(path: Path = ARENA) -> list:
 
 def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
-    model = Path(models_dir) / MODEL
+    folder = Path(models_dir)
+    files = {
+        PAPER_MODEL: Model(PAPER_MODEL, OURS.window, "", folder).tflite("float32_resizable"),
+        GENERAL_MODEL: Model(GENERAL_MODEL, OURS.window, "_general", folder).tflite("float32_resizable"),
+    }
+    if not files[PAPER_MODEL].is_file():
+        raise InputError(
+            f"{files[PAPER_MODEL]} is absent: the scale benchmark runs on the shipped {PAPER_MODEL}"
+        )
+    files = {name: path for name, path in files.items() if path.is_file()}
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
-    predictors = {"single": Counted(LiteRTPredictor(model)), "windows": Counted(LiteRTPredictor(model))}
-    key = {"model_sha256": sha256_file(model), "seed": SEED, "version": 3}
+    predictors = {
+        name: {"single": Counted(LiteRTPredictor(path)), "windows": Counted(LiteRTPredictor(path))}
+        for name, path in files.items()
+    }
+    key = {
+        "models_sha256": {name: sha256_file(path) for name, path in files.items()},
+        "seed": SEED,
+        "version": 4,
+    }
     done = {}
     if partial and Path(partial).is_file():
         saved = json.loads(Path(partial).read_text())
@@ -168,7 +195,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
                 return cache["tasks"]
 
             names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
-            for name in names:
+            for name in (*names, *(GENERAL_PLANNERS if GENERAL_MODEL in files else ())):
                 row(name, family, n, count, "paper", tasks_of)
     if arena and Path(arena).is_file():
         cache = {}
@@ -177,7 +204,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
             cache.setdefault("tasks", arena_tasks(Path(arena)))
             return cache["tasks"]
 
-        for name in PLANNERS:
+        for name in (*PLANNERS, *(GENERAL_PLANNERS if GENERAL_MODEL in files else ())):
             row(name, "MovingAI arena.map, its scenarios", 49, 0, "none", arena_of)
     return rows
 
