@@ -295,11 +295,14 @@ def test_reexport_reproduces_int8_byte_for_byte_or_refuses_other_calibration_map
     manifest = read_json(work / "MANIFEST.json", "manifest")
     manifest["models"]["fcn_10"]["calibration"] = {"dataset": None}
     atomic_write_json(work / "MANIFEST.json", manifest)
-    reexport(work / "fcn_10.keras", work, data=data, calibration=20)  # calibrate anew, recorded
+    # calibrate anew, recorded: all of the train split, which is shorter than the 100 maps asked for
+    reexport(work / "fcn_10.keras", work, data=data, calibration=100)
     record = read_json(work / "MANIFEST.json", "manifest")["models"]["fcn_10"]
-    assert record["calibration"] == {"dataset": str(data), "dataset_sha256": sha256_file(data), "maps": 20}
+    used = len(dataset.load(data).split("train"))
+    assert used < 100
+    assert record["calibration"] == {"dataset": str(data), "dataset_sha256": sha256_file(data), "maps": used}
     first = sha256_file(work / "fcn_10_int8.tflite")
-    reexport(work / "fcn_10.keras", work, calibration=20)  # the recorded dataset again
+    reexport(work / "fcn_10.keras", work, calibration=100)  # the recorded dataset again
     assert sha256_file(work / "fcn_10_int8.tflite") == first == record["files"]["fcn_10_int8.tflite"]
     dataset.save(dataset.build(10, 40, seed=4, workers=1), data)  # same name, other maps
     with pytest.raises(ValueError, match="is not the dataset fcn_10.keras was calibrated on"):

@@ -8,6 +8,7 @@ and every run the model is the best of.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import tempfile
@@ -66,7 +67,7 @@ def ship(
         "precision": {str(r["run"]): r["precision"] for r in summary["runs"]},  # [first epoch, policy]
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
-        "calibration": _calibration(data if data and Path(data).is_file() else None, calibration),
+        "calibration": _calibration(data if data and Path(data).is_file() else None, files),
         "files": _hashes([target, *files]),
         "exported_on": exporting_cpu(),
     }
@@ -93,7 +94,7 @@ def reexport(
         size = record.get("size")
     files = export_model(model_path, out_dir, size=size, data=data, calibration=calibration)
     if record is not None and out_dir.resolve() == model_path.parent.resolve():
-        _update(record, data, calibration, files)
+        _update(record, data, files)
         atomic_write_json(manifest_file, manifest)
     return files
 
@@ -135,8 +136,8 @@ def calibration_dataset(model_path: Path, record: dict | None, data=None):
     return known["dataset"]
 
 
-def _update(record: dict, data, calibration: int, files: list[Path]) -> None:
-    record["calibration"] = _calibration(data, calibration)
+def _update(record: dict, data, files: list[Path]) -> None:
+    record["calibration"] = _calibration(data, files)
     record["files"].update(_hashes(files))
     record["exported_on"] = exporting_cpu()
 
@@ -185,7 +186,7 @@ def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) 
             )
         written = []
         for name, files in staged.items():
-            _update(manifest["models"][name], datasets[name], calibration, files)
+            _update(manifest["models"][name], datasets[name], files)
             for path in files:
                 for file in (path, path.with_suffix(".json")):
                     os.replace(file, export_dir / file.name)
@@ -197,12 +198,15 @@ def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) 
     return written
 
 
-def _calibration(data, maps: int) -> dict:
-    """What int8 was calibrated on: a dataset's train split (with its sha256), or generated maps."""
+def _calibration(data, files: list[Path]) -> dict:
+    """What int8 was calibrated on: a dataset's train split (with its sha256), or generated maps,
+    and how many maps, as the int8 file's sidecar counts them (a train split shorter than asked
+    gives all it has)."""
+    int8 = next(f for f in files if f.name.endswith("_int8.tflite"))
     return {
         "dataset": str(data) if data else None,
         "dataset_sha256": sha256_file(data) if data else None,
-        "maps": maps,
+        "maps": json.loads(int8.with_suffix(".json").read_text())["calibration"]["maps"],
     }
 
 
