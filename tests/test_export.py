@@ -421,11 +421,15 @@ def test_make_export_is_all_or_nothing_when_a_conversion_fails_half_way(tmp_path
     def fake_export(model_path, out_dir, **kwargs):
         if done:
             raise RuntimeError("the converter failed on the second model")
-        path = Path(out_dir) / f"{Path(model_path).stem}_float32.tflite"
-        path.write_bytes(b"new")
-        path.with_suffix(".json").write_text("{}")
-        done.append(path)
-        return [path]
+        paths = [
+            Path(out_dir) / f"{Path(model_path).stem}_{variant}.tflite" for variant in ("float32", "int8")
+        ]
+        for path in paths:
+            path.write_bytes(b"new")
+        paths[0].with_suffix(".json").write_text("{}")
+        paths[1].with_suffix(".json").write_text('{"calibration": {"maps": 7}}')  # the maps int8 used
+        done.extend(paths)
+        return paths
 
     monkeypatch.setattr(ship, "export_model", fake_export)
     with pytest.raises(RuntimeError, match="second model"):
@@ -435,8 +439,11 @@ def test_make_export_is_all_or_nothing_when_a_conversion_fails_half_way(tmp_path
     monkeypatch.setattr(ship, "export_model", lambda m, o, **k: done.clear() or fake_export(m, o))
     written = ship.reexport_all(folder)
     manifest = json.loads((folder / "MANIFEST.json").read_text())
-    assert sorted(p.name for p in written) == ["fcn_10_float32.tflite", "fcn_15_float32.tflite"]
+    assert sorted(p.name for p in written) == [
+        f"fcn_{n}_{v}.tflite" for n in (10, 15) for v in ("float32", "int8")
+    ]
     assert (folder / "fcn_15_float32.tflite").read_bytes() == b"new" and "bytes_note" in manifest
+    assert manifest["models"]["fcn_15"]["calibration"]["maps"] == 7  # as the int8 sidecar counts them
     assert manifest["models"]["fcn_10"]["exported_on"] and not list(folder.glob(".export-*"))
 
 
