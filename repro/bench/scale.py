@@ -153,6 +153,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
             f"{files[PAPER_MODEL]} is absent: the scale benchmark runs on the shipped {PAPER_MODEL}"
         )
     files = {name: path for name, path in files.items() if path.is_file()}
+    general = GENERAL_PLANNERS if GENERAL_MODEL in files else ()
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
     predictors = {
         name: {"single": Counted(LiteRTPredictor(path)), "windows": Counted(LiteRTPredictor(path))}
@@ -195,7 +196,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
                 return cache["tasks"]
 
             names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
-            for name in (*names, *(GENERAL_PLANNERS if GENERAL_MODEL in files else ())):
+            for name in (*names, *general):
                 row(name, family, n, count, "paper", tasks_of)
     if arena and Path(arena).is_file():
         cache = {}
@@ -204,7 +205,7 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
             cache.setdefault("tasks", arena_tasks(Path(arena)))
             return cache["tasks"]
 
-        for name in (*PLANNERS, *(GENERAL_PLANNERS if GENERAL_MODEL in files else ())):
+        for name in (*PLANNERS, *general):
             row(name, "MovingAI arena.map, its scenarios", 49, 0, "none", arena_of)
     return rows
 
