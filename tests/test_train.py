@@ -217,6 +217,46 @@ def test_one_run_alone_waits_for_the_others_and_a_paused_run_carries_as_its_chec
         train(tiny_data, out, TrainOptions(runs=2, only_run=2, resume=True))
 
 
+def test_the_pause_clock_runs_from_the_command_start_over_all_its_runs(tiny_data, tmp_path, monkeypatch):
+    from repro.nn import train as training
+
+    handed = []
+
+    def one_run(run_dir, run, data, options, digest, config, pause_at=None):
+        handed.append(pause_at)
+        return {"finished": run == 0}  # run 0 finishes, run 1 pauses
+
+    monkeypatch.setattr(training, "train_run", one_run)
+    before = time.perf_counter()
+    result = training.train(tiny_data, tmp_path / "runs", training.TrainOptions(runs=3, pause_after=600.0))
+    after = time.perf_counter()
+    # Run 1 gets the instant run 0 got, not 600 s from its own start; run 2 does not start.
+    assert len(handed) == 2 and handed[0] == handed[1]
+    assert before + 600 <= handed[0] <= after + 600
+    assert not result["finished"] and result["waiting_for"] == [0, 1, 2]
+
+
+def test_the_pause_comes_at_the_first_best_epoch_once_its_instant_has_passed(tmp_path):
+    import keras
+
+    from repro.nn.train import BEST_WEIGHTS, ResumableEarlyStopping, new_state
+
+    model = keras.Sequential([keras.Input((2,)), keras.layers.Dense(1)])
+    stopper = ResumableEarlyStopping(tmp_path, 10, new_state(0, 0, "float32", None), pause_at=0.0)
+    stopper.set_model(model)
+    stopper.on_train_begin()
+    stopper.on_epoch_end(0, {"val_accuracy": 0.5})  # past the instant and the best: pause
+    assert stopper.paused and model.stop_training and (tmp_path / BEST_WEIGHTS).is_file()
+    stopper.paused = model.stop_training = False
+    stopper.on_epoch_end(1, {"val_accuracy": 0.4})  # not a best epoch: no pause yet
+    assert not stopper.paused and not model.stop_training and stopper.state["wait"] == 1
+    later = ResumableEarlyStopping(tmp_path, 10, new_state(0, 0, "float32", None), time.perf_counter() + 3600)
+    later.set_model(model)
+    later.on_train_begin()
+    later.on_epoch_end(0, {"val_accuracy": 0.9})
+    assert not later.paused and not model.stop_training
+
+
 @pytest.mark.parametrize("seed", ["-1", "4294967296"])
 def test_a_seed_keras_cannot_take_is_one_line_and_leaves_no_run_folder(tiny_data, tmp_path, capsys, seed):
     from repro.__main__ import main

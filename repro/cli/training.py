@@ -127,8 +127,9 @@ def add(sub) -> None:
         type=float,
         default=None,
         metavar="MINUTES",
-        help="after this many minutes, stop at the first epoch that is the run's best (resumable; "
-        "its checkpoint.keras and state.json alone carry it)",
+        help="after this many minutes of this command (all its runs together), stop at the first "
+        "epoch that is the current run's best (resumable; its checkpoint.keras and state.json "
+        "alone carry it)",
     )
     p.add_argument(
         "--verbose",

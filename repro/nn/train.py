@@ -78,11 +78,12 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
     run would stop late; here both live in ``state.json``, written after each epoch's checkpoint.
     """
 
-    def __init__(self, run_dir: Path, patience: int, state: dict, pause_after: float | None = None):
+    def __init__(self, run_dir: Path, patience: int, state: dict, pause_at: float | None = None):
         super().__init__()
         self.run_dir, self.patience, self.state = run_dir, patience, state
-        self.clock = self.started = time.perf_counter()
-        self.pause_after, self.paused = pause_after, False
+        self.clock = time.perf_counter()
+        # pause_at: a time.perf_counter() instant, the same for every run of one train() call
+        self.pause_at, self.paused = pause_at, False
 
     def on_train_begin(self, logs=None):
         self.clock = time.perf_counter()
@@ -114,11 +115,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         )
         if state["wait"] >= self.patience:
             self.model.stop_training = True
-        elif (
-            self.pause_after is not None
-            and now - self.started >= self.pause_after
-            and state["best_epoch"] == state["epoch"]
-        ):
+        elif self.pause_at is not None and now >= self.pause_at and state["best_epoch"] == state["epoch"]:
             # The checkpoint is now the best epoch, so it alone (with state.json) carries the run.
             self.model.stop_training, self.paused = True, True
             print(f"run {state['run']}: paused after epoch {epoch + 1}, its best so far", flush=True)
@@ -136,8 +133,9 @@ class TrainOptions:
     precision: str | None = None
     verbose: int = 2  # Keras fit verbosity: 1 = progress bar with ETA, 2 = a line per epoch
     # Stop (unfinished, resumable) at the first epoch that is the run's best once this many
-    # seconds have passed: its checkpoint.keras and state.json then carry the run, no best
-    # weights beside them. Not in the paper: our choice, for runs that span sessions.
+    # seconds have passed since train() began, over all its runs (a session's budget, not a
+    # run's): its checkpoint.keras and state.json then carry the run, no best weights beside
+    # them. Not in the paper: our choice, for runs that span sessions.
     pause_after: float | None = None
     # Train this run alone (seed + run); the other runs' finished states in ``out/`` count towards
     # the best of ``runs``. Not in the paper: our choice, so five runs spread over sessions or machines.
@@ -174,9 +172,15 @@ def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = P
 
 
 def train_run(
-    run_dir: Path, run: int, data, options: TrainOptions, dataset_sha256: str | None, config: PaperConfig
+    run_dir: Path,
+    run: int,
+    data,
+    options: TrainOptions,
+    dataset_sha256: str | None,
+    config: PaperConfig,
+    pause_at: float | None = None,
 ) -> dict:
-    """Train (or resume) one run to early stopping; return its final state."""
+    """Train (or resume) one run to early stopping, or to a pause after ``pause_at``; return its state."""
     run_dir.mkdir(parents=True, exist_ok=True)
     state_file = run_dir / "state.json"
     state = None
@@ -219,7 +223,7 @@ def train_run(
         else:
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
             model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
-    stopper = ResumableEarlyStopping(run_dir, config.patience, state, options.pause_after)
+    stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at)
     if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
             x_train,
@@ -243,6 +247,7 @@ def train_run(
 
 def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: PaperConfig = PAPER) -> dict:
     """Run ``options.runs`` runs on a dataset file; write the best as ``fcn_{n}.keras``."""
+    pause_at = None if options.pause_after is None else time.perf_counter() + options.pause_after
     if options.runs < 1 or options.epochs < 1:
         raise InputError("runs and epochs must be positive")
     if options.precision not in (None, *PRECISIONS):
@@ -263,7 +268,7 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         raise InputError(f"--only-run must be in 0..{options.runs - 1}, got {options.only_run}")
     chosen = range(options.runs) if options.only_run is None else [options.only_run]
     for r in chosen:
-        if not train_run(out_dir / f"run_{r}", r, data, options, digest, config)["finished"]:
+        if not train_run(out_dir / f"run_{r}", r, data, options, digest, config, pause_at)["finished"]:
             break  # paused: the later runs wait for the next --resume
     states = [finished_state(out_dir / f"run_{r}", digest) for r in range(options.runs)]
     if any(s is None for s in states):
