@@ -77,8 +77,8 @@ bench: $(STAMP)
 parity: $(STAMP)
 	$(PY) -m repro bench parity --samples 2000 --out results/parity.md
 
-# Maps of 32 to 256 cells and the MovingAI arena: the paper's one pass, the windows mode and
-# pure-Python A* side by side (beyond the paper). About 40 minutes on 2 cores; it resumes.
+# Maps of 10 to 256 cells and the MovingAI arena: the paper's one pass, the windows mode and
+# pure-Python A* side by side (beyond the paper). 20 to 45 minutes on 2 cores; it resumes.
 bench-scale: $(STAMP)
 	$(PY) -m repro bench scale --out results/scale.md
 

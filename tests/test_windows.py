@@ -269,6 +269,27 @@ def test_the_scale_benchmark_adds_the_general_models_rows_where_it_is_shipped(tm
         scale.scale(sizes=(24,), maps=2, models_dir=tmp_path, arena=None)
 
 
+def test_the_scale_benchmark_scores_plans_default_below_the_window_as_repro_plan_does():
+    from repro import api
+    from repro.bench import scale
+
+    rows = scale.scale(sizes=(10,), maps=2, arena=None)
+    default_rows = {r["family"]: r for r in rows if r["planner"] == scale.DEFAULT_PLANNER}
+    assert set(default_rows) == set(worlds.FAMILIES)  # every family gets plan's default row
+    for family, row in default_rows.items():
+        # the same tasks through the public API with no model named: the nearest-size model, mode auto
+        ratios = []
+        for grid, start, goal, optimum, _ in worlds.tasks(family, 10, 2, scale.SEED):
+            result = api.plan(grid, [start], goal)
+            assert result.model.endswith("fcn_10_float32.tflite") and result.mode == "single"
+            if result.paths[0].found:
+                ratios.append(result.paths[0].length / path_length(optimum))
+        assert row["SR"] == 50.0 * len(ratios), family
+        assert row["LR"] == (pytest.approx(np.mean(ratios)) if ratios else None), family
+    past_the_window = scale.scale(sizes=(24,), maps=1, arena=None)
+    assert not any(r["planner"] == scale.DEFAULT_PLANNER for r in past_the_window)
+
+
 def test_pooling_keeps_a_one_wide_corridor_that_the_share_alone_loses():
     grid = np.ones((8, 8), np.uint8)
     grid[1, :] = 0  # a corridor along row 1 ...

@@ -10,14 +10,17 @@ Per map side and family (``repro.data.worlds``), on the same tasks side by side:
   network's walks alone give), on the family of the targets and on ``arena.map``;
 - windows, receding: one window at a time from where the path is (the planner before the
   batches), on the same two;
-- pure-Python A*: the whole ``astar()`` call.
+- pure-Python A*: the whole ``astar()`` call;
+- on maps smaller than the window, ``plan``'s default (``repro.api``'s nearest-size model, mode
+  auto: the paper's one pass of ``fcn_10`` on 10 x 10, of ``fcn_15`` on 16 x 16). From the window
+  up it is the rows above (the 20 x 20 model, one pass at 20, windows past it).
 
 Columns: SR, OP (of the paths found), mean length ratio against the A* optimum (of the paths
 found), the share of maps whose path the exit search's stations carried (SR less this is what
 the coarse route's windows found alone), network passes and predictor calls (a batch of windows
 is one call), milliseconds per plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
-All on ``fcn_20_float32_resizable.tflite`` under LiteRT, one thread; where the general model
+All on LiteRT, one thread, and but for plan's default on ``fcn_20_float32_resizable.tflite``; where the general model
 (``fcn_20_general``, issue 29) is shipped, its one pass and its windows on every family beside
 them. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
@@ -33,6 +36,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from repro.api import default_model
 from repro.config import OURS
 from repro.core.astar import astar, path_length
 from repro.core.metrics import summarize
@@ -50,8 +54,10 @@ GENERAL_MODEL = model_name(OURS.window, "_general")
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
 PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
+DEFAULT_PLANNER = "plan's default (nearest model, auto)"
 # the general model's rows: its one pass and its windows, on every family
 GENERAL_PLANNERS = (f"{GENERAL_MODEL} alone (one pass)", f"{GENERAL_MODEL}, windows")
+SIZES = (10, 16, 20, 32, 64, 128, 256)  # below the window (plan's default rows), at it, past it
 SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
 
 
@@ -81,6 +87,8 @@ def default_maps(n: int, family: str) -> int:
 def _planner(predictors: dict, name: str, movement) -> Planner:
     """The planner of one row: the paper's one pass, windows, windows without the finishing, or
     the receding window; the general model's one pass or windows."""
+    if name == DEFAULT_PLANNER:
+        return Planner(predictors[DEFAULT_PLANNER], PlanOptions(movement=movement))
     if name in GENERAL_PLANNERS:
         predictors, name = predictors[GENERAL_MODEL], PLANNERS[GENERAL_PLANNERS.index(name)]
     else:
@@ -141,7 +149,7 @@ def arena_tasks(path: Path = ARENA) -> list:
     return out
 
 
-def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
+def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
     folder = Path(models_dir)
     files = {
@@ -153,6 +161,8 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
             f"{files[PAPER_MODEL]} is absent: the scale benchmark runs on the shipped {PAPER_MODEL}"
         )
     files = {name: path for name, path in files.items() if path.is_file()}
+    # plan's default model for each side below the window (repro.api.default_model)
+    defaults = {n: default_model((n, n), folder) for n in sizes if n < OURS.window}
     general = GENERAL_PLANNERS if GENERAL_MODEL in files else ()
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
     predictors = {
@@ -160,9 +170,9 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
         for name, path in files.items()
     }
     key = {
-        "models_sha256": {name: sha256_file(path) for name, path in files.items()},
+        "models_sha256": {str(path): sha256_file(path) for path in {*files.values(), *defaults.values()}},
         "seed": SEED,
-        "version": 4,
+        "version": 5,
     }
     done = {}
     if partial and Path(partial).is_file():
@@ -185,6 +195,8 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
         rows.append(done[ident])
 
     for n in sizes:
+        if n in defaults:  # opened once for the side
+            predictors[DEFAULT_PLANNER] = Counted(LiteRTPredictor(defaults[n]))
         for family in worlds.FAMILIES:
             count = maps or default_maps(n, family)
             cache = {}
@@ -196,7 +208,8 @@ def scale(sizes=(20, 32, 64, 128, 256), maps=None, models_dir="export", arena=AR
                 return cache["tasks"]
 
             names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
-            for name in (*names, *general):
+            default = (DEFAULT_PLANNER,) if n in defaults else ()
+            for name in (*names, *default, *general):
                 row(name, family, n, count, "paper", tasks_of)
     if arena and Path(arena).is_file():
         cache = {}
@@ -244,7 +257,7 @@ def _partial(args) -> Path | None:
 
 
 def run(args) -> str:
-    sizes = parse_sizes(args.sizes)
+    sizes = parse_sizes(args.sizes) if args.sizes else SIZES
     if args.maps is not None and args.maps < 1:
         raise InputError(f"--maps must be at least 1, got {args.maps}")
     rows = scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=_partial(args))

@@ -44,7 +44,9 @@ def add(sub) -> None:
         default=None,
         help="scale: maps per family and size (default: repro.bench.scale.default_maps)",
     )
-    p.add_argument("--sizes", default="20,32,64,128,256", help="scale: map sides, comma-separated")
+    p.add_argument(
+        "--sizes", default=None, help="scale: map sides, comma-separated (default: repro.bench.scale.SIZES)"
+    )
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
     p.add_argument(
         "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"
