@@ -20,9 +20,9 @@ found), the share of maps whose path the exit search's stations carried (SR less
 the coarse route's windows found alone), network passes and predictor calls (a batch of windows
 is one call), milliseconds per plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
-All on LiteRT, one thread, and but for plan's default on ``fcn_20_float32_resizable.tflite``; where the general model
-(``fcn_20_general``, issue 29) is shipped, its one pass and its windows on every family beside
-them. A benchmark: it prints
+All under LiteRT, one thread; every row but plan's default on ``fcn_20_float32_resizable.tflite``.
+Where the general model (``fcn_20_general``, issue 29) is shipped, its one pass and its windows
+on every family beside them. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
 an interrupted run resumes.
 """
