@@ -29,6 +29,7 @@ def exported(tmp_path_factory):
     model.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in model.get_weights()])
     model.save(run / "fcn_10.keras")
     state = {"run": 0, "epoch": 2, "best_epoch": 1, "stopped_by": "epoch cap", "seconds": 3.0}
+    state["history"] = [{"epoch": 1}, {"epoch": 2, "cpu": "Some CPU (AVX2)"}]
     summary = {"size": 10, "model": "fcn_10.keras", "best_run": 0, "best_val_accuracy": 0.5, "best_of": 1}
     summary["runs"] = [{**state, "precision": [[1, "float32"]]}]
     (run / "summary.json").write_text(json.dumps({**summary, "dataset": None, "hardware": "test"}))
@@ -186,6 +187,7 @@ def test_ship_records_the_run_and_every_file_in_the_manifest(exported):
     assert (
         record["best_epochs"] == {"0": 1} and record["epochs"] == {"0": 2} and record["wall_seconds"] == 3.0
     )
+    assert record["trained_on"] == {"0": [[1, None], [2, "Some CPU (AVX2)"]]}
     assert len(files) == 4 and "fcn_10.keras" in record["files"] and verify(folder) == []
 
 

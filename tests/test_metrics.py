@@ -69,12 +69,13 @@ def test_at_least_k_found_over_maps():
     assert at_least_found(found, 3) == 25.0
 
 
-def test_models_table_names_the_arithmetic_of_each_epoch_range():
-    from repro.paper.tables import models_table, precision_text
+def test_models_table_names_the_arithmetic_and_the_cpu_of_each_epoch_range():
+    from repro.paper.tables import models_table, segments_text
 
-    assert precision_text([[1, "float32"]], 40) == "float32"
+    assert segments_text([[1, "float32"]], 40) == "float32"
     switched = [[1, "float32"], [11, "mixed_bfloat16"]]
-    assert precision_text(switched, 40) == "float32 1-10, mixed_bfloat16 11-40"
+    assert segments_text(switched, 40) == "float32 1-10, mixed_bfloat16 11-40"
+    assert segments_text([], 40) == "not recorded"  # a run adopted without its history
     record = {
         "best_of_runs": 2,
         "best_run": 1,
@@ -84,10 +85,15 @@ def test_models_table_names_the_arithmetic_of_each_epoch_range():
         "wall_seconds": 7200.0,
         "hardware": "CPU, 2 cores",
         "precision": {"0": [[1, "float32"]], "1": [[1, "float32"], [11, "mixed_bfloat16"]]},
+        "trained_on": {"0": [[1, "AMD EPYC (AVX2)"]], "1": [[1, None], [8, "Xeon (AVX-512, AMX)"]]},
     }
     row = models_table({"fcn_20": record}).splitlines()[-1]
-    assert row.startswith("| fcn_20 | 2 | 30, 40 | 31 | 0.99000 | 2.00 |")
-    assert row.endswith("| float32; float32 1-10, mixed_bfloat16 11-40 |")
+    assert row.startswith("| fcn_20 | 2 | 30, 40 | 31 | 0.99000 | 2.00 | CPU, 2 cores |")
+    cpus = "AMD EPYC (AVX2); not recorded 1-7, Xeon (AVX-512, AMX) 8-40"
+    assert row.endswith(f"| {cpus} | float32; float32 1-10, mixed_bfloat16 11-40 |")
+    # a manifest entry shipped before the CPU was recorded says so rather than guess
+    del record["trained_on"]
+    assert "| not recorded; not recorded |" in models_table({"fcn_20": record})
 
 
 def test_fitted_polynomials_print_their_signs_once():

@@ -46,6 +46,7 @@ def history(run_dir):
 
 
 def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path, capsys):
+    from repro.core.cpu import describe
     from repro.nn.train import TrainOptions, train
 
     out = tmp_path / "run"
@@ -57,6 +58,7 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path, capsys):
         assert state["finished"] and state["epoch"] == 2 and state["stopped_by"] == "epoch cap"
         assert history(out / f"run_{r}") == [1, 2]
         assert not (out / f"run_{r}" / "checkpoint.keras").exists()
+        assert [row["cpu"] for row in state["history"]] == [describe()] * 2
     assert summary["best_val_accuracy"] == max(s["best_val_accuracy"] for s in summary["runs"])
 
     from repro.__main__ import main
@@ -180,9 +182,18 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
         train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
 
 
+def test_the_cpu_of_each_epoch_is_kept_as_segments_and_unrecorded_epochs_say_none():
+    from repro.nn.train import cpu_segments
+
+    rows = [{"epoch": 1}, {"epoch": 2}, *({"epoch": e, "cpu": c} for e, c in ((3, "A"), (4, "A"), (5, "B")))]
+    assert cpu_segments({"history": rows}) == [[1, None], [3, "A"], [5, "B"]]
+    assert cpu_segments({"history": []}) == []  # a run adopted from the manifest, without history
+
+
 @pytest.mark.slow
 def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(tiny_data, tmp_path):
-    from repro.nn.train import BEST_WEIGHTS, TrainOptions, train
+    from repro.core.cpu import describe
+    from repro.nn.train import BEST_WEIGHTS, TrainOptions, cpu_segments, train
 
     run_dir = tmp_path / "run_0"
     state = killed_run(run_dir, tiny_data, best_epoch=0, keep_best_weights=False)
@@ -192,6 +203,8 @@ def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(
     (run_dir / "state.json").write_text(json.dumps(dict(state, best_epoch=1)))
     summary = train(tiny_data, tmp_path, options)
     assert summary["runs"][0]["epoch"] == 2 and (run_dir / BEST_WEIGHTS).is_file()
+    # epoch 1 predates the CPU record (written by hand without one), epoch 2 names this machine
+    assert cpu_segments(summary["runs"][0]) == [[1, None], [2, describe()]]
 
 
 @pytest.mark.slow  # three short trainings: training plumbing, slow on 2 cores

@@ -1,6 +1,7 @@
 """What this CPU is and could do at most: its flags and its peak arithmetic (not in the paper).
 
-``make bench`` prints the peak, ``repro export`` names the CPU in the manifest.
+``make bench`` prints the peak; ``repro export`` names the CPU in the manifest, and training in
+each epoch of ``state.json`` (``describe``), since runs that span sessions change machines.
 
 The runtime's own matrix product says how fast a runtime is; it does not say how much of the
 chip is left unused. This module reads the CPU's model name, flags and clock (Linux
@@ -108,3 +109,9 @@ def heading(cpu: Cpu) -> str:
         f"{cpu.model}, {cpu.ghz:.2f} GHz {cpu.clock_source}; units counted: {cpu.units()}; "
         f"flags read: {', '.join(present)}"
     )
+
+
+def describe(cpu: Cpu | None = None) -> str:
+    """The CPU in a few words for a record: model and units, as "AMD EPYC (AVX2)"."""
+    cpu = cpu or read_cpu()
+    return f"{cpu.model} ({cpu.units()})"

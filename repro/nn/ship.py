@@ -2,8 +2,8 @@
 
 ``repro ship --run runs/fcn_10`` copies the run's best model (no optimizer state) to
 ``export/fcn_10.keras``, writes its TFLite variants, and records in the manifest the sha256 of
-every shipped file, the dataset's sha256, epochs, best validation accuracy, wall time, hardware,
-and every run the model is the best of.
+every shipped file, the dataset's sha256, epochs, best validation accuracy, wall time, hardware
+(and the CPU of each run's epochs), and every run the model is the best of.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.config import OURS
+from repro.core.cpu import describe
 from repro.files import (
     InputError,
     atomic_path,
@@ -26,6 +27,7 @@ from repro.files import (
     sha256_file,
 )
 from repro.nn.export import export_model
+from repro.nn.train import cpu_segments
 
 
 def ship(
@@ -67,9 +69,11 @@ def ship(
         "precision": {str(r["run"]): r["precision"] for r in summary["runs"]},  # [first epoch, policy]
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),
+        # [first epoch, CPU] segments, null where a run's epochs predate the record (cpu_segments)
+        "trained_on": {str(r["run"]): cpu_segments(r) for r in summary["runs"]},
         "calibration": _calibration(data if data and Path(data).is_file() else None, files),
         "files": _hashes([target, *files]),
-        "exported_on": exporting_cpu(),
+        "exported_on": describe(),
     }
     manifest["bytes_note"] = BYTES_NOTE
     atomic_write_json(manifest_file, manifest)
@@ -139,14 +143,7 @@ def calibration_dataset(model_path: Path, record: dict | None, data=None):
 def _update(record: dict, data, files: list[Path]) -> None:
     record["calibration"] = _calibration(data, files)
     record["files"].update(_hashes(files))
-    record["exported_on"] = exporting_cpu()
-
-
-def exporting_cpu() -> str:
-    from repro.core.cpu import read_cpu
-
-    cpu = read_cpu()
-    return f"{cpu.model} ({cpu.units()})"
+    record["exported_on"] = describe()
 
 
 def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) -> list[Path]:

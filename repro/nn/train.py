@@ -1,7 +1,8 @@
 """The learning procedure of section 2.3: MSE, Adam defaults, batch 64, early stopping, 5 runs.
 
 Every epoch ends with an atomic checkpoint (model + optimizer state), then one commit point:
-``state.json`` (epoch, early-stopping state, history, precision by epoch), written last, so
+``state.json`` (epoch, early-stopping state, history with each epoch's seconds and CPU, precision
+by epoch), written last, so
 ``--resume`` continues a killed run at its last committed epoch and skips finished runs. Each run
 keeps the weights of its best validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
 
@@ -28,6 +29,7 @@ import numpy as np
 import tensorflow as tf
 
 from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
+from repro.core.cpu import describe
 from repro.core.grid import encode_batch
 from repro.data.dataset import Dataset, load
 from repro.files import (
@@ -84,6 +86,8 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         self.clock = time.perf_counter()
         # pause_at: a time.perf_counter() instant, the same for every run of one train() call
         self.pause_at, self.paused = pause_at, False
+        # An epoch's seconds mean little without the machine: a run spanning sessions changes CPUs.
+        self.cpu = describe()
 
     def on_train_begin(self, logs=None):
         self.clock = time.perf_counter()
@@ -95,7 +99,8 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         seconds, self.clock = now - self.clock, now
         accuracy = float(logs["val_accuracy"])
         state = self.state
-        row = {"epoch": epoch + 1, "seconds": round(seconds, 2), **{k: float(v) for k, v in logs.items()}}
+        row = {"epoch": epoch + 1, "seconds": round(seconds, 2), "cpu": self.cpu}
+        row.update({k: float(v) for k, v in logs.items()})
         state["history"].append(row)
         if accuracy > state["best_val_accuracy"]:
             state.update(best_val_accuracy=accuracy, best_epoch=epoch + 1, wait=0)
@@ -161,6 +166,16 @@ def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -
     }
 
 
+def cpu_segments(state: dict) -> list:
+    """The CPU of each epoch as ``[first epoch, CPU]`` segments; CPU ``None`` for epochs recorded
+    before the history named it (and ``[]`` for a run adopted without history)."""
+    segments = []
+    for row in state["history"]:
+        if not segments or segments[-1][1] != row.get("cpu"):
+            segments.append([row["epoch"], row.get("cpu")])
+    return segments
+
+
 def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = PAPER) -> keras.Model:
     """The saved model's weights and optimizer state in a network computing at ``precision``."""
     model = compile_model(build_model(config, precision=precision), config)
@@ -207,7 +222,7 @@ def train_run(
     with strategy.scope() if strategy else contextlib.nullcontext():
         if state is not None and state["epoch"] > 0:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
-            print(f"run {run}: resuming after epoch {state['epoch']}", flush=True)
+            print(f"run {run}: resuming after epoch {state['epoch']} on {describe()}", flush=True)
             if not (run_dir / BEST_WEIGHTS).is_file():
                 # A run carried as its checkpoint alone: its best epoch must be the last one.
                 if state["best_epoch"] != state["epoch"]:
@@ -222,6 +237,7 @@ def train_run(
                 print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
+            print(f"run {run}: seed {state['seed']}, {state['precision'][0][1]}, on {describe()}", flush=True)
             model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
     stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at)
     if state["wait"] < config.patience and state["epoch"] < options.epochs:

@@ -17,7 +17,7 @@ from repro.core.views import Views
 from repro.files import InputError, atomic_write_json, read_json
 from repro.paper import evaluate
 from repro.paper.authors10 import figure_maps
-from repro.paper.tables import markdown_table, precision_text
+from repro.paper.tables import markdown_table, segments_text
 
 VIEWS = 8  # the symmetric views of the second score (issue 27's remedy beside the paper's walk)
 
@@ -27,7 +27,7 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
     authors' 10x10 figure maps, the paper's walk and ``VIEWS`` views."""
     from repro.nn.model import build_model
     from repro.nn.predict import keras_predictor
-    from repro.nn.train import BEST_WEIGHTS, load_best_weights
+    from repro.nn.train import BEST_WEIGHTS, cpu_segments, load_best_weights
 
     run_dir = Path(run_dir)
     if limit is not None and limit < 1:
@@ -61,7 +61,8 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
                 "finished": state["finished"],
                 "stopped_by": state.get("stopped_by"),
                 "hours": state["seconds"] / 3600,
-                "precision": precision_text(state["precision"], state["epoch"]),
+                "precision": segments_text(state["precision"], state["epoch"]),
+                "cpu": segments_text(cpu_segments(state), state["epoch"]),
                 "adopted": "adopted_from" in state,
                 "sr": scores[1]["sr"],
                 "op": scores[1]["op"],
@@ -97,6 +98,7 @@ def runs_table(scored: dict) -> str:
         "epochs (best)",
         "val. accuracy",
         "trained",
+        "CPU by epoch",
         f"SR / OP %, paper's walk ({scored['maps']} maps)",
         f"OP %, {scored['views']} views",
     ]
@@ -112,6 +114,7 @@ def runs_table(scored: dict) -> str:
                 f"{r['epochs']} ({r['best_epoch']}), {state}",
                 f"{r['best_val_accuracy']:.5f}",
                 f"{r['hours']:.1f} h, {r['precision']}",
+                r.get("cpu", "not recorded"),
                 f"{r['sr']:.2f} / {r['op']:.2f}",
                 f"{r['op_views']:.2f}",
             ]

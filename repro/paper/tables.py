@@ -41,19 +41,29 @@ def _ci(summary: dict, key: str, digits: int = 1) -> str:
     return f"{value:.{digits}f} [{interval[0]:.{digits}f}, {interval[1]:.{digits}f}]"
 
 
-def precision_text(segments: list, epochs: int) -> str:
-    """``[[1, "float32"], [11, "mixed_bfloat16"]]`` over 40 epochs -> "float32 1-10, mixed_bfloat16 11-40"."""
+def segments_text(segments: list, epochs: int) -> str:
+    """``[[1, "float32"], [11, "mixed_bfloat16"]]`` over 40 epochs -> "float32 1-10, mixed_bfloat16 11-40".
+
+    Used for a run's arithmetic and its CPUs; a segment without a value (epochs trained before the
+    history named the CPU) reads "not recorded", and so does a run without any segment.
+    """
+    if not segments:
+        return "not recorded"
+    labels = [label or "not recorded" for _, label in segments]
     if len(segments) == 1:
-        return segments[0][1]
+        return labels[0]
     ends = [start - 1 for start, _ in segments[1:]] + [epochs]
-    return ", ".join(f"{policy} {start}-{end}" for (start, policy), end in zip(segments, ends, strict=True))
+    ranges = zip([start for start, _ in segments], ends, strict=True)
+    return ", ".join(f"{label} {start}-{end}" for label, (start, end) in zip(labels, ranges, strict=True))
 
 
 def models_table(manifest: dict) -> str:
     rows = []
     for name, m in sorted(manifest.items()):
         epochs = ", ".join(str(v) for v in m["epochs"].values())
-        arithmetic = "; ".join(precision_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"])
+        arithmetic = "; ".join(segments_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"])
+        trained_on = m.get("trained_on", {})  # absent from entries shipped before it was recorded
+        cpus = "; ".join(segments_text(trained_on.get(run, []), m["epochs"][run]) for run in m["epochs"])
         rows.append(
             [
                 name,
@@ -63,11 +73,12 @@ def models_table(manifest: dict) -> str:
                 f"{m['best_val_accuracy']:.5f}",
                 f"{m['wall_seconds'] / 3600:.2f}",
                 m["hardware"],
+                cpus,
                 arithmetic,
             ]
         )
     header = ["model", "best of runs", "epochs per run", "best epoch", "best val. accuracy", "hours"]
-    return markdown_table(header + ["hardware", "arithmetic"], rows)
+    return markdown_table(header + ["hardware", "CPU by epoch", "arithmetic"], rows)
 
 
 def single_table(single: dict) -> str:
