@@ -458,3 +458,21 @@ def test_export_check_finds_a_fresh_export_within_tolerance_and_touches_nothing(
     rows = check_exports(folder, maps=20, calibration=50)
     assert {r["file"] for r in rows} >= {"fcn_10_int8.tflite", "fcn_10_float32_resizable.tflite"}
     assert all(r["within"] for r in rows) and _snapshot(folder) == before
+
+
+def test_export_check_compares_differing_files_by_the_paths_the_paper_walk_takes():
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPredictor
+    from repro.data.dataset import test_split
+    from repro.nn.ship import _compare
+    from repro.paper.evaluate import score_paths
+
+    # float16 weights against the float32 file: other bytes, nearly the same output
+    fresh, shipped = (ROOT / "export" / f"fcn_10_{v}.tflite" for v in ("float16", "float32"))
+    row = _compare(fresh, shipped, maps=30)
+    data = test_split(10, limit=30)
+    x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+    walked = [score_paths(data, LiteRTPredictor(f)(x), 1)["paths"] for f in (fresh, shipped)]
+    expected = np.mean([a == b for a, b in zip(*walked, strict=True)])
+    assert not row["identical"] and row["same_paths"] == pytest.approx(expected)
+    assert 0 < row["max_abs_difference"] <= 1e-2 and row["within"] == (expected >= 0.99)

@@ -18,7 +18,8 @@ def fake_runs(out):
     but with the better validation accuracy (an unfinished run is never the one shipped)."""
     from repro.files import atomic_write_json
     from repro.nn.model import build_model, load_model
-    from repro.nn.train import BEST_WEIGHTS, new_state, save_best_weights, set_seed
+    from repro.nn.record import BEST_WEIGHTS, new_state, save_best_weights
+    from repro.nn.train import set_seed
 
     for run, model, finished, accuracy in ((0, None, True, 0.95), (1, "fresh", False, 0.99)):
         run_dir = out / f"run_{run}"

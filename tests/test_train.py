@@ -25,7 +25,8 @@ def tiny_data(tmp_path_factory):
 def killed_run(run_dir, tiny_data, best_epoch: int, keep_best_weights: bool):
     """A float32 run killed after epoch 1, written by hand: checkpoint, state and maybe best weights."""
     from repro.nn.model import build_model, compile_model
-    from repro.nn.train import BEST_WEIGHTS, arrays, new_state, save_best_weights
+    from repro.nn.record import BEST_WEIGHTS, new_state, save_best_weights
+    from repro.nn.train import arrays
 
     run_dir.mkdir()
     data = dataset.load(tiny_data)
@@ -183,7 +184,7 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
 
 
 def test_the_cpu_of_each_epoch_is_kept_as_segments_and_unrecorded_epochs_say_none():
-    from repro.nn.train import cpu_segments
+    from repro.nn.record import cpu_segments
 
     rows = [{"epoch": 1}, {"epoch": 2}, *({"epoch": e, "cpu": c} for e, c in ((3, "A"), (4, "A"), (5, "B")))]
     assert cpu_segments({"history": rows}) == [[1, None], [3, "A"], [5, "B"]]
@@ -193,7 +194,8 @@ def test_the_cpu_of_each_epoch_is_kept_as_segments_and_unrecorded_epochs_say_non
 @pytest.mark.slow
 def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(tiny_data, tmp_path):
     from repro.core.cpu import describe
-    from repro.nn.train import BEST_WEIGHTS, TrainOptions, cpu_segments, train
+    from repro.nn.record import BEST_WEIGHTS, cpu_segments
+    from repro.nn.train import TrainOptions, train
 
     run_dir = tmp_path / "run_0"
     state = killed_run(run_dir, tiny_data, best_epoch=0, keep_best_weights=False)
@@ -209,7 +211,8 @@ def test_a_run_carried_as_its_checkpoint_alone_resumes_only_from_its_best_epoch(
 
 @pytest.mark.slow  # three short trainings: training plumbing, slow on 2 cores
 def test_one_run_alone_waits_for_the_others_and_a_paused_run_carries_as_its_checkpoint(tiny_data, tmp_path):
-    from repro.nn.train import BEST_WEIGHTS, TrainOptions, train
+    from repro.nn.record import BEST_WEIGHTS
+    from repro.nn.train import TrainOptions, train
 
     out = tmp_path / "runs"
     # Run 1 alone, paused after its first epoch (always its best so far): nothing final is written.
@@ -252,7 +255,8 @@ def test_the_pause_clock_runs_from_the_command_start_over_all_its_runs(tiny_data
 def test_the_pause_comes_at_the_first_best_epoch_once_its_instant_has_passed(tmp_path):
     import keras
 
-    from repro.nn.train import BEST_WEIGHTS, ResumableEarlyStopping, new_state
+    from repro.nn.record import BEST_WEIGHTS, new_state
+    from repro.nn.train import ResumableEarlyStopping
 
     model = keras.Sequential([keras.Input((2,)), keras.layers.Dense(1)])
     stopper = ResumableEarlyStopping(tmp_path, 10, new_state(0, 0, "float32", None), pause_at=0.0)
@@ -285,7 +289,8 @@ def test_a_shipped_best_of_one_becomes_run_0_of_the_best_of_more(tiny_data, tmp_
     import numpy as np
 
     from repro.nn.model import build_model, load_model
-    from repro.nn.train import TrainOptions, adopt_shipped, train
+    from repro.nn.record import adopt_shipped
+    from repro.nn.train import TrainOptions, train
 
     export = tmp_path / "export"
     export.mkdir()

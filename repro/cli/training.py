@@ -14,7 +14,7 @@ from repro.files import InputError
 
 
 def _train(args) -> int:
-    from repro.nn import train
+    from repro.nn import record, train
 
     if not 0 <= args.seed <= 2**32 - args.runs:  # Keras seeds are 32-bit; run r uses seed + r
         raise InputError(f"--seed must be 0 to {2**32 - args.runs} for {args.runs} runs, got {args.seed}")
@@ -22,7 +22,7 @@ def _train(args) -> int:
         raise InputError(f"--pause-after must be 0 or more minutes, got {args.pause_after}")
 
     if args.adopt:
-        state = train.adopt_shipped(args.adopt, args.out, args.data)
+        state = record.adopt_shipped(args.adopt, args.out, args.data)
         print(
             f"{args.out}/run_0: {args.adopt} as run 0 (best epoch {state['best_epoch']} of {state['epoch']})"
         )

@@ -27,7 +27,7 @@ from repro.files import (
     sha256_file,
 )
 from repro.nn.export import export_model
-from repro.nn.train import cpu_segments
+from repro.nn.record import cpu_segments
 
 
 def ship(
@@ -255,9 +255,9 @@ def check_exports(
 def _compare(fresh: Path, shipped_file: Path, maps: int) -> dict:
     """One fresh file against the shipped one (the module docstring of ``check_exports``)."""
     from repro.core.grid import encode_batch
+    from repro.core.reconstruct import reconstruct_path
     from repro.core.runtime import LiteRTPredictor
     from repro.data.dataset import test_split
-    from repro.paper.evaluate import score_paths
 
     facts = read_json(fresh.with_suffix(".json"), "sidecar")
     row = {
@@ -270,8 +270,12 @@ def _compare(fresh: Path, shipped_file: Path, maps: int) -> dict:
     data = test_split(facts["n"], limit=maps)
     x = encode_batch(data.maps, data.starts[:, :1], data.goals)
     ours, theirs = LiteRTPredictor(fresh)(x), LiteRTPredictor(shipped_file)(x)
-    pairs = zip(score_paths(data, ours, 1)["paths"], score_paths(data, theirs, 1)["paths"], strict=True)
-    row["same_paths"] = float(np.mean([a == b for a, b in pairs]))
+    tasks = list(zip(data.maps, data.starts[:, 0], data.goals, strict=True))
+    same = [
+        reconstruct_path(a, grid, start, goal) == reconstruct_path(b, grid, start, goal)
+        for a, b, (grid, start, goal) in zip(ours, theirs, tasks, strict=True)
+    ]
+    row["same_paths"] = float(np.mean(same))
     row["max_abs_difference"] = float(np.abs(ours - theirs).max())
     row["within"] = bool(
         row["same_paths"] >= SAME_PATHS_NEEDED

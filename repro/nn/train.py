@@ -1,10 +1,10 @@
 """The learning procedure of section 2.3: MSE, Adam defaults, batch 64, early stopping, 5 runs.
 
 Every epoch ends with an atomic checkpoint (model + optimizer state), then one commit point:
-``state.json`` (epoch, early-stopping state, history with each epoch's seconds and CPU, precision
-by epoch), written last, so
-``--resume`` continues a killed run at its last committed epoch and skips finished runs. Each run
-keeps the weights of its best validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
+``state.json`` (``repro.nn.record``: epoch, early-stopping state, history with each epoch's
+seconds and CPU, precision by epoch), written last, so ``--resume`` continues a killed run at its
+last committed epoch and skips finished runs. Each run keeps the weights of its best
+validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
 
 Layout of ``out/``::
 
@@ -18,7 +18,6 @@ Layout of ``out/``::
 from __future__ import annotations
 
 import contextlib
-import io
 import os
 import time
 from dataclasses import dataclass
@@ -35,12 +34,12 @@ from repro.data.dataset import Dataset, load
 from repro.files import (
     InputError,
     atomic_path,
-    atomic_write_bytes,
     atomic_write_json,
     check_output_folder,
     read_json,
 )
 from repro.nn.model import build_model, compile_model, strip_optimizer
+from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
 from repro.registry import model_name
 
 
@@ -59,18 +58,6 @@ def arrays(dataset: Dataset) -> tuple[np.ndarray, np.ndarray]:
 def atomic_save_model(model: keras.Model, path: Path) -> None:
     with atomic_path(path) as tmp:
         model.save(tmp)
-
-
-def save_best_weights(model: keras.Model, path: Path) -> None:
-    """Layer weights only (2.8 MB): Keras' ``save_weights`` would add 5.7 MB of Adam state."""
-    buffer = io.BytesIO()
-    np.savez(buffer, *model.get_weights())
-    atomic_write_bytes(path, buffer.getvalue())
-
-
-def load_best_weights(model: keras.Model, path: Path) -> None:
-    with np.load(path, allow_pickle=False) as archive:
-        model.set_weights([archive[f"arr_{i}"] for i in range(len(archive.files))])
 
 
 class ResumableEarlyStopping(keras.callbacks.Callback):
@@ -145,35 +132,6 @@ class TrainOptions:
     # Train this run alone (seed + run); the other runs' finished states in ``out/`` count towards
     # the best of ``runs``. Not in the paper: our choice, so five runs spread over sessions or machines.
     only_run: int | None = None
-
-
-BEST_WEIGHTS = "best.weights.npz"
-
-
-def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -> dict:
-    return {
-        "run": run,
-        "seed": seed,
-        "dataset_sha256": dataset_sha256,
-        "history": [],  # one row per finished epoch
-        "epoch": 0,
-        "best_val_accuracy": -1.0,
-        "best_epoch": 0,
-        "wait": 0,
-        "seconds": 0.0,
-        "finished": False,
-        "precision": [[1, precision]],  # [first epoch, policy] segments
-    }
-
-
-def cpu_segments(state: dict) -> list:
-    """The CPU of each epoch as ``[first epoch, CPU]`` segments; CPU ``None`` for epochs recorded
-    before the history named it (and ``[]`` for a run adopted without history)."""
-    segments = []
-    for row in state["history"]:
-        if not segments or segments[-1][1] != row.get("cpu"):
-            segments.append([row["epoch"], row.get("cpu")])
-    return segments
 
 
 def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = PAPER) -> keras.Model:
@@ -309,60 +267,6 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     }
     atomic_write_json(out_dir / "summary.json", summary)
     return summary
-
-
-def finished_state(run_dir: Path, dataset_sha256: str | None) -> dict | None:
-    """A finished run's state on the same dataset, or None while it has not finished."""
-    state_file = run_dir / "state.json"
-    if not state_file.is_file():
-        return None
-    state = read_json(state_file, "training state")
-    if state.get("dataset_sha256") != dataset_sha256:
-        raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
-    if not state["finished"]:
-        return None
-    if not (run_dir / BEST_WEIGHTS).is_file():
-        raise InputError(f"{run_dir} has finished but lacks {BEST_WEIGHTS}")
-    return state
-
-
-def adopt_shipped(model_path, out_dir, data_path) -> dict:
-    """Record a shipped best-of-one model as the finished run 0 of ``out_dir``.
-
-    A shipped model trained as one run (seed 0, its manifest entry) is run 0 of the paper's best
-    of five: its state.json is rebuilt from the manifest (epochs, best epoch, validation accuracy,
-    precision, seconds; no per-epoch history, which the manifest does not keep) and its weights
-    become run 0's best weights, so ``--only-run 1..4`` add the other four. Refused unless the
-    manifest says it was one run on this very dataset.
-    """
-    model_path, run_dir = Path(model_path), Path(out_dir) / "run_0"
-    manifest = read_json(model_path.parent / "MANIFEST.json", "manifest")
-    record = manifest["models"].get(model_path.stem)
-    digest = load(data_path).manifest.get("sha256")
-    if record is None or record.get("best_of_runs") != 1 or record.get("best_run") != 0:
-        raise InputError(f"{model_path} is not a shipped best-of-one run 0 in its MANIFEST.json")
-    if record.get("dataset_sha256") != digest:
-        raise InputError(f"{model_path} was trained on another dataset than {data_path}")
-    if (run_dir / "state.json").exists():
-        raise InputError(f"{run_dir} already holds a run")
-    state = new_state(0, 0, record["precision"]["0"][0][1], digest)
-    state.update(
-        epoch=record["epochs"]["0"],
-        best_epoch=record["best_epochs"]["0"],
-        best_val_accuracy=record["best_val_accuracy"],
-        wait=record["epochs"]["0"] - record["best_epochs"]["0"],
-        seconds=record["wall_seconds"],
-        precision=record["precision"]["0"],
-        finished=True,
-        stopped_by=record["stopped_by"]["0"],
-        adopted_from=f"{model_path.name} (sha256 {record['files'][model_path.name]})",
-    )
-    run_dir.mkdir(parents=True)
-    from repro.nn.model import load_model
-
-    save_best_weights(load_model(model_path), run_dir / BEST_WEIGHTS)
-    atomic_write_json(run_dir / "state.json", state)
-    return state
 
 
 def hardware() -> str:

@@ -27,7 +27,7 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
     authors' 10x10 figure maps, the paper's walk and ``VIEWS`` views."""
     from repro.nn.model import build_model
     from repro.nn.predict import keras_predictor
-    from repro.nn.train import BEST_WEIGHTS, cpu_segments, load_best_weights
+    from repro.nn.record import BEST_WEIGHTS, cpu_segments, load_best_weights
 
     run_dir = Path(run_dir)
     if limit is not None and limit < 1:
