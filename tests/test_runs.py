@@ -39,6 +39,8 @@ def fake_runs(out):
             seconds=7200.0,
             stopped_by="early stopping" if finished else None,
         )
+        if not finished:  # its epochs name their CPU; run 0's history predates that record
+            state["history"] = [{"epoch": e, "cpu": "Some CPU (AVX2)"} for e in range(1, 32)]
         atomic_write_json(run_dir / "state.json", state)
     return out
 
@@ -62,6 +64,7 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     assert scored["best_run"] == 0  # run 1's accuracy is higher, but it has not finished
     table = runs_table(scored)
     assert "**0 (0), shipped**" in table and "31 (21), running" in table and "2.0 h, float32" in table
+    assert "| 2.0 h, float32 | not recorded |" in table and "| 2.0 h, float32 | Some CPU (AVX2) |" in table
 
 
 def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
