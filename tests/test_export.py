@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -476,3 +477,43 @@ def test_export_check_compares_differing_files_by_the_paths_the_paper_walk_takes
     expected = np.mean([a == b for a, b in zip(*walked, strict=True)])
     assert not row["identical"] and row["same_paths"] == pytest.approx(expected)
     assert 0 < row["max_abs_difference"] <= 1e-2 and row["within"] == (expected >= 0.99)
+
+
+def test_a_best_of_more_whose_best_is_the_shipped_network_keeps_its_files(exported, tmp_path, capsys):
+    from repro.nn.model import build_model
+    from repro.nn.ship import same_weights, ship, verify_record
+
+    shipped, _ = exported
+    folder = tmp_path / "export"
+    shutil.copytree(shipped, folder)
+    before = _snapshot(folder)
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(folder / "fcn_10.keras", run / "fcn_10.keras")  # run 0, adopted: the same network
+    runs = [
+        {"run": r, "epoch": 9 + r, "best_epoch": 5 + r, "stopped_by": "early stopping", "seconds": 60.0}
+        for r in range(5)
+    ]
+    for state in runs:
+        state.update(precision=[[1, "float32"]], history=[{"epoch": 1, "cpu": "Some CPU (AVX2)"}])
+    summary = {"size": 10, "model": "fcn_10.keras", "best_run": 0, "best_val_accuracy": 0.5, "best_of": 5}
+    summary.update(runs=runs, dataset=None, hardware="test")
+    (run / "summary.json").write_text(json.dumps(summary))
+    old = json.loads((folder / "MANIFEST.json").read_text())["models"]["fcn_10"]
+
+    record = ship(run, folder, name="fcn_10")
+    assert "its files are kept" in capsys.readouterr().out
+    after = _snapshot(folder)
+    assert {k: v for k, v in after.items() if k != "MANIFEST.json"} == {
+        k: v for k, v in before.items() if k != "MANIFEST.json"
+    }
+    assert record["best_of_runs"] == 5 and record["epochs"] == {str(r): 9 + r for r in range(5)}
+    assert record["files"] == old["files"] and record["exported_on"] == old["exported_on"]
+    assert verify_record(folder, record) == []
+    # another network, or a shipped file that no longer matches its sha256, is exported anew
+    other = tmp_path / "other.keras"
+    build_model().save(other)
+    shipped_model = folder / "fcn_10.keras"
+    assert not same_weights(other, shipped_model) and same_weights(run / "fcn_10.keras", shipped_model)
+    (folder / "fcn_10_int8.json").write_text("{}")
+    assert verify_record(folder, record) == ["fcn_10_int8.json"]

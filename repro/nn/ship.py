@@ -33,7 +33,12 @@ from repro.nn.record import cpu_segments
 def ship(
     run_dir, export_dir="export", name: str | None = None, calibration: int = OURS.calibration_maps
 ) -> dict:
-    """Copy a finished run's model into ``export_dir`` with its TFLite variants and manifest entry."""
+    """Copy a finished run's model into ``export_dir`` with its TFLite variants and manifest entry.
+
+    Where the run's best weights are the shipped model's own (a best of five whose best is the
+    adopted run 0), the shipped files stay byte for byte and only the training record changes:
+    a re-export would give other bytes on another CPU (``BYTES_NOTE``) for the same network.
+    """
     run_dir, export_dir = Path(run_dir), Path(export_dir)
     summary_file = run_dir / "summary.json"
     if not run_dir.is_dir():
@@ -43,19 +48,22 @@ def ship(
     summary = read_json(summary_file, "training summary")
     name = name or Path(summary["model"]).stem
     target = export_dir / f"{name}.keras"
-    with atomic_path(target) as tmp:
-        shutil.copyfile(run_dir / summary["model"], tmp)
-    # The training record beside the model tells the exporter its size.
-    data = summary.get("dataset")
-    files = export_model(
-        target,
-        export_dir,
-        size=summary["size"],
-        calibration=calibration,
-        data=data if data and Path(data).is_file() else None,
-    )
     manifest_file = export_dir / "MANIFEST.json"
     manifest = read_json(manifest_file, "manifest") if manifest_file.is_file() else {"models": {}}
+    shipped = manifest["models"].get(name)
+    data = summary.get("dataset")
+    data = data if data and Path(data).is_file() else None
+    unchanged = shipped is not None and not verify_record(export_dir, shipped)
+    if unchanged and same_weights(run_dir / summary["model"], target):
+        kept = {key: shipped[key] for key in ("calibration", "files", "exported_on") if key in shipped}
+        print(f"{name}: the run's best weights are the shipped model's; its files are kept", flush=True)
+    else:
+        with atomic_path(target) as tmp:
+            shutil.copyfile(run_dir / summary["model"], tmp)
+        # The training record beside the model tells the exporter its size.
+        files = export_model(target, export_dir, size=summary["size"], calibration=calibration, data=data)
+        kept = {"calibration": _calibration(data, files), "files": _hashes([target, *files])}
+        kept["exported_on"] = describe()
     manifest["models"][name] = {
         "size": summary["size"],
         "dataset": summary.get("dataset"),
@@ -71,13 +79,23 @@ def ship(
         "hardware": summary.get("hardware"),
         # [first epoch, CPU] segments, null where a run's epochs predate the record (cpu_segments)
         "trained_on": {str(r["run"]): cpu_segments(r) for r in summary["runs"]},
-        "calibration": _calibration(data if data and Path(data).is_file() else None, files),
-        "files": _hashes([target, *files]),
-        "exported_on": describe(),
+        **kept,
     }
     manifest["bytes_note"] = BYTES_NOTE
     atomic_write_json(manifest_file, manifest)
     return manifest["models"][name]
+
+
+def same_weights(model_a: Path, model_b: Path) -> bool:
+    """Whether two .keras files hold the same network, weight for weight (optimizer state aside)."""
+    from repro.nn.model import load_model
+
+    if not model_b.is_file():
+        return False
+    a, b = load_model(model_a).get_weights(), load_model(model_b).get_weights()
+    return len(a) == len(b) and all(
+        x.shape == y.shape and np.array_equal(x, y) for x, y in zip(a, b, strict=True)
+    )
 
 
 def reexport(
@@ -217,13 +235,16 @@ def verify(export_dir="export") -> list[str]:
     """Names of shipped files whose sha256 differs from the manifest, or that are missing."""
     export_dir = Path(export_dir)
     manifest = read_json(export_dir / "MANIFEST.json", "manifest")
-    bad = []
-    for record in manifest["models"].values():
-        for name, digest in record["files"].items():
-            path = export_dir / name
-            if not path.is_file() or sha256_file(path) != digest:
-                bad.append(name)
-    return bad
+    return [name for record in manifest["models"].values() for name in verify_record(export_dir, record)]
+
+
+def verify_record(export_dir: Path, record: dict) -> list[str]:
+    """The files of one manifest entry that are missing or differ from their sha256."""
+    return [
+        name
+        for name, digest in record["files"].items()
+        if not (export_dir / name).is_file() or sha256_file(export_dir / name) != digest
+    ]
 
 
 # What a re-export elsewhere must keep (``check_exports``): the same paths on this share of the
