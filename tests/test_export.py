@@ -265,11 +265,13 @@ def test_int8_is_fully_integer_and_the_check_refuses_a_float_model(exported):
 
 
 @pytest.mark.slow  # two full exports with int8 calibration: 40-90 s on 2 cores
-def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
+def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported, tmp_path):
     from repro.files import atomic_write_json, sha256_file
     from repro.nn.ship import reexport, verify
 
-    folder, files = exported
+    shipped, files = exported
+    folder = tmp_path / "export"  # a copy: the module's other tests read the shipped folder as made
+    shutil.copytree(shipped, folder)
     names = ["fcn_10.keras", *(p.name for p in files), *(p.with_suffix(".json").name for p in files)]
     record = {"size": 10, "dataset": None, "files": {name: sha256_file(folder / name) for name in names}}
     record["files"]["fcn_10_int8.tflite"] = "0" * 64  # as if an older exporter had written it
@@ -285,8 +287,6 @@ def test_reexport_of_a_shipped_model_keeps_the_manifest_true(exported):
 
 @pytest.mark.slow  # two full exports with int8 calibration: 40-90 s on 2 cores
 def test_reexport_reproduces_int8_byte_for_byte_or_refuses_other_calibration_maps(exported, tmp_path):
-    import shutil
-
     from repro.files import atomic_write_json, read_json, sha256_file
     from repro.nn.ship import reexport
 
