@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from repro.files import InputError
 from tests.conftest import ROOT
 
 SHIPPED = ROOT / "export" / "fcn_10_released.keras"
@@ -102,6 +103,38 @@ def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
     text = (tmp_path / "tables.md").read_text()
     assert "## fcn_10_released, run by run (2 of section 2.3's 5 runs finished)" in text
     assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), shipped**" in text
+
+
+def _scored_manifest(tmp_path):
+    """The manifest as make paper scored it (one best-of-one model), and an empty models folder."""
+    record = {"best_of_runs": 1, "epochs": {"0": 63}, "files": {"fcn_10_released.keras": "aa"}}
+    models = tmp_path / "models"
+    models.mkdir()
+    return {"fcn_10_released": record}, models, record
+
+
+def test_tables_only_shows_the_manifest_record_now_where_the_scored_files_are_unchanged(tmp_path):
+    from repro.paper.job import current_manifest
+
+    scored, models, record = _scored_manifest(tmp_path)
+    now = {**record, "best_of_runs": 5, "epochs": {"0": 63, "1": 79}}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": {"fcn_10_released": now}}))
+    assert current_manifest(scored, models, tmp_path / "results.json") == {"fcn_10_released": now}
+    assert current_manifest(scored, tmp_path / "nowhere", tmp_path) == scored  # no manifest: as scored
+
+
+@pytest.mark.parametrize("change", ["a file", "a model added"])
+def test_tables_only_refuses_when_a_shipped_file_changed_since_it_was_scored(tmp_path, change):
+    from repro.paper.job import current_manifest
+
+    scored, models, record = _scored_manifest(tmp_path)
+    if change == "a file":
+        now = {"fcn_10_released": {**record, "files": {"fcn_10_released.keras": "bb"}}}
+    else:
+        now = {"fcn_10_released": record, "fcn_20_general": record}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": now}))
+    with pytest.raises(InputError, match="make paper"):
+        current_manifest(scored, models, tmp_path / "results.json")
 
 
 def test_runs_of_a_folder_without_runs_is_one_line_and_exit_2(tmp_path, capsys):

@@ -188,7 +188,8 @@ def test_the_cpu_of_each_epoch_is_kept_as_segments_and_unrecorded_epochs_say_non
 
     rows = [{"epoch": 1}, {"epoch": 2}, *({"epoch": e, "cpu": c} for e, c in ((3, "A"), (4, "A"), (5, "B")))]
     assert cpu_segments({"history": rows}) == [[1, None], [3, "A"], [5, "B"]]
-    assert cpu_segments({"history": []}) == []  # a run adopted from the manifest, without history
+    assert cpu_segments({"history": [], "epoch": 63}) == [[1, None]]  # adopted from the manifest
+    assert cpu_segments({"history": [], "epoch": 0}) == []  # a run that has not trained yet
 
 
 @pytest.mark.slow

@@ -57,7 +57,7 @@ def _paper(args) -> int:
     if args.tables_only:
         from repro.paper.job import write_tables
 
-        write_tables(args.out, args.reproduction)
+        write_tables(args.out, args.reproduction, args.models)
         print(f"wrote {args.out}/tables.md from {args.out}/results.json (nothing scored again)")
         return 0
     clock = time.perf_counter()
@@ -117,7 +117,8 @@ def add(sub) -> None:
     p.add_argument(
         "--tables-only",
         action="store_true",
-        help="rewrite tables.md (and --reproduction's block) from --out's results.json; nothing is scored",
+        help="rewrite tables.md (and --reproduction's block) from --out's results.json and the training "
+        "record of --models' MANIFEST.json; nothing is scored (refused where a shipped file changed)",
     )
     p.set_defaults(handler=_paper)
     p = stage(

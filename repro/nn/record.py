@@ -38,7 +38,9 @@ def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -
 
 def cpu_segments(state: dict) -> list:
     """The CPU of each epoch as ``[first epoch, CPU]`` segments; CPU ``None`` for epochs recorded
-    before the history named it (and ``[]`` for a run adopted without history)."""
+    before the history named it, and for every epoch of a run adopted without history."""
+    if not state["history"] and state.get("epoch", 0) > 0:
+        return [[1, None]]
     segments = []
     for row in state["history"]:
         if not segments or segments[-1][1] != row.get("cpu"):

@@ -123,7 +123,7 @@ def run_paper(
     results["runs"] = scored_runs(out_dir)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
-    write_tables(out_dir, reproduction)
+    write_tables(out_dir, reproduction, models_dir)
     return results
 
 
@@ -135,14 +135,48 @@ def scored_runs(out_dir: Path) -> dict:
     }
 
 
-def write_tables(out_dir, reproduction=None) -> None:
-    """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``."""
+def write_tables(out_dir, reproduction=None, models_dir=None) -> None:
+    """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``.
+
+    The runs records ``repro runs`` wrote since, and the manifest's training record where the
+    scored files are unchanged (``current_manifest``), go into results.json too, so that it keeps
+    what its tables show.
+    """
     out_dir = Path(out_dir)
-    results = read_json(out_dir / "results.json", "results file of repro paper")
-    results["runs"] = scored_runs(out_dir)  # repro runs may have written one since
+    path = out_dir / "results.json"
+    saved = read_json(path, "results file of repro paper")
+    folder = Path(models_dir or saved.get("models_dir", "export"))
+    manifest = current_manifest(saved.get("manifest"), folder, path)
+    results = {**saved, "runs": scored_runs(out_dir), "manifest": manifest}
+    if manifest is None:
+        del results["manifest"]
+    if results != saved:
+        atomic_write_bytes(path, (json.dumps(clean(results), indent=2) + "\n").encode())
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
     if reproduction:
         update_reproduction(reproduction, results, out_dir.name)
+
+
+def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) -> dict | None:
+    """The shipped models' training record as the manifest has it now, where their files are the
+    ones scored.
+
+    A best of more runs whose best is the shipped network rewrites only its manifest entry (runs,
+    epochs; ``repro ship`` keeps the files), so the tables may show the new record with nothing
+    scored again. A file changed, or a model added or gone, leaves the scores stale: refused.
+    """
+    path = models_dir / "MANIFEST.json"
+    if scored is None or not path.is_file():
+        return scored
+    now = read_json(path, "manifest")["models"]
+    changed = sorted(set(scored) ^ set(now))
+    changed += sorted(n for n in set(scored) & set(now) if scored[n]["files"] != now[n]["files"])
+    if changed:
+        raise InputError(
+            f"{', '.join(changed)} in {path} changed since {results_path} was scored: "
+            "run `make paper` to score the shipped models again"
+        )
+    return now
 
 
 def compare_released_astar(released) -> dict:
