@@ -112,6 +112,8 @@ train-multi-released: data/mixed_released_15.npz
 data/general_20.npz: | $(STAMP)
 	$(PY) -m repro data --size 20 --samples $(SAMPLES) --generator general --out $@
 
+# One run (our choice, for training time: README says how long an epoch takes); RUNS=5 for the paper's best of five.
+train-general: RUNS = 1
 train-general: data/general_20.npz
 	$(PY) -m repro train --data $< --out runs/fcn_20_general $(TRAIN_FLAGS)
 
