@@ -147,9 +147,9 @@ def write_tables(out_dir, reproduction=None, models_dir=None) -> None:
     saved = read_json(path, "results file of repro paper")
     folder = Path(models_dir or saved.get("models_dir", "export"))
     manifest = current_manifest(saved.get("manifest"), folder, path)
-    results = {**saved, "runs": scored_runs(out_dir), "manifest": manifest}
-    if manifest is None:
-        del results["manifest"]
+    results = {**saved, "runs": scored_runs(out_dir)}
+    if manifest is not None:
+        results["manifest"] = manifest
     if results != saved:
         atomic_write_bytes(path, (json.dumps(clean(results), indent=2) + "\n").encode())
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
