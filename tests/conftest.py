@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -29,3 +30,32 @@ def released_dir() -> Path:
 @pytest.fixture
 def movingai_dir() -> Path:
     return shared_path("benchmarks", "movingai")
+
+
+@pytest.fixture(scope="session")
+def models(tmp_path_factory):
+    """A copy of the paper's network, and two degenerate models with the right and wrong input."""
+    import keras
+
+    from repro.nn.model import build_model
+
+    folder = tmp_path_factory.mktemp("models")
+    rng = np.random.default_rng(0)
+    fcn = build_model()
+    fcn.set_weights([w + rng.normal(0, 0.05, w.shape).astype(w.dtype) for w in fcn.get_weights()])
+    fcn.save(folder / "fcn_10.keras")
+    inputs = keras.Input((None, None, 3))
+    blind = keras.layers.Conv2D(
+        1, 1, kernel_initializer="zeros", bias_initializer=keras.initializers.Constant(-1)
+    )
+    keras.Model(inputs, blind(inputs)).save(folder / "blind.keras")  # never finds a path
+    inputs = keras.Input((None, None, 4))
+    keras.Model(inputs, keras.layers.Conv2D(1, 1)(inputs)).save(folder / "four_channels.keras")
+    (folder / "junk.keras").write_bytes(b"not a zip")
+    (folder / "truncated.keras").write_bytes((folder / "fcn_10.keras").read_bytes()[:100000])
+    return folder
+
+
+def snapshot(folder: Path) -> dict:
+    """Every file of ``folder`` by name, with its bytes: what a refused command must leave as it was."""
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
