@@ -16,6 +16,7 @@ from repro.core.windows import plan_windows
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
+from tests.plan_cli import run
 
 RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
 
@@ -160,14 +161,6 @@ def test_a_fixed_size_file_plans_a_large_map_through_windows_of_its_size():
     result = planner.plan(grid, [(0, 0)], (29, 0))
     assert is_legal_path(grid, result.paths[0].path, (0, 0), (29, 0)) and result.passes > 1
     assert planner.window == 20 and result.mode == "windows"
-
-
-def run(capsys, *argv):
-    from repro.__main__ import main
-
-    code = main(["plan", *argv])
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
