@@ -15,15 +15,23 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import OPENVINO_PRECISIONS, PAPER, RUNTIMES
+from repro.config import OPENVINO_PRECISIONS, OURS, PAPER, RUNTIMES
 from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.result import PlanResult
 from repro.files import InputError
-from repro.registry import Model, model_name
+from repro.registry import GENERAL, Model, model_name
 
-__all__ = ["EXPORT_DIR", "PlanResult", "default_model", "open_predictor", "plan", "plan_scenarios"]
+__all__ = [
+    "EXPORT_DIR",
+    "PlanResult",
+    "default_model",
+    "open_predictor",
+    "paper_model",
+    "plan",
+    "plan_scenarios",
+]
 
 # The shipped models: export/ of the checkout (an editable install too); for an installed
 # package, the paper models' float32 files installed under sys.prefix (pyproject's data-files).
@@ -43,22 +51,36 @@ def _relative(path: Path) -> Path:
 
 
 def default_model(shape, export_dir=EXPORT_DIR) -> Path:
-    """The shipped model trained on the size nearest the map's larger side, as float32 TFLite.
-
+    """``plan``'s model where none is given: the general model (``fcn_20_general``, made for the
+    maps a user draws; issue 29) where it is shipped, else ``paper_model``. README ("Plan on
+    your own map") has the rule and the user-map suite's numbers behind it. As float32 TFLite:
     LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
-    gives Keras's paths (``make parity``): the fixed-size file when the map is n x n, else the
-    resizable one; the ``.keras`` file only where neither is shipped.
-    """
+    gives Keras's paths (``make parity``)."""
+    n = OURS.general_size
+    general = _shipped_file(Model(model_name(n, GENERAL), n, GENERAL, Path(export_dir)), shape)
+    return general or paper_model(shape, export_dir)
+
+
+def paper_model(shape, export_dir=EXPORT_DIR) -> Path:
+    """The shipped paper model trained on the size nearest the map's larger side."""
     side = max(shape)
     export_dir = Path(export_dir)
     for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
-        model = Model(model_name(n), n, "", export_dir)
-        files = [model.tflite("float32")] if tuple(shape) == (n, n) else []
-        for path in [*files, model.tflite("float32_resizable"), model.keras]:
-            if path.is_file():
-                return _relative(path)
+        path = _shipped_file(Model(model_name(n), n, "", export_dir), shape)
+        if path is not None:
+            return path
     names = ", ".join(model_name(n) for n in PAPER.sizes)
     raise InputError(f"no shipped model ({names}) in {export_dir}; pass --model FILE")
+
+
+def _shipped_file(model: Model, shape) -> Path | None:
+    """The model's fixed-size float32 file where the map is its size, else the resizable one;
+    the ``.keras`` file only where neither is shipped; None where none is."""
+    files = [model.tflite("float32")] if tuple(shape) == (model.size, model.size) else []
+    for path in [*files, model.tflite("float32_resizable"), model.keras]:
+        if path.is_file():
+            return _relative(path)
+    return None
 
 
 def choose_runtime(runtime: str, model_path) -> str:

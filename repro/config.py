@@ -85,6 +85,8 @@ class Choices:
     window_station_spacing: int = 9  # cells between those goals: each window has room around its leg
     window_replans: int = 3  # coarse routes planned again per path when every window fails
     window_search: bool = True  # where the windows find no way, the exit search (repro.core.search)
+    # with no corner cutting, a stuck walk read by the paper's rule, its corners rounded (passes)
+    window_round_corners: bool = True
     # times a leg no view walks is searched again with boxes half the size, while they reach at
     # least 2 cells (a leg of one step would be the search's, not the network's)
     search_levels: int = 1

@@ -20,6 +20,7 @@ from repro.config import VARIANTS
 
 # the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
 FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
+GENERAL = "_general"  # the family made for the maps a user draws: plan's default where shipped
 TFLITE_FILES = (*VARIANTS, "float32_resizable")  # the TFLite files of every shipped model
 NAME = re.compile(r"^fcn_(\d+)(" + "|".join(f for f in FAMILIES if f) + ")?$")
 
@@ -63,6 +64,18 @@ def parse_name(name: str) -> tuple[int, str] | None:
     """(size, family) of a model name, or None where it does not follow the rule."""
     match = NAME.match(name)
     return (int(match.group(1)), match.group(2) or "") if match else None
+
+
+def family_of_file(path) -> str | None:
+    """The family of a model file by its name (``fcn_20_general_float32.tflite`` ->
+    ``"_general"``, ``fcn_15.keras`` -> ``""``), or None where the name follows no rule."""
+    stem = Path(path).stem
+    for variant in sorted(TFLITE_FILES, key=len, reverse=True):
+        if stem.endswith(f"_{variant}"):
+            stem = stem[: -len(variant) - 1]
+            break
+    parsed = parse_name(stem)
+    return parsed[1] if parsed else None
 
 
 def shipped(folder="export") -> dict[str, Model]:

@@ -39,8 +39,9 @@ def dijkstra_costs(grid: np.ndarray, start, corner_cutting: str = "paper") -> np
     return costs.reshape(rows, cols)
 
 
-def is_legal_path(grid: np.ndarray, path, start, goal) -> bool:
-    """Written from section 2.2 alone: right ends, king steps on free cells, no diagonal squeeze."""
+def is_legal_path(grid: np.ndarray, path, start, goal, corner_cutting: str = "paper") -> bool:
+    """Written from section 2.2 alone: right ends, king steps on free cells, no diagonal squeeze
+    (``corner_cutting="none"``: no diagonal past any obstacle, MovingAI's rule)."""
     rows, cols = len(grid), len(grid[0])
     cells = [(int(r), int(c)) for r, c in path]
     if not cells or cells[0] != tuple(start) or cells[-1] != tuple(goal):
@@ -51,7 +52,8 @@ def is_legal_path(grid: np.ndarray, path, start, goal) -> bool:
         dr, dc = r1 - r0, c1 - c0
         if (dr, dc) == (0, 0) or abs(dr) > 1 or abs(dc) > 1:
             return False
-        if dr and dc and grid[r0][c1] and grid[r1][c0]:  # between two diagonal obstacles
+        sides = (grid[r0][c1], grid[r1][c0]) if dr and dc else (0, 0)
+        if all(sides) if corner_cutting == "paper" else any(sides):  # a squeeze, or a corner cut
             return False
     return True
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from repro.core.astar import astar, path_length
+from repro.core.planner import PlanOptions
+from repro.files import InputError
 from tests.conftest import ROOT
 from tests.plan_cli import ROOT_MAPS, run, write_formats
 
@@ -143,6 +145,42 @@ def test_the_default_model_is_the_shipped_float32_tflite_of_the_nearest_size(tmp
     assert default_model((10, 10), tmp_path).name == "fcn_10_float32.tflite"
     assert default_model((9, 12), tmp_path).name == "fcn_10_float32_resizable.tflite"
     assert default_model((19, 21), tmp_path).name == "fcn_20.keras"  # no TFLite shipped for 20
+
+
+def test_the_default_model_is_the_general_one_where_it_is_shipped_at_every_map_size(tmp_path):
+    from repro.api import default_model, paper_model
+
+    for name in ["fcn_10_float32.tflite", "fcn_20_float32_resizable.tflite", "fcn_20_general_float32.tflite"]:
+        (tmp_path / name).write_bytes(b"")
+    assert default_model((10, 10), tmp_path).name == "fcn_10_float32.tflite"  # no resizable general file
+    assert default_model((20, 20), tmp_path).name == "fcn_20_general_float32.tflite"
+    (tmp_path / "fcn_20_general_float32_resizable.tflite").write_bytes(b"")
+    for shape in ((10, 10), (9, 12), (64, 64)):
+        assert default_model(shape, tmp_path).name == "fcn_20_general_float32_resizable.tflite"
+    assert paper_model((10, 10), tmp_path).name == "fcn_10_float32.tflite"  # the paper's rule, kept
+
+
+def test_mode_auto_plans_the_general_model_through_windows_at_every_size_and_a_paper_model_in_one_pass(
+    tmp_path,
+):
+    import shutil
+
+    from repro.core.planner import Planner
+    from repro.core.runtime import LiteRTPredictor
+
+    general = tmp_path / "fcn_20_general_float32_resizable.tflite"  # the 20x20 network under the name
+    shutil.copyfile(ROOT / "export" / "fcn_20_float32_resizable.tflite", general)
+    grid = np.zeros((12, 12), np.uint8)
+    grid[3:9, 6] = 1
+    paper = Planner(LiteRTPredictor(ROOT / "export" / "fcn_20_float32_resizable.tflite"))
+    user = Planner(LiteRTPredictor(general))
+    assert paper.mode_for((12, 12)) == "single" and paper.mode_for((30, 30)) == "windows"
+    assert user.mode_for((12, 12)) == user.mode_for((30, 30)) == "windows"
+    assert Planner(LiteRTPredictor(general), PlanOptions(mode="single")).mode_for((12, 12)) == "single"
+    result = user.plan(grid, [(0, 0)], (11, 11))
+    assert result.mode == "windows" and result.paths[0].found
+    with pytest.raises(InputError, match="the general model plans through windows at every size"):
+        Planner(LiteRTPredictor(general), PlanOptions(repredict=1)).plan(grid, [(0, 0)], (11, 11))
 
 
 def test_planning_a_map_with_the_defaults_never_imports_tensorflow():

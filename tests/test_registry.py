@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from repro.registry import find, model_name, parse_name, shipped
+from repro.registry import family_of_file, find, model_name, parse_name, shipped
 from tests.conftest import ROOT
 
 
@@ -30,3 +30,12 @@ def test_names_follow_one_rule_and_a_folder_without_manifest_is_read_from_its_fi
     models = shipped(tmp_path)
     assert list(models) == ["fcn_10", "fcn_15_multi"] and not models["fcn_10"].has_tflite()
     assert find(tmp_path, 20) is None
+
+
+def test_a_model_files_family_is_read_from_its_name_whatever_its_variant():
+    assert family_of_file("export/fcn_20_general_float32_resizable.tflite") == "_general"
+    assert family_of_file("fcn_20_general_float32.tflite") == "_general"  # not "_resizable" cut short
+    assert family_of_file("fcn_20_general.keras") == "_general"
+    assert family_of_file("fcn_15_multi_released_int8.tflite") == "_multi_released"
+    assert family_of_file("fcn_10_float16.tflite") == ""
+    assert family_of_file("my_model.tflite") is None and family_of_file("fcn_10_fp8.tflite") is None

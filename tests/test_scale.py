@@ -64,27 +64,35 @@ def test_the_scale_benchmark_adds_the_general_models_rows_where_it_is_shipped(tm
             assert [got[k] for k in ("SR", "OP", "LR", "passes")] == [
                 expected[k] for k in ("SR", "OP", "LR", "passes")
             ]
+    # Below the window the nearest paper model is no longer plan's default: its rows say so.
+    shutil.copy(ROOT / "export" / "fcn_10_float32.tflite", tmp_path)
+    small = scale.scale(sizes=(10,), maps=1, models_dir=tmp_path, arena=None)
+    assert {r["planner"] for r in small} == {
+        *scale.PLANNERS,
+        *scale.GENERAL_PLANNERS,
+        scale.NEAREST_PLANNERS[1],
+    }
     (tmp_path / paper.name).unlink()
     with pytest.raises(InputError, match="fcn_20_float32_resizable.tflite is absent"):
         scale.scale(sizes=(24,), maps=2, models_dir=tmp_path, arena=None)
 
 
-def test_the_scale_benchmark_scores_plans_default_below_the_window_as_repro_plan_does():
+def test_the_scale_benchmark_scores_the_nearest_paper_model_below_the_window_as_repro_plan_does():
     from repro import api
     from repro.bench import scale
 
     rows = scale.scale(sizes=(10,), maps=2, arena=None)
-    default_rows = {r["family"]: r for r in rows if r["planner"] == scale.DEFAULT_PLANNER}
-    assert set(default_rows) == set(worlds.FAMILIES)  # every family gets plan's default row
+    default_rows = {r["family"]: r for r in rows if r["planner"] == scale.NEAREST_PLANNERS[0]}
+    assert set(default_rows) == set(worlds.FAMILIES)  # every family gets the nearest paper model's row
     for family, row in default_rows.items():
-        # the same tasks through the public API with no model named: the nearest-size model, mode auto
+        # the same tasks through the public API with the nearest paper model, mode auto
         ratios = []
         for grid, start, goal, optimum, _ in worlds.tasks(family, 10, 2, scale.SEED):
-            result = api.plan(grid, [start], goal)
+            result = api.plan(grid, [start], goal, model=api.paper_model(grid.shape))
             assert result.model.endswith("fcn_10_float32.tflite") and result.mode == "single"
             if result.paths[0].found:
                 ratios.append(result.paths[0].length / path_length(optimum))
         assert row["SR"] == 50.0 * len(ratios), family
         assert row["LR"] == (pytest.approx(np.mean(ratios)) if ratios else None), family
     past_the_window = scale.scale(sizes=(24,), maps=1, arena=None)
-    assert not any(r["planner"] == scale.DEFAULT_PLANNER for r in past_the_window)
+    assert not any(r["planner"] == scale.NEAREST_PLANNERS[0] for r in past_the_window)

@@ -11,16 +11,18 @@ Per map side and family (``repro.data.worlds``), on the same tasks side by side:
 - windows, receding: one window at a time from where the path is (the planner before the
   batches), on the same two;
 - pure-Python A*: the whole ``astar()`` call;
-- on maps smaller than the window, ``plan``'s default (``repro.api``'s nearest-size model, mode
-  auto: the paper's one pass of ``fcn_10`` on 10 x 10, of ``fcn_15`` on 16 x 16). From the window
-  up it is the rows above (the 20 x 20 model, one pass at 20, windows past it).
+- on maps smaller than the window, the nearest paper model in one pass (``repro.api.paper_model``,
+  mode auto: ``fcn_10`` on 10 x 10, ``fcn_15`` on 16 x 16), ``plan``'s default where the general
+  model is not shipped. From the window up that default is the rows above (the 20 x 20 model,
+  one pass at 20, windows past it); where the general model is shipped, ``plan``'s default is
+  its windows (``repro.api.default_model``) at every size.
 
 Columns: SR, OP (of the paths found), mean length ratio against the A* optimum (of the paths
 found), the share of maps whose path the exit search's stations carried (SR less this is what
 the coarse route's windows found alone), network passes and predictor calls (a batch of windows
 is one call), milliseconds per plan. The MovingAI ``arena.map`` with its 130
 scenarios is scored against the lengths the file lists, with its rule (no corner cutting).
-All under LiteRT, one thread; every row but plan's default on ``fcn_20_float32_resizable.tflite``.
+All under LiteRT, one thread; every row but the nearest paper model's on ``fcn_20_float32_resizable.tflite``.
 Where the general model (``fcn_20_general``, issue 29) is shipped, its one pass and its windows
 on every family beside them. A benchmark: it prints
 figures and asserts nothing. Finished rows are kept in a partial file beside ``--out`` so that
@@ -36,7 +38,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from repro.api import default_model
+from repro.api import paper_model
 from repro.config import OURS
 from repro.core.astar import astar, path_length
 from repro.core.metrics import summarize
@@ -54,10 +56,11 @@ GENERAL_MODEL = model_name(OURS.window, "_general")
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
 PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
-DEFAULT_PLANNER = "plan's default (nearest model, auto)"
+# the nearest paper model's rows: plan's default where the general model is not shipped
+NEAREST_PLANNERS = ("plan's default (nearest model, auto)", "nearest paper model (one pass)")
 # the general model's rows: its one pass and its windows, on every family
 GENERAL_PLANNERS = (f"{GENERAL_MODEL} alone (one pass)", f"{GENERAL_MODEL}, windows")
-SIZES = (10, 16, 20, 32, 64, 128, 256)  # below the window (plan's default rows), at it, past it
+SIZES = (10, 16, 20, 32, 64, 128, 256)  # below the window (the nearest paper model's rows), at it, past it
 SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
 
 
@@ -87,8 +90,8 @@ def default_maps(n: int, family: str) -> int:
 def _planner(predictors: dict, name: str, movement) -> Planner:
     """The planner of one row: the paper's one pass, windows, windows without the finishing, or
     the receding window; the general model's one pass or windows."""
-    if name == DEFAULT_PLANNER:
-        return Planner(predictors[DEFAULT_PLANNER], PlanOptions(movement=movement))
+    if name in NEAREST_PLANNERS:
+        return Planner(predictors[NEAREST_PLANNERS[0]], PlanOptions(movement=movement))
     if name in GENERAL_PLANNERS:
         predictors, name = predictors[GENERAL_MODEL], PLANNERS[GENERAL_PLANNERS.index(name)]
     else:
@@ -161,9 +164,10 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
             f"{files[PAPER_MODEL]} is absent: the scale benchmark runs on the shipped {PAPER_MODEL}"
         )
     files = {name: path for name, path in files.items() if path.is_file()}
-    # plan's default model for each side below the window (repro.api.default_model)
-    defaults = {n: default_model((n, n), folder) for n in sizes if n < OURS.window}
+    # the nearest paper model for each side below the window (repro.api.paper_model)
+    defaults = {n: paper_model((n, n), folder) for n in sizes if n < OURS.window}
     general = GENERAL_PLANNERS if GENERAL_MODEL in files else ()
+    nearest = NEAREST_PLANNERS[bool(general)]  # plan's default no more where the general model is
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.
     predictors = {
         name: {"single": Counted(LiteRTPredictor(path)), "windows": Counted(LiteRTPredictor(path))}
@@ -172,7 +176,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
     key = {
         "models_sha256": {str(path): sha256_file(path) for path in {*files.values(), *defaults.values()}},
         "seed": SEED,
-        "version": 5,
+        "version": 6,
     }
     done = {}
     if partial and Path(partial).is_file():
@@ -196,7 +200,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
 
     for n in sizes:
         if n in defaults:  # opened once for the side
-            predictors[DEFAULT_PLANNER] = Counted(LiteRTPredictor(defaults[n]))
+            predictors[NEAREST_PLANNERS[0]] = Counted(LiteRTPredictor(defaults[n]))
         for family in worlds.FAMILIES:
             count = maps or default_maps(n, family)
             cache = {}
@@ -208,7 +212,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
                 return cache["tasks"]
 
             names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
-            default = (DEFAULT_PLANNER,) if n in defaults else ()
+            default = (nearest,) if n in defaults else ()
             for name in (*names, *default, *general):
                 row(name, family, n, count, "paper", tasks_of)
     if arena and Path(arena).is_file():

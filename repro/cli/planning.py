@@ -98,14 +98,16 @@ def add(sub) -> None:
     p.add_argument(
         "--model",
         default=None,
-        help=".keras or .tflite (default: the shipped float32 .tflite of the nearest size)",
+        help=".keras or .tflite (default: the shipped float32 .tflite of the general model "
+        "fcn_20_general where it is shipped, else of the paper model of the nearest size)",
     )
     p.add_argument(
         "--mode",
         choices=MODES,
         default="auto",
         help="single: the paper's one pass; windows: a coarse route and windows the network sees whole "
-        "(not in the paper); auto: windows where the map's larger side passes --window",
+        "(not in the paper); auto: windows where the map's larger side passes --window, and at "
+        "every size with the general model",
     )
     p.add_argument(
         "--window",

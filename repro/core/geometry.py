@@ -51,24 +51,53 @@ def line(a: Point, b: Point) -> list:
     return [(a[0] + round(rows * k / steps), a[1] + round(cols * k / steps)) for k in range(steps + 1)]
 
 
+def lines(a: Point, b: Point) -> list:
+    """The shortest 8-connected paths between two cells on open ground that a finishing tries:
+    Bresenham's ``line`` and its two elbows (the diagonal steps all first, or all last)."""
+    rows, cols = b[0] - a[0], b[1] - a[1]
+    diagonal = min(abs(rows), abs(cols))
+    sign_r, sign_c = (rows > 0) - (rows < 0), (cols > 0) - (cols < 0)
+    corner = (a[0] + sign_r * diagonal, a[1] + sign_c * diagonal)  # the diagonal steps taken first
+    other = (b[0] - sign_r * diagonal, b[1] - sign_c * diagonal)  # ... or last
+    out = [line(a, b)]
+    for elbow in ((a, corner, b), (a, other, b)):
+        path = line(elbow[0], elbow[1]) + line(elbow[1], elbow[2])[1:] if elbow[1] not in (a, b) else None
+        if path and path not in out:
+            out.append(path)
+    return out
+
+
 def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int = OURS.window) -> list:
-    """Each stretch of up to ``span`` cells replaced by the straight line between its ends where
-    that line is legal and shorter (the largest saving first, from the start on).
+    """Each stretch of up to ``span`` cells replaced by a shortest line between its ends
+    (``lines``: Bresenham's, or an elbow) where one is legal and shorter (the largest saving
+    first, from the start on), until no stretch is: a line drawn late in one sweep can open a
+    shortcut from a cell the sweep has passed.
 
     Not in the paper (our choice, a clean-up like the authors'): on open ground many paths are
     equally short, and a walk that mixes straight steps along both axes is longer than one
     that takes the diagonal; the network, which learnt on cluttered maps, often mixes them."""
     movement = Movement.parse(movement)
-    path, i = list(path), 0
+    path, shorter = list(path), True
+    while shorter:  # each sweep that changes the path shortens it by more than the tolerance
+        path, shorter = _straightened(path, grid, movement, span)
+    return path
+
+
+def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -> tuple[list, bool]:
+    """One sweep of ``straighten``: the path, and whether any stretch was replaced."""
+    i, changed = 0, False
     while i < len(path) - 2:
         best, best_saving = None, OURS.length_tolerance
         for j in range(i + 2, min(len(path), i + span + 1)):
-            shortcut = line(path[i], path[j])
-            saving = path_length(path[i : j + 1]) - path_length(shortcut)
-            if saving > best_saving and validate_path(grid, shortcut, path[i], path[j], movement):
-                best, best_saving = (j, shortcut), saving
+            saving = path_length(path[i : j + 1]) - octile(path[i], path[j])
+            if saving <= best_saving:
+                continue
+            for shortcut in lines(path[i], path[j]):
+                if validate_path(grid, shortcut, path[i], path[j], movement):
+                    best, best_saving = (j, shortcut), saving
+                    break
         if best is not None:
             j, shortcut = best
-            path = remove_loops(path[:i] + shortcut + path[j + 1 :])
+            path, changed = remove_loops(path[:i] + shortcut + path[j + 1 :]), True
         i += 1
-    return path
+    return path, changed

@@ -15,7 +15,7 @@ from repro.config import OURS
 from repro.core.astar import reachable
 from repro.core.grid import Movement, Point, encode
 from repro.core.predictor import Predictor
-from repro.core.reconstruct import reconstruct_path
+from repro.core.reconstruct import reconstruct_path, rounded_corners, validate_path
 from repro.core.views import turn
 
 
@@ -81,6 +81,20 @@ def candidates(grid, corner, window: int, here: Point, target, count: int, movem
     return [c for c in cells if c != tuple(here)][:count]
 
 
+def window_walk(prediction, view, start: Point, goal: Point, movement: Movement, rounded=False):
+    """Section 2.4's walk on one window's prediction. ``rounded`` (with no corner cutting,
+    ``Movement.NONE``): the walk by the paper's rule, the one the network learnt, its corners
+    rounded (``rounded_corners``), for a window whose every view sticks: a sharp output has no
+    second way past a corner it cuts (``OURS.window_round_corners``)."""
+    if not rounded:
+        return reconstruct_path(prediction, view, start, goal, movement=movement)
+    if movement is not Movement.NONE or not OURS.window_round_corners:
+        return None
+    path = reconstruct_path(prediction, view, start, goal, movement=Movement.PAPER)
+    path = path and rounded_corners(path, view)
+    return path if path and validate_path(view, path, start, goal, movement) else None
+
+
 def window_path(run: WindowRun, grid, corner, here: Point, target: Point):
     """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
     return window_paths(run, grid, [(corner, here, target)])[0]
@@ -94,17 +108,28 @@ def window_paths(run: WindowRun, grid, legs) -> list:
     for (r0, c0), here, target in legs:
         view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
         local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
+    seen = [[] for _ in legs]  # each leg's predictions, for the rounded corners
     for symmetry in OURS.window_symmetries:
         missing = [i for i, path in enumerate(found) if path is None]
         if not missing:
             break
         tasks = [(local[i][0], [local[i][1]], local[i][2]) for i in missing]
         for i, prediction in zip(missing, run.predict_many(tasks, symmetry), strict=True):
-            view, local_start, local_goal = local[i]
-            path = reconstruct_path(prediction, view, local_start, local_goal, movement=run.movement)
-            if path is not None:
-                r0, c0 = legs[i][0]
-                if grid is run.top:  # coarse levels' windows are in their own coordinates
-                    run.outputs.append(((r0, c0), prediction))
-                found[i] = [(r + r0, c + c0) for r, c in path]
+            seen[i].append(prediction)
+            found[i] = _walked(run, grid, legs[i][0], local[i], prediction)
+    for i in [i for i, path in enumerate(found) if path is None]:
+        for prediction in seen[i]:
+            found[i] = found[i] or _walked(run, grid, legs[i][0], local[i], prediction, rounded=True)
     return found
+
+
+def _walked(run: WindowRun, grid, corner, local, prediction, rounded=False):
+    """One leg's walk (``window_walk``) in map coordinates, its output kept; or None."""
+    view, local_start, local_goal = local
+    path = window_walk(prediction, view, local_start, local_goal, run.movement, rounded)
+    if path is None:
+        return None
+    r0, c0 = corner
+    if grid is run.top:  # coarse levels' windows are in their own coordinates
+        run.outputs.append(((r0, c0), prediction))
+    return [(r + r0, c + c0) for r, c in path]

@@ -35,7 +35,8 @@ TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length pat
 class PlanOptions:
     """How to plan; every field is checked (and names parsed) once, here."""
 
-    mode: str = "auto"  # "single" (the paper), "windows" (our choice), "auto": windows past the window
+    mode: str = "auto"  # "single" (the paper), "windows" (our choice), "auto": windows past the
+    # window, and at every size with the general model (Predictor.windows_everywhere)
     window: int | None = None  # window side; None: the predictor's (OURS.window or a fixed file's side)
     cleanup: Cleanup = Cleanup.NONE  # section 2.4's walk as it is, or a clean-up (repro.core.reconstruct)
     repredict: int = 0  # section 4's proposal: rounds of prediction between stuck ends
@@ -90,15 +91,18 @@ class Planner:
 
     def mode_for(self, shape) -> str:
         """The mode a map of ``shape`` is planned in: ``"single"`` or ``"windows"``."""
-        mode = choose_mode(self.options.mode, shape, self.window)
+        everywhere = self.predictor.windows_everywhere
+        mode = choose_mode(self.options.mode, shape, self.window, everywhere)
         options = self.options
         if mode == "windows" and (options.repredict or options.cleanup is Cleanup.JOIN):
             given = "--repredict" if options.repredict else "--join-cleanup"
-            why = (
-                f"its larger side passes the window of {self.window} cells (mode auto)"
-                if options.mode == "auto"
-                else "with --mode windows"
-            )
+            why = "with --mode windows"
+            if options.mode == "auto":
+                why = (
+                    f"its larger side passes the window of {self.window} cells (mode auto)"
+                    if max(shape) > self.window
+                    else "the general model plans through windows at every size (mode auto)"
+                )
             raise InputError(
                 f"{given} works on the single pass, and this {shape[0]}x{shape[1]} map is planned with "
                 f"windows: {why}; pass --mode single to plan it in one pass"

@@ -18,6 +18,7 @@ import numpy as np
 
 from repro.config import OURS
 from repro.files import sha256_file
+from repro.registry import GENERAL, family_of_file
 
 
 class Predictor:
@@ -40,6 +41,13 @@ class Predictor:
     def window(self) -> int:
         """The window side of ``--mode windows``: ``OURS.window``, or the side a fixed-size file takes."""
         return OURS.window if self.map_shape is None else min(self.map_shape)
+
+    @property
+    def windows_everywhere(self) -> bool:
+        """Whether mode auto plans through windows at every map size: the general model
+        (``fcn_20_general``, made for the maps a user draws; issue 29), whose finishing pays on
+        maps within the window too. A paper model keeps section 2.4's single pass there."""
+        return self.path is not None and family_of_file(self.path) == GENERAL
 
     @cached_property
     def sha256(self) -> str | None:

@@ -152,6 +152,19 @@ def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER)
     return path
 
 
+def rounded_corners(path: list[Point], grid: np.ndarray) -> list[Point]:
+    """``path`` (legal by the paper's rule) with each diagonal step past an obstacle's corner
+    replaced by the two orthogonal steps round it, through its free side cell: legal with no
+    corner cutting (``Movement.NONE``). The paper's rule keeps one side of every diagonal free."""
+    out = [path[0]]
+    for a, b in zip(path, path[1:]):
+        sides = ((a[0], b[1]), (b[0], a[1]))
+        if a[0] != b[0] and a[1] != b[1] and any(grid[s] for s in sides):
+            out.append(next(s for s in sides if not grid[s]))
+        out.append(b)
+    return remove_loops(out)
+
+
 def join_position(path: list[Point], forward: list[Point]) -> int:
     """Index in ``path`` of the forward walk's last cell: where the backward part begins after it."""
     index = 0

@@ -45,9 +45,9 @@ from repro.core.coarse import coarse_factor, coarse_grid
 from repro.core.finishing import finish
 from repro.core.geometry import octile, pulled
 from repro.core.grid import Movement, Point
-from repro.core.passes import WindowRun, box, candidates, window_path, window_paths
+from repro.core.passes import WindowRun, box, candidates, window_path, window_paths, window_walk
 from repro.core.predictor import Predictor
-from repro.core.reconstruct import Cleanup, reconstruct_path, remove_loops, remove_zigzags
+from repro.core.reconstruct import Cleanup, remove_loops, remove_zigzags
 from repro.core.search import searched_path
 from repro.files import InputError
 
@@ -63,12 +63,13 @@ class WindowPlan:
     searched: list = field(default_factory=list)  # per start: its stations came from the exit search
 
 
-def choose_mode(mode: str, shape, window: int) -> str:
-    """``auto``: section 2.4's single pass on maps within the window, windows past it."""
+def choose_mode(mode: str, shape, window: int, everywhere: bool = False) -> str:
+    """``auto``: section 2.4's single pass on maps within the window, windows past it; windows
+    at every size where ``everywhere`` (the general model: ``Predictor.windows_everywhere``)."""
     if mode not in MODES:
         raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
     if mode == "auto":
-        return "single" if max(shape) <= window else "windows"
+        return "windows" if everywhere or max(shape) > window else "single"
     return mode
 
 
@@ -117,16 +118,20 @@ def _plan(run: WindowRun, grid, starts, goal) -> list:
     """Paths on ``grid``: one shared pass where it fits the window (then other views of it for
     the starts not found), else coarse to fine."""
     if max(grid.shape) <= run.window:
-        paths = [None] * len(starts)
+        paths, seen = [None] * len(starts), []
         for symmetry in OURS.window_symmetries:
             missing = [i for i, path in enumerate(paths) if path is None]
             if not missing:
                 break
             prediction = run.predict(grid, [starts[i] for i in missing], goal, symmetry)
+            seen.append((missing, prediction))
             for i in missing:
-                paths[i] = reconstruct_path(prediction, grid, starts[i], goal, movement=run.movement)
+                paths[i] = window_walk(prediction, grid, starts[i], goal, run.movement)
             if grid is run.top:
                 run.outputs.append(((0, 0), prediction))
+        for missing, prediction in seen:  # every view stuck: the rounded corners (window_walk)
+            for i in missing:
+                paths[i] = paths[i] or window_walk(prediction, grid, starts[i], goal, run.movement, True)
         if grid is run.top and run.straighten:
             # The caller's own map fits one window: its walks get the finishing's straight lines
             # too (on open ground the network's walk wanders; a line is legal and shorter).
