@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from repro.core.astar import path_length
+from repro.core.astar import path_length, reachable
 from repro.core.geometry import lines, octile, straighten
-from repro.core.grid import Movement
+from repro.core.grid import MOVES, Movement, move_allowed
 from repro.core.passes import window_walk
-from repro.core.reconstruct import rounded_corners, validate_path
+from repro.core.reconstruct import remove_loops, rounded_corners, validate_path
 from repro.core.windows import plan_windows
 from repro.data import worlds
 from tests.oracle import Oracle, dijkstra_costs, is_legal_path
@@ -111,9 +111,6 @@ def test_a_straightened_path_has_no_stretch_left_that_a_legal_shortest_line_woul
 
 def _wandering_path(grid, rng, movement):
     """A legal path from (0, 0) to the far corner that wanders: a random walk biased to the goal."""
-    from repro.core.astar import reachable
-    from repro.core.grid import MOVES, move_allowed
-
     goal, here = (15, 15), (0, 0)
     if goal not in reachable(grid, here, movement=movement):
         return None
@@ -130,6 +127,4 @@ def _wandering_path(grid, rng, movement):
         weights = np.array([1.0 / (1.0 + octile(o, goal)) ** 2 for o in options])
         here = options[rng.choice(len(options), p=weights / weights.sum())]
         path.append(here)
-    from repro.core.reconstruct import remove_loops
-
     return remove_loops(path) if here == goal else None

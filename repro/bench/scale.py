@@ -49,10 +49,10 @@ from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
 from repro.files import InputError, atomic_write_json, sha256_file
 from repro.paper.tables import markdown_table
-from repro.registry import Model, model_name
+from repro.registry import GENERAL, Model, model_name
 
 PAPER_MODEL = model_name(OURS.window)  # the windows' size: the largest the paper trained on
-GENERAL_MODEL = model_name(OURS.window, "_general")
+GENERAL_MODEL = model_name(OURS.window, GENERAL)
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
 PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
@@ -157,7 +157,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
     folder = Path(models_dir)
     files = {
         PAPER_MODEL: Model(PAPER_MODEL, OURS.window, "", folder).tflite("float32_resizable"),
-        GENERAL_MODEL: Model(GENERAL_MODEL, OURS.window, "_general", folder).tflite("float32_resizable"),
+        GENERAL_MODEL: Model(GENERAL_MODEL, OURS.window, GENERAL, folder).tflite("float32_resizable"),
     }
     if not files[PAPER_MODEL].is_file():
         raise InputError(

@@ -119,7 +119,9 @@ def window_paths(run: WindowRun, grid, legs) -> list:
             found[i] = _walked(run, grid, legs[i][0], local[i], prediction)
     for i in [i for i, path in enumerate(found) if path is None]:
         for prediction in seen[i]:
-            found[i] = found[i] or _walked(run, grid, legs[i][0], local[i], prediction, rounded=True)
+            found[i] = _walked(run, grid, legs[i][0], local[i], prediction, rounded=True)
+            if found[i] is not None:
+                break
     return found
 
 
