@@ -51,7 +51,7 @@ fit-released: $(STAMP)
 	$(PY) -m repro fit-released
 
 # Beyond the paper: maps fitted to the authors' release, and 1-3 starts per map.
-data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mixed_released_15.npz
+data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mixed_released_15.npz data/general_20.npz
 
 data/released_%.npz: | $(STAMP)
 	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --out $@

@@ -131,10 +131,24 @@ def test_tables_only_refuses_when_a_shipped_file_changed_since_it_was_scored(tmp
     if change == "a file":
         now = {"fcn_10_released": {**record, "files": {"fcn_10_released.keras": "bb"}}}
     else:
-        now = {"fcn_10_released": record, "fcn_20_general": record}
+        now = {"fcn_10_released": record, "fcn_20_released": record}
     (models / "MANIFEST.json").write_text(json.dumps({"models": now}))
-    with pytest.raises(InputError, match="make paper"):
+    stale = "fcn_10_released" if change == "a file" else "fcn_20_released"
+    with pytest.raises(InputError, match=f"^{stale} in .*make paper"):
         current_manifest(scored, models, tmp_path / "results.json")
+
+
+def test_tables_only_lists_a_shipped_general_model_as_no_table_of_the_paper_scores_it(tmp_path):
+    from repro.paper.job import current_manifest
+
+    scored, models, record = _scored_manifest(tmp_path)
+    general = {**record, "files": {"fcn_20_general.keras": "cc"}}
+    now = {"fcn_10_released": record, "fcn_20_general": general}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": now}))
+    assert current_manifest(scored, models, tmp_path / "results.json") == now
+    now["fcn_20_general"] = {**general, "files": {"fcn_20_general.keras": "dd"}}  # shipped again
+    (models / "MANIFEST.json").write_text(json.dumps({"models": now}))
+    assert current_manifest(scored, models, tmp_path / "results.json") == now
 
 
 def test_runs_of_a_folder_without_runs_is_one_line_and_exit_2(tmp_path, capsys):

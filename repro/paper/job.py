@@ -24,7 +24,7 @@ from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.goals import one_to_many
 from repro.paper.report import tables_markdown, update_reproduction
 from repro.paper.scoring import Scorer
-from repro.registry import find
+from repro.registry import GENERAL, family_of_file, find
 
 
 def shipped_models(models_dir: Path) -> dict[int, Path]:
@@ -157,13 +157,19 @@ def write_tables(out_dir, reproduction=None, models_dir=None) -> None:
         update_reproduction(reproduction, results, out_dir.name)
 
 
+# Families no table of the paper scores (beyond the paper; make bench-scale scores them): shipping
+# one changes the training record the tables list, not a score.
+UNSCORED = (GENERAL,)
+
+
 def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) -> dict | None:
     """The shipped models' training record as the manifest has it now, where their files are the
     ones scored.
 
     A best of more runs whose best is the shipped network rewrites only its manifest entry (runs,
     epochs; ``repro ship`` keeps the files), so the tables may show the new record with nothing
-    scored again. A file changed, or a model added or gone, leaves the scores stale: refused.
+    scored again. A file changed, or a model added or gone, leaves the scores stale: refused,
+    except for the families the paper job never scores (``UNSCORED``).
     """
     path = models_dir / "MANIFEST.json"
     if scored is None or not path.is_file():
@@ -171,6 +177,7 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
     now = read_json(path, "manifest")["models"]
     changed = sorted(set(scored) ^ set(now))
     changed += sorted(n for n in set(scored) & set(now) if scored[n]["files"] != now[n]["files"])
+    changed = [name for name in changed if family_of_file(name) not in UNSCORED]
     if changed:
         raise InputError(
             f"{', '.join(changed)} in {path} changed since {results_path} was scored: "
