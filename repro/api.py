@@ -34,7 +34,8 @@ __all__ = [
 ]
 
 # The shipped models: export/ of the checkout (an editable install too); for an installed
-# package, the paper models' float32 files installed under sys.prefix (pyproject's data-files).
+# package, the float32 files of the paper models and the general model installed under
+# sys.prefix (pyproject's data-files).
 EXPORT_DIRS = (
     Path(__file__).resolve().parents[1] / "export",
     Path(sys.prefix) / "share" / "repro" / "export",

@@ -87,6 +87,8 @@ class Choices:
     window_search: bool = True  # where the windows find no way, the exit search (repro.core.search)
     # with no corner cutting, a stuck walk read by the paper's rule, its corners rounded (passes)
     window_round_corners: bool = True
+    # with no corner cutting, the windows plan by the paper's rule and round the corners after
+    window_learnt_rule: bool = True
     # times a leg no view walks is searched again with boxes half the size, while they reach at
     # least 2 cells (a leg of one step would be the search's, not the network's)
     search_levels: int = 1

@@ -75,6 +75,21 @@ def test_a_perfect_network_of_the_papers_rule_plans_through_windows_with_no_corn
     assert path_length(path) <= 1.10 * optimum  # the route of the paper's rule, its corners rounded
 
 
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_with_no_corner_cutting_the_windows_plan_by_the_papers_rule_and_round_the_corners_after(seed):
+    grid, start, goal, _, _ = worlds.tasks("density 0.2-0.3, opposite corners", 40, 1, seed=seed)[0]
+    oracle = Oracle("paper")
+
+    def sharp(x):  # a trained network's output: off-path cells a little below zero
+        return 0.91 * oracle(x) - 0.01
+
+    learnt = plan_windows(grid, [start], goal, sharp, movement="paper").paths[0]
+    path = plan_windows(grid, [start], goal, sharp, movement="none").paths[0]
+    rounded = straighten(remove_loops(rounded_corners(learnt, grid)), grid, Movement.NONE)
+    assert path == rounded and is_legal_path(grid, path, start, goal, "none")
+    assert path_length(path) <= 1.10 * dijkstra_costs(grid, start, "none")[goal]
+
+
 def test_the_shortest_lines_are_the_even_line_and_its_two_elbows():
     a, b = (0, 0), (2, 5)
     found = lines(a, b)

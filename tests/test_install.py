@@ -84,7 +84,7 @@ def test_the_base_install_plans_from_any_folder_with_the_shipped_models(tmp_path
     (tmp_path / "m.txt").write_text((ROOT / "tests" / "maps" / "rooms.txt").read_text())
     done = run_blocked("plan", "--map", "m.txt", "--start", "0,0", "--goal", "5,4", "--json", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert '"complete": true' in done.stdout and "fcn_10_float32.tflite" in done.stdout
+    assert '"complete": true' in done.stdout and "fcn_20_general_float32_resizable.tflite" in done.stdout
 
 
 def test_the_command_calls_itself_repro():

@@ -104,6 +104,6 @@ def test_plan_json_names_the_runtime_precision_and_file(capsys):
     code, out, _ = plan_json(capsys, "--runtime", "openvino", "--precision", "f32", "--json")
     record = json.loads(out)
     assert code in (0, 1) and record["runtime"] == "openvino" and record["precision"] == "f32"
-    assert record["model"].endswith("fcn_10_float32.tflite")
+    assert record["model"].endswith("fcn_20_general_float32_resizable.tflite")  # plan's default model
     _, out, _ = plan_json(capsys, "--runtime", "litert", "--json")
     assert json.loads(out)["runtime"] == "litert" and json.loads(out)["precision"] == "f32"

@@ -313,3 +313,26 @@ def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp
     save_png(result, tmp_path / "big.png")
     width, height = Image.open(tmp_path / "big.png").size
     assert max(width, height) <= 12 * 110 * 1.5  # 12 inches at 110 dpi, the legend beside
+
+
+def test_the_shipped_general_model_plans_empty_maps_by_default_within_two_percent_of_the_optimum():
+    from repro.api import default_model, plan
+
+    ratios, walked = [], []
+    for n in (10, 20, 32):  # below, at and past the size it learnt on: windows at every size
+        grid = np.zeros((n, n), np.uint8)
+        model = default_model(grid.shape)
+        assert model.name.startswith("fcn_20_general_float32"), model
+        m = n - 1
+        for start, goal in [((0, 0), (m, m)), ((0, m), (m, 0)), ((0, 0), (m, 0)), ((n // 2, 0), (n // 3, m))]:
+            result = plan(grid, [start], goal, compare=True)  # the network alone: no fallback
+            path = result.paths[0]
+            assert path.source == "fcn" and result.mode == "windows", (n, start, goal)
+            assert path.path[0] == start and path.path[-1] == goal
+            ratios.append(path_length(path.path) / path.astar_length)
+            if n <= 20:  # one pass: its walk with no second sweep and no straightening is the network's
+                alone = plan(grid, [start], goal, model=model, tighten=False, straighten=False).paths[0]
+                walked.append(path_length(alone.path) / path.astar_length if alone.path else np.inf)
+    assert np.mean(ratios) <= 1.02 and max(ratios) <= 1.10, np.round(ratios, 3)
+    # the paper models fcn_10 and fcn_20 walk these (--mode windows) at 1.9 times the optimum on average
+    assert np.mean(walked) <= 1.05, np.round(walked, 3)

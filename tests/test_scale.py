@@ -37,7 +37,7 @@ def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, 
 
     partial = tmp_path / "scale.md.partial.json"
     rows = scale.scale(sizes=(24,), maps=2, arena=None, partial=partial)
-    assert {r["planner"] for r in rows} == set(scale.PLANNERS)
+    assert {r["planner"] for r in rows} == {*scale.PLANNERS, *scale.GENERAL_PLANNERS}  # export/ ships both
     for r in rows:  # 2 maps a row: SR is 0, 50 or 100; no path found is shorter than A*'s optimum
         assert r["SR"] in (0.0, 50.0, 100.0) and r["maps"] == 2 and r["passes"] >= 1
         assert (r["OP"] is None) == (r["SR"] == 0) and (r["LR"] is None or r["LR"] >= 1 - 1e-9)
@@ -77,22 +77,28 @@ def test_the_scale_benchmark_adds_the_general_models_rows_where_it_is_shipped(tm
         scale.scale(sizes=(24,), maps=2, models_dir=tmp_path, arena=None)
 
 
-def test_the_scale_benchmark_scores_the_nearest_paper_model_below_the_window_as_repro_plan_does():
+def test_below_the_window_the_scale_bench_scores_the_nearest_paper_model_and_the_default_as_plan_does():
     from repro import api
     from repro.bench import scale
 
     rows = scale.scale(sizes=(10,), maps=2, arena=None)
-    default_rows = {r["family"]: r for r in rows if r["planner"] == scale.NEAREST_PLANNERS[0]}
-    assert set(default_rows) == set(worlds.FAMILIES)  # every family gets the nearest paper model's row
-    for family, row in default_rows.items():
-        # the same tasks through the public API with the nearest paper model, mode auto
-        ratios = []
-        for grid, start, goal, optimum, _ in worlds.tasks(family, 10, 2, scale.SEED):
-            result = api.plan(grid, [start], goal, model=api.paper_model(grid.shape))
-            assert result.model.endswith("fcn_10_float32.tflite") and result.mode == "single"
-            if result.paths[0].found:
-                ratios.append(result.paths[0].length / path_length(optimum))
-        assert row["SR"] == 50.0 * len(ratios), family
-        assert row["LR"] == (pytest.approx(np.mean(ratios)) if ratios else None), family
+    # export/ ships the general model: the nearest paper model's rows are no more plan's default
+    nearest = {r["family"]: r for r in rows if r["planner"] == scale.NEAREST_PLANNERS[1]}
+    default = {r["family"]: r for r in rows if r["planner"] == scale.GENERAL_PLANNERS[1]}
+    assert set(nearest) == set(default) == set(worlds.FAMILIES)  # every family gets both rows
+    for family in worlds.FAMILIES:
+        # the same tasks through the public API: the nearest paper model, and no model at all
+        for row, model, name, mode in (
+            (nearest[family], api.paper_model((10, 10)), "fcn_10_float32.tflite", "single"),
+            (default[family], None, "fcn_20_general_float32_resizable.tflite", "windows"),
+        ):
+            ratios = []
+            for grid, start, goal, optimum, _ in worlds.tasks(family, 10, 2, scale.SEED):
+                result = api.plan(grid, [start], goal, model=model)
+                assert result.model.endswith(name) and result.mode == mode
+                if result.paths[0].found:
+                    ratios.append(result.paths[0].length / path_length(optimum))
+            assert row["SR"] == 50.0 * len(ratios), family
+            assert row["LR"] == (pytest.approx(np.mean(ratios)) if ratios else None), family
     past_the_window = scale.scale(sizes=(24,), maps=1, arena=None)
-    assert not any(r["planner"] == scale.NEAREST_PLANNERS[0] for r in past_the_window)
+    assert not any(r["planner"] in scale.NEAREST_PLANNERS for r in past_the_window)

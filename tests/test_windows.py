@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from repro.core.astar import path_length
+from repro.core.astar import astar, path_length
 from repro.core.coarse import coarse_grid
 from repro.core.geometry import line, octile, pulled, straighten
 from repro.core.views import turn
@@ -307,3 +307,34 @@ def test_a_map_within_one_window_gets_the_straight_lines_of_the_finishing():
     assert math.isclose(path_length(straight.paths[0]), 11 * math.sqrt(2))  # the diagonal
     assert is_legal_path(grid, straight.paths[0], (0, 0), (11, 11)) and straight.passes == 1
     assert straight.output.max() == 1.0  # the pass's output is the plan's
+
+
+def test_with_several_starts_in_one_window_each_walk_is_predicted_again_alone():
+    # A network that mixes its starts up: given several, it draws the first start's path
+    # through the wall's far gap and joins the others to it; given one, the optimum, through
+    # the near gap. The detour is too long for the finishing's straight lines to undo.
+    grid = np.zeros((16, 16), np.uint8)
+    grid[:, 8] = 1
+    grid[1, 8] = grid[14, 8] = 0
+    far_only = grid.copy()
+    far_only[14, 8] = 1
+    starts, goal = [(0, 0), (15, 0)], (15, 15)
+
+    def mixed_up(x):
+        out = np.zeros(x.shape[:3], np.float32)
+        for b, sample in enumerate(x):
+            found = [tuple(int(v) for v in s) for s in np.argwhere(sample[..., 1] > 0)]
+            end = tuple(int(v) for v in np.argwhere(sample[..., 2] > 0)[0])
+            legs = [(found[0], end, grid if len(found) == 1 else far_only)]
+            legs += [(s, found[0], far_only) for s in found[1:]]
+            for a, z, world in legs:
+                out[b][tuple(np.transpose(astar(world, a, z)))] = 1.0
+        return out
+
+    optimum = path_length(astar(grid, starts[1], goal))
+    shared = plan_windows(grid, starts, goal, mixed_up, tighten=False)
+    alone = plan_windows(grid, starts, goal, mixed_up)
+    assert path_length(shared.paths[1]) > 1.5 * optimum  # along the first start's trace
+    assert math.isclose(path_length(alone.paths[1]), optimum)
+    assert is_legal_path(grid, alone.paths[1], starts[1], goal)
+    assert math.isclose(path_length(alone.paths[0]), path_length(astar(grid, starts[0], goal)))

@@ -176,7 +176,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
     key = {
         "models_sha256": {str(path): sha256_file(path) for path in {*files.values(), *defaults.values()}},
         "seed": SEED,
-        "version": 6,
+        "version": 7,
     }
     done = {}
     if partial and Path(partial).is_file():
