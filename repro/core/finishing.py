@@ -70,12 +70,13 @@ def _shorter(path: list, i: int, j: int, fresh) -> list:
     return path
 
 
-def finish(run: WindowRun, grid, path: list, start: Point, goal: Point, sweep: bool = True):
+def finish(run: WindowRun, grid, path: list, start: Point, goal: Point, sweep: bool = True, movement=None):
     """The joined path with its loops cut, swept again (``sweep``, where the run tightens),
-    straightened, and validated (or None)."""
+    straightened, and validated (or None), under ``movement`` (the run's where None)."""
+    movement = movement or run.movement
     path = remove_loops(path)
     if sweep and run.tighten:
         path = remove_loops(tighten(run, grid, path, run.window - 1 - OURS.window_margin))
     if run.straighten:
-        path = straighten(path, grid, run.movement)
-    return path if validate_path(grid, path, start, goal, run.movement) else None
+        path = straighten(path, grid, movement)
+    return path if validate_path(grid, path, start, goal, movement) else None

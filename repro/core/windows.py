@@ -43,11 +43,11 @@ from repro.config import MODES, OURS
 from repro.core.astar import path_length, reachable
 from repro.core.coarse import coarse_factor, coarse_grid
 from repro.core.finishing import finish
-from repro.core.geometry import octile, pulled, straighten
+from repro.core.geometry import octile, pulled
 from repro.core.grid import Movement, Point
 from repro.core.passes import WindowRun, box, candidates, window_path, window_paths, window_walk
 from repro.core.predictor import Predictor
-from repro.core.reconstruct import Cleanup, remove_loops, remove_zigzags, rounded_corners, validate_path
+from repro.core.reconstruct import Cleanup, remove_loops, remove_zigzags, rounded_corners
 from repro.core.search import searched_path
 from repro.files import InputError
 
@@ -298,7 +298,7 @@ def plan_windows(
     grid = np.asarray(grid, dtype=np.uint8)
     movement = Movement.parse(movement)
     # With no corner cutting the windows plan by the paper's rule, the one the network learnt,
-    # and each joined path's corner-cutting diagonals are rounded after (``_rounded``): walked
+    # and each joined path's corner-cutting diagonals are rounded after (``rounded_corners``): walked
     # by a rule it never learnt, a sharp output sticks at each corner it cuts, and the windows
     # then go round the other side of a block.
     learnt = Movement.PAPER if movement is Movement.NONE and OURS.window_learnt_rule else movement
@@ -307,7 +307,11 @@ def plan_windows(
     goal = tuple(int(v) for v in goal)
     paths = _plan(run, grid, starts, goal)
     if learnt is not movement:
-        paths = [p and _rounded(run, grid, p, s, goal, movement) for p, s in zip(paths, starts)]
+        # The paper's rule keeps one side of each corner it cuts free: the rounded path is legal.
+        paths = [
+            p and finish(run, grid, rounded_corners(p, grid), s, goal, sweep=False, movement=movement)
+            for p, s in zip(paths, starts)
+        ]
     if cleanup:
         paths = [None if p is None else remove_zigzags(remove_loops(p), grid, movement) for p in paths]
     output = np.zeros(grid.shape, np.float32)
@@ -315,14 +319,3 @@ def plan_windows(
         view = output[r0 : r0 + prediction.shape[0], c0 : c0 + prediction.shape[1]]
         np.maximum(view, prediction, out=view)
     return WindowPlan(paths, run.passes, run.calls, output, [s in run.searched for s in starts])
-
-
-def _rounded(run: WindowRun, grid, path: list, start: Point, goal: Point, movement: Movement):
-    """A path planned by the paper's rule made legal under ``movement`` (no corner cutting):
-    each diagonal past an obstacle's corner becomes the two straight steps round it
-    (``rounded_corners``: the paper's rule keeps one side free, so one always exists), then
-    the finishing's straight lines under ``movement``; validated under it, or None."""
-    path = remove_loops(rounded_corners(path, grid))
-    if run.straighten:
-        path = straighten(path, grid, movement)
-    return path if validate_path(grid, path, start, goal, movement) else None
