@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
+.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -56,6 +56,10 @@ data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mix
 data/released_%.npz: | $(STAMP)
 	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --out $@
 
+# The same maps with the targets the authors' A* picks among equally short paths (issue 47).
+data/released_authors_%.npz: | $(STAMP)
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --tie-break authors --out $@
+
 data/mixed_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --out $@
 
@@ -99,6 +103,10 @@ train: data/single_$(SIZE).npz
 # Released-style models (make train-released SIZE=10) and the multi-path model (make train-multi).
 train-released: data/released_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released $(TRAIN_FLAGS)
+
+# The tie-break experiment (issue 47): released-style maps, the authors' targets.
+train-released-authors: data/released_authors_$(SIZE).npz
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released_authors $(TRAIN_FLAGS)
 
 train-multi: data/mixed_15.npz
 	$(PY) -m repro train --data $< --out runs/fcn_15_multi $(TRAIN_FLAGS)

@@ -118,6 +118,9 @@ PAPER = PaperConfig()
 OURS = Choices()
 
 # Names offered on the command line, defined once.
+# A*'s choice among equally short paths, the training targets' (repro.core.astar): ours, or the
+# rule of the authors' release (not in the paper: read back from their outputs)
+TIE_BREAKS = ("ours", "authors")
 # section 2.2's i.i.d. maps, maps fitted to the authors' maps, or the mixture of a general model
 GENERATORS = ("text", "released", "general")
 SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from oracle import dijkstra_costs
 
-from repro.core.astar import astar, astar_search, path_length
+from repro.core.astar import astar, astar_search, path_length, shortest_path_cells
 from repro.core.grid import move_allowed
 from repro.data.grids import random_map
 
@@ -131,7 +131,8 @@ def test_ties_between_optimal_paths_follow_the_documented_order():
 
 @pytest.mark.parametrize("size", [10, 15, 20])
 @pytest.mark.parametrize("rule", ["paper", "none"])
-def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule):
+@pytest.mark.parametrize("tie_break", ["ours", "authors"])
+def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule, tie_break):
     rng = np.random.default_rng(size)
     checked = 0
     for _ in range(500):
@@ -139,12 +140,13 @@ def test_cost_equals_scipy_dijkstra_on_random_maps(size, rule):
         free = np.argwhere(grid == 0)
         start, goal = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
         expected = dijkstra_costs(grid, start, rule)[goal]
-        path = astar(grid, start, goal, movement=rule)
+        search = astar_search(grid, start, goal, movement=rule, tie_break=tie_break)
         if math.isinf(expected):
-            assert path is None
+            assert search.path is None and math.isinf(search.cost)
             continue
-        assert_valid(grid, path, start, goal, rule)
-        assert path_length(path) == pytest.approx(expected, abs=1e-9)
+        assert_valid(grid, search.path, start, goal, rule)
+        assert path_length(search.path) == pytest.approx(expected, abs=1e-9)
+        assert search.cost == pytest.approx(expected, abs=1e-9)
         checked += 1
     assert checked > 250
 
@@ -159,3 +161,43 @@ def test_movingai_arena_optimal_lengths_under_no_corner_cutting(movingai_dir):
         path = astar(grid, scenario.start, scenario.goal, movement="none")
         assert_valid(grid, path, scenario.start, scenario.goal, "none")
         assert path_length(path) == pytest.approx(scenario.optimal_length, abs=1e-6)
+
+
+def test_the_authors_tie_break_expands_by_path_cost_then_row_and_column():
+    # Hand count on open ground, (0, 0) to (5, 2): 3 straight and 2 diagonal steps. Each cell's
+    # parent is its cheapest-to-reach optimal neighbour, since cells are expanded in order of
+    # cost: (5, 2) is entered from (4, 1) (cost 3 + sqrt2) rather than (4, 2) (2 + 2 sqrt2), and
+    # (4, 1) from (3, 0) (cost 3) rather than (3, 1) (2 + sqrt2): the straight steps come first.
+    path = astar(np.zeros((6, 6), np.uint8), (0, 0), (5, 2), tie_break="authors")
+    assert path == [(0, 0), (1, 0), (2, 0), (3, 0), (4, 1), (5, 2)]
+    # Between two neighbours of equal cost the smaller (row, col) is expanded first: from (0, 1)
+    # to (2, 1) both (1, 0) and (1, 2) lead on with cost sqrt2 + sqrt2, and (1, 0) wins.
+    grid = grid_of(
+        """
+        ...
+        .#.
+        ...
+        """
+    )
+    assert astar(grid, (0, 1), (2, 1), tie_break="authors") == [(0, 1), (1, 0), (2, 1)]
+
+
+def test_an_unknown_tie_break_is_refused():
+    with pytest.raises(ValueError, match="tie-break must be one of ours, authors"):
+        astar(np.zeros((3, 3), np.uint8), (0, 0), (2, 2), tie_break="random")
+
+
+@pytest.mark.parametrize("rule", ["paper", "none"])
+def test_the_cells_on_some_shortest_path_are_those_the_dijkstra_costs_add_up_to(rule):
+    rng = np.random.default_rng(7)
+    for _ in range(60):
+        grid = random_map(12, rng, p_obstacle=float(rng.uniform(0.1, 0.4)))
+        free = np.argwhere(grid == 0)
+        start, goal = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+        from_start, to_goal = dijkstra_costs(grid, start, rule), dijkstra_costs(grid, goal, rule)
+        expected = np.isfinite(from_start) & np.isclose(from_start + to_goal, from_start[goal], atol=1e-9)
+        cells = shortest_path_cells(grid, start, goal, movement=rule)
+        assert np.array_equal(cells, expected)
+        if np.isfinite(from_start[goal]):
+            for tie_break in ("ours", "authors"):  # every shortest path lies on those cells
+                assert all(cells[c] for c in astar(grid, start, goal, movement=rule, tie_break=tie_break))

@@ -11,6 +11,7 @@ from oracle import dijkstra_costs
 
 from repro.config import MAX_STARTS
 from repro.core.astar import astar, path_length
+from repro.core.grid import path_map
 from repro.data import authors, dataset
 from repro.data.grids import forbidden_windows
 from repro.files import InputError
@@ -166,6 +167,39 @@ def test_figure_maps_read_as_a_single_path_set_with_the_authors_output():
         [path_length(astar(m, tuple(s[0]), tuple(g))) for m, s, g in zip(data.maps, data.starts, data.goals)]
     )
     assert (ours <= data.lengths[:, 0] + 1e-9).all() and (ours < data.lengths[:, 0] - 1e-9).sum() < 20
+
+
+@pytest.mark.parametrize("multi", [False, True])
+def test_the_authors_tie_break_changes_only_the_target_among_equal_paths(multi):
+    kind = {"multi": True, "generator": "text"} if multi else {"generator": "released"}
+    ours = dataset.build(10, 40, seed=3, workers=1, **kind)
+    theirs = dataset.build(10, 40, seed=3, workers=1, tie_break="authors", **kind)
+    assert ours.manifest["tie_break"] == "ours" and theirs.manifest["tie_break"] == "authors"
+    for name in ("maps", "starts", "goals"):
+        assert np.array_equal(getattr(ours, name), getattr(theirs, name))
+    assert np.allclose(ours.lengths, theirs.lengths)
+    assert not np.array_equal(ours.paths, theirs.paths)
+    for i in range(len(theirs)):  # each target is the rule's own A* path
+        goal = tuple(theirs.goals[i])
+        for k, start in enumerate(theirs.starts[i]):
+            path = astar(theirs.maps[i], tuple(start), goal, tie_break="authors")
+            assert np.array_equal(theirs.paths[i, k], path_map((10, 10), path))
+    with pytest.raises(InputError, match="--tie-break must be one of ours, authors"):
+        dataset.build(10, 4, seed=3, workers=1, tie_break="fifo")
+
+
+def test_the_authors_tie_break_draws_their_own_paths_on_their_multi_path_set():
+    data = authors.multi_set(reference="theirs")
+    ours, theirs = (authors.tie_break_agreement(data, rule) for rule in ("ours", "authors"))
+    share = theirs["matched"] / theirs["optimal"]
+    print(
+        f"authors' multi-path set: the authors' rule draws their path on {theirs['matched']} of "
+        f"{theirs['optimal']} optimal paths ({100 * share:.1f} %), ours on {ours['matched']}; "
+        f"{theirs['tied']} have several shortest paths ({theirs['tied_matched']} drawn alike)"
+    )
+    assert share >= 0.98  # issue 47: at least 98 % where theirs is optimal
+    assert ours["matched"] / ours["optimal"] < 0.5  # the rule matters: ours draws another path
+    assert 0.75 < theirs["tied"] / theirs["optimal"] < 0.85  # NOTES.md: 80 % of the maps are tied
 
 
 @pytest.mark.parametrize("name, message", [("x.json", "ends in .npz"), ("x.npz/", "directory")])

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from repro.cli import stage
-from repro.config import GENERATORS, MAX_STARTS, PAPER
+from repro.config import GENERATORS, MAX_STARTS, PAPER, TIE_BREAKS
 from repro.files import InputError
 
 
@@ -29,6 +29,7 @@ def _data(args) -> int:
         workers=args.workers,
         generator=args.generator,
         max_starts=args.max_starts,
+        tie_break=args.tie_break,
     )
     manifest = dataset.save(built, args.out)
     print(
@@ -99,6 +100,13 @@ def add(sub) -> None:
         choices=GENERATORS,
         default="text",
         help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps",
+    )
+    p.add_argument(
+        "--tie-break",
+        choices=TIE_BREAKS,
+        default="ours",
+        help="A*'s choice among equally short target paths: ours (toward the goal first) or the "
+        "authors' release's (cells in order of path cost, ties to the smaller row, column)",
     )
     p.set_defaults(handler=_data)
     p = stage(

@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import PAPER
-from repro.core.astar import astar, path_length
+from repro.config import OURS, PAPER
+from repro.core.astar import astar, path_length, shortest_path_cells
+from repro.core.grid import path_map
 from repro.data.dataset import Dataset, load, statistics
 from repro.files import InputError, atomic_write_bytes
 
@@ -85,6 +86,36 @@ def figure_set(directory=AUTHORS_DIR, reference: str = "ours") -> tuple[Dataset,
         lengths = np.array([[drawn_length(paths[i], starts[i, 0], goals[i])] for i in range(len(maps))])
     data = _dataset(maps, starts, goals, paths[:, None], lengths, "authors' 10x10 figure maps")
     return data, output.astype(np.float32)
+
+
+def has_ties(grid, start, goal) -> bool:
+    """Whether more than one shortest path leads from ``start`` to ``goal``."""
+    on_some = shortest_path_cells(grid, start, goal)
+    return bool(on_some.sum() > len(astar(grid, start, goal)))
+
+
+def tie_break_agreement(data: Dataset, tie_break: str) -> dict:
+    """How often our A* under ``tie_break`` draws the authors' own A* path cell for cell.
+
+    Counted over the paths of ``data`` (an authors' set read with ``reference="theirs"``) whose
+    drawn length is optimal: their few non-optimal paths are a bug of their A*, not a rule;
+    ``tied`` counts those of them whose map has several shortest paths, where the rule decides.
+    """
+    optimal = matched = tied = tied_matched = 0
+    for i in range(len(data)):
+        goal = tuple(int(v) for v in data.goals[i])
+        for k, start in enumerate(data.starts[i]):
+            start = tuple(int(v) for v in start)
+            path = astar(data.maps[i], start, goal, tie_break=tie_break)
+            if path_length(path) < data.lengths[i, k] - OURS.length_tolerance:
+                continue  # theirs is longer than the optimum
+            same = bool(np.array_equal(path_map(data.maps[i].shape, path), data.paths[i, k]))
+            several = has_ties(data.maps[i], start, goal)
+            optimal += 1
+            matched += same
+            tied += several
+            tied_matched += same and several
+    return {"optimal": optimal, "matched": matched, "tied": tied, "tied_matched": tied_matched}
 
 
 def read_any(path) -> Dataset:

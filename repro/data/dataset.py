@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from repro import __version__
-from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS
+from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS, TIE_BREAKS
 from repro.core.astar import path_length
 from repro.core.grid import path_map
 from repro.data.generators import make_chunk
@@ -143,6 +143,7 @@ def build(
     indices=None,
     generator: str = "text",
     max_starts: int = 1,
+    tie_break: str = "ours",
 ) -> Dataset:
     """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
 
@@ -157,6 +158,8 @@ def build(
         raise InputError(f"generator must be one of {GENERATORS}, got {generator!r}")
     if not 1 <= max_starts <= MAX_STARTS:
         raise InputError(f"--max-starts must be 1 to {MAX_STARTS}, got {max_starts}")
+    if tie_break not in TIE_BREAKS:
+        raise InputError(f"--tie-break must be one of {', '.join(TIE_BREAKS)}, got {tie_break!r}")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
     indices = list(range(samples) if indices is None else indices)
@@ -165,7 +168,7 @@ def build(
     if multi and max_starts > 1:
         raise InputError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
     jobs = [
-        (size, multi, seed, indices[i : i + chunk], generator, max_starts)
+        (size, multi, seed, indices[i : i + chunk], generator, max_starts, tie_break)
         for i in range(0, len(indices), chunk)
     ]
     drawn = []
@@ -190,6 +193,7 @@ def build(
         "multi": multi,
         "generator": generator,
         "max_starts": max_starts,
+        "tie_break": tie_break,
         "starts_per_map": k,
         "obstacle_probability": PAPER.obstacle_probability,
         "min_start_goal_distance": PAPER.min_start_goal_distance,

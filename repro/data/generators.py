@@ -54,8 +54,12 @@ GENERATORS: dict[str, Generator] = {
 assert tuple(GENERATORS) == GENERATOR_NAMES, "config.GENERATORS names the registry's entries"
 
 
-def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text"):
-    """One single-path sample: map, start, goal and the A* path (section 2.2)."""
+def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = "ours"):
+    """One single-path sample: map, start, goal and the A* path (section 2.2).
+
+    ``tie_break`` picks the target among equally short paths (``repro.core.astar``); it draws
+    nothing from ``rng``, so both rules give the same maps, starts and goals.
+    """
     family = GENERATORS[generator]
     while True:
         grid = family.draw_map(size, rng, "single")
@@ -63,12 +67,12 @@ def make_single_sample(size: int, rng: np.random.Generator, generator: str = "te
             pair = family.draw_pair(grid, rng)
             if pair is None:
                 continue
-            path = astar(grid, *pair)
+            path = astar(grid, *pair, tie_break=tie_break)
             if path is not None:
                 return grid, [pair[0]], pair[1], [path]
 
 
-def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text"):
+def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = "ours"):
     """One multi-path sample: fixed corner starts and centre goal, every start reachable."""
     scale = (size - 1) / (PAPER.multi_size - 1)
     starts = [(round(r * scale), round(c * scale)) for r, c in PAPER.multi_starts]
@@ -77,12 +81,14 @@ def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "tex
         grid = GENERATORS[generator].draw_map(size, rng, "multi")
         if grid[goal] or any(grid[s] for s in starts):
             continue
-        paths = [astar(grid, s, goal) for s in starts]
+        paths = [astar(grid, s, goal, tie_break=tie_break) for s in starts]
         if all(p is not None for p in paths):
             return grid, starts, goal, paths
 
 
-def make_mixed_sample(size: int, rng: np.random.Generator, generator: str = "text", max_starts: int = 3):
+def make_mixed_sample(
+    size: int, rng: np.random.Generator, generator: str = "text", max_starts: int = 3, tie_break: str = "ours"
+):
     """1 to ``max_starts`` random starts to one goal (section 4's proposal; not in the paper).
 
     Starts are distinct free cells at distance >= 5 from the goal, each reaching it; the
@@ -107,7 +113,7 @@ def make_mixed_sample(size: int, rng: np.random.Generator, generator: str = "tex
                 and math.dist(extra[0], goal) >= PAPER.min_start_goal_distance
             ):
                 starts.append(extra[0])
-        paths = [astar(grid, s, goal) for s in starts]
+        paths = [astar(grid, s, goal, tie_break=tie_break) for s in starts]
         if len(starts) == count and all(p is not None for p in paths):
             pad = max_starts - count
             return grid, starts + [(-1, -1)] * pad, goal, paths + [None] * pad
@@ -115,10 +121,11 @@ def make_mixed_sample(size: int, rng: np.random.Generator, generator: str = "tex
 
 def make_chunk(job):
     """Samples ``indices`` of one set: the unit of work of ``dataset.build``'s process pool."""
-    size, multi, seed, indices, generator, max_starts = job
+    size, multi, seed, indices, generator, max_starts, tie_break = job
     if max_starts > 1:
         return [
-            make_mixed_sample(size, np.random.default_rng([seed, i]), generator, max_starts) for i in indices
+            make_mixed_sample(size, np.random.default_rng([seed, i]), generator, max_starts, tie_break)
+            for i in indices
         ]
     maker = make_multi_sample if multi else make_single_sample
-    return [maker(size, np.random.default_rng([seed, i]), generator) for i in indices]
+    return [maker(size, np.random.default_rng([seed, i]), generator, tie_break) for i in indices]
