@@ -24,8 +24,10 @@ $(STAMP): requirements.txt pyproject.toml
 	$(VENV)/bin/pip install --quiet --no-deps -e .
 	touch $@
 
+# CPUINFO=tests/cpuinfo/without_bf16.txt (or with_bf16.txt) runs the suite as that CPU.
+CPUINFO ?=
 test: $(STAMP)
-	$(PY) -m pytest -q -m "not slow" -n auto --dist loadfile --durations=10
+	$(if $(CPUINFO),REPRO_CPUINFO=$(CPUINFO)) $(PY) -m pytest -q -m "not slow" -n auto --dist loadfile --durations=10
 
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow --durations=10

@@ -332,10 +332,20 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
 
     peak = read_cpu().peak_gops()["int8"]
     assert row["LiteRT int8: share of the core's peak (1 thread), %"] == pytest.approx(100 * achieved / peak)
-    assert any(key.startswith("Planner.plan --runtime auto (litert f32)") for key in row)  # no bf16 units
+    from repro.api import choose_runtime
+
+    # the auto row names the runtime the rule picks on the CPU it reads (OpenVINO bf16 where it has
+    # bfloat16 units); tests/test_openvino.py checks the rule itself on both kinds of CPU
+    chosen = choose_runtime("auto", folder / "fcn_10_float32.tflite")
+    auto = [key for key in row if key.startswith("Planner.plan --runtime auto (")]
+    assert len(auto) == 1 and auto[0].startswith(f"Planner.plan --runtime auto ({chosen} ")
+    from repro.core.openvino_runtime import cpu_has_bf16
+
+    best = "bf16" if cpu_has_bf16() else "f32"  # the 8 views run at the fastest native precision
     for key in (
         "OpenVINO f32 infer, 2 threads",
-        "Planner.plan 8 views, OpenVINO f32 resizable (one batch), 1 thread",
+        *(["OpenVINO bf16 infer, 2 threads"] if cpu_has_bf16() else []),
+        f"Planner.plan 8 views, OpenVINO {best} resizable (one batch), 1 thread",
     ):
         assert math.isfinite(row[key]), key
     assert row["multiply-adds per forward pass (millions)"] == fcn_flops(10) / 2e6 == 70.272

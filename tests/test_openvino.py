@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -107,3 +108,34 @@ def test_plan_json_names_the_runtime_precision_and_file(capsys):
     assert record["model"].endswith("fcn_20_general_float32_resizable.tflite")  # plan's default model
     _, out, _ = plan_json(capsys, "--runtime", "litert", "--json")
     assert json.loads(out)["runtime"] == "litert" and json.loads(out)["precision"] == "f32"
+
+
+@pytest.mark.parametrize(
+    "cpuinfo, bf16_units",
+    [("with_bf16.txt", True), ("without_bf16.txt", False)],
+)
+def test_auto_reads_the_bfloat16_units_from_the_cpu_flags_it_is_given(monkeypatch, cpuinfo, bf16_units):
+    from repro.api import choose_runtime
+    from repro.core.cpu import CPUINFO_VARIABLE, read_cpu
+
+    monkeypatch.setenv(CPUINFO_VARIABLE, str(Path(__file__).parent / "cpuinfo" / cpuinfo))
+    monkeypatch.setattr(openvino_runtime, "installed", lambda: True)
+    assert read_cpu().bfloat16_units is bf16_units and openvino_runtime.cpu_has_bf16() is bf16_units
+    expected = "openvino" if bf16_units else "litert"
+    assert choose_runtime("auto", EXPORT / "fcn_10_float32.tflite") == expected
+    assert choose_runtime("auto", EXPORT / "fcn_10_int8.tflite") == "litert"
+
+
+@pytest.mark.parametrize(
+    "flags, bf16_units",
+    [
+        ("avx2 fma", False),
+        ("avx512f avx512_vnni", False),
+        ("avx512f avx512_bf16", True),
+        ("amx_bf16 amx_tile", True),
+    ],
+)
+def test_bfloat16_units_are_amx_or_avx512_bf16(flags, bf16_units):
+    from repro.core.cpu import read_cpu
+
+    assert read_cpu(f"model name\t: Some CPU\nflags\t\t: {flags}\n").bfloat16_units is bf16_units

@@ -60,7 +60,8 @@ def test_a_directory_or_an_oversized_single_pass_is_refused_in_one_line(tmp_path
     assert code == 2 and "is a directory" in err
     np.save(tmp_path / "huge.npy", np.zeros((1000, 1000), np.uint8))
     argv = ["--map", str(tmp_path / "huge.npy"), "--start", "0,0", "--goal", "9,9"]
-    model = ["--model", str(ROOT / "export" / "fcn_20_float32_resizable.tflite")]
+    # LiteRT named: --runtime auto is OpenVINO on a CPU with bfloat16 units, whose memory differs
+    model = ["--model", str(ROOT / "export" / "fcn_20_float32_resizable.tflite"), "--runtime", "litert"]
     code, _, err = run(capsys, *argv, *model, "--mode", "single")
     assert code == 2 and "too large for LiteRT" in err and len(err.strip().splitlines()) == 1
     code, out, _ = run(capsys, *argv, *model)  # auto: windows of 20 x 20 need no such memory

@@ -21,6 +21,7 @@ this is an estimate with its assumptions stated, not a measurement. numpy-free, 
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -66,6 +67,11 @@ class Cpu:
         """Peak GFLOP/s (GOP/s for int8) of one core."""
         return {kind: ops * self.ghz for kind, ops in self.ops_per_cycle().items()}
 
+    @property
+    def bfloat16_units(self) -> bool:
+        """Whether the CPU computes bfloat16 natively (AMX tiles or AVX-512 BF16)."""
+        return self.has("amx_bf16") or self.has("avx512_bf16")
+
     def units(self) -> str:
         """The units the peak counts, in words."""
         vector = "AVX-512" if self.has("avx512f") else "AVX2" if self.has("avx2") else "SSE"
@@ -81,11 +87,17 @@ UNIT_NAMES = (
 )
 
 
+# A file that stands in for /proc/cpuinfo: the test suite runs as a CPU with or without
+# bfloat16 units this way (tests/cpuinfo/), whatever the machine it runs on.
+CPUINFO_VARIABLE = "REPRO_CPUINFO"
+
+
 def read_cpu(cpuinfo: str | None = None) -> Cpu:
-    """This machine's CPU from ``/proc/cpuinfo`` (or the given text)."""
+    """This machine's CPU from ``/proc/cpuinfo`` (or the file ``$REPRO_CPUINFO`` names, or the
+    given text)."""
     if cpuinfo is None:
         try:
-            cpuinfo = Path("/proc/cpuinfo").read_text()
+            cpuinfo = Path(os.environ.get(CPUINFO_VARIABLE) or "/proc/cpuinfo").read_text()
         except OSError:
             cpuinfo = ""
     fields = {}

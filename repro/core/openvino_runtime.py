@@ -12,11 +12,11 @@ so it is refused). The int8 file runs as it is. ``openvino`` is an extra
 
 from __future__ import annotations
 
-from functools import cache
 
 import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS
+from repro.core.cpu import read_cpu
 from repro.core.predictor import Predictor
 from repro.core.runtime import LiteRTPredictor, quantize
 from repro.files import InputError
@@ -41,11 +41,9 @@ def installed() -> bool:
     return True
 
 
-@cache
 def cpu_has_bf16() -> bool:
-    """Whether OpenVINO reports native bfloat16 on this CPU (``OPTIMIZATION_CAPABILITIES``)."""
-    core = _openvino().Core()
-    return "BF16" in core.get_property("CPU", "OPTIMIZATION_CAPABILITIES")
+    """Whether this CPU has bfloat16 units (``repro.core.cpu``: AMX or AVX-512 BF16 in its flags)."""
+    return read_cpu().bfloat16_units
 
 
 def measurable_precisions() -> list[str]:
