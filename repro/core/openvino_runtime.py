@@ -12,7 +12,6 @@ so it is refused). The int8 file runs as it is. ``openvino`` is an extra
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS
