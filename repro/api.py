@@ -10,18 +10,20 @@ in a checkout or in the installed package.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS, OURS, PAPER, RUNTIMES
+from repro.core.grid import check_grid
 from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.result import PlanResult
 from repro.files import InputError
-from repro.registry import GENERAL, Model, model_name
+from repro.registry import GENERAL, Model, model_name, parse_name
 
 __all__ = [
     "EXPORT_DIR",
@@ -74,6 +76,27 @@ def paper_model(shape, export_dir=EXPORT_DIR) -> Path:
     raise InputError(f"no shipped model ({names}) in {export_dir}; pass --model FILE")
 
 
+def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
+    """A model file as given, where it exists; else a shipped model by its name (``fcn_10``,
+    ``fcn_20_general``: the file ``plan`` would pick for a map of ``shape``, the resizable float32
+    one where no shape is given) or by its file name (``export/fcn_10_float32.tflite`` from any
+    folder, in the base install too); else one line saying where the shipped ones are."""
+    path = Path(model)
+    if path.is_file() or path.is_dir():
+        return path  # a folder is refused by open_predictor, in its own words
+    export_dir = Path(export_dir)
+    parsed = parse_name(str(model))
+    if parsed is not None:
+        found = _shipped_file(Model(str(model), parsed[0], parsed[1], export_dir), shape or (0, 0))
+        if found is not None:
+            return found
+    if path.name and (export_dir / path.name).is_file() and path.suffix in (".tflite", ".keras"):
+        return _relative(export_dir / path.name)
+    shipped = sorted({p.name.split("_float32")[0] for p in export_dir.glob("fcn_*_float32*.tflite")})
+    names = f": {', '.join(shipped)} (give one by name)" if shipped else ""
+    raise InputError(f"model file {model} does not exist; the shipped models are in {export_dir}{names}")
+
+
 def _shipped_file(model: Model, shape) -> Path | None:
     """The model's fixed-size float32 file where the map is its size, else the resizable one;
     the ``.keras`` file only where neither is shipped; None where none is."""
@@ -82,6 +105,14 @@ def _shipped_file(model: Model, shape) -> Path | None:
         if path.is_file():
             return _relative(path)
     return None
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the system says it, else all)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def choose_runtime(runtime: str, model_path) -> str:
@@ -105,9 +136,13 @@ def open_predictor(model_path, threads: int = 1, runtime: str = "auto", precisio
     """A ``.tflite`` file (LiteRT or OpenVINO: ``choose_runtime``; no TensorFlow) or a ``.keras``
     model, opened once. ``precision`` is OpenVINO's (``f32``, ``bf16``; ``auto``: bf16 where the
     CPU has it); LiteRT and Keras compute as the file says."""
-    model_path = Path(model_path)
+    model_path = resolve_model(model_path)
     if threads < 1:
         raise InputError(f"--threads must be at least 1, got {threads}")
+    if threads > usable_cpus():  # more threads than CPUs never runs faster, and LiteRT crashes on 100000
+        raise InputError(
+            f"--threads must be at most {usable_cpus()}, the CPUs this process may use, got {threads}"
+        )
     if precision not in OPENVINO_PRECISIONS:
         raise InputError(f"--precision must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
     if not model_path.is_file():
@@ -159,7 +194,8 @@ def plan(
     """
     planner_options = PlanOptions(**options)  # checked before any model is opened
     if predictor is None:
-        model = model if model else default_model(np.shape(grid))
+        shape = check_grid(grid).shape
+        model = resolve_model(model, shape) if model else default_model(shape)
         predictor = open_predictor(model, threads, runtime, precision)
     return Planner(predictor, planner_options).plan(grid, starts, goal)
 
@@ -171,13 +207,16 @@ def plan_scenarios(
     if not scenarios:
         raise InputError("the scenario file lists no task")
     options = PlanOptions(**options)
-    model = model if model else default_model(np.shape(grid))
+    shape = check_grid(grid).shape
+    model = resolve_model(model, shape) if model else default_model(shape)
     planner = Planner(open_predictor(model, threads, runtime, precision), options)
     tasks = []
     for scenario in scenarios:
         result = planner.plan(grid, [scenario.start], scenario.goal)
         path = result.paths[0]
-        ratio = path.length / scenario.optimal_length if path.found and scenario.optimal_length else None
+        ratio = None
+        if path.found:  # a listed 0 is a start on its goal (read_scenarios refuses any other)
+            ratio = path.length / scenario.optimal_length if scenario.optimal_length else 1.0
         tasks.append(
             {
                 "start": list(scenario.start),
@@ -191,9 +230,13 @@ def plan_scenarios(
                 "passes": result.passes,
             }
         )
-    by_network = [t for t in tasks if t["source"] == "fcn"]
+    # a task whose start is its goal needs no network and counts as found by it (a zero-length path)
+    by_network = [t for t in tasks if t["source"] in ("fcn", "trivial")]
     return {
         "model": planner.predictor.name,
+        "model_sha256": planner.predictor.sha256,
+        "runtime": planner.predictor.backend,
+        "precision": planner.predictor.precision,
         "tasks": len(tasks),
         "found_by_network": len(by_network),
         "found": sum(t["source"] is not None for t in tasks),

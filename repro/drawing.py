@@ -63,13 +63,18 @@ def _name(result: PlanResult, p, mark: str) -> str:
     return f"path {mark} from {p.start}" + (f" to {p.goal}" if len(result.goals) > 1 else "")
 
 
+def source_words(source: str) -> str:
+    """Who found a path, in the words of the drawing and the picture's legend."""
+    return {"astar": "A* fallback", "trivial": "the start is the goal"}.get(source, "FCN")
+
+
 def _path_lines(result: PlanResult, single: bool) -> list[str]:
     lines = []
     for index, p in enumerate(result.paths, start=1):
         name = _name(result, p, label(index, single))
         if p.found:
             text = f"{name}: {len(p.path) - 1} steps, length {p.length:.3f}"
-            text += " (A* fallback)" if p.source == "astar" else " (FCN)"
+            text += f" ({source_words(p.source)})"
             text += "; its stations from the exit search" if p.searched else ""
         else:
             text = f"{name}: not found"
@@ -121,7 +126,7 @@ def plan_figure(result: PlanResult):
         if p.path:
             r, c = zip(*p.path)
             style = "--" if p.source == "astar" else "-"
-            kind = "A* fallback" if p.source == "astar" else "FCN"
+            kind = source_words(p.source)
             colour = colours((index - 1) % 10)
             ax.plot(c, r, style, color=colour, linewidth=max(0.5, 2 * scale), label=f"{name} ({kind})")
         else:

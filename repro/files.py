@@ -70,9 +70,25 @@ def _is_write_failure(error: OSError, tmp: Path) -> bool:
     return Path(os.fsdecode(error.filename)).resolve() == tmp.resolve()
 
 
-def check_output_path(path, suffixes: tuple[str, ...], option: str) -> Path:
-    """Refuse, before any work, an output path that ``atomic_path`` could not or should not write."""
+def same_file(a, b) -> bool:
+    """Whether two paths name one file: the same resolved path, or (links) ``os.path.samefile``."""
+    a, b = Path(a), Path(b)
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # either does not exist (yet)
+        return False
+
+
+def check_output_path(path, suffixes: tuple[str, ...], option: str, inputs=()) -> Path:
+    """Refuse, before any work, an output path that ``atomic_path`` could not or should not write,
+    or that is one of the command's ``inputs`` (``(option, path)`` pairs): writing it would
+    destroy what was read."""
     path = Path(path)
+    for name, source in inputs:
+        if source is not None and str(source) != "-" and same_file(path, source):
+            raise InputError(f"{option} {path} is the {name} file: writing it would replace the input")
     if path.suffix.lower() not in suffixes:
         raise InputError(f"{option} {path}: the file name must end in {' or '.join(suffixes)}")
     if path.is_dir():
@@ -120,6 +136,12 @@ def read_json(path, what: str) -> dict:
         return json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise InputError(f"{path} is not a readable {what}: {error}") from None
+
+
+def json_text(value) -> str:
+    """Strict JSON of ``value`` (``json_ready`` first: a NaN or an infinity is null, never the
+    ``NaN`` or ``Infinity`` that JSON parsers refuse), as every ``--json`` prints it."""
+    return json.dumps(json_ready(value), indent=2, allow_nan=False)
 
 
 def json_ready(value):

@@ -47,10 +47,10 @@ def test_a_bad_model_is_one_line_and_exit_2(tmp_path, models, capsys, name, mess
     assert code == 2 and message in err and len(err.strip().splitlines()) == 1
 
 
-def test_a_fixed_size_tflite_model_refuses_a_map_it_does_not_fit(tmp_path, capsys):
+def test_a_fixed_size_tflite_model_plans_a_smaller_map_padded(tmp_path, capsys):
     shipped = ROOT / "export"
-    code, _, err = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32.tflite")  # TEXT is 6 x 10
-    assert code == 2 and "takes 10x10" in err
+    code, out, _ = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32.tflite")  # TEXT is 6 x 10
+    assert code == 0 and "path * from (0, 0)" in out  # a larger map: tests/test_edges.py
     code, out, _ = run_on_text(capsys, tmp_path, shipped / "fcn_10_float32_resizable.tflite")
     assert code == 0 and "path * from (0, 0)" in out and "(FCN)" in out
 
@@ -154,7 +154,7 @@ def test_a_special_file_as_output_is_refused_and_stays_what_it_was(tmp_path, mod
         (["--start", "-1,0", "--goal", "1,1"], "start (-1, 0) is outside the 2x3 grid"),
         (["--start", "0,0", "--start", "0,1", "--goal", "1,1", "--goal", "1,2"], "not 2 starts and 2 goals"),
         (["--start", "0,0", "--goal", "1,1", "--png", ""], "--png: expected a file name"),
-        (["--start", "0,0", "--goal", "1,1", "--window", "0"], "--window must be at least 2"),
+        (["--start", "0,0", "--goal", "1,1", "--window", "0"], "--window must be at least 5"),
     ],
 )
 def test_odd_values_are_refused_in_one_line_not_taken_silently(tmp_path, capsys, args, message):

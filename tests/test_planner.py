@@ -131,7 +131,7 @@ def test_views_are_counted_once_and_averaged_in_every_mode():
         ({"cleanup": "join", "repredict": 1}, "not with --repredict"),
         ({"symmetries": 3}, "--symmetries must be one of 1, 4, 8"),
         ({"movement": "knight"}, "movement rule must be one of"),
-        ({"window": 1}, "--window must be at least 2"),
+        ({"window": 1}, "--window must be at least 5"),
         ({"repredict": -1}, "--repredict must be 0 or more"),
         ({"fallback": "dijkstra"}, "fallback must be 'astar'"),
     ],

@@ -186,7 +186,7 @@ def test_plan_reports_the_mode_and_its_passes(tmp_path, capsys):
         (["--mode", "windows", "--join-cleanup"], "--join-cleanup works on the single pass"),
         # auto chose the windows: the message names auto and the way out, not an option never given
         (["--repredict", "2"], "passes the window of 20 cells (mode auto); pass --mode single"),
-        (["--window", "1"], "--window must be at least 2"),
+        (["--window", "1"], "--window must be at least 5"),
     ],
 )
 def test_options_the_windows_cannot_take_are_one_line_and_exit_2(tmp_path, capsys, extra, message):

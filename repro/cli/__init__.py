@@ -15,6 +15,7 @@ import errno
 import importlib
 import importlib.util
 import os
+import re
 import sys
 
 from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS
@@ -30,11 +31,11 @@ DESCRIPTION = (
 
 
 def point(text: str) -> tuple[int, int]:
-    try:
-        row, col = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected ROW,COL, got {text!r}") from None
-    return row, col
+    """``ROW,COL`` in ASCII digits (``int()`` alone would read ``9_0`` as 90)."""
+    match = re.fullmatch(r"\s*(-?[0-9]+)\s*,\s*(-?[0-9]+)\s*", text)
+    if match is None:
+        raise argparse.ArgumentTypeError(f"expected ROW,COL in digits, got {text!r}")
+    return int(match.group(1)), int(match.group(2))
 
 
 def nonempty(text: str) -> str:
@@ -228,10 +229,14 @@ def main(argv=None) -> int:
     for name in ("stdout", "stderr"):  # started with >&- or 2>&-: what would be printed goes nowhere
         if getattr(sys, name) is None:
             setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives until exit
+    args = None
     try:
         args = parser().parse_args(joined_negative_points(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
+    except KeyboardInterrupt:  # while the stages' modules load
+        print("interrupted", file=sys.stderr)
+        return 130
     try:
         check_extras(args)
         keras_model = args.stage in ("plan", "evaluate") and str(args.model).endswith(".keras")
@@ -252,11 +257,6 @@ def main(argv=None) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        hint = "; rerun the same command with --resume to continue" if args.stage == "train" else ""
+        hint = "; rerun the same command with --resume to continue" if args and args.stage == "train" else ""
         print(f"interrupted{hint}", file=sys.stderr)
         return 130
-
-
-def console() -> None:
-    """The ``repro`` command a ``pip install`` puts on the PATH."""
-    sys.exit(main())

@@ -10,7 +10,7 @@ import platform
 
 from repro.bench import BENCHMARKS
 from repro.cli import stage
-from repro.files import atomic_write_bytes, check_output_path
+from repro.files import InputError, atomic_write_bytes, check_output_path
 
 
 def _bench(args) -> int:
@@ -20,6 +20,7 @@ def _bench(args) -> int:
 
     if args.out:
         check_output_path(args.out, (".md",), "--out")
+    check_counts(args)  # before any model is built or converted
     benchmark = bench.module(args.what)
     text = benchmark.run(args)
     print(text, flush=True)
@@ -30,6 +31,15 @@ def _bench(args) -> int:
         if hasattr(benchmark, "written"):
             benchmark.written(args)
     return 0
+
+
+def check_counts(args) -> None:
+    """Each count option as the user gave it, refused in its own name where it is out of range."""
+    lowest = {"samples": 1, "repeats": 1, "maps": 1, "size": 5, "micro_maps": 0}
+    for name, low in lowest.items():
+        value = getattr(args, name)
+        if value is not None and value < low:
+            raise InputError(f"--{name.replace('_', '-')} must be at least {low}, got {value}")
 
 
 def add(sub) -> None:

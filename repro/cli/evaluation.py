@@ -6,12 +6,11 @@ function of the pipeline.
 
 from __future__ import annotations
 
-import json
 import sys
 
 from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
 from repro.config import SPLITS
-from repro.files import InputError, json_ready
+from repro.files import InputError, json_text
 
 
 def _evaluate(args) -> int:
@@ -44,7 +43,7 @@ def _evaluate(args) -> int:
     else:
         result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
         result = result["summary"]
-    print(json.dumps(json_ready(result), indent=2))
+    print(json_text(result))
     return 0
 
 

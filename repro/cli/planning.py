@@ -6,8 +6,6 @@ function of the pipeline.
 
 from __future__ import annotations
 
-import json
-
 from repro.cli import (
     cleanup_option,
     nonempty,
@@ -18,7 +16,7 @@ from repro.cli import (
     stage,
 )
 from repro.config import MODES, OURS
-from repro.files import InputError, check_output_path
+from repro.files import InputError, check_output_path, json_text
 
 
 def _plan(args) -> int:
@@ -27,7 +25,8 @@ def _plan(args) -> int:
     from repro.drawing import draw, save_png
 
     if args.png:
-        check_output_path(args.png, (".png",), "--png")
+        inputs = (("--map", args.map), ("--scen", args.scen), ("--model", args.model))
+        check_output_path(args.png, (".png",), "--png", inputs)
     options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
     # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.
     movement = args.corner_rule or ("none" if args.scen else "paper")
@@ -40,7 +39,7 @@ def _plan(args) -> int:
         grid = read_map(args.map)
         tasks = check_scenarios(scenarios, args.map, grid)
         summary = plan_scenarios(grid, tasks, model=args.model, **runtime_options(args), **options)
-        print(json.dumps(summary, indent=2) if args.json else scenario_summary(summary), flush=True)
+        print(json_text(summary) if args.json else scenario_summary(summary), flush=True)
         return 0 if summary["found"] == summary["tasks"] else 1
     if not args.start or not args.goal:
         raise InputError("give --start and --goal (or --scen FILE)")
@@ -49,7 +48,7 @@ def _plan(args) -> int:
     result = plan(
         grid, args.start, goal, model=args.model, compare=args.compare, **runtime_options(args), **options
     )
-    print(json.dumps(result.to_json(), indent=2) if args.json else draw(result, args.draw), flush=True)
+    print(json_text(result.to_json()) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
         save_png(result, args.png)
     return 0 if result.complete else 1

@@ -47,7 +47,12 @@ class Movement(StrEnum):
 
 def check_grid(grid) -> np.ndarray:
     """Return ``grid`` as a 2-D uint8 0/1 array, or raise ValueError naming the problem."""
-    array = np.asarray(grid)
+    try:
+        array = np.asarray(grid)
+    except ValueError:  # numpy's "inhomogeneous shape": rows of different lengths
+        raise InputError("grid rows must all have the same length") from None
+    if array.dtype == object:
+        raise InputError("grid must be a 2-D array of 0 and 1 numbers")
     if array.ndim != 2:
         raise InputError(f"grid must be 2-D, got shape {array.shape}")
     if array.size == 0:
@@ -60,15 +65,41 @@ def check_grid(grid) -> np.ndarray:
 def check_point(grid: np.ndarray, point, name: str) -> Point:
     """Return ``point`` as ``(row, col)`` ints, or raise ValueError if off the map or blocked."""
     try:
-        row, col = (int(v) for v in point)
+        row, col = point
     except (TypeError, ValueError):
-        raise InputError(f"{name} must be a (row, col) pair, got {point!r}") from None
+        raise InputError(f"{name} must be a (row, col) pair of integers, got {_shown(point)}") from None
+    if not all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in (row, col)):
+        # a float would be truncated to another cell without a word
+        raise InputError(f"{name} must be a (row, col) pair of integers, got {_shown(point)}")
+    row, col = int(row), int(col)
     rows, cols = grid.shape
     if not (0 <= row < rows and 0 <= col < cols):
         raise InputError(f"{name} {(row, col)} is outside the {rows}x{cols} grid")
     if grid[row, col]:
         raise InputError(f"{name} {(row, col)} is on an obstacle")
     return row, col
+
+
+def _shown(value) -> str:
+    """A point as a person wrote it: ``(2.9, 3.9)``, not ``(np.float64(2.9), ...)``."""
+    if isinstance(value, np.ndarray):
+        return repr(value.tolist())
+    if isinstance(value, list | tuple):
+        return "(" + ", ".join(_shown(v) for v in value) + ("," if len(value) == 1 else "") + ")"
+    return repr(value.item() if isinstance(value, np.generic) else value)
+
+
+def check_points(grid: np.ndarray, points, name: str) -> list[Point]:
+    """Points given as a list of pairs or an integer array of shape (k, 2), each checked."""
+    if isinstance(points, np.ndarray):
+        if points.ndim != 2 or points.shape[1] != 2:
+            raise InputError(f"{name}s must be an array of shape (k, 2), got shape {tuple(points.shape)}")
+        points = list(points)
+    elif not isinstance(points, list | tuple):
+        raise InputError(f"{name}s must be a list of (row, col) pairs, got {_shown(points)}")
+    if len(points) == 0:
+        raise InputError(f"give at least one {name}")
+    return [check_point(grid, p, name) for p in points]
 
 
 def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Movement.PAPER) -> bool:

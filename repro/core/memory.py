@@ -28,24 +28,32 @@ def available_memory() -> int | None:
         return None
 
 
-def check_memory(shape, backend: str, available: int | None = None, maps: int = 1) -> None:
-    """Refuse a map whose forward pass (over ``maps`` maps at once) would not fit: in memory, or
-    in LiteRT's tensor sizes. A backend without a measured budget is not checked."""
+def check_memory(shape, backend: str, available: int | None = None, maps: int = 1, views: int = 1) -> None:
+    """Refuse a pass whose batch (``maps`` maps of ``shape``, each seen in ``views`` views, all in
+    one batch) would not fit: in memory, or in LiteRT's tensor sizes. A backend without a
+    measured budget is not checked. The message names the batch where it is more than one map."""
     budget = dict(OURS.bytes_per_cell).get(backend)
     if budget is None:
         return
-    cells = int(shape[0]) * int(shape[1]) * maps
+    rows, cols = int(shape[0]), int(shape[1])
+    count = int(maps) * int(views)
+    cells = rows * cols * count
     need = cells * budget
+    what = f"a {rows}x{cols} map"
+    if count > 1:
+        parts = [f"{maps} maps" if maps > 1 else "", f"{views} views" if views > 1 else ""]
+        what = f"{' x '.join(p for p in parts if p)} of {rows}x{cols} in one batch"
+    hint = "; use fewer --symmetries" if views > 1 else ""
     if backend == "litert" and cells * 9 * 64 * 4 > LITERT_TENSOR_BYTES:
         raise InputError(
-            f"a {shape[0]}x{shape[1]} map is too large for LiteRT: its largest tensor would pass 2 GiB "
-            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells)"
+            f"{what} is too large for LiteRT: its largest tensor would pass 2 GiB "
+            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells a batch, this is {cells:,}){hint}"
         )
     if available is None and need < OURS.memory_check_floor:
         return  # reading the free memory costs more than a small map's pass risks
     available = available_memory() if available is None else available
     if available is not None and need > 0.8 * available:
         raise InputError(
-            f"a {shape[0]}x{shape[1]} map needs about {need / 2**30:.1f} GiB for one {backend} forward pass, "
-            f"more than the {0.8 * available / 2**30:.1f} GiB free to use here"
+            f"{what} needs about {need / 2**30:.1f} GiB for one {backend} forward pass, "
+            f"more than the {0.8 * available / 2**30:.1f} GiB free to use here{hint}"
         )

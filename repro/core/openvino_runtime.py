@@ -16,7 +16,7 @@ import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS
 from repro.core.cpu import read_cpu
-from repro.core.predictor import Predictor
+from repro.core.predictor import Predictor, fixed_shape_error
 from repro.core.runtime import LiteRTPredictor, quantize
 from repro.files import InputError
 
@@ -96,9 +96,7 @@ class OpenVINOPredictor(Predictor):
     def _request(self, shape: tuple[int, ...]):
         if shape not in self._compiled:
             if not self.resizable and tuple(shape[1:3]) != self.map_shape:
-                raise InputError(
-                    f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape[1:3]}"
-                )
+                raise fixed_shape_error(self, shape[1:3])
             model = self.model
             if self.resizable or self.batches:
                 model = self.model.clone()

@@ -19,15 +19,16 @@ import numpy as np
 
 from repro.config import OURS, SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
-from repro.core.grid import Movement, check_grid, check_point, encode
-from repro.core.memory import check_memory
-from repro.core.predictor import Counted, Predictor, as_predictor
+from repro.core.grid import Movement, check_grid, check_point, check_points, encode
+from repro.core.predictor import Counted, Padded, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, reconstruct_path
 from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
 from repro.core.windows import choose_mode, plan_windows
 from repro.files import InputError
 
+# the smallest window a pass can use: its goal keeps OURS.window_margin cells to each edge
+MIN_WINDOW = 2 * OURS.window_margin + 1
 TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length path, no network needed
 
 
@@ -54,8 +55,11 @@ class PlanOptions:
         set_(self, "cleanup", Cleanup.parse(self.cleanup))
         set_(self, "movement", Movement.parse(self.movement))
         choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
-        if self.window is not None and self.window < 2:
-            raise InputError(f"--window must be at least 2 cells, got {self.window}")
+        if self.window is not None and self.window < MIN_WINDOW:
+            raise InputError(
+                f"--window must be at least {MIN_WINDOW} cells (a pass's goal keeps "
+                f"{OURS.window_margin} cells to each edge), got {self.window}"
+            )
         if self.repredict < 0:
             raise InputError(f"--repredict must be 0 or more rounds, got {self.repredict}")
         if self.cleanup is Cleanup.JOIN and self.repredict:
@@ -87,7 +91,19 @@ class Planner:
         self.predictor = as_predictor(predictor)
         self.options = options or PlanOptions()
         self.window = self.options.window or self.predictor.window
-        self.views = Views(self.predictor, self.options.symmetries)
+        if self.predictor.map_shape is not None and self.window > self.predictor.window:
+            raise InputError(
+                f"--window {self.window}: {self.predictor.name} takes maps of at most "
+                f"{self.predictor.window} cells a side, so its windows are at most that"
+            )
+        # a fixed-size file plans smaller maps padded with obstacles, in one pass as in windows
+        self.views = Views(Padded(self.predictor), self.options.symmetries)
+
+    def window_for(self, shape) -> int:
+        """The window side on a map of ``shape``: the one asked for, but no larger than the map's
+        larger side or the predictor's own window, whichever is larger (a wider window only
+        pads the map with obstacles, at the cost of its cells)."""
+        return min(self.window, max(*shape, self.predictor.window))
 
     def mode_for(self, shape) -> str:
         """The mode a map of ``shape`` is planned in: ``"single"`` or ``"windows"``."""
@@ -116,9 +132,7 @@ class Planner:
         paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
         grid = check_grid(grid)
-        if not starts:
-            raise InputError("give at least one start")
-        starts = [check_point(grid, s, "start") for s in starts]
+        starts = check_points(grid, starts, "start")
         goals = as_goals(grid, goal)
         if len(goals) > 1 and len(starts) > 1:
             raise InputError(
@@ -127,9 +141,6 @@ class Planner:
             )
         tasks = [(s, goals[0]) for s in starts] if len(goals) == 1 else [(starts[0], g) for g in goals]
         mode = self.mode_for(grid.shape)
-        if mode == "single":
-            views = options.symmetries if self.predictor.batches else 1
-            check_memory(grid.shape, self.predictor.backend, maps=views)
         walked = list(dict.fromkeys(t for t in tasks if t[0] != t[1]))
         counted = Counted(self.views)
         clock = time.perf_counter()
@@ -184,7 +195,7 @@ class Planner:
                 ends,
                 target,
                 counted,
-                window=self.window,
+                window=self.window_for(grid.shape),
                 cleanup=options.cleanup,
                 movement=options.movement,
                 **kwargs,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.config import OURS
-from repro.files import sha256_file
+from repro.files import InputError, sha256_file
 from repro.registry import GENERAL, family_of_file
 
 
@@ -66,6 +66,38 @@ class FunctionPredictor(Predictor):
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(self.function(x), dtype=np.float32)
+
+
+def fixed_shape_error(predictor: Predictor, shape) -> InputError:
+    """The one line for a map that a fixed-size file cannot take (a larger one: a smaller one is
+    padded, ``Padded``)."""
+    rows, cols = predictor.map_shape
+    name = predictor.path.name if predictor.path is not None else predictor.name
+    return InputError(
+        f"{name} takes maps of at most {rows}x{cols} cells (smaller ones are padded with obstacles), "
+        f"got a {int(shape[0])}x{int(shape[1])} map: use a resizable file (*_float32_resizable.tflite)"
+    )
+
+
+class Padded(Predictor):
+    """A fixed-size file on smaller maps: each map padded with obstacles to the file's shape (as
+    the windows pad theirs), its output cut back. Maps of the file's shape pass as they are."""
+
+    def __init__(self, inner: Predictor):
+        self.inner = inner
+        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
+        self.batches, self.precision = inner.batches, inner.precision
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        rows, cols = x.shape[1:3]
+        if self.map_shape is None or (rows, cols) == tuple(self.map_shape):
+            return self.inner(x)
+        if rows > self.map_shape[0] or cols > self.map_shape[1]:
+            raise fixed_shape_error(self, (rows, cols))
+        padded = np.zeros((len(x), *self.map_shape, x.shape[3]), np.float32)
+        padded[..., 0] = 1.0  # channel 0 is the obstacle map (repro.core.grid.encode)
+        padded[:, :rows, :cols] = x
+        return self.inner(padded)[:, :rows, :cols]
 
 
 def as_predictor(predictor) -> Predictor:

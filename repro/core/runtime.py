@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from ai_edge_litert.interpreter import Interpreter
 
-from repro.core.predictor import Predictor
+from repro.core.predictor import Predictor, fixed_shape_error
 from repro.files import InputError
 
 
@@ -61,9 +61,10 @@ class LiteRTPredictor(Predictor):
         self.input = self.interpreter.get_input_details()[0]
         self.output = self.interpreter.get_output_details()[0]
         if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
-            raise InputError(f"{model_path}: input {list(self.input['shape'])} is not [1, n, m, 3]")
+            raise InputError(f"{model_path}: input {self.input['shape'].tolist()} is not [1, n, m, 3]")
         if len(self.output["shape"]) != 4 or self.output["shape"][-1] != 1:
-            raise InputError(f"{model_path}: output {list(self.output['shape'])} is not one [1, n, m, 1] map")
+            shape = self.output["shape"].tolist()
+            raise InputError(f"{model_path}: output {shape} is not one [1, n, m, 1] map")
         signature = np.asarray(self.input.get("shape_signature", self.input["shape"]))
         fixed = tuple(int(v) for v in self.input["shape"][1:3])
         self.map_shape = None if (signature[1:3] < 0).any() else fixed
@@ -75,9 +76,7 @@ class LiteRTPredictor(Predictor):
         if self._shape == (batch, *shape):
             return
         if not self.resizable and shape != self.map_shape:
-            raise InputError(
-                f"{self.path.name} takes {self.map_shape[0]}x{self.map_shape[1]} maps, got {shape}"
-            )
+            raise fixed_shape_error(self, shape)
         if self._shape is not None or self.resizable or batch != 1:
             self.interpreter.resize_tensor_input(self.input["index"], [batch, *shape, 3])
         with silenced(2):

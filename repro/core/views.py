@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from repro.config import SYMMETRY_COUNTS
+from repro.core.memory import check_memory
 from repro.core.predictor import Predictor
 from repro.files import InputError
 
@@ -55,6 +56,10 @@ class Views(Predictor):
             raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        # every pass, single or in windows, is checked before it runs (a fixed-size file runs its
+        # batch map by map, so one map is what it holds at once)
+        maps, views = (len(x), self.count) if self.batches else (1, 1)
+        check_memory(x.shape[1:3], self.backend, maps=maps, views=views)
         if self.count == 1:
             return self.inner(x)
         x = np.asarray(x, dtype=np.float32)

@@ -145,6 +145,8 @@ def pack(paper_data, out=AUTHORS_DIR) -> list[Path]:
     """Pack ``../shared/paper-data``'s two authors' sets into ``out`` (``repro authors``)."""
     paper_data, out = Path(paper_data), Path(out)
     released = paper_data / "maze_15x15_multi"
+    if paper_data.exists() and not paper_data.is_dir():
+        raise InputError(f"--paper-data {paper_data} is a file: give the folder that holds maze_15x15_multi/")
     if not paper_data.is_dir():
         raise InputError(
             f"{paper_data} does not exist: the authors' originals come with the project's workspace "

@@ -27,6 +27,7 @@ from repro import __version__
 from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS, TIE_BREAKS
 from repro.core.astar import path_length
 from repro.core.grid import path_map
+from repro.core.memory import available_memory
 from repro.data.generators import make_chunk
 from repro.files import (
     InputError,
@@ -164,6 +165,7 @@ def build(
         raise InputError(f"--workers must be at least 1, got {workers}")
     indices = list(range(samples) if indices is None else indices)
     workers = workers or os.cpu_count() or 1
+    check_build_memory(size, len(indices), MAX_STARTS if max_starts > 1 or multi else 1, workers)
     chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
     if multi and max_starts > 1:
         raise InputError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
@@ -202,6 +204,23 @@ def build(
     dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
     dataset.manifest.update(statistics(dataset))
     return dataset
+
+
+# Bytes a map cell costs while a set is built: the drawing's float64 noise and masks in each
+# worker, the maps and path maps twice over in the parent (lists, then stacked arrays).
+WORKER_BYTES_PER_CELL, PARENT_BYTES_PER_CELL = 64, 2
+
+
+def check_build_memory(size: int, samples: int, starts: int, workers: int, available=None) -> None:
+    """Refuse, before any map is drawn, a set whose maps would not fit in the memory free here."""
+    cells = size * size
+    need = workers * cells * WORKER_BYTES_PER_CELL + samples * cells * (1 + starts) * PARENT_BYTES_PER_CELL
+    available = available_memory() if available is None else available
+    if available is not None and need > 0.8 * available:
+        raise InputError(
+            f"{samples} maps of {size}x{size} need about {need / 2**30:.1f} GiB to build, more than the "
+            f"{0.8 * available / 2**30:.1f} GiB free to use here: fewer --samples or a smaller --size"
+        )
 
 
 def statistics(dataset: Dataset) -> dict:

@@ -7,6 +7,7 @@ what is wrong with the file. MovingAI conventions (Sturtevant 2012) are in NOTES
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,7 +16,8 @@ import numpy as np
 
 from repro.files import InputError
 
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".tif", ".tiff")  # read by Pillow
+# read by Pillow
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".gif", ".pgm", ".pbm", ".ppm", ".pnm", ".tif", ".tiff")
 
 MOVINGAI_FREE = set(".GS")
 MOVINGAI_BLOCKED = set("@OTW")
@@ -41,20 +43,22 @@ def read_map(path, stdin=None) -> np.ndarray:
     if suffix in OTHER_SUFFIXES:
         raise InputError(f"map file {path}: {OTHER_SUFFIXES[suffix]}")
     if suffix == ".npy":
-        return read_npy(path)
-    if suffix in IMAGE_SUFFIXES:
-        return read_image(path)
-    text = _read_text(path)
-    if suffix == ".map" or text.startswith("type "):
-        return parse_movingai(text, path)
-    return parse_text_grid(text, path)
+        grid = read_npy(path)
+    elif suffix in IMAGE_SUFFIXES:
+        grid = read_image(path)
+    else:
+        text = _read_text(path, "map file")
+        grid = parse_movingai(text, path) if suffix == ".map" or text.startswith("type ") else None
+        grid = parse_text_grid(text, path) if grid is None else grid
+    if grid.size == 0:
+        raise InputError(f"map file {path}: the map has no cells (shape {grid.shape[0]}x{grid.shape[1]})")
+    return grid
 
 
 # Formats a user may try that are not maps here, and what to do instead.
 OTHER_SUFFIXES = {
     ".npz": "an .npz archive is a dataset, not a map: save one 2-D array with numpy.save as .npy",
     ".webp": "WebP is not read: convert the picture to .png",
-    ".ppm": "PPM is not read: convert the picture to .png",
     ".svg": "a vector drawing is not read: rasterize it to .png, one pixel a cell",
 }
 
@@ -71,41 +75,51 @@ def check_regular_file(path: Path, what: str) -> None:
         raise InputError(f"{what} {path} is empty")
 
 
-def _read_text(path: Path) -> str:
+def _read_text(path: Path, what: str) -> str:
     try:
         return path.read_text(encoding="utf-8-sig")  # a byte-order mark is not a map cell
     except UnicodeDecodeError:
-        raise InputError(f"map file {path} is not text") from None
+        raise InputError(f"{what} {path} is not text") from None
     except OSError as error:
-        raise InputError(f"map file {path} cannot be read: {error.strerror}") from None
+        raise InputError(f"{what} {path} cannot be read: {error.strerror}") from None
+
+
+def text_lines(text: str) -> list[str]:
+    """Lines ended by ``\n`` (``\r\n`` too) only: ``str.splitlines`` would also end a line at
+    ``\v``, ``\f``, U+0085 or U+2028, which are no line ends in a map file."""
+    return [line.removesuffix("\r") for line in text.split("\n")]
 
 
 def parse_text_grid(text: str, origin="text") -> np.ndarray:
-    """Rows of ``0``/``1`` or ``.``/``#``; spaces between cells are allowed."""
-    rows = [line.replace(" ", "").replace("\t", "") for line in text.splitlines()]
-    rows = [row for row in rows if row]
-    if not rows:
+    """Rows of ``0``/``1`` or ``.``/``#``; spaces between cells are allowed, blank lines skipped.
+    Errors name the line and the column of the file, as an editor counts them."""
+    lines = [(number, line) for number, line in enumerate(text_lines(text), start=1) if line.strip(" \t")]
+    if not lines:
         raise InputError(f"{origin}: the map is empty")
-    return _cells(rows, len(rows[0]), TEXT_BLOCKED, TEXT_FREE, origin, "row 1 has {width} (ragged rows)")
-
-
-def _cells(rows, width: int, blocked, free, origin, width_note: str) -> np.ndarray:
-    """Rows of characters to a 0/1 grid; every row ``width`` long, every character known."""
-    grid = np.zeros((len(rows), width), dtype=np.uint8)
-    for r, row in enumerate(rows):
+    cells = [[(c, ch) for c, ch in enumerate(line, start=1) if ch not in " \t"] for _, line in lines]
+    width, first = len(cells[0]), lines[0][0]
+    grid = np.zeros((len(lines), width), dtype=np.uint8)
+    for r, ((number, _), row) in enumerate(zip(lines, cells)):
         if len(row) != width:
-            raise InputError(f"{origin}: row {r + 1} has {len(row)} cells, " + width_note.format(width=width))
-        for c, ch in enumerate(row):
-            if ch in blocked:
-                grid[r, c] = 1
-            elif ch not in free:
-                raise InputError(f"{origin}: unknown character {ch!r} at row {r + 1}, column {c + 1}")
+            raise InputError(
+                f"{origin}: line {number} has {len(row)} cells, line {first} has {width} (ragged rows)"
+            )
+        _fill(grid[r], row, TEXT_BLOCKED, TEXT_FREE, origin, f"line {number}")
     return grid
+
+
+def _fill(out: np.ndarray, row, blocked, free, origin, where: str) -> None:
+    """One row of (column, character) pairs into ``out``, 1 where blocked; unknown ones refused."""
+    for i, (column, ch) in enumerate(row):
+        if ch in blocked:
+            out[i] = 1
+        elif ch not in free:
+            raise InputError(f"{origin}: unknown character {ch!r} at {where}, column {column}")
 
 
 def parse_movingai(text: str, origin="map") -> np.ndarray:
     """A MovingAI ``.map``: ``type``, ``height``, ``width``, ``map``, then the rows."""
-    lines = text.splitlines()
+    lines = text_lines(text)
     header = {}
     for i, line in enumerate(lines):
         if line.strip() == "map":
@@ -122,8 +136,12 @@ def parse_movingai(text: str, origin="map") -> np.ndarray:
     body = [row for row in body if row.strip()]
     if len(body) != height:
         raise InputError(f"{origin}: header says height {height}, found {len(body)} rows")
-    rows = [row.rstrip("\r\n") for row in body]
-    return _cells(rows, width, MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, "header says width {width}")
+    grid = np.zeros((height, width), dtype=np.uint8)
+    for r, row in enumerate(body):
+        if len(row) != width:
+            raise InputError(f"{origin}: map row {r + 1} has {len(row)} cells, header says width {width}")
+        _fill(grid[r], enumerate(row, start=1), MOVINGAI_BLOCKED, MOVINGAI_FREE, origin, f"map row {r + 1}")
+    return grid
 
 
 def read_image(path: Path, threshold: float = 0.5) -> np.ndarray:
@@ -135,6 +153,9 @@ def read_image(path: Path, threshold: float = 0.5) -> np.ndarray:
 
     try:
         with Image.open(path) as image:
+            frames = getattr(image, "n_frames", 1)
+            if frames > 1:
+                raise InputError(f"map file {path} holds {frames} pictures (frames or pages); a map is one")
             image.load()
             brightness, alpha = _brightness(image)
     except Image.DecompressionBombError:
@@ -150,8 +171,14 @@ def read_image(path: Path, threshold: float = 0.5) -> np.ndarray:
 
 def _brightness(image) -> tuple[np.ndarray, np.ndarray | None]:
     """(brightness, alpha or None), each 0..1, of a Pillow image in any mode it can hold."""
-    if image.mode in ("I;16", "I;16L", "I;16B", "I;16N", "I"):  # 16-bit grey (PNG's only deeper grey)
+    if image.mode in ("I;16", "I;16L", "I;16B", "I;16N"):  # 16-bit grey (PNG's only deeper grey)
         return np.asarray(image, dtype=np.float64) / 65535.0, None
+    if image.mode == "I":  # 32-bit integers (TIFF): white is the smallest usual level that holds them
+        values = np.asarray(image, dtype=np.float64)
+        white = next((level for level in (255.0, 65535.0, 2.0**32 - 1) if values.max() <= level), None)
+        if white is None or values.min() < 0:
+            raise InputError(f"map file {image.filename}: integer pixels outside 0..2^32-1")
+        return values / white, None
     if image.mode == "F":
         raise InputError(f"map file {image.filename}: a floating-point image has no known white level")
     has_alpha = "A" in image.getbands() or "transparency" in image.info
@@ -173,7 +200,8 @@ def read_npy(path: Path) -> np.ndarray:
     if array.dtype.kind not in "biuf":  # structured, complex, strings, objects: no 0/1 grid
         raise InputError(f"map file {path}: dtype {array.dtype} is not a grid of 0 and 1 numbers")
     if array.ndim != 2:
-        raise InputError(f"map file {path}: array must be 2-D, got shape {array.shape}")
+        shape = "x".join(str(v) for v in array.shape) or "a scalar"
+        raise InputError(f"map file {path}: array must be 2-D, got shape {shape}")
     if not np.isin(array, (0, 1)).all():
         raise InputError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8)
@@ -203,9 +231,11 @@ def read_scenarios(path) -> ScenarioFile:
     """A MovingAI ``.scen`` file; its coordinates are (x, y) = (column, row)."""
     path = Path(path)
     check_regular_file(path, "scenario file")
-    lines = _read_text(path).splitlines()
+    lines = text_lines(_read_text(path, "scenario file"))
     if not lines or not lines[0].startswith("version"):
         raise InputError(f"{path}: a .scen file starts with a 'version' line")
+    if lines[0].split()[1:] not in (["1"], ["1.0"]):
+        raise InputError(f"{path}: only MovingAI's version 1 is read, the file says {lines[0].strip()!r}")
     tasks, names, sizes = [], set(), set()
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
@@ -225,6 +255,11 @@ def read_scenarios(path) -> ScenarioFile:
                 f"{path}: line {number}: bucket, size and cells must be integers, the length a number"
             ) from None
         bucket, width, height, sx, sy, gx, gy = numbers
+        if not (math.isfinite(length) and (length > 0 or (length == 0 and (sx, sy) == (gx, gy)))):
+            raise InputError(
+                f"{path}: line {number}: the listed optimal length must be a positive number "
+                f"(0 only where start and goal are one cell), got {optimal.strip()!r}"
+            )
         tasks.append(Scenario(bucket, name, (sy, sx), (gy, gx), length))
         names.add(Path(name).name)
         sizes.add((width, height))
