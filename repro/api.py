@@ -180,6 +180,8 @@ def plan(
     threads: int = 1,
     runtime: str = "auto",
     precision: str = "auto",
+    world: bool = False,
+    geometry=None,
     **options,
 ) -> PlanResult:
     """Paths from each start to ``goal`` on ``grid`` (1 = obstacle) with one forward pass.
@@ -191,13 +193,42 @@ def plan(
     model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened,
     on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at ``precision`` (OpenVINO's).
     ``goal`` may be a list of goals with one start (one path to each, shortest first).
+    A map with a ``geometry`` (a ``repro.core.world.MapGeometry``: ``read_map`` of a ROS YAML map
+    gives one, or pass it) puts each path in metres too (``path_world`` in the JSON); with
+    ``world=True`` the starts and goals are (x, y) in metres of that map's frame.
     """
     planner_options = PlanOptions(**options)  # checked before any model is opened
+    geometry = geometry if geometry is not None else getattr(grid, "geometry", None)
+    if world:
+        starts, goal = world_points(geometry, starts, goal)
     if predictor is None:
         shape = check_grid(grid).shape
         model = resolve_model(model, shape) if model else default_model(shape)
         predictor = open_predictor(model, threads, runtime, precision)
-    return Planner(predictor, planner_options).plan(grid, starts, goal)
+    result = Planner(predictor, planner_options).plan(grid, starts, goal)
+    if geometry is not None:
+        unknown = getattr(grid, "unknown", None)
+        result.geometry = geometry
+        result.unknown_cells = int(unknown.sum()) if unknown is not None else None
+        result.unknown_as = getattr(grid, "unknown_as", None)
+    return result
+
+
+def world_points(geometry, starts, goal):
+    """(x, y) points in metres as the cells that hold them, by the map's ``geometry``."""
+    if geometry is None:
+        raise InputError("points in metres need a map with a resolution and an origin (a ROS YAML map)")
+
+    def cell(point, name):
+        try:
+            x, y = (float(v) for v in point)
+        except (TypeError, ValueError):
+            raise InputError(f"{name} in metres must be an (x, y) pair of numbers, got {point!r}") from None
+        return geometry.to_cell(x, y, name)
+
+    goals = goal if np.ndim(goal) == 2 else [goal]
+    cells = [cell(g, "goal") for g in goals]
+    return [cell(s, "start") for s in starts], (cells if np.ndim(goal) == 2 else cells[0])
 
 
 def plan_scenarios(

@@ -32,7 +32,7 @@ def draw(result: PlanResult, force: bool = False) -> str:
         head = [f"the {rows}x{cols} map is not drawn (over {OURS.draw_cells} cells a side; --draw draws it)"]
         if result.mode == "windows":
             head.append(_passes(result))
-        return "\n".join(head + _path_lines(result, len(result.paths) == 1))
+        return "\n".join(head + _world_lines(result) + _path_lines(result, len(result.paths) == 1))
     canvas = [["#" if v else "." for v in row] for row in result.grid]
     single = len(result.paths) == 1
     for index, p in enumerate(result.paths, start=1):
@@ -51,7 +51,23 @@ def draw(result: PlanResult, force: bool = False) -> str:
         lines.append("S the start, G the goals; paths numbered by length, shortest first")
     if result.mode == "windows":
         lines.append(_passes(result))
-    return "\n".join(lines + _path_lines(result, single))
+    return "\n".join(lines + _world_lines(result) + _path_lines(result, single))
+
+
+def _world_lines(result: PlanResult) -> list[str]:
+    """A ROS map's frame and what its unknown cells were planned as."""
+    if result.geometry is None:
+        return []
+    g = result.geometry
+    lines = [f"map frame: {g.resolution:g} m a cell, origin ({g.origin_x:g}, {g.origin_y:g}) m"]
+    if result.unknown_cells is not None:
+        other = "free" if result.unknown_as == "obstacle" else "obstacle"
+        words = {"obstacle": "obstacles", "free": "free"}
+        lines.append(
+            f"unknown cells: {result.unknown_cells}, planned as {words[result.unknown_as]}"
+            f" (--unknown {other} plans them as {words[other]})"
+        )
+    return lines
 
 
 def _passes(result) -> str:

@@ -109,7 +109,7 @@ def test_every_sub_command_has_its_handler_beside_its_options():
     from repro.cli import GROUPS, stages
 
     handlers = stages()
-    assert len(handlers) == 12 and all(callable(h) for h in handlers.values())
+    assert len(handlers) == 13 and all(callable(h) for h in handlers.values())
     for name, handler in handlers.items():  # each handler lives in the module that adds its parser
         module = inspect.getmodule(handler)
         assert module.__name__.rsplit(".", 1)[-1] in GROUPS and f'"{name}"' in inspect.getsource(module.add)
@@ -183,6 +183,7 @@ def test_every_stage_answers_a_missing_input_with_one_line_and_exit_2(tmp_path, 
         "runs": ["--run", missing, "--out", str(tmp_path / "results")],
         "plan": ["--map", f"{missing}.txt", "--start", "0,0", "--goal", "1,1"],
         "bench": ["parity", "--models", str(tmp_path), "--micro-maps", "-1"],
+        "ros": ["--ros-args", "-p", f"model:={missing}.tflite"],
     }
     assert set(argv) == set(stages())  # a new stage joins this table
     for stage, args in argv.items():

@@ -28,7 +28,18 @@ def test_the_base_install_is_numpy_and_litert_and_installs_the_default_models():
 
 def run_blocked(*argv: str, cwd=None) -> subprocess.CompletedProcess:
     """``repro ARGV`` with every optional module blocked, as in a base install."""
-    blocked = ["tensorflow", "keras", "scipy", "matplotlib", "PIL", "tqdm", "tflite_micro", "tcod"]
+    blocked = [
+        "tensorflow",
+        "keras",
+        "scipy",
+        "matplotlib",
+        "PIL",
+        "tqdm",
+        "tflite_micro",
+        "tcod",
+        "yaml",
+        "rclpy",
+    ]
     script = (
         "import sys\n"
         f"for name in {blocked!r}:\n"
@@ -78,6 +89,19 @@ def test_a_feature_without_its_extra_says_which_to_install_in_one_line(tmp_path,
     assert done.stderr.strip().splitlines() == [done.stderr.strip()] and message in done.stderr
     assert 'pip install "repro[pipeline]"' in done.stderr
     assert not (ROOT / "x.png").exists()
+
+
+@pytest.mark.parametrize(
+    "argv, message, extra",
+    [
+        (["ros", "--ros-args", "-p", "model:=fcn_20"], "repro ros needs rclpy", "ros"),
+        (["plan", "--map", "m.yaml", "--start", "0,0", "--goal", "1,1"], "a ROS YAML map needs yaml", "maps"),
+    ],
+)
+def test_the_robot_features_without_their_extra_say_which_to_install(argv, message, extra):
+    done = run_blocked(*argv)
+    assert done.returncode == 2 and done.stdout == "" and len(done.stderr.strip().splitlines()) == 1
+    assert message in done.stderr and f'pip install "repro[{extra}]"' in done.stderr
 
 
 def test_the_base_install_plans_from_any_folder_with_the_shipped_models(tmp_path):

@@ -23,19 +23,39 @@ from repro.files import InputError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
-GROUPS = ("data", "training", "evaluation", "planning", "benchmarks")  # modules of repro.cli, in --help order
+GROUPS = (
+    "data",
+    "training",
+    "evaluation",
+    "planning",
+    "benchmarks",
+    "robot",
+)  # modules of repro.cli, in --help order
 
 DESCRIPTION = (
     "Command line: repro <stage> (or python -m repro <stage>), a thin shell over one function per stage."
 )
 
 
-def point(text: str) -> tuple[int, int]:
-    """``ROW,COL`` in ASCII digits (``int()`` alone would read ``9_0`` as 90)."""
-    match = re.fullmatch(r"\s*(-?[0-9]+)\s*,\s*(-?[0-9]+)\s*", text)
+NUMBER = r"\s*(-?[0-9]+(?:\.[0-9]*)?)\s*"
+
+
+def point(text: str) -> tuple:
+    """``ROW,COL`` in ASCII digits (``int()`` alone would read ``9_0`` as 90), or ``X,Y`` in
+    metres with ``--world`` (decimals allowed; ``cell_points`` refuses them as cells)."""
+    match = re.fullmatch(NUMBER + "," + NUMBER, text)
     if match is None:
         raise argparse.ArgumentTypeError(f"expected ROW,COL in digits, got {text!r}")
-    return int(match.group(1)), int(match.group(2))
+    return tuple(float(v) if "." in v else int(v) for v in match.groups())
+
+
+def cell_points(points, option: str) -> list:
+    """Points given as cells: integers only (a decimal is a point in metres, for --world)."""
+    for p in points or []:
+        if any(isinstance(v, float) for v in p):
+            shown = ",".join(f"{v:g}" for v in p)
+            raise InputError(f"{option} {shown}: a cell is ROW,COL in digits; metres X,Y need --world")
+    return points
 
 
 def nonempty(text: str) -> str:
@@ -169,6 +189,8 @@ EXTRAS = {
     "pipeline": ("tensorflow", "keras", "scipy", "matplotlib", "PIL", "tqdm"),
     "micro": ("tflite_micro",),
     "bench": ("tcod",),
+    "maps": ("yaml",),
+    "ros": ("rclpy",),
 }
 
 
@@ -187,9 +209,13 @@ def _needed(args) -> list[tuple[str, str]]:
         needs = [("matplotlib", "--png")] if args.png else []
         if str(args.map).lower().endswith(IMAGE_SUFFIXES):
             needs.append(("PIL", "a picture map"))
+        if str(args.map).lower().endswith((".yaml", ".yml")):
+            needs += [("yaml", "a ROS YAML map"), ("PIL", "a ROS YAML map")]
         return needs + (
             [("tensorflow", "a .keras model"), ("keras", "a .keras model")] if keras_model else []
         )
+    if args.stage == "ros":
+        return [("rclpy", "repro ros")]
     what = f"the {args.stage} stage"
     if args.stage == "evaluate":
         modules = ("scipy", "tqdm", *(("tensorflow", "keras") if keras_model else ()))
@@ -230,8 +256,14 @@ def main(argv=None) -> int:
         if getattr(sys, name) is None:
             setattr(sys, name, open(os.devnull, "w"))  # noqa: SIM115 - lives until exit
     args = None
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args = []  # ROS 2's own arguments, after --ros-args, are rclpy's to read (repro ros)
+    if argv[:1] == ["ros"] and "--ros-args" in argv:
+        argv, ros_args = argv[: argv.index("--ros-args")], argv[argv.index("--ros-args") :]
     try:
-        args = parser().parse_args(joined_negative_points(list(sys.argv[1:] if argv is None else argv)))
+        args = parser().parse_args(joined_negative_points(argv))
+        if ros_args:
+            args.ros_args = ros_args
     except SystemExit as stop:  # argparse's usage errors (exit 2) and --help (exit 0)
         return int(stop.code or 0)
     except KeyboardInterrupt:  # while the stages' modules load

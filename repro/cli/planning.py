@@ -7,6 +7,7 @@ function of the pipeline.
 from __future__ import annotations
 
 from repro.cli import (
+    cell_points,
     cleanup_option,
     nonempty,
     point,
@@ -16,6 +17,7 @@ from repro.cli import (
     stage,
 )
 from repro.config import MODES, OURS
+from repro.core.world import UNKNOWN_AS
 from repro.files import InputError, check_output_path, json_text
 
 
@@ -36,17 +38,26 @@ def _plan(args) -> int:
         if args.start or args.goal or args.png:
             raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
         scenarios = read_scenarios(args.scen)
-        grid = read_map(args.map)
+        grid = read_map(args.map, unknown=args.unknown)
         tasks = check_scenarios(scenarios, args.map, grid)
         summary = plan_scenarios(grid, tasks, model=args.model, **runtime_options(args), **options)
         print(json_text(summary) if args.json else scenario_summary(summary), flush=True)
         return 0 if summary["found"] == summary["tasks"] else 1
     if not args.start or not args.goal:
         raise InputError("give --start and --goal (or --scen FILE)")
-    grid = read_map(args.map)
+    if not args.world:
+        cell_points(args.start, "--start"), cell_points(args.goal, "--goal")
+    grid = read_map(args.map, unknown=args.unknown)
     goal = args.goal[0] if len(args.goal) == 1 else args.goal
     result = plan(
-        grid, args.start, goal, model=args.model, compare=args.compare, **runtime_options(args), **options
+        grid,
+        args.start,
+        goal,
+        model=args.model,
+        compare=args.compare,
+        world=args.world,
+        **runtime_options(args),
+        **options,
     )
     print(json_text(result.to_json()) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
@@ -68,7 +79,7 @@ def add(sub) -> None:
     p.add_argument(
         "--map",
         required=True,
-        help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy; "
+        help="text grid (0/1 or ./#), image (dark = obstacle), .map, .npy, a ROS map_server .yaml; "
         "- reads a text or .map grid from stdin",
     )
     runtime_arguments(p)
@@ -81,6 +92,18 @@ def add(sub) -> None:
         action="append",
         help="ROW,COL (required without --scen); repeated with one --start: a path to each goal, "
         "shortest first (the journal's one-to-many direction)",
+    )
+    p.add_argument(
+        "--world",
+        action="store_true",
+        help="--start and --goal are X,Y in metres of the map's frame (a ROS YAML map); the JSON "
+        "gives every map with a frame path_world, cell centres in metres",
+    )
+    p.add_argument(
+        "--unknown",
+        choices=UNKNOWN_AS,
+        default="obstacle",
+        help="a ROS map's unknown cells (grey between its thresholds): planned as obstacles, or free",
     )
     p.add_argument(
         "--scen",

@@ -61,6 +61,9 @@ class PlanResult:
     goals: list = field(default_factory=list)  # every goal, as given
     runtime: str | None = None  # the predictor's: "litert", "openvino", "keras", ...
     precision: str | None = None  # its arithmetic: "f32", "bf16", "int8"
+    geometry: object | None = None  # repro.core.world.MapGeometry where the map has one (a ROS map)
+    unknown_cells: int | None = None  # a ROS map's unknown cells, planned as ``unknown_as``
+    unknown_as: str | None = None
 
     def __post_init__(self):
         for p in self.paths:
@@ -114,7 +117,24 @@ class PlanResult:
                     "unreachable": p.unreachable,
                     "searched": p.searched,
                     "path": [list(c) for c in p.path] if p.path else None,
+                    **(
+                        {"path_world": self.geometry.path_to_world(p.path) if p.path else None}
+                        if self.geometry is not None
+                        else {}
+                    ),
                 }
                 for p in self.paths
             ],
+            **self._world_json(),
+        }
+
+    def _world_json(self) -> dict:
+        """Where the map has a geometry: the frame (cell centres in metres) and the unknown cells."""
+        if self.geometry is None:
+            return {}
+        g = self.geometry
+        return {
+            "frame": {"resolution": g.resolution, "origin": [g.origin_x, g.origin_y]},
+            "unknown_cells": self.unknown_cells,
+            "unknown_as": self.unknown_as,
         }

@@ -24,9 +24,26 @@ MOVINGAI_BLOCKED = set("@OTW")
 TEXT_FREE, TEXT_BLOCKED = set("0."), set("1#")
 
 
-def read_map(path, stdin=None) -> np.ndarray:
+class GridMap(np.ndarray):
+    """A map read from a file that places it in the world (a map_server YAML): the 0/1 grid,
+    with ``geometry`` (``repro.core.world.MapGeometry``), ``unknown`` (the unknown cells) and
+    ``unknown_as`` ("obstacle" or "free"). Any array made from it is a plain grid again."""
+
+    geometry = None
+    unknown = None
+    unknown_as = None
+
+    def __array_finalize__(self, obj):  # a slice or a copy has no geometry of its own
+        pass
+
+
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+def read_map(path, stdin=None, unknown: str = "obstacle") -> np.ndarray:
     """Read any supported map file, chosen by its suffix (and header for ``.map``); ``-`` reads
-    a text grid or a MovingAI map from ``stdin`` (standard input by default)."""
+    a text grid or a MovingAI map from ``stdin`` (standard input by default). A map_server YAML
+    file gives a ``GridMap``, whose unknown cells are planned as ``unknown`` (obstacle or free)."""
     if str(path) == "-":
         stream = stdin or sys.stdin
         if stream is None:  # started with <&-
@@ -42,7 +59,13 @@ def read_map(path, stdin=None) -> np.ndarray:
     suffix = path.suffix.lower()
     if suffix in OTHER_SUFFIXES:
         raise InputError(f"map file {path}: {OTHER_SUFFIXES[suffix]}")
-    if suffix == ".npy":
+    if suffix in YAML_SUFFIXES:
+        from repro.data.rosmap import read_yaml
+
+        ros = read_yaml(path, unknown)
+        grid = ros.grid.view(GridMap)
+        grid.geometry, grid.unknown, grid.unknown_as = ros.geometry, ros.unknown, unknown
+    elif suffix == ".npy":
         grid = read_npy(path)
     elif suffix in IMAGE_SUFFIXES:
         grid = read_image(path)

@@ -1,0 +1,189 @@
+"""``repro_planner``: the one planner (``repro.core.planner``) serving a robot's map over ROS 2.
+
+In the caller's namespace it
+
+- subscribes ``map`` (``nav_msgs/OccupancyGrid``, transient local, as map_server publishes it):
+  occupied from the ``occupied_thresh`` parameter (0-100, default 65), -1 unknown an obstacle
+  unless ``unknown_is_free``; row 0 of the data is at the origin, the bottom of the picture;
+- serves ``make_plan`` (``nav_msgs/srv/GetPlan``): start and goal poses in the map frame, the
+  path in metres (cell centres) in the map's frame; an empty path, with a log line saying why,
+  for a start or goal off the map, on an obstacle, or unreachable;
+- subscribes ``goal_pose`` (``geometry_msgs/PoseStamped``, RViz's "2D Goal Pose") and plans from
+  the last ``initialpose`` (``PoseWithCovarianceStamped``), publishing the path on ``plan``.
+
+The model is opened once, at start, from the parameters (``model``, ``mode``, ``symmetries``,
+``runtime``, ``threads``, ``corner_rule``, ``fallback``); a new map replaces the old for the next
+request. SIGINT and SIGTERM end it cleanly: exit 130 and 0.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.srv import GetPlan
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from repro.core.world import OCCUPIED_PERCENT, MapGeometry, occupancy_grid, yaw_of
+from repro.files import InputError
+
+NAME = "repro_planner"
+PARAMETERS = {
+    "model": "",  # a file or a shipped model's name; "": plan's default (the general model)
+    "mode": "auto",
+    "symmetries": 1,
+    "runtime": "auto",
+    "threads": 1,
+    "corner_rule": "paper",
+    "fallback": "",  # "astar": A*'s path where the network's is not found
+    "occupied_thresh": OCCUPIED_PERCENT,
+    "unknown_is_free": False,
+}
+
+
+class PlannerNode(Node):
+    def __init__(self):
+        super().__init__(NAME)
+        for name, default in PARAMETERS.items():
+            self.declare_parameter(name, default)
+        self.settings = {name: self.get_parameter(name).value for name in PARAMETERS}
+        self.planner = self._open()  # once: every map and request after uses it
+        latched = QoSProfile(
+            depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+        )
+        self.grid = self.geometry = self.frame = None
+        self.initial = None
+        self.create_subscription(OccupancyGrid, "map", self.on_map, latched)
+        self.create_subscription(PoseWithCovarianceStamped, "initialpose", self.on_initial_pose, 10)
+        self.create_subscription(PoseStamped, "goal_pose", self.on_goal_pose, 10)
+        self.publisher = self.create_publisher(Path, "plan", 10)
+        self.create_service(GetPlan, "make_plan", self.on_make_plan)
+        self.get_logger().info(f"ready: {self._describe()}")
+
+    def _describe(self) -> str:
+        s = self.settings
+        return f"model {self.planner.predictor.name}, mode {s['mode']}, corner rule {s['corner_rule']}"
+
+    def _open(self):
+        from repro.api import default_model, open_predictor, resolve_model
+        from repro.core.planner import Planner, PlanOptions
+
+        s = self.settings
+        options = PlanOptions(
+            mode=s["mode"],
+            symmetries=int(s["symmetries"]),
+            movement=s["corner_rule"],
+            fallback=s["fallback"] or None,
+        )
+        # no shape: a name picks its resizable file, and the default is the general model's
+        model = resolve_model(s["model"]) if s["model"] else default_model((0, 0))
+        return Planner(open_predictor(model, int(s["threads"]), s["runtime"]), options)
+
+    def on_map(self, message: OccupancyGrid) -> None:
+        info = message.info
+        try:
+            q = info.origin.orientation
+            if abs(yaw_of(q.x, q.y, q.z, q.w)) > 1e-9:
+                raise InputError("a map rotated in its frame (non-zero yaw) is not read")
+            values = np.asarray(message.data, np.int16).reshape(info.height, info.width)[::-1]
+            unknown = "free" if self.settings["unknown_is_free"] else "obstacle"
+            grid, unknown_cells = occupancy_grid(values, int(self.settings["occupied_thresh"]), unknown)
+            geometry = MapGeometry(
+                info.resolution, info.origin.position.x, info.origin.position.y, *grid.shape
+            )
+        except (InputError, ValueError) as error:
+            self.get_logger().error(f"map refused: {error}")
+            return
+        self.grid, self.geometry, self.frame = grid, geometry, message.header.frame_id or "map"
+        self.get_logger().info(
+            f"map {grid.shape[1]}x{grid.shape[0]} cells of {info.resolution:g} m in frame {self.frame}, "
+            f"{int(unknown_cells.sum())} unknown (planned as {unknown})"
+        )
+
+    def plan(self, start_pose, goal_pose) -> Path:
+        """The path between two poses of the map frame; empty, with a log line, where there is none."""
+        path = Path()
+        path.header.frame_id = self.frame or "map"
+        path.header.stamp = self.get_clock().now().to_msg()
+        if self.grid is None:
+            self.get_logger().warning("no plan: no map received yet on 'map'")
+            return path
+        try:
+            start = self._cell(start_pose, "start")
+            goal = self._cell(goal_pose, "goal")
+            result = self.planner.plan(self.grid, [start], goal)
+        except InputError as error:
+            self.get_logger().warning(f"no plan: {error}")
+            return path
+        found = result.paths[0]
+        if not found.found:
+            why = "the goal is unreachable" if found.unreachable else "the network missed it"
+            self.get_logger().warning(f"no plan from {start} to {goal}: {why}")
+            return path
+        for x, y in self.geometry.path_to_world(found.path):
+            pose = PoseStamped()
+            pose.header = path.header
+            pose.pose.position.x, pose.pose.position.y = x, y
+            pose.pose.orientation.w = 1.0
+            path.poses.append(pose)
+        self.get_logger().info(
+            f"plan {start} -> {goal}: {len(found.path) - 1} steps, "
+            f"{found.length * self.geometry.resolution:.3f} m ({found.source})"
+        )
+        return path
+
+    def _cell(self, pose, name: str):
+        frame = pose.header.frame_id
+        if frame and frame != self.frame:
+            raise InputError(f"{name} is in frame {frame!r}, the map in {self.frame!r}")
+        p = pose.pose.position
+        return self.geometry.to_cell(float(p.x), float(p.y), name)
+
+    def on_make_plan(self, request, response):
+        response.plan = self.plan(request.start, request.goal)
+        return response
+
+    def on_initial_pose(self, message: PoseWithCovarianceStamped) -> None:
+        pose = PoseStamped()
+        pose.header, pose.pose = message.header, message.pose.pose
+        self.initial = pose
+
+    def on_goal_pose(self, message: PoseStamped) -> None:
+        if self.initial is None:
+            self.get_logger().warning("no plan: no start yet (publish one on 'initialpose')")
+            return
+        self.publisher.publish(self.plan(self.initial, message))
+
+
+def run(ros_args: list[str]) -> int:
+    """Start the node, serve until SIGINT (exit 130) or SIGTERM (exit 0)."""
+    stopped = {}
+
+    def stop(number, frame):
+        stopped["signal"] = number
+
+    rclpy.init(args=["repro", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    try:
+        try:
+            node = PlannerNode()
+        except InputError as error:  # a bad parameter: one line, as every stage says it
+            print(f"error: {error}", file=sys.stderr)
+            return 2
+        while not stopped and rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    return 130 if stopped.get("signal") == signal.SIGINT else 0

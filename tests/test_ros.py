@@ -1,0 +1,211 @@
+"""The ROS 2 node (issue 44): ``repro ros`` in its own process, asked by a real rclpy client.
+
+DDS stays on this machine: shared memory only and discovery on localhost, for the node and the
+client alike, on a domain of this test's own. The node plans with the shipped general model on
+LiteRT (named: ``auto`` depends on the CPU), with A* as its fallback, so that what is checked is
+the node (frames, metres, unknown cells, refusals, a new map), not the network's quality.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from oracle import dijkstra_costs, is_legal_path
+
+from repro.core.world import MapGeometry
+from tests.conftest import ROOT
+
+rclpy = pytest.importorskip("rclpy", reason="ROS 2 is the ros extra (the Makefile's .venv installs it)")
+
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped  # noqa: E402
+from nav_msgs.msg import OccupancyGrid, Path  # noqa: E402
+from nav_msgs.srv import GetPlan  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+RESOLUTION, ORIGIN = 0.1, (1.0, -2.0)
+# Image order (row 0 at the top). A wall across the middle with a gap of unknown cells (u): the
+# shortcut a planner must not take; the known way runs round the wall's right end.
+FIRST = [
+    "................",
+    "................",
+    "................",
+    "................",
+    "######uu#######.",
+    "................",
+    "................",
+    "................",
+]
+# The second map: the gap known free, the way round closed, so only a planner that took the
+# new map can pass.
+SECOND = [row.replace("u", ".") if "u" in row else row for row in FIRST]
+SECOND[4] = SECOND[4][:-1] + "#"
+START, GOAL = (1, 2), (6, 3)  # cells (row, col)
+
+
+def local_dds(domain: int) -> dict:
+    return {
+        "ROS_DOMAIN_ID": str(domain),
+        "FASTDDS_BUILTIN_TRANSPORTS": "SHM",
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    }
+
+
+def occupancy(rows) -> OccupancyGrid:
+    values = np.array([[{"#": 100, "u": -1, ".": 0}[ch] for ch in row] for row in rows], np.int8)
+    message = OccupancyGrid()
+    message.header.frame_id = "map"
+    message.info.resolution = RESOLUTION
+    message.info.height, message.info.width = values.shape
+    message.info.origin.position.x, message.info.origin.position.y = ORIGIN
+    message.info.origin.orientation.w = 1.0
+    message.data = values[::-1].ravel().tolist()  # row 0 of the data is at the origin: the bottom
+    return message
+
+
+def known(rows) -> np.ndarray:
+    """Obstacles and unknown cells as obstacles (the node's default)."""
+    return np.array([[ch != "." for ch in row] for row in rows], np.uint8)
+
+
+def pose(cell, geometry: MapGeometry, frame: str = "map") -> PoseStamped:
+    message = PoseStamped()
+    message.header.frame_id = frame
+    message.pose.position.x, message.pose.position.y = geometry.to_world(cell)
+    message.pose.orientation.w = 1.0
+    return message
+
+
+@pytest.fixture(scope="module")
+def session(tmp_path_factory):
+    """The node in a subprocess, and a client node in this process, on one local domain."""
+    domain = 1 + os.getpid() % 100
+    saved = {k: os.environ.get(k) for k in local_dds(domain)}
+    os.environ.update(local_dds(domain))
+    log = tmp_path_factory.mktemp("ros") / "node.log"
+    params = ["-p", "runtime:=litert", "-p", "fallback:=astar"]
+    command = [sys.executable, "-m", "repro", "ros", "--ros-args", *params]
+    with open(log, "w") as out:
+        node = subprocess.Popen(command, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, env=os.environ)
+    time.sleep(1.0)
+    if node.poll() is not None:
+        pytest.fail(f"repro ros exited {node.returncode}:\n{log.read_text()}")
+    rclpy.init(domain_id=domain)
+    client_node = rclpy.create_node("repro_test_client")
+    try:
+        yield node, client_node, log
+    finally:
+        client_node.destroy_node()
+        rclpy.shutdown()
+        if node.poll() is None:
+            node.kill()
+        for k, v in saved.items():
+            os.environ.pop(k, None) if v is None else os.environ.__setitem__(k, v)
+
+
+def publish_map(client_node, rows):
+    latched = QoSProfile(
+        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+    )
+    publisher = client_node.create_publisher(OccupancyGrid, "map", latched)
+    publisher.publish(occupancy(rows))
+    return publisher
+
+
+def request(client_node, client, start, goal, geometry, timeout=30.0) -> Path:
+    call = GetPlan.Request()
+    call.start, call.goal = pose(start, geometry), pose(goal, geometry)
+    future = client.call_async(call)
+    rclpy.spin_until_future_complete(client_node, future, timeout_sec=timeout)
+    assert future.done(), "make_plan did not answer"
+    return future.result().plan
+
+
+def cells_of(path: Path, geometry: MapGeometry) -> list:
+    return [geometry.to_cell(p.pose.position.x, p.pose.position.y) for p in path.poses]
+
+
+def wait_for_map(client_node, client, geometry, log, rows_wanted, deadline=30.0):
+    """Ask until the node's log says it took the map of ``rows_wanted`` (a latched map arrives
+    in its own time)."""
+    end = time.monotonic() + deadline
+    while time.monotonic() < end:
+        if log.read_text().count("map 16x8 cells") >= rows_wanted:
+            return
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    pytest.fail(f"the node took no map:\n{log.read_text()}")
+
+
+def test_the_node_plans_on_a_published_map_in_metres_and_keeps_serving(session):
+    node, client_node, log = session
+    geometry = MapGeometry(RESOLUTION, *ORIGIN, len(FIRST), len(FIRST[0]))
+    client = client_node.create_client(GetPlan, "make_plan")
+    assert client.wait_for_service(timeout_sec=60), log.read_text()
+    first = publish_map(client_node, FIRST)
+    wait_for_map(client_node, client, geometry, log, 1)
+
+    plan = request(client_node, client, START, GOAL, geometry)
+    print(f"make_plan {START} -> {GOAL} (cells), {len(plan.poses)} poses in frame {plan.header.frame_id}:")
+    print([(round(p.pose.position.x, 3), round(p.pose.position.y, 3)) for p in plan.poses])
+    assert plan.header.frame_id == "map" and plan.poses
+    for p in plan.poses:  # cell centres in metres
+        col = (p.pose.position.x - ORIGIN[0]) / RESOLUTION - 0.5
+        row_from_bottom = (p.pose.position.y - ORIGIN[1]) / RESOLUTION - 0.5
+        assert abs(col - round(col)) < 1e-6 and abs(row_from_bottom - round(row_from_bottom)) < 1e-6
+    cells = cells_of(plan, geometry)
+    grid = known(FIRST)
+    assert is_legal_path(grid, cells, START, GOAL)  # through known free cells only
+    length = sum(math.dist(a, b) for a, b in zip(cells, cells[1:]))
+    optimum = dijkstra_costs(grid, START)[GOAL]
+    through_unknown = dijkstra_costs(known([row.replace("u", ".") for row in FIRST]), START)[GOAL]
+    assert length >= optimum - 1e-9 > through_unknown  # the unknown shortcut is not taken
+
+    # A goal off the map, and one on an obstacle: empty paths, and the node serves on.
+    off = request(client_node, client, START, (0, 40), MapGeometry(RESOLUTION, *ORIGIN, 8, 64))
+    wall = request(client_node, client, START, (4, 0), geometry)
+    assert not off.poses and not wall.poses
+    assert request(client_node, client, START, GOAL, geometry).poses
+    text = log.read_text()
+    assert "no plan: goal" in text and "lies off the map" in text and "is on an obstacle" in text
+
+    # A new map replaces the old: the way round is closed, the gap open.
+    publish_map(client_node, SECOND)
+    wait_for_map(client_node, client, geometry, log, 2)
+    cells = cells_of(request(client_node, client, START, GOAL, geometry), geometry)
+    assert is_legal_path(known(SECOND), cells, START, GOAL)
+    del first
+
+
+def test_goal_pose_plans_from_the_initial_pose_and_publishes_the_path(session):
+    node, client_node, log = session
+    geometry = MapGeometry(RESOLUTION, *ORIGIN, len(FIRST), len(FIRST[0]))
+    received = []
+    client_node.create_subscription(Path, "plan", received.append, 10)
+    initial = client_node.create_publisher(PoseWithCovarianceStamped, "initialpose", 10)
+    goal = client_node.create_publisher(PoseStamped, "goal_pose", 10)
+    start_pose = PoseWithCovarianceStamped()
+    start_pose.header.frame_id = "map"
+    start_pose.pose.pose = pose(START, geometry).pose
+    end = time.monotonic() + 30
+    while not received and time.monotonic() < end:
+        initial.publish(start_pose)
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+        goal.publish(pose(GOAL, geometry))
+        rclpy.spin_once(client_node, timeout_sec=0.5)
+    assert received, log.read_text()
+    cells = cells_of(received[-1], geometry)
+    assert cells[0] == START and cells[-1] == GOAL
+
+
+def test_sigterm_ends_the_node_cleanly(session):
+    node, _, log = session
+    node.send_signal(signal.SIGTERM)
+    assert node.wait(timeout=30) == 0
+    print(log.read_text())  # the node's own log of the requests above (pytest -s shows it)
+    assert "Traceback" not in log.read_text()

@@ -1,0 +1,131 @@
+"""ROS map_server maps and world coordinates (issue 44): hand-checked pixels, both directions."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from plan_cli import run
+
+from repro.core.world import MapGeometry, occupancy_grid
+from repro.data.mapio import read_map
+from repro.data.rosmap import read_yaml
+from repro.files import InputError
+
+pytest.importorskip("yaml", reason="PyYAML is the maps extra (the Makefile's .venv installs it)")
+
+
+def write_map(folder, pixels, image_mode="L", **meta) -> str:
+    from PIL import Image
+
+    Image.fromarray(np.asarray(pixels, np.uint8), image_mode).save(folder / "m.png")
+    fields = {"image": "m.png", "resolution": 0.05, "origin": "[-1.0, 2.0, 0.0]", **meta}
+    (folder / "m.yaml").write_text("".join(f"{k}: {v}\n" for k, v in fields.items()))
+    return str(folder / "m.yaml")
+
+
+# Hand-checked grey levels against the default thresholds (occupied 0.65, free 0.196):
+# p = (255 - x) / 255. 254 -> 0.004 free; 205 -> 0.196 (just over 0.19608 > 0.196) unknown;
+# 100 -> 0.608 unknown; 89 -> 0.651 occupied; 0 -> 1.0 occupied.
+GREYS = [[254, 205, 100, 89, 0]]
+
+
+def test_trinary_maps_read_by_map_servers_thresholds(tmp_path):
+    ros = read_yaml(write_map(tmp_path, GREYS))
+    assert ros.values.tolist() == [[0, -1, -1, 100, 100]]
+    assert ros.grid.tolist() == [[0, 1, 1, 1, 1]] and ros.unknown.tolist() == [
+        [False, True, True, False, False]
+    ]
+    free = read_yaml(write_map(tmp_path, GREYS), unknown="free")
+    assert free.grid.tolist() == [[0, 0, 0, 1, 1]]
+
+
+def test_negate_reads_white_as_occupied(tmp_path):
+    ros = read_yaml(write_map(tmp_path, GREYS, negate=1))  # p = x / 255: 254 -> 0.996, 0 -> 0
+    assert ros.values.tolist() == [[100, 100, -1, -1, 0]]
+
+
+def test_thresholds_come_from_the_yaml(tmp_path):
+    ros = read_yaml(write_map(tmp_path, GREYS, occupied_thresh=0.5, free_thresh=0.3))
+    assert ros.values.tolist() == [[0, 0, 100, 100, 100]]  # 205 -> 0.196 free, 100 -> 0.608 occupied
+
+
+def test_scale_mode_grades_between_the_thresholds_and_alpha_is_unknown(tmp_path):
+    rgba = np.zeros((1, 3, 4), np.uint8)
+    rgba[0, :, :3] = [[254] * 3, [100] * 3, [100] * 3]
+    rgba[0, :, 3] = [255, 255, 0]
+    ros = read_yaml(write_map(tmp_path, rgba, "RGBA", mode="scale"))
+    between = round(99 * ((255 - 100) / 255 - 0.196) / (0.65 - 0.196))  # 84
+    assert ros.values.tolist() == [[0, between, -1]]
+    assert ros.grid.tolist() == [[0, 1, 1]]  # 84 >= 65: occupied; transparent: unknown
+
+
+def test_raw_mode_takes_the_value_and_unknown_past_100(tmp_path):
+    ros = read_yaml(write_map(tmp_path, [[0, 64, 65, 100, 101, 255]], mode="raw"))
+    assert ros.values.tolist() == [[0, 64, 65, 100, -1, -1]]
+    assert ros.grid.tolist() == [[0, 0, 1, 1, 1, 1]]
+
+
+def test_colour_is_the_mean_of_the_channels(tmp_path):
+    rgb = np.array([[[255, 255, 0], [0, 0, 255]]], np.uint8)  # means 170 (p 0.333) and 85 (p 0.667)
+    assert read_yaml(write_map(tmp_path, rgb, "RGB")).values.tolist() == [[-1, 100]]
+
+
+@pytest.mark.parametrize(
+    "meta, message",
+    [
+        ({"origin": "[0.0, 0.0, 0.5]"}, "rotated by yaw 0.5"),
+        ({"mode": "binary"}, "mode must be one of trinary, scale, raw"),
+        ({"resolution": 0}, "positive number of metres"),
+        ({"free_thresh": 0.8}, "free_thresh < occupied_thresh"),
+        ({"image": "missing.png"}, "does not exist"),
+    ],
+)
+def test_a_yaml_map_it_cannot_read_faithfully_is_one_line(tmp_path, meta, message):
+    with pytest.raises(InputError, match=message):
+        read_yaml(write_map(tmp_path, GREYS, **meta))
+
+
+def test_cells_and_metres_convert_both_ways():
+    g = MapGeometry(0.05, -1.0, 2.0, rows=4, cols=6)
+    # Row 0 is the top: its centre lies 3.5 cells above the origin.
+    assert g.to_world((0, 0)) == pytest.approx((-0.975, 2.175))
+    assert g.to_world((3, 5)) == pytest.approx((-0.725, 2.025))
+    for row in range(4):
+        for col in range(6):
+            assert g.to_cell(*g.to_world((row, col))) == (row, col)
+    assert g.to_cell(-1.0, 2.0) == (3, 0)  # the origin corner is the bottom-left cell's
+    with pytest.raises(InputError, match="lies off the map"):
+        g.to_cell(-1.01, 2.0)
+
+
+def test_occupancy_rule_is_shared_by_the_reader_and_the_node():
+    grid, unknown = occupancy_grid(np.array([[0, 64, 65, 100, -1]]))
+    assert grid.tolist() == [[0, 0, 1, 1, 1]] and unknown.tolist() == [[False] * 4 + [True]]
+    grid, _ = occupancy_grid(np.array([[0, 64, 65, 100, -1]]), occupied=90, unknown="free")
+    assert grid.tolist() == [[0, 0, 0, 1, 0]]
+
+
+def test_plan_reads_a_yaml_map_and_answers_in_metres(tmp_path, capsys):
+    pixels = np.full((4, 6), 254, np.uint8)
+    pixels[1, 2], pixels[2, 3] = 0, 205  # an obstacle and an unknown cell
+    yaml_map = write_map(tmp_path, pixels)
+    assert read_map(yaml_map).geometry == MapGeometry(0.05, -1.0, 2.0, 4, 6)
+    argv = ["--map", yaml_map, "--runtime", "litert", "--json", "--fallback", "astar"]
+    code, out, _ = run(capsys, *argv, "--start", "0,0", "--goal", "3,5")
+    record = json.loads(out)
+    with capsys.disabled():  # what pytest -s shows of the JSON
+        print(json.dumps({k: record[k] for k in ("frame", "unknown_cells", "unknown_as")}))
+        print(json.dumps(record["paths"][0]["path_world"]))
+    path = record["paths"][0]
+    assert code == 0 and record["unknown_cells"] == 1 and record["unknown_as"] == "obstacle"
+    assert path["path_world"][0] == pytest.approx([-0.975, 2.175])
+    assert path["path_world"][-1] == pytest.approx([-0.725, 2.025])
+    assert [2, 3] not in path["path"]  # unknown: an obstacle
+    code, out, _ = run(capsys, *argv, "--world", "--start=-0.97,2.17", "--goal=-0.72,2.03")
+    assert code == 0 and json.loads(out)["paths"][0]["path"] == path["path"]
+    code, _, err = run(capsys, "--map", yaml_map, "--start", "0.5,1", "--goal", "3,5")
+    assert code == 2 and "metres X,Y need --world" in err
+    code, _, err = run(capsys, "--map", yaml_map, "--world", "--start", "9.0,9.0", "--goal=-0.72,2.03")
+    assert code == 2 and "lies off the map" in err
