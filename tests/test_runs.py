@@ -63,9 +63,34 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     # an untrained network finds next to nothing: its row is its own
     assert second["sr"] < first["sr"]
     assert scored["best_run"] == 0  # run 1's accuracy is higher, but it has not finished
+    cleaned = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data, cleanup=True)["summary"]
+    assert first["op_cleanup"] == pytest.approx(cleaned["op"]) and scored["tie_break"] == "ours"
+    assert 0 <= first["agreement"] <= 100 and first["tied_maps"] > 0 and first["uncertain"] >= 0
     table = runs_table(scored)
     assert "**0 (0), shipped**" in table and "31 (21), running" in table and "2.0 h, float32" in table
     assert "| 2.0 h, float32 | not recorded |" in table and "| 2.0 h, float32 | Some CPU (AVX2) |" in table
+
+
+@pytest.mark.parametrize("rule, other", [("ours", "authors"), ("authors", "ours")])
+def test_a_network_that_draws_its_rules_paths_copies_it_on_every_tied_map(rule, other):
+    from repro.core.astar import astar
+    from repro.core.grid import path_map
+    from repro.paper.authors10 import figure_maps
+    from repro.paper.runs import target_agreement
+
+    data = figure_maps(40)[0]
+    perfect = np.stack(
+        [
+            path_map(m.shape, astar(m, tuple(s[0]), tuple(g), tie_break=rule)).astype(np.float32)
+            for m, s, g in zip(data.maps, data.starts, data.goals)
+        ]
+    )
+    own = target_agreement(data, perfect, rule)
+    assert own["agreement"] == 100.0 and own["uncertain"] == 0.0 and own["tied_maps"] > 20
+    assert target_agreement(data, perfect, other)["agreement"] < 60  # the rules differ on most tied maps
+    unsure = target_agreement(data, np.where(perfect > 0, 0.6, 0.0), rule)  # every path cell at 0.6
+    expected = np.mean([p.sum() - 2 for p in perfect])  # start and goal aside
+    assert unsure["agreement"] == 100.0 and unsure["uncertain"] == pytest.approx(expected)
 
 
 def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
@@ -158,3 +183,19 @@ def test_runs_of_a_folder_without_runs_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "holds no run with best.weights.npz" in err
     assert not np.any([p.name.startswith("runs_") for p in tmp_path.iterdir()])
+
+
+def test_the_papers_ten_by_ten_number_is_read_both_ways_against_its_97_5():
+    from repro.paper.tables import faithful_table
+
+    rows = {
+        "fcn_10_released": {"paths": 1000, "sr": 100.0, "op": 94.6, "lr": 1.1},
+        "fcn_10_released + clean-up": {"paths": 1000, "sr": 100.0, "op": 95.6, "lr": 1.07},
+        "fcn_10": {"paths": 1000, "sr": 99.7, "op": 88.8, "lr": 1.13},
+    }
+    lines = faithful_table({"rows": rows}).splitlines()
+    assert len(lines) == 4  # a header, its rule, and the two readings of the faithful model alone
+    assert lines[2].startswith("| the paper's text (the walk alone") and "| 94.6 | 97.5 | -2.9 |" in lines[2]
+    assert (
+        lines[3].startswith("| the authors' release (the walk, then") and "| 95.6 | 97.5 | -1.9 |" in lines[3]
+    )

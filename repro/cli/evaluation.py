@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 
 from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
-from repro.config import SPLITS
+from repro.config import SPLITS, TIE_BREAKS
 from repro.files import InputError, json_text
 
 
@@ -72,7 +72,7 @@ def _paper(args) -> int:
 def _runs(args) -> int:
     from repro.paper.runs import runs_table, spread, write_runs
 
-    target, scored = write_runs(args.run, args.out, limit=args.limit)
+    target, scored = write_runs(args.run, args.out, limit=args.limit, tie_break=args.tie_break)
     print(runs_table(scored))
     print(f"\n{spread(scored)}\nwrote {target}")
     return 0
@@ -129,4 +129,10 @@ def add(sub) -> None:
     p.add_argument("--run", required=True, help="a training output folder (repro train --out) with run_*/")
     p.add_argument("--out", default="results", help="folder of runs_<name>.json, which make paper reads")
     p.add_argument("--limit", type=int, default=None, help="score only the first N maps (a quick smoke run)")
+    p.add_argument(
+        "--tie-break",
+        choices=TIE_BREAKS,
+        default=None,
+        help="the rule of the runs' training targets (default: their dataset manifest's in data/, else ours)",
+    )
     p.set_defaults(handler=_runs)

@@ -237,6 +237,18 @@ def statistics(dataset: Dataset) -> dict:
     }
 
 
+def tie_break_of(manifest: dict) -> str:
+    """The A* tie-break a set's targets were drawn with; sets built before the choice existed
+    (no ``tie_break`` in their manifest) used ours, the only rule there was."""
+    return manifest.get("tie_break", "ours")
+
+
+def tie_break_of_file(path) -> str | None:
+    """``tie_break_of`` the manifest beside dataset ``path``, or None where there is none."""
+    manifest = manifest_path(path)
+    return tie_break_of(read_json(manifest, "dataset manifest")) if manifest.is_file() else None
+
+
 def manifest_path(path) -> Path:
     return Path(path).with_suffix(".json")
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from repro.config import OURS
 from repro.core.cpu import describe
+from repro.data.dataset import tie_break_of_file
 from repro.files import (
     InputError,
     atomic_path,
@@ -68,6 +69,7 @@ def ship(
         "size": summary["size"],
         "dataset": summary.get("dataset"),
         "dataset_sha256": summary.get("dataset_sha256"),
+        "tie_break": shipped_tie_break(summary),
         "best_run": summary["best_run"],
         "best_of_runs": summary["best_of"],
         "best_val_accuracy": summary["best_val_accuracy"],
@@ -84,6 +86,14 @@ def ship(
     manifest["bytes_note"] = BYTES_NOTE
     atomic_write_json(manifest_file, manifest)
     return manifest["models"][name]
+
+
+def shipped_tie_break(summary: dict) -> str:
+    """The A* tie-break of a run's training targets: its summary's, else its dataset manifest's
+    (a run whose training predates the record), else ours (the only rule before the choice)."""
+    if summary.get("tie_break"):
+        return summary["tie_break"]
+    return (tie_break_of_file(summary["dataset"]) if summary.get("dataset") else None) or "ours"
 
 
 def same_weights(model_a: Path, model_b: Path) -> bool:

@@ -30,7 +30,7 @@ import tensorflow as tf
 from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
 from repro.core.cpu import describe
 from repro.core.grid import encode_batch
-from repro.data.dataset import Dataset, load
+from repro.data.dataset import Dataset, load, tie_break_of
 from repro.files import (
     InputError,
     atomic_path,
@@ -258,6 +258,7 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         "size": size,
         "dataset": str(data_path),
         "dataset_sha256": dataset.manifest.get("sha256"),
+        "tie_break": tie_break_of(dataset.manifest),
         "runs": states,
         "best_run": best["run"],
         "best_val_accuracy": best["best_val_accuracy"],

@@ -13,6 +13,7 @@ from repro.paper.runs import runs_table, spread
 from repro.paper.tables import (
     authors_table,
     beyond_table,
+    faithful_table,
     join_table,
     length_table,
     models_table,
@@ -111,6 +112,13 @@ def tables_markdown(results: dict) -> str:
     if results.get("authors_10"):
         truth = results["authors_10"]["ground_truth"]
         parts += [
+            "## The paper's 97.5, read two ways",
+            "",
+            "The faithful 10x10 model (the paper's protocol on maps like the authors') on the authors' "
+            "own 10x10 maps, walked as the paper's text says and as the authors' release ran it.",
+            "",
+            faithful_table(results["authors_10"]),
+            "",
             "## The authors' 10x10 test maps (1000 of their 2000, read back from their figures)",
             "",
             "Every model walked by the same code on the same maps, scored against our A* optimum; "

@@ -13,6 +13,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from repro.core.metrics import summarize
 from repro.core.views import Views
 from repro.files import InputError, atomic_write_json, read_json
 from repro.paper import evaluate
@@ -22,9 +25,59 @@ from repro.paper.tables import markdown_table, segments_text
 VIEWS = 8  # the symmetric views of the second score (issue 27's remedy beside the paper's walk)
 
 
-def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
+UNCERTAIN = (0.1, 0.9)  # an output between these is a cell the network is unsure of (issue 47)
+
+
+def target_agreement(data, predictions, tie_break: str) -> dict:
+    """How the network's output copies its own training rule on the maps of ``data``.
+
+    ``agreement``: on the maps with several shortest paths, the share whose cells above 0.5 are
+    exactly the path our A* draws under ``tie_break`` (start and goal aside: the walk needs no
+    output there); ``uncertain``: free cells a map with an output in ``UNCERTAIN``, start and
+    goal aside."""
+    from repro.core.astar import astar
+    from repro.core.grid import path_map
+    from repro.data.authors import has_ties
+
+    tied = copied = 0
+    uncertain = []
+    for i in range(len(data)):
+        grid, goal = data.maps[i], tuple(int(v) for v in data.goals[i])
+        start = tuple(int(v) for v in data.starts[i, 0])
+        ends = np.zeros(grid.shape, bool)
+        ends[start] = ends[goal] = True
+        free = (grid == 0) & ~ends
+        y = np.asarray(predictions[i], dtype=float)
+        uncertain.append(int(((y > UNCERTAIN[0]) & (y < UNCERTAIN[1]) & free).sum()))
+        if not has_ties(grid, start, goal):
+            continue
+        target = path_map(grid.shape, astar(grid, start, goal, tie_break=tie_break)).astype(bool)
+        tied += 1
+        copied += bool(np.array_equal((y > 0.5) & free, target & free))
+    return {
+        "tie_break": tie_break,
+        "tied_maps": tied,
+        "agreement": 100.0 * copied / tied if tied else None,
+        "uncertain": float(np.mean(uncertain)),
+    }
+
+
+def run_tie_break(dataset_sha256: str, data_dir="data") -> str:
+    """The tie-break of a run's training targets, from the manifest of the dataset it names by
+    sha256 (``data/*.json``); ours where none is found (the only rule before the choice)."""
+    from repro.data.dataset import tie_break_of
+
+    for manifest in sorted(Path(data_dir).glob("*.json")):
+        record = read_json(manifest, "dataset manifest")
+        if record.get("sha256") == dataset_sha256:
+            return tie_break_of(record)
+    return "ours"
+
+
+def score_runs(run_dir, limit: int | None = None, authors_dir=None, tie_break: str | None = None) -> dict:
     """Every run of ``run_dir`` with best weights: its training record and its SR / OP on the
-    authors' 10x10 figure maps, the paper's walk and ``VIEWS`` views."""
+    authors' 10x10 figure maps, the paper's walk, with the authors' clean-up and ``VIEWS``
+    views; and how its output copies the tie-break of its targets (``target_agreement``)."""
     from repro.nn.model import build_model
     from repro.nn.predict import keras_predictor
     from repro.nn.record import BEST_WEIGHTS, cpu_segments, load_best_weights
@@ -39,18 +92,21 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
     if not states:
         raise InputError(f"{run_dir} holds no run with {BEST_WEIGHTS}: train it first (repro train)")
     data = figure_maps(limit, **({"authors_dir": authors_dir} if authors_dir else {}))[0]
+    tie_break = tie_break or run_tie_break(read_json(states[0], "training state")["dataset_sha256"])
     rows = []
     for state_file in states:
         state = read_json(state_file, "training state")
         model = build_model()
         load_best_weights(model, state_file.parent / BEST_WEIGHTS)
         predict = keras_predictor(model)
-        scores = {
-            views: evaluate.evaluate_single(
-                Views(predict, views), data, desc=f"run {state['run']}, {views} view(s)"
-            )["summary"]
-            for views in (1, VIEWS)
-        }
+        walked = evaluate.evaluate_single(Views(predict, 1), data, desc=f"run {state['run']}, 1 view")
+        scores = {1: walked["summary"]}
+        scores[VIEWS] = evaluate.evaluate_single(
+            Views(predict, VIEWS), data, desc=f"run {state['run']}, {VIEWS} views"
+        )["summary"]
+        cleaned = evaluate.score_paths(data, walked["predictions"], 1, True)  # the same output, cleaned up
+        op_cleanup = summarize(cleaned["fcn_lengths"][:, 0], cleaned["astar_lengths"][:, 0])["op"]
+        agreement = target_agreement(data, walked["predictions"], tie_break)
         rows.append(
             {
                 "run": state["run"],
@@ -68,6 +124,10 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
                 "op": scores[1]["op"],
                 "op_views": scores[VIEWS]["op"],
                 "sr_views": scores[VIEWS]["sr"],
+                "op_cleanup": op_cleanup,
+                "agreement": agreement["agreement"],
+                "tied_maps": agreement["tied_maps"],
+                "uncertain": agreement["uncertain"],
             }
         )
     finished = [r for r in rows if r["finished"]]
@@ -77,14 +137,17 @@ def score_runs(run_dir, limit: int | None = None, authors_dir=None) -> dict:
         "dataset_sha256": read_json(states[0], "training state")["dataset_sha256"],
         "maps": len(data),
         "views": VIEWS,
+        "tie_break": tie_break,
         "best_run": best,
         "runs": rows,
     }
 
 
-def write_runs(run_dir, out_dir="results", limit: int | None = None, authors_dir=None) -> tuple[Path, dict]:
+def write_runs(
+    run_dir, out_dir="results", limit: int | None = None, authors_dir=None, tie_break: str | None = None
+) -> tuple[Path, dict]:
     """``score_runs`` written to ``out_dir/runs_<name>.json``."""
-    scored = score_runs(run_dir, limit, authors_dir)
+    scored = score_runs(run_dir, limit, authors_dir, tie_break)
     target = Path(out_dir) / f"runs_{scored['name']}.json"
     target.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(target, scored)
@@ -100,7 +163,10 @@ def runs_table(scored: dict) -> str:
         "trained",
         "CPU by epoch",
         f"SR / OP %, paper's walk ({scored['maps']} maps)",
+        "OP %, + clean-up",
         f"OP %, {scored['views']} views",
+        f"copies its targets' rule ({scored.get('tie_break', 'ours')}), % of tied maps",
+        "uncertain cells a map",
     ]
     rows = []
     for r in scored["runs"]:
@@ -116,10 +182,19 @@ def runs_table(scored: dict) -> str:
                 f"{r['hours']:.1f} h, {r['precision']}",
                 r.get("cpu", "not recorded"),
                 f"{r['sr']:.2f} / {r['op']:.2f}",
+                _figure(r.get("op_cleanup"), ".2f"),
                 f"{r['op_views']:.2f}",
+                _figure(r.get("agreement"), ".1f"),
+                _figure(r.get("uncertain"), ".2f"),
             ]
         )
     return markdown_table(header, rows)
+
+
+def _figure(value, spec: str) -> str:
+    """A measure a run was scored with, or "not scored" (runs scored before it existed, whose
+    weights are gone with their training state)."""
+    return "not scored" if value is None else format(value, spec)
 
 
 def spread(scored: dict) -> str:

@@ -300,6 +300,27 @@ def authors_table(table: dict) -> str:
     return markdown_table(["model", "maps", "SR % [95% CI]", "OP % [95% CI]", "LR [95% CI]"], rows)
 
 
+FAITHFUL = "fcn_10_released"  # the faithful 10x10 model: the paper's protocol on maps like the authors'
+READINGS = (
+    ("the paper's text (the walk alone, section 2.4)", ""),
+    ("the authors' release (the walk, then its loop and zig-zag clean-up)", " + clean-up"),
+)
+
+
+def faithful_table(table: dict, model: str = FAITHFUL) -> str:
+    """The paper's 10x10 OP read two ways on the authors' maps: as its text describes the
+    walk, and as the authors' prediction script (behind their figures) ran it."""
+    sr, op, _ = paper_numbers.SINGLE[10][10]
+    rows = []
+    for reading, suffix in READINGS:
+        s = table["rows"].get(model + suffix)
+        if s is None:
+            continue
+        rows.append([reading, model, _ci(s, "sr"), _ci(s, "op"), _num(op), f"{s['op'] - op:+.1f}"])
+    header = ["reading", "model", "SR % [95% CI]", "OP % [95% CI]", "OP % paper", "OP gap"]
+    return markdown_table(header, rows)
+
+
 def length_table(table: dict) -> str:
     """OP % by A* path length on the authors' 10x10 maps (our best model and their network)."""
     bins = list(table["maps_per_length"])
