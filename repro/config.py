@@ -68,33 +68,14 @@ class Choices:
     # (past it, --draw asks), and --png keeps its picture within figure_inches a side.
     draw_cells: int = 120
     figure_inches: float = 12.0
-    # --- Maps past the network's reach (repro.core.windows; not in the paper: our choices) ------
-    window: int = 20  # every pass sees at most this many cells a side: the largest size trained on
-    coarse_factor_max: int = 4  # cells a side pooled into one coarse cell, per coarse level
-    coarse_blocked_share: float = 0.5  # a coarse cell is blocked where this share of its cells is
-    # ... unless a passage of free cells crosses it, where the share alone cuts the route (issue 29)
-    coarse_keeps_corridors: bool = True
-    window_margin: int = 2  # cells kept between each pass's goal and its window's far edge
-    window_commit: int = 8  # steps of each pass's walk kept before the next pass
-    window_slack: float = 0.05  # a pass's walk this much longer than the straight line tries nearer
-    window_symmetries: tuple = (0, 4, 2, 6)  # views of a window tried in turn (windows.turn)
-    window_tries: int = 3  # free cells tried near each pass's goal before a shorter lookahead
-    window_tighten: bool = True  # a second sweep of windows along the path, kept where shorter
-    window_straighten: bool = True  # stretches of a path replaced by straight lines where shorter
-    window_batched: bool = True  # window goals fixed along the coarse route, their windows one batch
-    window_station_spacing: int = 9  # cells between those goals: each window has room around its leg
-    window_replans: int = 3  # coarse routes planned again per path when every window fails
-    window_search: bool = True  # where the windows find no way, the exit search (repro.core.search)
-    # with no corner cutting, a stuck walk read by the paper's rule, its corners rounded (passes)
-    window_round_corners: bool = True
-    # with no corner cutting, the windows plan by the paper's rule and round the corners after
-    window_learnt_rule: bool = True
-    # times a leg no view walks is searched again with boxes half the size, while they reach at
-    # least 2 cells (a leg of one step would be the search's, not the network's)
-    search_levels: int = 1
+    # Maps past the network's reach: the windows' settings are repro.core.windows.WindowsConfig,
+    # passed down with each plan (not read from here).
 
     # --- The general-purpose model (repro.data.general, issue 29; not in the paper: our choices) --
-    general_size: int = 20  # trained at the window size of repro.core.windows
+    general_size: int = 20  # trained at the window size of repro.core.windows (DEFAULT_WINDOW)
+    # its window tasks put the goal this close to an edge, as the windows' margin was when its
+    # data was drawn; the data's own setting, so a change of the planner's margin leaves it be
+    general_window_margin: int = 2
     general_seed: int = 2900  # the seed of its dataset (data/general_20.npz)
     # (share, map family): open ground to mazes, the paper's own maps and the released-style ones
     general_maps: tuple = (

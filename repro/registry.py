@@ -98,3 +98,20 @@ def shipped(folder="export") -> dict[str, Model]:
 def find(folder, size: int, family: str = "") -> Model | None:
     """The shipped model of ``size`` and ``family`` in ``folder``, if there is one."""
     return shipped(folder).get(model_name(size, family))
+
+
+def planning_record(name: str, size: int) -> dict:
+    """How to plan with a model, written into each of its sidecar JSON files (``repro export``)
+    and read by ``repro.core.predictor``: its family, the size it trained on, the window of its
+    passes on larger maps, and the mode ``auto`` takes (the general model: windows at every
+    size, its finishing pays within one window too; the paper's: section 2.4's single pass)."""
+    parsed = parse_name(name)
+    family = parsed[1] if parsed else ""
+    from repro.core.windows import DEFAULT_WINDOW
+
+    return {
+        "family": family or "paper",
+        "trained_size": int(size),
+        "window": DEFAULT_WINDOW,
+        "default_mode": "windows" if family == GENERAL else "auto",
+    }

@@ -84,3 +84,22 @@ class Oracle:
 def blind(x: np.ndarray) -> np.ndarray:
     """A network that never finds anything."""
     return np.zeros(x.shape[:3], np.float32)
+
+
+def windows_plan(grid, starts, goal, predictor, *, window=None, movement="paper", cleanup="none", **settings):
+    """``plan_windows`` as the planner calls it: the window (the default's where None), the
+    parsed corner rule and clean-up, and ``settings`` as a ``WindowsConfig``."""
+    from repro.core.grid import Movement
+    from repro.core.reconstruct import Cleanup
+    from repro.core.windows import DEFAULT_WINDOW, WindowsConfig, plan_windows
+
+    return plan_windows(
+        grid,
+        starts,
+        goal,
+        predictor,
+        window=window or DEFAULT_WINDOW,
+        config=WindowsConfig(**settings),
+        cleanup=Cleanup.parse(cleanup),
+        movement=Movement.parse(movement),
+    )

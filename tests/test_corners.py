@@ -9,13 +9,12 @@ import numpy as np
 import pytest
 
 from repro.core.astar import path_length, reachable
-from repro.core.geometry import lines, octile, straighten
 from repro.core.grid import MOVES, Movement, move_allowed
-from repro.core.passes import window_walk
 from repro.core.reconstruct import remove_loops, rounded_corners, validate_path
-from repro.core.windows import plan_windows
+from repro.core.windows.geometry import lines, octile, straighten
+from repro.core.windows.passes import window_walk
 from repro.data import worlds
-from tests.oracle import Oracle, dijkstra_costs, is_legal_path
+from tests.oracle import Oracle, dijkstra_costs, is_legal_path, windows_plan
 
 SQRT2 = math.sqrt(2)
 
@@ -69,7 +68,7 @@ def test_a_perfect_network_of_the_papers_rule_plans_through_windows_with_no_corn
     grid, start, goal, _, _ = worlds.tasks("density 0.2-0.3, opposite corners", 40, 1, seed=seed)[0]
     optimum = dijkstra_costs(grid, start, "none")[goal]
     assert np.isfinite(optimum)
-    plan = plan_windows(grid, [start], goal, Oracle("paper"), movement="none")
+    plan = windows_plan(grid, [start], goal, Oracle("paper"), movement="none")
     path = plan.paths[0]
     assert path is not None and is_legal_path(grid, path, start, goal, "none")
     assert path_length(path) <= 1.10 * optimum  # the route of the paper's rule, its corners rounded
@@ -83,8 +82,8 @@ def test_with_no_corner_cutting_the_windows_plan_by_the_papers_rule_and_round_th
     def sharp(x):  # a trained network's output: off-path cells a little below zero
         return 0.91 * oracle(x) - 0.01
 
-    learnt = plan_windows(grid, [start], goal, sharp, movement="paper").paths[0]
-    path = plan_windows(grid, [start], goal, sharp, movement="none").paths[0]
+    learnt = windows_plan(grid, [start], goal, sharp, movement="paper").paths[0]
+    path = windows_plan(grid, [start], goal, sharp, movement="none").paths[0]
     rounded = straighten(remove_loops(rounded_corners(learnt, grid)), grid, Movement.NONE)
     assert path == rounded and is_legal_path(grid, path, start, goal, "none")
     assert path_length(path) <= 1.10 * dijkstra_costs(grid, start, "none")[goal]

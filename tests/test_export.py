@@ -107,7 +107,7 @@ def test_resizable_variant_runs_other_sizes_and_fixed_one_refuses_them_in_one_pa
     )
     assert result.prediction.shape == (14, 17) and result.mode == "single" and result.passes == 1
     fixed = LiteRTPredictor(folder / "fcn_10_float32.tflite")
-    with pytest.raises(ValueError, match="takes 10x10"):
+    with pytest.raises(ValueError, match="takes maps of at most 10x10 cells"):
         Planner(fixed, PlanOptions(mode="single")).plan(grid, [(0, 0)], (13, 16))
     windowed = Planner(fixed).plan(grid, [(0, 0)], (13, 16))  # auto: through windows of the 10 x 10 it takes
     assert windowed.mode == "windows" and windowed.passes > 1

@@ -26,7 +26,7 @@ def test_far_pairs_sit_at_opposite_corners_or_sides_of_an_empty_map():
 
 def test_window_goals_lie_within_the_margin_of_an_edge():
     grid = np.zeros((20, 20), np.uint8)
-    margin = OURS.window_margin
+    margin = OURS.general_window_margin
     for i in range(30):
         start, goal = general.PAIRS["window"](grid, np.random.default_rng(i))
         assert min(goal[0], goal[1], 19 - goal[0], 19 - goal[1]) < margin and start != goal

@@ -96,6 +96,7 @@ def test_an_unreachable_goal_exits_1_even_with_the_fallback(tmp_path, models, ca
     assert json.loads(out)["paths"][0]["unreachable"] is True  # no A*: the flood from the goal says so
 
 
+@pytest.mark.slow  # the shipped model's quality: retraining it must not break make test
 @pytest.mark.parametrize("model", ["fcn_10.keras", "fcn_10_float32_resizable.tflite"])
 def test_the_shipped_network_finds_the_path_itself_on_a_movingai_map(tmp_path, capsys, model):
     rows = ["." * 12 for _ in range(12)]
@@ -128,13 +129,15 @@ def test_drawing_labels_stay_unique_past_nine_starts_and_mark_shared_cells():
     goal = (11, 11)
     paths = [PathResult((r, 0), [(r, 0), (r, 1)], "fcn") for r in range(11)]
     paths.append(PathResult((0, 5), [(0, 5), (1, 1)], "fcn"))  # (1, 1) is on path 2 too
-    text = draw(PlanResult(grid, goal, paths, np.zeros((12, 12)), "m"))
+    text = draw(PlanResult(grid=grid, goal=goal, paths=paths, prediction=np.zeros((12, 12)), model="m"))
     rows = text.splitlines()[:12]
     assert rows[9].split()[1] == "a" and rows[10].split()[1] == "b"  # paths 10 and 11
     assert rows[1].split()[1] == "&" and "& marks a cell on more than one path" in text
     assert "path a from (9, 0)" in text and len(set(LABELS)) == len(LABELS) == 35
     many = [PathResult((r, c), None, None) for r in range(6) for c in range(6)]
-    assert "paths past the 35th are all drawn as +" in draw(PlanResult(grid, goal, many, grid, "m"))
+    assert "paths past the 35th are all drawn as +" in draw(
+        PlanResult(grid=grid, goal=goal, paths=many, prediction=grid, model="m")
+    )
 
 
 def test_the_default_model_is_the_shipped_float32_tflite_of_the_nearest_size(tmp_path):
@@ -253,7 +256,9 @@ def test_the_picture_has_a_legend_and_draws_a_fallback_path_dashed(tmp_path):
         PathResult((5, 0), [(5, 0), (4, 1), (3, 2), (2, 2)], "astar"),
         PathResult((0, 5), None, None),
     ]
-    result = PlanResult(grid, (2, 2), paths, np.random.default_rng(0).random((6, 6)) * 6, "m")
+    result = PlanResult(
+        grid=grid, goal=(2, 2), paths=paths, prediction=np.random.default_rng(0).random((6, 6)) * 6, model="m"
+    )
     figure = plan_figure(result)
     legend = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
     assert "path 1 from (0, 0) (FCN)" in legend and "path 2 from (5, 0) (A* fallback)" in legend
@@ -305,7 +310,8 @@ def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp
 
     grid = np.zeros((300, 300), np.uint8)
     path = [(i, i) for i in range(300)]
-    result = PlanResult(grid, (299, 299), [PathResult((0, 0), path, "fcn")], np.zeros((300, 300)), "m")
+    paths = [PathResult((0, 0), path, "fcn")]
+    result = PlanResult(grid=grid, goal=(299, 299), paths=paths, prediction=np.zeros((300, 300)), model="m")
     text = draw(result)
     assert text.splitlines()[0] == "the 300x300 map is not drawn (over 120 cells a side; --draw draws it)"
     assert "path * from (0, 0): 299 steps" in text and len(text) < 300
@@ -315,8 +321,10 @@ def test_a_large_map_is_not_drawn_unless_asked_and_its_picture_stays_bounded(tmp
     assert max(width, height) <= 12 * 110 * 1.5  # 12 inches at 110 dpi, the legend beside
 
 
+@pytest.mark.slow  # the shipped model's quality: retraining it must not break make test
 def test_the_shipped_general_model_plans_empty_maps_by_default_within_two_percent_of_the_optimum():
     from repro.api import default_model, plan
+    from repro.core.windows import WindowsConfig
 
     ratios, walked = [], []
     for n in (10, 20, 32):  # below, at and past the size it learnt on: windows at every size
@@ -331,7 +339,8 @@ def test_the_shipped_general_model_plans_empty_maps_by_default_within_two_percen
             assert path.path[0] == start and path.path[-1] == goal
             ratios.append(path_length(path.path) / path.astar_length)
             if n <= 20:  # one pass: its walk with no second sweep and no straightening is the network's
-                alone = plan(grid, [start], goal, model=model, tighten=False, straighten=False).paths[0]
+                no_finishing = WindowsConfig(tighten=False, straighten=False)
+                alone = plan(grid, [start], goal, model=model, windows=no_finishing).paths[0]
                 walked.append(path_length(alone.path) / path.astar_length if alone.path else np.inf)
     assert np.mean(ratios) <= 1.02 and max(ratios) <= 1.10, np.round(ratios, 3)
     # the paper models fcn_10 and fcn_20 walk these (--mode windows) at 1.9 times the optimum on average

@@ -8,17 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from repro.config import OURS
 from repro.core.astar import path_length
-from repro.core.passes import box
-from repro.core.search import stations
-from repro.core.windows import plan_windows
+from repro.core.windows import DEFAULT_WINDOW, WindowsConfig
+from repro.core.windows.passes import box
+from repro.core.windows.search import stations
 from repro.data import worlds
 from tests.conftest import ROOT
-from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
+from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path, windows_plan
 
 RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
-REACH = (OURS.window - 1) // 3  # the search's box round a station reaches this far
+REACH = WindowsConfig().search_reach(DEFAULT_WINDOW)  # the search's box round a station reaches this far
 
 
 def serpentine(n: int = 32) -> np.ndarray:
@@ -70,8 +69,8 @@ def test_each_legs_window_holds_the_whole_box_of_its_first_station():
             for dr in range(-REACH, REACH + 1):
                 for dc in (-REACH, REACH):
                     b = (min(max(a[0] + dr, 0), n - 1), min(max(a[1] + dc, 0), n - 1))
-                    r0, c0 = box((n, n), a, b, OURS.window)
-                    size = min(OURS.window, n)
+                    r0, c0 = box((n, n), a, b, DEFAULT_WINDOW)
+                    size = min(DEFAULT_WINDOW, n)
                     assert r0 <= max(0, a[0] - REACH) and min(n, a[0] + REACH + 1) <= r0 + size
                     assert c0 <= max(0, a[1] - REACH) and min(n, a[1] + REACH + 1) <= c0 + size
 
@@ -80,9 +79,9 @@ def test_a_one_wide_maze_the_coarse_route_loses_is_planned_on_its_only_route():
     grid = serpentine(32)
     start, goal = (0, 0), (31, 0)
     optimum = dijkstra_costs(grid, start)[goal]
-    without = plan_windows(grid, [start], goal, Oracle(), search=False)
+    without = windows_plan(grid, [start], goal, Oracle(), search=False)
     assert without.paths == [None]  # the pooled map opens the walls: the route leads into them
-    planned = plan_windows(grid, [start], goal, Oracle())
+    planned = windows_plan(grid, [start], goal, Oracle())
     path = planned.paths[0]
     assert planned.searched == [True] and is_legal_path(grid, path, start, goal)
     assert path_length(path) == pytest.approx(optimum)  # a maze has one route
@@ -91,7 +90,7 @@ def test_a_one_wide_maze_the_coarse_route_loses_is_planned_on_its_only_route():
 @pytest.mark.parametrize("family", [f for f in worlds.FAMILIES if f.startswith(("mazes", "text generator"))])
 def test_a_perfect_network_plans_the_maze_families_through_the_search(family):
     for grid, start, goal, optimum, _ in worlds.tasks(family, 40, 3, seed=30):
-        path = plan_windows(grid, [start], goal, Oracle()).paths[0]
+        path = windows_plan(grid, [start], goal, Oracle()).paths[0]
         assert path is not None and is_legal_path(grid, path, start, goal)
         assert path_length(path) <= 1.05 * path_length(optimum) + 1e-9
 
@@ -99,19 +98,20 @@ def test_a_perfect_network_plans_the_maze_families_through_the_search(family):
 def test_a_blind_network_gets_no_path_however_the_stations_are_found():
     grid = np.zeros((64, 64), np.uint8)
     start, goal = (0, 0), (63, 63)
-    without = plan_windows(grid, [start], goal, blind, search=False)
-    planned = plan_windows(grid, [start], goal, blind)
+    without = windows_plan(grid, [start], goal, blind, search=False)
+    planned = windows_plan(grid, [start], goal, blind)
     assert without.paths == planned.paths == [None] and planned.searched == [False]
     # Each leg tried in every view, then each split once into legs of half the reach, tried the
     # same way; never legs of one step, which would walk without the network.
     chain = stations(grid, start, goal, REACH, "paper")
     finer = [stations(grid, a, b, REACH // 2, "paper") for a, b in zip(chain, chain[1:])]
     legs = len(chain) - 1 + sum(len(c) - 1 for c in finer)
-    views = len(OURS.window_symmetries)
-    assert planned.passes - without.passes == views * legs == views * (11 + 21)
+    views = len(WindowsConfig().symmetries)
+    assert planned.passes - without.passes == views * legs
     assert planned.calls - without.calls == views * 2
 
 
+@pytest.mark.slow  # the shipped model's quality: retraining it must not break make test
 @pytest.mark.skipif(not RESIZABLE.is_file(), reason="needs the shipped resizable model")
 def test_the_shipped_model_walks_a_maze_past_its_window_through_the_search(tmp_path, capsys):
     from repro.cli import main

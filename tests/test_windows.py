@@ -9,13 +9,12 @@ import numpy as np
 import pytest
 
 from repro.core.astar import astar, path_length
-from repro.core.coarse import coarse_grid
-from repro.core.geometry import line, octile, pulled, straighten
 from repro.core.views import turn
-from repro.core.windows import plan_windows
+from repro.core.windows.coarse import coarse_grid
+from repro.core.windows.geometry import line, octile, pulled, straighten
 from repro.data import worlds
 from tests.conftest import ROOT
-from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path
+from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path, windows_plan
 from tests.plan_cli import run
 
 RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
@@ -83,7 +82,7 @@ def test_a_perfect_network_through_windows_gives_legal_near_optimal_paths_from_e
         if np.isfinite(dijkstra_costs(grid, goal)[tuple(zip(*starts))]).all():
             break
     oracle = Oracle()
-    planned = plan_windows(grid, starts, goal, oracle)
+    planned = windows_plan(grid, starts, goal, oracle)
     for start, path in zip(starts, planned.paths):
         cost = dijkstra_costs(grid, start)[goal]
         assert path is not None and is_legal_path(grid, path, start, goal)
@@ -101,35 +100,48 @@ def test_every_window_map_is_padded_to_the_window_with_obstacles():
         return Oracle()(x)
 
     grid = np.zeros((10, 30), np.uint8)
-    planned = plan_windows(grid, [(0, 0)], (9, 29), spy, window=12)
+    planned = windows_plan(grid, [(0, 0)], (9, 29), spy, window=12)
     assert planned.paths[0] is not None and {shape[1:] for shape in seen} == {(12, 12, 3)}
     assert sum(shape[0] for shape in seen) == planned.passes > len(seen) == planned.calls  # batches
 
 
-def test_a_network_that_finds_nothing_ends_within_its_budget():
-    from repro.config import OURS
+@pytest.mark.parametrize("settings", [{}, {"tries": 1, "commit": 4, "replans": 1}, {"symmetries": (0, 2)}])
+def test_a_network_that_finds_nothing_ends_within_its_budget_and_counts_what_it_ran(settings):
+    from repro.core.windows import WindowsConfig
+    from repro.core.windows.stations import stations
 
+    config = WindowsConfig(**settings)
     grid = np.zeros((64, 64), np.uint8)
+    ran = []
+
+    def counted(x):  # the maps each call really ran
+        ran.append(len(x))
+        return blind(x)
+
     # Without the exit search, which tests/test_search.py bounds on its own.
-    receding = plan_windows(grid, [(0, 0)], (63, 63), blind, batched=False, search=False)
-    # The bound of windows._follow on the diagonal route: tries x (windows along it + 1) x
-    # (replans + 1) = 3 x 13 x 4 = 156 fine passes, and one coarse pass per route planned.
-    fine = OURS.window_tries * (math.ceil(63 * math.sqrt(2) / OURS.window_commit) + 1)
-    budget = (fine + 1) * (OURS.window_replans + 1)
-    assert receding.paths == [None] and OURS.window_tries * 2 <= receding.passes <= budget == 160
-    # Batched, the 7 legs (63 cells, 9 apart) are tried in each of the 4 views before the
-    # receding window takes over: at most 28 passes more, in 4 calls more.
-    batched = plan_windows(grid, [(0, 0)], (63, 63), blind, search=False)
-    legs = math.ceil(63 / OURS.window_station_spacing)
-    extra = len(OURS.window_symmetries) * legs
-    assert batched.paths == [None] and legs == 7 and extra == 28
-    assert batched.passes == receding.passes + extra and batched.calls == receding.calls + 4
+    receding = windows_plan(grid, [(0, 0)], (63, 63), counted, batched=False, search=False, **settings)
+    assert receding.paths == [None] and receding.passes == sum(ran) and receding.calls == len(ran)
+    # The receding window's bound on the diagonal route (receding.receding_window), whatever
+    # the settings: tries x (windows along it + 1) x (replans + 1) fine passes, one coarse
+    # pass a view per route planned.
+    routes = config.replans + 1
+    fine = config.tries * (math.ceil(63 * math.sqrt(2) / config.commit) + 1) * routes
+    assert config.tries <= receding.passes <= fine + routes * len(config.symmetries)
+    # Batched, each leg between the stations is tried once in each view before the receding
+    # window takes over: exactly those passes more, one call a view more.
+    ran.clear()
+    batched = windows_plan(grid, [(0, 0)], (63, 63), counted, search=False, **settings)
+    chain = stations(grid, [(0, 0), (63, 63)], (0, 0), (63, 63), 20, config.spacing(20), "paper")
+    legs = len(chain) - 1
+    assert batched.paths == [None] and batched.passes == sum(ran)
+    assert batched.passes == receding.passes + len(config.symmetries) * legs
+    assert batched.calls == receding.calls + len(config.symmetries)
 
 
 def test_a_map_within_the_window_gets_the_papers_single_pass_first():
     oracle = Oracle()
     grid = np.zeros((15, 15), np.uint8)
-    planned = plan_windows(grid, [(0, 0), (14, 0)], (7, 14), oracle, tighten=False, straighten=False)
+    planned = windows_plan(grid, [(0, 0), (14, 0)], (7, 14), oracle, tighten=False, straighten=False)
     assert planned.passes == 1 and oracle.calls == 1 and all(planned.paths)
 
 
@@ -219,14 +231,14 @@ def test_pooling_keeps_a_one_wide_corridor_that_the_share_alone_loses():
 
 
 def test_window_goals_fixed_along_the_route_are_free_and_within_one_spacing():
-    from repro.config import OURS
-    from repro.core.windows import _stations
+    from repro.core.windows import WindowsConfig
+    from repro.core.windows.stations import stations as fixed_stations
 
     grid = np.zeros((40, 60), np.uint8)
     grid[5:35, 30] = 1  # a wall the route passes below
     route = [(0, 0), (37, 30), (39, 59)]
-    spacing = OURS.window_station_spacing
-    stations = _stations(grid, route, (0, 0), (39, 59), 20, spacing, "paper")
+    spacing = WindowsConfig().spacing(20)
+    stations = fixed_stations(grid, route, (0, 0), (39, 59), 20, spacing, "paper")
     assert stations[0] == (0, 0) and stations[-1] == (39, 59) and len(set(stations)) == len(stations)
     assert all(grid[s] == 0 for s in stations)
     gaps = [max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in zip(stations, stations[1:])]
@@ -243,8 +255,8 @@ def test_the_batched_windows_give_the_paths_of_the_windows_one_by_one():
     one_by_one = FunctionPredictor(lambda x: np.concatenate([model(x[i : i + 1]) for i in range(len(x))]))
     for seed in (3, 4):
         grid, start, goal, _, _ = worlds.tasks("density 0.2-0.3, opposite corners", 48, 1, seed=seed)[0]
-        batched = plan_windows(grid, [start], goal, model)
-        single = plan_windows(grid, [start], goal, one_by_one)
+        batched = windows_plan(grid, [start], goal, model)
+        single = windows_plan(grid, [start], goal, one_by_one)
         assert batched.paths == single.paths and batched.passes == single.passes
         assert batched.calls < batched.passes and np.array_equal(batched.output, single.output)
         if batched.paths[0] is not None:
@@ -257,8 +269,8 @@ def test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes_than_t
     grid[start] = grid[goal] = 0
     cost = dijkstra_costs(grid, start)[goal]
     assert np.isfinite(cost)
-    receding = plan_windows(grid, [start], goal, Oracle(), batched=False)
-    batched = plan_windows(grid, [start], goal, Oracle())
+    receding = windows_plan(grid, [start], goal, Oracle(), batched=False)
+    batched = windows_plan(grid, [start], goal, Oracle())
     for planned in (receding, batched):
         path = planned.paths[0]
         assert is_legal_path(grid, path, start, goal) and path_length(path) <= 1.05 * cost
@@ -276,14 +288,14 @@ def test_every_open_family_of_the_user_map_suite_is_planned_through_windows_by_a
     # The suite's machinery on each family at a small size: with a perfect network the windows
     # reach the goal near the optimum, in batches.
     for grid, start, goal, optimum, _ in worlds.tasks(family, 40, 3, seed=29):
-        planned = plan_windows(grid, [start], goal, Oracle())
+        planned = windows_plan(grid, [start], goal, Oracle())
         path = planned.paths[0]
         assert path is not None and is_legal_path(grid, path, start, goal)
         assert path_length(path) <= 1.05 * path_length(optimum) + 1e-9 and planned.calls < planned.passes
 
 
 def test_a_window_goal_is_one_a_path_inside_the_window_reaches():
-    from repro.core.passes import candidates
+    from repro.core.windows.passes import candidates
 
     grid = np.zeros((10, 10), np.uint8)
     grid[:, 5] = 1  # a wall: the cells right of it are nearer the target but cut off in this window
@@ -301,8 +313,8 @@ def test_a_map_within_one_window_gets_the_straight_lines_of_the_finishing():
         return out
 
     grid = np.zeros((12, 12), np.uint8)
-    walked = plan_windows(grid, [(0, 0)], (11, 11), wandering, window=12, straighten=False)
-    straight = plan_windows(grid, [(0, 0)], (11, 11), wandering, window=12)
+    walked = windows_plan(grid, [(0, 0)], (11, 11), wandering, window=12, straighten=False)
+    straight = windows_plan(grid, [(0, 0)], (11, 11), wandering, window=12)
     assert math.isclose(path_length(walked.paths[0]), 20 + math.sqrt(2))  # along two edges
     assert math.isclose(path_length(straight.paths[0]), 11 * math.sqrt(2))  # the diagonal
     assert is_legal_path(grid, straight.paths[0], (0, 0), (11, 11)) and straight.passes == 1
@@ -332,8 +344,8 @@ def test_with_several_starts_in_one_window_each_walk_is_predicted_again_alone():
         return out
 
     optimum = path_length(astar(grid, starts[1], goal))
-    shared = plan_windows(grid, starts, goal, mixed_up, tighten=False)
-    alone = plan_windows(grid, starts, goal, mixed_up)
+    shared = windows_plan(grid, starts, goal, mixed_up, tighten=False)
+    alone = windows_plan(grid, starts, goal, mixed_up)
     assert path_length(shared.paths[1]) > 1.5 * optimum  # along the first start's trace
     assert math.isclose(path_length(alone.paths[1]), optimum)
     assert is_legal_path(grid, alone.paths[1], starts[1], goal)

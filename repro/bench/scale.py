@@ -39,23 +39,30 @@ import numpy as np
 from tqdm import tqdm
 
 from repro.api import paper_model
-from repro.config import OURS
 from repro.core.astar import astar, path_length
 from repro.core.metrics import summarize
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Counted
 from repro.core.runtime import LiteRTPredictor
+from repro.core.windows import DEFAULT_WINDOW, WindowsConfig
 from repro.data import worlds
 from repro.data.mapio import read_map, read_scenarios
 from repro.files import InputError, atomic_write_json, sha256_file
 from repro.paper.tables import markdown_table
 from repro.registry import GENERAL, Model, model_name
 
-PAPER_MODEL = model_name(OURS.window)  # the windows' size: the largest the paper trained on
-GENERAL_MODEL = model_name(OURS.window, GENERAL)
+PAPER_MODEL = model_name(DEFAULT_WINDOW)  # the windows' size: the largest the paper trained on
+GENERAL_MODEL = model_name(DEFAULT_WINDOW, GENERAL)
 ARENA = Path("../shared/benchmarks/movingai/arena.map")
 TARGET_FAMILY = "density 0.2-0.3, opposite corners"  # issue 18's targets are set on this one
-PLANNERS = ("paper model alone (one pass)", "windows", "windows, walk only", "windows, receding")
+# Each row of the 20x20 models by its name: its mode and the windows' settings (None: one pass)
+ROWS = {
+    "paper model alone (one pass)": None,
+    "windows": WindowsConfig(),
+    "windows, walk only": WindowsConfig(tighten=False, straighten=False),  # no finishing
+    "windows, receding": WindowsConfig(batched=False),  # no stations: the receding window alone
+}
+PLANNERS = tuple(ROWS)
 # the nearest paper model's rows: plan's default where the general model is not shipped
 NEAREST_PLANNERS = ("plan's default (nearest model, auto)", "nearest paper model (one pass)")
 # the general model's rows: its one pass and its windows, on every family
@@ -92,21 +99,14 @@ def _planner(predictors: dict, name: str, movement) -> Planner:
     the receding window; the general model's one pass or windows."""
     if name in NEAREST_PLANNERS:
         return Planner(predictors[NEAREST_PLANNERS[0]], PlanOptions(movement=movement))
-    if name in GENERAL_PLANNERS:
+    if name in GENERAL_PLANNERS:  # the general model's rows: the paper model's of the same setting
         predictors, name = predictors[GENERAL_MODEL], PLANNERS[GENERAL_PLANNERS.index(name)]
     else:
         predictors = predictors[PAPER_MODEL]
-    if name == PLANNERS[0]:
+    config = ROWS[name]
+    if config is None:
         return Planner(predictors["single"], PlanOptions(mode="single", movement=movement))
-    walk_only = name == PLANNERS[2]
-    options = PlanOptions(
-        mode="windows",
-        movement=movement,
-        tighten=not walk_only,
-        straighten=not walk_only,
-        batched=name != PLANNERS[3],
-    )
-    return Planner(predictors["windows"], options)
+    return Planner(predictors["windows"], PlanOptions(mode="windows", movement=movement, windows=config))
 
 
 def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> dict:
@@ -156,8 +156,8 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
     """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
     folder = Path(models_dir)
     files = {
-        PAPER_MODEL: Model(PAPER_MODEL, OURS.window, "", folder).tflite("float32_resizable"),
-        GENERAL_MODEL: Model(GENERAL_MODEL, OURS.window, GENERAL, folder).tflite("float32_resizable"),
+        PAPER_MODEL: Model(PAPER_MODEL, DEFAULT_WINDOW, "", folder).tflite("float32_resizable"),
+        GENERAL_MODEL: Model(GENERAL_MODEL, DEFAULT_WINDOW, GENERAL, folder).tflite("float32_resizable"),
     }
     if not files[PAPER_MODEL].is_file():
         raise InputError(
@@ -165,7 +165,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
         )
     files = {name: path for name, path in files.items() if path.is_file()}
     # the nearest paper model for each side below the window (repro.api.paper_model)
-    defaults = {n: paper_model((n, n), folder) for n in sizes if n < OURS.window}
+    defaults = {n: paper_model((n, n), folder) for n in sizes if n < DEFAULT_WINDOW}
     general = GENERAL_PLANNERS if GENERAL_MODEL in files else ()
     nearest = NEAREST_PLANNERS[bool(general)]  # plan's default no more where the general model is
     # One interpreter per tensor shape in use: resizing one back and forth would time reallocation.

@@ -17,6 +17,7 @@ from repro.cli import (
     stage,
 )
 from repro.config import MODES, OURS
+from repro.core.windows.config import DEFAULT_WINDOW
 from repro.core.world import UNKNOWN_AS
 from repro.files import InputError, check_output_path, json_text
 
@@ -135,7 +136,8 @@ def add(sub) -> None:
         "--window",
         type=int,
         default=None,
-        help=f"window side for --mode windows (default {OURS.window}, or the side a fixed-size model takes)",
+        help=f"window side for --mode windows (default: the model's sidecar's, {DEFAULT_WINDOW}, or the "
+        "side a fixed-size model takes)",
     )
     reconstruction_options(p)
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")

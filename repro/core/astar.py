@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.config import OURS, TIE_BREAKS
-from repro.core.grid import MOVES, Movement, Point, check_grid, check_point
+from repro.core.grid import Movement, Point, check_grid, check_point, neighbours
 
 SQRT2 = math.sqrt(2.0)
 # Costs are sums of 1 and sqrt(2); a route must be cheaper by more than rounding to win: the
@@ -72,9 +72,8 @@ def astar_search(
     start = check_point(grid, start, "start")
     goal = check_point(grid, goal, "goal")
     if check_tie_break(tie_break) == "authors":
-        return _authors_search(grid, start, goal, Movement.parse(movement).allows)
-    allows = Movement.parse(movement).allows  # bound once: the loop below is the hot path
-    rows, cols = grid.shape
+        return _authors_search(grid, start, goal, Movement.parse(movement))
+    rule = Movement.parse(movement)
     blocked = grid.tolist()  # list indexing is several times faster than numpy scalars
     clock = time.perf_counter()
 
@@ -95,19 +94,9 @@ def astar_search(
             break
         closed.add(node)
         expanded += 1
-        r, c = node
         base = g[node]
-        for dr, dc in MOVES:
-            nr, nc = r + dr, c + dc
-            if not (0 <= nr < rows and 0 <= nc < cols) or blocked[nr][nc]:
-                continue
-            if dr and dc:
-                if not allows(blocked[r][nc], blocked[nr][c]):
-                    continue
-                step = SQRT2
-            else:
-                step = 1.0
-            neighbour = (nr, nc)
+        for neighbour, diagonal in neighbours(blocked, node, rule):
+            step = SQRT2 if diagonal else 1.0
             if neighbour in closed:
                 continue
             cost = base + step
@@ -127,10 +116,10 @@ def astar_search(
     return SearchResult(path, g[goal], expanded, seconds)
 
 
-def _authors_search(grid, start, goal, allows) -> SearchResult:
+def _authors_search(grid, start, goal, rule: Movement) -> SearchResult:
     """The ``"authors"`` tie-break: cells in order of path cost, ties to the smaller (row, col)."""
     clock = time.perf_counter()
-    steps, parent, expanded = _uniform_cost(grid, start, allows, stop=goal)
+    steps, parent, expanded = _uniform_cost(grid, start, rule, stop=goal)
     seconds = time.perf_counter() - clock
     if goal not in steps:
         return SearchResult(None, math.inf, expanded, seconds)
@@ -145,7 +134,7 @@ def _cost(steps: tuple[int, int]) -> float:
     return steps[0] + steps[1] * SQRT2
 
 
-def _uniform_cost(grid, source, allows, stop=None):
+def _uniform_cost(grid, source, rule: Movement, stop=None):
     """Cells in order of path cost from ``source``, ties to the smaller (row, col), until ``stop``.
 
     A cost is the pair (straight steps, diagonal steps): sqrt(2) is irrational, so two routes
@@ -154,7 +143,6 @@ def _uniform_cost(grid, source, allows, stop=None):
     reached cell's pair, each cell's parent (fixed when first reached, moved only to a strictly
     cheaper route) and the count of expanded cells.
     """
-    rows, cols = grid.shape
     blocked = grid.tolist()
     steps = {source: (0, 0)}
     parent: dict[Point, Point] = {}
@@ -167,19 +155,9 @@ def _uniform_cost(grid, source, allows, stop=None):
         if node == stop:
             break
         closed.add(node)
-        r, c = node
         straight, diagonal = steps[node]
-        for dr, dc in MOVES:
-            nr, nc = r + dr, c + dc
-            if not (0 <= nr < rows and 0 <= nc < cols) or blocked[nr][nc]:
-                continue
-            if dr and dc:
-                if not allows(blocked[r][nc], blocked[nr][c]):
-                    continue
-                reached = (straight, diagonal + 1)
-            else:
-                reached = (straight + 1, diagonal)
-            neighbour = (nr, nc)
+        for neighbour, is_diagonal in neighbours(blocked, node, rule):
+            reached = (straight, diagonal + 1) if is_diagonal else (straight + 1, diagonal)
             if neighbour in closed:
                 continue
             cost = _cost(reached)
@@ -201,9 +179,9 @@ def shortest_path_cells(grid, start, goal, *, movement: Movement | str = Movemen
     grid = check_grid(grid)
     start = check_point(grid, start, "start")
     goal = check_point(grid, goal, "goal")
-    allows = Movement.parse(movement).allows
-    from_start = _uniform_cost(grid, start, allows)[0]
-    to_goal = _uniform_cost(grid, goal, allows)[0]
+    rule = Movement.parse(movement)
+    from_start = _uniform_cost(grid, start, rule)[0]
+    to_goal = _uniform_cost(grid, goal, rule)[0]
     cells = np.zeros(grid.shape, bool)
     best = from_start.get(goal)
     if best is None:
@@ -230,20 +208,15 @@ def reachable(grid, source, *, movement: Movement | str = Movement.PAPER) -> set
     """
     grid = check_grid(grid)
     source = check_point(grid, source, "goal")
-    allows = Movement.parse(movement).allows
-    rows, cols = grid.shape
+    rule = Movement.parse(movement)
     blocked = grid.tolist()
     seen, frontier = {source}, [source]
     while frontier:
         following = []
-        for r, c in frontier:
-            for dr, dc in MOVES:
-                nr, nc = r + dr, c + dc
-                if not (0 <= nr < rows and 0 <= nc < cols) or blocked[nr][nc] or (nr, nc) in seen:
-                    continue
-                if dr and dc and not allows(blocked[r][nc], blocked[nr][c]):
-                    continue
-                seen.add((nr, nc))
-                following.append((nr, nc))
+        for cell in frontier:
+            for neighbour, _ in neighbours(blocked, cell, rule):
+                if neighbour not in seen:
+                    seen.add(neighbour)
+                    following.append(neighbour)
         frontier = following
     return seen

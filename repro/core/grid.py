@@ -80,6 +80,23 @@ def check_point(grid: np.ndarray, point, name: str) -> Point:
     return row, col
 
 
+def neighbours(blocked, cell: Point, movement: Movement = Movement.PAPER) -> list[tuple[Point, bool]]:
+    """The free cells one legal step from ``cell``, each with whether the step is diagonal, in the
+    fixed order of ``MOVES``: the one legal-move rule of A*, the flood, the walk, the windows'
+    search and coarse map. ``blocked``: the map as rows of 0/1 (a list of lists is fastest)."""
+    allows = movement.allows if movement.__class__ is Movement else Movement.parse(movement).allows
+    rows, cols = len(blocked), len(blocked[0])
+    r, c = cell
+    out = []
+    for dr, dc in MOVES:
+        nr, nc = r + dr, c + dc
+        if 0 <= nr < rows and 0 <= nc < cols and not blocked[nr][nc]:
+            diagonal = bool(dr and dc)
+            if not diagonal or allows(blocked[r][nc], blocked[nr][c]):
+                out.append(((nr, nc), diagonal))
+    return out
+
+
 def _shown(value) -> str:
     """A point as a person wrote it: ``(2.9, 3.9)``, not ``(np.float64(2.9), ...)``."""
     if isinstance(value, np.ndarray):

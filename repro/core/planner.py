@@ -13,22 +13,20 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from repro.config import OURS, SYMMETRY_COUNTS
+from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, reconstruct_path
 from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
-from repro.core.windows import choose_mode, plan_windows
+from repro.core.windows import WindowsConfig, choose_mode, plan_windows
 from repro.files import InputError
 
-# the smallest window a pass can use: its goal keeps OURS.window_margin cells to each edge
-MIN_WINDOW = 2 * OURS.window_margin + 1
 TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length path, no network needed
 
 
@@ -37,29 +35,26 @@ class PlanOptions:
     """How to plan; every field is checked (and names parsed) once, here."""
 
     mode: str = "auto"  # "single" (the paper), "windows" (our choice), "auto": windows past the
-    # window, and at every size with the general model (Predictor.windows_everywhere)
-    window: int | None = None  # window side; None: the predictor's (OURS.window or a fixed file's side)
+    # window, and at every size for a model whose sidecar says so (Predictor.windows_everywhere)
+    window: int | None = None  # --window: sets windows.window (None: the predictor's window)
     cleanup: Cleanup = Cleanup.NONE  # section 2.4's walk as it is, or a clean-up (repro.core.reconstruct)
     repredict: int = 0  # section 4's proposal: rounds of prediction between stuck ends
     fallback: str | None = None  # "astar": A*'s path where the network's is not found
     compare: bool = False  # add A*'s optimum and the length ratio
     movement: Movement = Movement.PAPER  # the corner rule of the walk, its validation and A*
     symmetries: int = 1  # 1: the paper's one view; 4 or 8: views averaged (not in the paper)
-    tighten: bool = OURS.window_tighten  # windows: a second sweep along the path (repro.core.windows)
-    straighten: bool = OURS.window_straighten  # windows: straight lines where legal and shorter
-    batched: bool = OURS.window_batched  # windows: goals fixed along the route, one batch (else receding)
-    search: bool = OURS.window_search  # windows: the exit search where the route's windows find no way
+    windows: WindowsConfig = field(default_factory=WindowsConfig)  # every setting of the windows
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
         set_(self, "cleanup", Cleanup.parse(self.cleanup))
         set_(self, "movement", Movement.parse(self.movement))
+        if not isinstance(self.windows, WindowsConfig):
+            raise InputError(f"windows must be a WindowsConfig, got {type(self.windows).__name__}")
+        if self.window is not None:  # checked by the windows' own rule (WindowsConfig.min_window)
+            set_(self, "windows", replace(self.windows, window=int(self.window)))
+        set_(self, "window", self.windows.window)
         choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
-        if self.window is not None and self.window < MIN_WINDOW:
-            raise InputError(
-                f"--window must be at least {MIN_WINDOW} cells (a pass's goal keeps "
-                f"{OURS.window_margin} cells to each edge), got {self.window}"
-            )
         if self.repredict < 0:
             raise InputError(f"--repredict must be 0 or more rounds, got {self.repredict}")
         if self.cleanup is Cleanup.JOIN and self.repredict:
@@ -161,19 +156,19 @@ class Planner:
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
             results.sort(key=lambda r: math.inf if r.length is None else r.length)
         return PlanResult(
-            grid,
-            goals[0] if len(goals) == 1 else None,
-            results,
-            prediction,
-            self.predictor.name,
-            self.predictor.sha256,
-            seconds,
-            mode,
-            counted.maps,
-            options.symmetries,
-            goals,
-            self.predictor.backend,
-            self.predictor.precision,
+            grid=grid,
+            goal=goals[0] if len(goals) == 1 else None,
+            paths=results,
+            prediction=prediction,
+            model=self.predictor.name,
+            model_sha256=self.predictor.sha256,
+            seconds=seconds,
+            mode=mode,
+            passes=counted.maps,
+            symmetries=options.symmetries,
+            goals=goals,
+            runtime=self.predictor.backend,
+            precision=self.predictor.precision,
         )
 
     def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set]:
@@ -187,18 +182,15 @@ class Planner:
             # goal to the start and turned round (a step is legal both ways, so is the path).
             reverse = len(goals) > 1
             ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
-            kwargs = {"tighten": options.tighten, "straighten": options.straighten}
-            kwargs["batched"] = options.batched
-            kwargs["search"] = options.search
             planned = plan_windows(
                 grid,
                 ends,
                 target,
                 counted,
                 window=self.window_for(grid.shape),
+                config=options.windows,
                 cleanup=options.cleanup,
                 movement=options.movement,
-                **kwargs,
             )
             paths = [p[::-1] if p and reverse else p for p in planned.paths]
             keys = [(target, e) if reverse else (e, target) for e in ends]

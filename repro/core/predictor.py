@@ -10,15 +10,14 @@ subclass it; ``FunctionPredictor`` wraps a plain function (an oracle in tests). 
 
 from __future__ import annotations
 
+import json
 import time
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
-from repro.config import OURS
 from repro.files import InputError, sha256_file
-from repro.registry import GENERAL, family_of_file
 
 
 class Predictor:
@@ -37,17 +36,40 @@ class Predictor:
     def resizable(self) -> bool:
         return self.map_shape is None
 
+    @cached_property
+    def planning(self) -> dict:
+        """How to plan with this model, as its sidecar JSON says (``repro.registry.planning_record``,
+        written by ``repro export``): family, trained size, window, default mode. A ``.keras``
+        file reads the sidecar of its resizable float32 file beside it; a model without one plans
+        by the defaults (``DEFAULT_WINDOW``, mode ``auto``'s single pass within the window)."""
+        if self.path is None:
+            return {}
+        path = Path(self.path)
+        sidecars = [path.with_suffix(".json"), path.with_name(f"{path.stem}_float32_resizable.json")]
+        for sidecar in sidecars if path.suffix == ".keras" else sidecars[:1]:
+            if sidecar.is_file():
+                try:
+                    return dict(json.loads(sidecar.read_text()).get("planning") or {})
+                except (OSError, ValueError):
+                    return {}
+        return {}
+
     @property
     def window(self) -> int:
-        """The window side of ``--mode windows``: ``OURS.window``, or the side a fixed-size file takes."""
-        return OURS.window if self.map_shape is None else min(self.map_shape)
+        """The window side of ``--mode windows``: the side a fixed-size file takes, else its
+        sidecar's window, else ``DEFAULT_WINDOW``."""
+        from repro.core.windows.config import DEFAULT_WINDOW  # the windows import this module
+
+        if self.map_shape is not None:
+            return min(self.map_shape)
+        return int(self.planning.get("window", DEFAULT_WINDOW))
 
     @property
     def windows_everywhere(self) -> bool:
-        """Whether mode auto plans through windows at every map size: the general model
-        (``fcn_20_general``, made for the maps a user draws; issue 29), whose finishing pays on
-        maps within the window too. A paper model keeps section 2.4's single pass there."""
-        return self.path is not None and family_of_file(self.path) == GENERAL
+        """Whether mode auto plans through windows at every map size: where the sidecar's default
+        mode is ``windows`` (the general model, made for the maps a user draws, whose finishing
+        pays within the window too). A paper model keeps section 2.4's single pass there."""
+        return self.planning.get("default_mode") == "windows"
 
     @cached_property
     def sha256(self) -> str | None:

@@ -16,7 +16,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from repro.core.grid import MOVES, Movement, Point, encode, move_allowed
+from repro.core.grid import Movement, Point, encode, move_allowed, neighbours
 from repro.files import InputError
 
 # Cells either side of the join that ``Cleanup.JOIN`` may shorten (our choice, see cleanup_at_join).
@@ -76,18 +76,12 @@ def _meeting(grid, head: Point, other: list[Point], movement: Movement) -> int |
     return None
 
 
-def _step(
-    values: list[list[float]], grid, rows: int, cols: int, here: Point, movement: Movement
-) -> Point | None:
+def _step(values: list[list[float]], blocked, here: Point, movement: Movement) -> Point | None:
     """The best legal neighbour, or None when none scores above the walk's own zeroed cell."""
     best, best_value = None, 0.0
-    r, c = here
-    for dr, dc in MOVES:
-        nr, nc = r + dr, c + dc
-        if not (0 <= nr < rows and 0 <= nc < cols):
-            continue
+    for (nr, nc), _ in neighbours(blocked, here, movement):
         value = values[nr][nc]
-        if value > best_value and move_allowed(grid, here, (nr, nc), movement):
+        if value > best_value:
             best, best_value = (nr, nc), value
     return best
 
@@ -97,7 +91,7 @@ def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point, mo
     rows, cols = grid.shape
     movement = Movement.parse(movement)
     masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
-    values = masked.tolist()
+    values, blocked = masked.tolist(), grid.tolist()
     forward, backward = [tuple(start)], [tuple(goal)]
     for r, c in (forward[0], backward[0]):
         values[r][c] = 0.0
@@ -109,7 +103,7 @@ def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point, mo
         for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
             if stuck[side]:
                 continue
-            nxt = _step(values, grid, rows, cols, walk[-1], movement)
+            nxt = _step(values, blocked, walk[-1], movement)
             if nxt is None:
                 stuck[side] = True
                 continue

@@ -46,7 +46,7 @@ class PathResult:
         return bool(is_optimal(self.length if self.found else math.inf, self.astar_length))
 
 
-@dataclass
+@dataclass(kw_only=True)
 class PlanResult:
     grid: np.ndarray
     goal: tuple[int, int] | None  # the one goal; None where several were given (``goals``)

@@ -14,7 +14,7 @@ dataset's seed is ``OURS.general_seed``). The families:
 
 The placements: ``uniform`` (section 2.2's, at least 5 apart), ``far`` (opposite corners or
 opposite sides: the long routes users ask for), ``window`` (the goal within
-``OURS.window_margin`` cells of an edge, as ``repro.core.windows`` poses its passes). Every
+``OURS.general_window_margin`` cells of an edge, as ``repro.core.windows`` poses its passes). Every
 sample's A* path is the target, as in section 2.2. ``repro mapstats`` measures a built set.
 """
 
@@ -68,9 +68,9 @@ def _far(grid, rng):
 
 
 def _window(grid, rng):
-    """A start anywhere, the goal within ``OURS.window_margin`` cells of one edge."""
+    """A start anywhere, the goal within ``OURS.general_window_margin`` cells of one edge."""
     n = len(grid)
-    margin = OURS.window_margin
+    margin = OURS.general_window_margin
     band = np.zeros_like(grid, dtype=bool)
     side = int(rng.integers(4))
     if side == 0:

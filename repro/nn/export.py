@@ -32,7 +32,7 @@ from repro.data.grids import random_map, sample_pair
 from repro.files import InputError, atomic_write_bytes, atomic_write_json, check_output_folder, sha256_file
 from repro.nn.integer import activation_caps, integer_ready
 from repro.nn.model import load_model
-from repro.registry import size_from_name
+from repro.registry import planning_record, size_from_name
 
 CHANNELS = ["obstacles", "start", "goal"]
 
@@ -131,6 +131,7 @@ def sidecar(
         "source": source.name,
         "source_sha256": hashlib.sha256(source.read_bytes()).hexdigest(),
         "ops": ops,
+        "planning": planning_record(Path(source).stem, size),
         **(extra or {}),
     }
     for role, detail in tensors.items():

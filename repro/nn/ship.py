@@ -29,6 +29,7 @@ from repro.files import (
 )
 from repro.nn.export import export_model
 from repro.nn.record import cpu_segments
+from repro.registry import planning_record
 
 
 def ship(
@@ -94,6 +95,26 @@ def shipped_tie_break(summary: dict) -> str:
     if summary.get("tie_break"):
         return summary["tie_break"]
     return (tie_break_of_file(summary["dataset"]) if summary.get("dataset") else None) or "ours"
+
+
+def refresh_planning(export_dir="export") -> list[Path]:
+    """Each shipped sidecar's ``planning`` record (``repro.registry.planning_record``) written
+    anew, the manifest's sha256 of the sidecars with it; the model files are not touched."""
+    export_dir = Path(export_dir)
+    manifest_file = export_dir / "MANIFEST.json"
+    manifest = read_json(manifest_file, "manifest")
+    written = []
+    for name, entry in manifest["models"].items():
+        for file in sorted(entry["files"]):
+            if not file.endswith(".json"):
+                continue
+            record = read_json(export_dir / file, "sidecar")
+            record["planning"] = planning_record(name, entry["size"])
+            atomic_write_json(export_dir / file, record)
+            entry["files"][file] = sha256_file(export_dir / file)
+            written.append(export_dir / file)
+    atomic_write_json(manifest_file, manifest)
+    return written
 
 
 def same_weights(model_a: Path, model_b: Path) -> bool:

@@ -1,4 +1,4 @@
-"""Grid geometry for the windows (not in the paper): straight lines and string pulling.
+"""Grid geometry for the windows (``repro.core.windows``): straight lines and string pulling.
 
 Pure functions on cells and paths; numpy only. ``repro.core.windows`` uses them to read a coarse
 route, and to finish a joined path (the square's symmetries are in ``repro.core.views``).
@@ -10,10 +10,10 @@ import math
 
 import numpy as np
 
-from repro.config import OURS
-from repro.core.astar import path_length
+from repro.core.astar import EPSILON, path_length
 from repro.core.grid import Movement, Point
 from repro.core.reconstruct import remove_loops, validate_path
+from repro.core.windows.config import DEFAULT_WINDOW
 
 
 def in_sight(grid: np.ndarray, a: Point, b: Point) -> bool:
@@ -67,7 +67,7 @@ def lines(a: Point, b: Point) -> list:
     return out
 
 
-def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int = OURS.window) -> list:
+def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int = DEFAULT_WINDOW) -> list:
     """Each stretch of up to ``span`` cells replaced by a shortest line between its ends
     (``lines``: Bresenham's, or an elbow) where one is legal and shorter (the largest saving
     first, from the start on), until no stretch is: a line drawn late in one sweep can open a
@@ -87,7 +87,7 @@ def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -
     """One sweep of ``straighten``: the path, and whether any stretch was replaced."""
     i, changed = 0, False
     while i < len(path) - 2:
-        best, best_saving = None, OURS.length_tolerance
+        best, best_saving = None, EPSILON
         for j in range(i + 2, min(len(path), i + span + 1)):
             saving = path_length(path[i : j + 1]) - octile(path[i], path[j])
             if saving <= best_saving:

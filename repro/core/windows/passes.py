@@ -1,22 +1,26 @@
-"""One pass of ``repro.core.windows`` (not in the paper: our choice): section 2.3's network on a
-window of the map, the window's goal, and section 2.4's walk read from it. numpy only.
+"""One pass of the windows (``repro.core.windows``): section 2.3's network on a window of the
+map, the window's goal, and section 2.4's walk read from it. numpy only.
 
-``WindowRun`` holds one call's passes (the predictor, the window, the counts and outputs);
-``window_paths`` runs a batch of windows as one predictor call per view.
+``WindowRun`` holds one call's passes (the predictor, the window, the settings, the counts and
+outputs); ``walk_in_views`` is the one "each view in turn, then the rounded walk" of every
+step; ``window_paths`` runs a batch of windows through it, one predictor call per view.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from repro.config import OURS
 from repro.core.astar import reachable
 from repro.core.grid import Movement, Point, encode
-from repro.core.predictor import Predictor
 from repro.core.reconstruct import reconstruct_path, rounded_corners, validate_path
 from repro.core.views import turn
+from repro.core.windows.config import Level, WindowsConfig
+
+if TYPE_CHECKING:  # the predictor module reads the windows' default window
+    from repro.core.predictor import Predictor
 
 
 @dataclass
@@ -26,11 +30,7 @@ class WindowRun:
     predictor: Predictor
     window: int
     movement: Movement
-    top: np.ndarray  # the caller's map
-    tighten: bool = True  # see plan_windows
-    straighten: bool = True
-    batched: bool = False  # see plan_windows
-    search: bool = False  # see plan_windows
+    config: WindowsConfig = field(default_factory=WindowsConfig)
     passes: int = 0
     calls: int = 0  # predictor calls: a batch of windows is one
     outputs: list = field(default_factory=list)
@@ -81,57 +81,72 @@ def candidates(grid, corner, window: int, here: Point, target, count: int, movem
     return [c for c in cells if c != tuple(here)][:count]
 
 
-def window_walk(prediction, view, start: Point, goal: Point, movement: Movement, rounded=False):
+def window_walk(prediction, view, start: Point, goal: Point, movement: Movement, rounded=False, config=None):
     """Section 2.4's walk on one window's prediction. ``rounded`` (with no corner cutting,
     ``Movement.NONE``): the walk by the paper's rule, the one the network learnt, its corners
     rounded (``rounded_corners``), for a window whose every view sticks: a sharp output has no
-    second way past a corner it cuts (``OURS.window_round_corners``)."""
+    second way past a corner it cuts (``WindowsConfig.round_corners``)."""
     if not rounded:
         return reconstruct_path(prediction, view, start, goal, movement=movement)
-    if movement is not Movement.NONE or not OURS.window_round_corners:
+    if movement is not Movement.NONE or not (config or WindowsConfig()).round_corners:
         return None
     path = reconstruct_path(prediction, view, start, goal, movement=Movement.PAPER)
     path = path and rounded_corners(path, view)
     return path if path and validate_path(view, path, start, goal, movement) else None
 
 
-def window_path(run: WindowRun, grid, corner, here: Point, target: Point):
-    """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
-    return window_paths(run, grid, [(corner, here, target)])[0]
-
-
-def window_paths(run: WindowRun, grid, legs) -> list:
-    """``window_path`` of each (corner, here, target) leg, the legs' windows as one batch per
-    view: the legs not yet walked are tried again in the next view of ``OURS.window_symmetries``."""
-    found = [None] * len(legs)
-    local = []
-    for (r0, c0), here, target in legs:
-        view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
-        local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
-    seen = [[] for _ in legs]  # each leg's predictions, for the rounded corners
-    for symmetry in OURS.window_symmetries:
+def walk_in_views(run: WindowRun, count: int, predict, walk) -> list:
+    """``count`` walks in the views of ``config.symmetries`` in turn: ``predict(missing,
+    symmetry)`` gives a prediction for each task not yet walked (one predictor call), and
+    ``walk(i, prediction, rounded)`` a path or None; then, for the tasks every view left stuck,
+    the rounded walk (``window_walk``) of each of their predictions in turn. The one fallback
+    order of every step."""
+    found = [None] * count
+    seen = [[] for _ in range(count)]  # each task's predictions, for the rounded walk
+    for symmetry in run.config.symmetries:
         missing = [i for i, path in enumerate(found) if path is None]
         if not missing:
             break
-        tasks = [(local[i][0], [local[i][1]], local[i][2]) for i in missing]
-        for i, prediction in zip(missing, run.predict_many(tasks, symmetry), strict=True):
+        for i, prediction in zip(missing, predict(missing, symmetry), strict=True):
             seen[i].append(prediction)
-            found[i] = _walked(run, grid, legs[i][0], local[i], prediction)
+            found[i] = walk(i, prediction, False)
     for i in [i for i, path in enumerate(found) if path is None]:
         for prediction in seen[i]:
-            found[i] = _walked(run, grid, legs[i][0], local[i], prediction, rounded=True)
+            found[i] = walk(i, prediction, True)
             if found[i] is not None:
                 break
     return found
 
 
-def _walked(run: WindowRun, grid, corner, local, prediction, rounded=False):
+def window_path(run: WindowRun, grid, corner, here: Point, target: Point, level: Level):
+    """The network's path from ``here`` to ``target`` inside the window at ``corner``, or None."""
+    return window_paths(run, grid, [(corner, here, target)], level)[0]
+
+
+def window_paths(run: WindowRun, grid, legs, level: Level) -> list:
+    """``window_path`` of each (corner, here, target) leg, the legs' windows as one batch per
+    view (``walk_in_views``)."""
+    local = []
+    for (r0, c0), here, target in legs:
+        view = grid[r0 : r0 + run.window, c0 : c0 + run.window]
+        local.append((view, (here[0] - r0, here[1] - c0), (target[0] - r0, target[1] - c0)))
+
+    def predict(missing, symmetry):  # the legs' windows as one batch
+        return run.predict_many([(local[i][0], [local[i][1]], local[i][2]) for i in missing], symmetry)
+
+    def walk(i, prediction, rounded):
+        return _walked(run, legs[i][0], local[i], prediction, level, rounded)
+
+    return walk_in_views(run, len(legs), predict, walk)
+
+
+def _walked(run: WindowRun, corner, local, prediction, level: Level, rounded=False):
     """One leg's walk (``window_walk``) in map coordinates, its output kept; or None."""
     view, local_start, local_goal = local
-    path = window_walk(prediction, view, local_start, local_goal, run.movement, rounded)
+    path = window_walk(prediction, view, local_start, local_goal, run.movement, rounded, run.config)
     if path is None:
         return None
     r0, c0 = corner
-    if grid is run.top:  # coarse levels' windows are in their own coordinates
+    if level is Level.TOP:  # coarse levels' windows are in their own coordinates
         run.outputs.append(((r0, c0), prediction))
     return [(r + r0, c + c0) for r, c in path]

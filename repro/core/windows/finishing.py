@@ -1,30 +1,30 @@
-"""The finishing of ``repro.core.windows`` (not in the paper: our choice): a second sweep of
+"""The finishing of the windows (``repro.core.windows``, its last step): a second sweep of
 windows along the joined path, its loops cut, straight lines where legal and shorter, and the
 validation every path gets. numpy only.
 """
 
 from __future__ import annotations
 
-from repro.config import OURS
-from repro.core.astar import path_length
-from repro.core.geometry import straighten
+from repro.core.astar import EPSILON, path_length
 from repro.core.grid import Point
-from repro.core.passes import WindowRun, box, window_path, window_paths
 from repro.core.reconstruct import remove_loops, validate_path
+from repro.core.windows.config import Level
+from repro.core.windows.geometry import straighten
+from repro.core.windows.passes import WindowRun, box, window_path, window_paths
 
 
-def tighten(run: WindowRun, grid, path: list, reach: int) -> list:
+def tighten(run: WindowRun, grid, path: list, reach: int, level: Level) -> list:
     """A second sweep of windows along the joined path: each stretch that fits one window is
     predicted again between its two ends, and the new walk replaces it where it is shorter.
     Windows overlap by half, so each join of the first sweep lies inside one of them. Batched
     (``plan_windows``), the sweep is two batches of stretches end to end, the second shifted by
     half a stretch."""
-    if run.batched:
+    if run.config.batched:
         for first in (0, None):
             stretches = _stretches(path, reach, first)
             legs = [(box(grid.shape, path[i], path[j], run.window), path[i], path[j]) for i, j in stretches]
             # From the end backwards, so that the indices of the stretches before stay right.
-            for (i, j), fresh in reversed(list(zip(stretches, window_paths(run, grid, legs)))):
+            for (i, j), fresh in reversed(list(zip(stretches, window_paths(run, grid, legs, level)))):
                 path = _shorter(path, i, j, fresh)
         return path
     i = 0
@@ -32,7 +32,7 @@ def tighten(run: WindowRun, grid, path: list, reach: int) -> list:
         j = _reach(path, i, reach)
         if j - i >= 2:
             corner = box(grid.shape, path[i], path[j], run.window)
-            path = _shorter(path, i, j, window_path(run, grid, corner, path[i], path[j]))
+            path = _shorter(path, i, j, window_path(run, grid, corner, path[i], path[j], level))
         if j + 1 >= len(path):
             break
         i += max(1, (j - i) // 2)
@@ -65,18 +65,27 @@ def _stretches(path: list, reach: int, first: int | None) -> list:
 
 def _shorter(path: list, i: int, j: int, fresh) -> list:
     """``path`` with its stretch i..j replaced by ``fresh`` where that is shorter."""
-    if fresh is not None and path_length(fresh) < path_length(path[i : j + 1]) - OURS.length_tolerance:
+    if fresh is not None and path_length(fresh) < path_length(path[i : j + 1]) - EPSILON:
         return path[:i] + fresh + path[j + 1 :]
     return path
 
 
-def finish(run: WindowRun, grid, path: list, start: Point, goal: Point, sweep: bool = True, movement=None):
+def finish(
+    run: WindowRun,
+    grid,
+    path: list,
+    start: Point,
+    goal: Point,
+    level: Level,
+    sweep: bool = True,
+    movement=None,
+):
     """The joined path with its loops cut, swept again (``sweep``, where the run tightens),
     straightened, and validated (or None), under ``movement`` (the run's where None)."""
     movement = movement or run.movement
     path = remove_loops(path)
-    if sweep and run.tighten:
-        path = remove_loops(tighten(run, grid, path, run.window - 1 - OURS.window_margin))
-    if run.straighten:
+    if sweep and run.config.tighten:
+        path = remove_loops(tighten(run, grid, path, run.config.reach(run.window), level))
+    if run.config.straighten:
         path = straighten(path, grid, movement)
     return path if validate_path(grid, path, start, goal, movement) else None

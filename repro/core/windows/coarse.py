@@ -1,4 +1,4 @@
-"""The coarse map of ``repro.core.windows`` (not in the paper: our choice): the map pooled so
+"""The coarse map of the windows' route (``repro.core.windows``): the map pooled so
 that its route fits the network's window, and the passages that pooling must not lose. numpy only.
 """
 
@@ -6,14 +6,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from repro.config import OURS
+from repro.core.grid import Movement, neighbours
 
 
 def coarse_grid(
-    grid: np.ndarray, factor: int, blocked_share: float | None = None, corridors: bool = False
+    grid: np.ndarray, factor: int, blocked_share: float = 0.5, corridors: bool = False
 ) -> np.ndarray:
     """The map pooled by ``factor``: a coarse cell is blocked where at least ``blocked_share``
-    (``OURS.coarse_blocked_share``) of its cells is; cells past the map's edge count as blocked.
+    (``WindowsConfig.coarse_blocked_share``) of its cells is; cells past the map's edge count as
+    blocked.
 
     With ``corridors`` (``_route`` asks for it where the share alone cuts the route), a mostly
     blocked cell stays free where
@@ -21,7 +22,6 @@ def coarse_grid(
     1-wide corridor through a 4 x 4 block is 4 of its 16 cells). Pooling by share alone loses
     every corridor narrower than half a block, and with it the coarse route of a maze.
     """
-    blocked_share = OURS.coarse_blocked_share if blocked_share is None else blocked_share
     rows, cols = grid.shape
     up_rows, up_cols = -(-rows // factor) * factor, -(-cols // factor) * factor
     padded = np.ones((up_rows, up_cols), np.float32)
@@ -37,6 +37,7 @@ def coarse_grid(
 def _crossed(block: np.ndarray) -> bool:
     """Whether a group of free cells, connected by king moves, touches two sides of ``block``."""
     size = block.shape[0]
+    cells = block.tolist()
     free = {(int(r), int(c)) for r, c in np.argwhere(block == 0)}
     while free:
         stack, sides = [free.pop()], set()
@@ -52,17 +53,16 @@ def _crossed(block: np.ndarray) -> bool:
                 )
                 if on
             )
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    if (r + dr, c + dc) in free:
-                        free.discard((r + dr, c + dc))
-                        stack.append((r + dr, c + dc))
+            for cell, _ in neighbours(cells, (r, c), Movement.ANY):  # any king move joins two free cells
+                if cell in free:
+                    free.discard(cell)
+                    stack.append(cell)
         if len(sides) >= 2:
             return True
     return False
 
 
-def coarse_factor(shape, window: int) -> int:
+def coarse_factor(shape, window: int, factor_max: int) -> int:
     """The pooling factor: the smallest that brings the map within the window, at most
-    ``OURS.coarse_factor_max`` (larger maps take several coarse levels)."""
-    return min(OURS.coarse_factor_max, max(2, -(-max(shape) // window)))
+    ``factor_max`` (``WindowsConfig.coarse_factor_max``; larger maps take several coarse levels)."""
+    return min(factor_max, max(2, -(-max(shape) // window)))

@@ -1,4 +1,4 @@
-"""The exit search of ``repro.core.windows`` (not in the paper: our choice): where the windows
+"""The exit search of the windows (``repro.core.windows``, step 4): where the windows
 along the network's coarse route find no way, stations found by a search, each leg drawn by the
 network in its window. numpy only.
 
@@ -13,7 +13,7 @@ its own box reaches): the floods spread to every cell a path reaches, so where a
 the ends the search finds a chain of stations, and where none does it says so. The box reaches
 a third of the window from its station, so the window of each leg (centred between its ends)
 holds its whole box and a path the network can walk. A leg that no view of the network walks is
-searched again with boxes half the size, ``OURS.search_levels`` times, never with legs under two
+searched again with boxes half the size, ``WindowsConfig.search_levels`` times, never with legs under two
 steps: a leg of one step needs no network, and the path would be the search's.
 """
 
@@ -21,18 +21,18 @@ from __future__ import annotations
 
 import heapq
 
-from repro.config import OURS
 from repro.core.astar import reachable
-from repro.core.geometry import octile
-from repro.core.grid import Movement, Point
-from repro.core.passes import WindowRun, box, window_paths
+from repro.core.grid import Movement, Point, neighbours
+from repro.core.windows.config import Level
+from repro.core.windows.geometry import octile
+from repro.core.windows.passes import WindowRun, box, window_paths
 
 
 def stations(grid, start: Point, goal: Point, reach: int, movement: Movement) -> list | None:
     """A chain from ``start`` to ``goal``, each station on the edge of the box of side
     ``2 * reach + 1`` round the one before (the last: ``goal``, inside it); None where none joins."""
     rows, cols = grid.shape
-    allows = Movement.parse(movement).allows
+    blocked = grid.tolist()
     parent, flooded = {start: None}, set()
     heap = [(octile(start, goal), 0.0, start)]
     while heap:
@@ -58,7 +58,7 @@ def stations(grid, start: Point, goal: Point, reach: int, movement: Movement) ->
         for cell in sorted(edge, key=lambda cell: (octile(cell, goal), cell)):
             out = [
                 step
-                for step in _steps(grid, cell, allows)
+                for step, _ in neighbours(blocked, cell, movement)
                 if not (r0 <= step[0] < r1 and c0 <= step[1] < c1) and step not in flooded
             ]
             # A station already taken reaches these cells through its own box (two orthogonal
@@ -73,33 +73,20 @@ def stations(grid, start: Point, goal: Point, reach: int, movement: Movement) ->
     return None
 
 
-def _steps(grid, cell: Point, allows) -> list:
-    """The free cells one legal move from ``cell``."""
-    rows, cols = grid.shape
-    r, c = cell
-    out = []
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            nr, nc = r + dr, c + dc
-            if (dr or dc) and 0 <= nr < rows and 0 <= nc < cols and not grid[nr, nc]:
-                if not (dr and dc) or allows(grid[r, nc], grid[nr, c]):
-                    out.append((nr, nc))
-    return out
-
-
 def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | None:
     """The joined walks of the network along a chain of ``stations`` (legs no view walks
     searched again with smaller boxes), not yet finished; None where no chain joins the ends."""
-    reach = max(2, (run.window - 1) // 3)
+    reach = run.config.search_reach(run.window)
     chain = stations(grid, start, goal, reach, run.movement)
     if chain is None:
         return None
     walked = {}  # (a, b) -> the network's walk, or the finer chain that replaces the leg
     pending = list(zip(chain, chain[1:]))
-    for level in range(OURS.search_levels + 1):
+    levels = run.config.search_levels
+    for level in range(levels + 1):
         legs = [(box(grid.shape, a, b, run.window), a, b) for a, b in pending]
         failed = []
-        for leg, path in zip(pending, window_paths(run, grid, legs), strict=True):
+        for leg, path in zip(pending, window_paths(run, grid, legs, Level.TOP), strict=True):
             if path is None:
                 failed.append(leg)
             else:
@@ -107,7 +94,7 @@ def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | Non
         if not failed:
             break
         reach //= 2
-        if level == OURS.search_levels or reach < 2:
+        if level == levels or reach < 2:
             return None  # a leg shorter than two steps would be the search's path, not the network's
         pending = []
         for a, b in failed:
