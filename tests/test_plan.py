@@ -171,8 +171,15 @@ def test_mode_auto_plans_the_general_model_through_windows_at_every_size_and_a_p
     from repro.core.planner import Planner
     from repro.core.runtime import LiteRTPredictor
 
-    general = tmp_path / "fcn_20_general_float32_resizable.tflite"  # the 20x20 network under the name
+    # the 20x20 network with a sidecar that says to plan it as the general model: the sidecar
+    # decides, not the name (a copy under the general model's name without one plans as paper)
+    general = tmp_path / "user_model.tflite"
     shutil.copyfile(ROOT / "export" / "fcn_20_float32_resizable.tflite", general)
+    record = {"planning": {"family": "_general", "trained_size": 20, "window": 20, "default_mode": "windows"}}
+    general.with_suffix(".json").write_text(json.dumps(record))
+    named = tmp_path / "fcn_20_general_float32_resizable.tflite"
+    shutil.copyfile(ROOT / "export" / "fcn_20_float32_resizable.tflite", named)
+    assert Planner(LiteRTPredictor(named)).mode_for((12, 12)) == "single"
     grid = np.zeros((12, 12), np.uint8)
     grid[3:9, 6] = 1
     paper = Planner(LiteRTPredictor(ROOT / "export" / "fcn_20_float32_resizable.tflite"))

@@ -176,7 +176,7 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
         return scored
     now = read_json(path, "manifest")["models"]
     changed = sorted(set(scored) ^ set(now))
-    changed += sorted(n for n in set(scored) & set(now) if scored[n]["files"] != now[n]["files"])
+    changed += sorted(n for n in set(scored) & set(now) if _networks(scored[n]) != _networks(now[n]))
     changed = [name for name in changed if family_of_file(name) not in UNSCORED]
     if changed:
         raise InputError(
@@ -184,6 +184,12 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
             "run `make paper` to score the shipped models again"
         )
     return now
+
+
+def _networks(entry: dict) -> dict:
+    """A manifest entry's model files and their sha256: the sidecar JSON files aside, whose
+    planning record may be rewritten with the networks unchanged (``repro.nn.ship.refresh_planning``)."""
+    return {name: digest for name, digest in entry["files"].items() if not name.endswith(".json")}
 
 
 def compare_released_astar(released) -> dict:
