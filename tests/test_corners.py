@@ -142,3 +142,22 @@ def _wandering_path(grid, rng, movement):
         here = options[rng.choice(len(options), p=weights / weights.sum())]
         path.append(here)
     return remove_loops(path) if here == goal else None
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_with_the_learnt_rule_off_a_sharp_corner_cutting_output_needs_the_rounded_walk(seed):
+    grid, start, goal, _, _ = worlds.tasks("density 0.2-0.3, opposite corners", 40, 1, seed=seed)[0]
+    oracle = Oracle("paper")
+
+    def sharp(x):  # a trained network's output: off-path cells a little below zero
+        return 0.91 * oracle(x) - 0.01
+
+    # Walked by no corner cutting itself (learnt_rule off), each corner the output cuts sticks
+    # the walk; the rounded walk of each stuck window (round_corners) gets it past.
+    rounded = windows_plan(grid, [start], goal, sharp, movement="none", learnt_rule=False, search=False)
+    path = rounded.paths[0]
+    assert path is not None and is_legal_path(grid, path, start, goal, "none")
+    stuck = windows_plan(
+        grid, [start], goal, sharp, movement="none", learnt_rule=False, round_corners=False, search=False
+    )
+    assert stuck.paths == [None] and stuck.passes > rounded.passes  # no second way past a cut corner

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 
@@ -52,3 +53,49 @@ def test_benchmark_tables_quoted_in_the_documents_are_the_ones_the_benchmarks_wr
         written = set((ROOT / source).read_text().splitlines())
         rows = [line for line in body.splitlines() if line.startswith("|")]
         assert rows and all(row in written for row in rows), f"{document} quotes rows {source} does not hold"
+
+
+LAYERS = {  # each layer imports only the ones below it (the guide's layers)
+    "core": ("repro.core", "repro.config", "repro.files"),
+    "data": ("repro.core", "repro.data", "repro.config", "repro.files"),
+}
+
+
+@pytest.mark.parametrize("layer", sorted(LAYERS))
+def test_no_import_points_up_a_layer(layer):
+    import ast
+
+    for path in sorted((ROOT / "repro" / layer).rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            for name in names:
+                if name.startswith("repro") and name != "repro":  # the package root: its version
+                    assert name.startswith(LAYERS[layer]), f"{path.relative_to(ROOT)} imports {name}"
+
+
+def test_the_windows_planner_reads_its_settings_from_the_config_passed_down():
+    for path in sorted((ROOT / "repro" / "core" / "windows").glob("*.py")) + [ROOT / "repro/core/planner.py"]:
+        assert "OURS" not in path.read_text(), path.name
+
+
+def test_every_shipped_sidecar_says_how_to_plan_with_its_model():
+    from repro.registry import planning_record
+
+    manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())
+    for name, entry in manifest["models"].items():
+        sidecars = [f for f in entry["files"] if f.endswith(".json")]
+        assert len(sidecars) == 4, name
+        for file in sidecars:
+            record = json.loads((ROOT / "export" / file).read_text())
+            assert record["planning"] == planning_record(name, entry["size"]), file
+    assert planning_record("fcn_20_general", 20)["default_mode"] == "windows"
+    assert planning_record("fcn_10", 10) == {
+        "family": "paper",
+        "trained_size": 10,
+        "window": 20,
+        "default_mode": "auto",
+    }

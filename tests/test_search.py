@@ -11,7 +11,7 @@ import pytest
 from repro.core.astar import path_length
 from repro.core.windows import DEFAULT_WINDOW, WindowsConfig
 from repro.core.windows.passes import box
-from repro.core.windows.search import stations
+from repro.core.windows.search import search_chain
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path, windows_plan
@@ -49,7 +49,7 @@ def test_the_search_finds_a_chain_wherever_a_path_joins_the_ends_and_none_elsewh
         start, goal = (0, 0), (n - 1, n - 1)
         grid[start] = grid[goal] = 0
         joined = bool(np.isfinite(dijkstra_costs(grid, start)[goal]))
-        chain = stations(grid, start, goal, REACH, "paper")
+        chain = search_chain(grid, start, goal, REACH, "paper")
         assert (chain is not None) == joined, draw
         checked[joined] += 1
         if chain is None:
@@ -103,8 +103,8 @@ def test_a_blind_network_gets_no_path_however_the_stations_are_found():
     assert without.paths == planned.paths == [None] and planned.searched == [False]
     # Each leg tried in every view, then each split once into legs of half the reach, tried the
     # same way; never legs of one step, which would walk without the network.
-    chain = stations(grid, start, goal, REACH, "paper")
-    finer = [stations(grid, a, b, REACH // 2, "paper") for a, b in zip(chain, chain[1:])]
+    chain = search_chain(grid, start, goal, REACH, "paper")
+    finer = [search_chain(grid, a, b, REACH // 2, "paper") for a, b in zip(chain, chain[1:])]
     legs = len(chain) - 1 + sum(len(c) - 1 for c in finer)
     views = len(WindowsConfig().symmetries)
     assert planned.passes - without.passes == views * legs

@@ -9,10 +9,18 @@ from repro.core.astar import astar, path_length
 from repro.core.grid import encode
 from repro.core.predictor import FunctionPredictor
 from repro.core.reconstruct import reconstruct_path
-from repro.core.views import Views, turn, turn_point
+from repro.core.views import Views, turn
 from repro.data.grids import random_map
 from tests.conftest import ROOT
 from tests.oracle import Oracle
+
+
+def turn_point(point, shape, symmetry: int) -> tuple[int, int]:
+    """Where cell ``point`` of a map of ``shape`` lands in view ``symmetry`` (as ``turn`` moves it)."""
+    marker = np.zeros(shape, np.uint8)
+    marker[tuple(point)] = 1
+    row, col = np.argwhere(turn(marker, symmetry))[0]
+    return int(row), int(col)
 
 
 def lopsided(x: np.ndarray) -> np.ndarray:

@@ -350,3 +350,29 @@ def test_with_several_starts_in_one_window_each_walk_is_predicted_again_alone():
     assert math.isclose(path_length(alone.paths[1]), optimum)
     assert is_legal_path(grid, alone.paths[1], starts[1], goal)
     assert math.isclose(path_length(alone.paths[0]), path_length(astar(grid, starts[0], goal)))
+
+
+def test_each_step_is_switched_by_its_setting_alone():
+    from repro.core.windows import WindowsConfig
+
+    grid = np.zeros((48, 48), np.uint8)
+    grid[10:40, 24] = 1  # one wall: the route goes round one end
+    start, goal = (24, 2), (24, 45)
+    oracle = Oracle()
+    base = windows_plan(grid, [start], goal, oracle)
+    assert base.paths[0] is not None and is_legal_path(grid, base.paths[0], start, goal)
+    # No stations: the receding window alone walks it, one window a call (batched: several).
+    receding = windows_plan(grid, [start], goal, Oracle(), batched=False)
+    assert receding.paths[0] is not None and receding.passes == receding.calls
+    assert base.passes > base.calls
+    # No finishing: the joined walks as they are, never shorter than the finished path.
+    raw = windows_plan(grid, [start], goal, Oracle(), tighten=False, straighten=False)
+    assert path_length(raw.paths[0]) >= path_length(base.paths[0]) - 1e-9 and raw.passes < base.passes
+    # Fewer views: a network that finds nothing is tried in fewer views before giving up.
+    assert (
+        windows_plan(grid, [start], goal, blind, symmetries=(0,), search=False).passes
+        < windows_plan(grid, [start], goal, blind, search=False).passes
+    )
+    # A setting out of range is one line, before any pass.
+    with pytest.raises(ValueError, match="--window must be at least 7 cells"):
+        WindowsConfig(margin=3, window=6)

@@ -158,9 +158,7 @@ def cleanup_option(args):
     """--cleanup (whole path), --join-cleanup (near the join only) or neither (the paper)."""
     from repro.core.reconstruct import Cleanup
 
-    if args.join_cleanup and args.repredict:
-        raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
-    return Cleanup.JOIN if args.join_cleanup else Cleanup.parse(bool(args.cleanup))
+    return Cleanup.JOIN if args.join_cleanup else Cleanup.parse(bool(args.cleanup))  # checked by PlanOptions
 
 
 def parser() -> argparse.ArgumentParser:

@@ -34,7 +34,9 @@ def _evaluate(args) -> int:
         data = data.subset(slice(0, args.limit))
     if len(data) == 0:
         raise InputError(f"{args.data} has no maps in the {args.split or 'whole'} split")
-    cleanup = cleanup_option(args)
+    from repro.core.reconstruct import check_reconstruction
+
+    cleanup = check_reconstruction(cleanup_option(args), args.repredict)  # before any pass
     # .keras, or .tflite through LiteRT or OpenVINO
     predict = Views(open_predictor(args.model, **runtime_options(args)), args.symmetries)
     if data.starts.shape[1] > 1:

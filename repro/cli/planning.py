@@ -22,7 +22,7 @@ from repro.core.world import UNKNOWN_AS
 from repro.files import InputError, check_output_path, json_text
 
 
-def _plan(args) -> int:
+def _plan_command(args) -> int:
     from repro.api import plan, plan_scenarios, scenario_summary
     from repro.data.mapio import check_scenarios, read_map, read_scenarios
     from repro.drawing import draw, save_png
@@ -149,4 +149,4 @@ def add(sub) -> None:
         action="store_true",
         help=f"draw the map in the terminal past {OURS.draw_cells} cells a side too",
     )
-    p.set_defaults(handler=_plan)
+    p.set_defaults(handler=_plan_command)

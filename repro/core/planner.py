@@ -21,7 +21,7 @@ from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
-from repro.core.reconstruct import Cleanup, reconstruct_path
+from repro.core.reconstruct import Cleanup, check_reconstruction, reconstruct_path
 from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
 from repro.core.windows import WindowsConfig, choose_mode, plan_windows
@@ -47,7 +47,7 @@ class PlanOptions:
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
-        set_(self, "cleanup", Cleanup.parse(self.cleanup))
+        set_(self, "cleanup", check_reconstruction(self.cleanup, self.repredict))
         set_(self, "movement", Movement.parse(self.movement))
         if not isinstance(self.windows, WindowsConfig):
             raise InputError(f"windows must be a WindowsConfig, got {type(self.windows).__name__}")
@@ -55,10 +55,6 @@ class PlanOptions:
             set_(self, "windows", replace(self.windows, window=int(self.window)))
         set_(self, "window", self.windows.window)
         choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
-        if self.repredict < 0:
-            raise InputError(f"--repredict must be 0 or more rounds, got {self.repredict}")
-        if self.cleanup is Cleanup.JOIN and self.repredict:
-            raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
         if self.fallback not in (None, "astar"):
             raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
         if self.symmetries not in SYMMETRY_COUNTS:

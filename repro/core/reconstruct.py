@@ -202,6 +202,17 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int, movement
     return remove_loops(forward[:-1] + middle + backward[::-1][1:])
 
 
+def check_reconstruction(cleanup, repredict: int) -> Cleanup:
+    """The clean-up parsed, and the rules of the two options checked: the one place they are
+    (``PlanOptions`` and ``reconstruct_path`` call it; the CLI only names the flags)."""
+    cleanup = Cleanup.parse(cleanup)
+    if repredict < 0:
+        raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
+    if cleanup is Cleanup.JOIN and repredict:
+        raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
+    return cleanup
+
+
 def reconstruct_path(
     prediction,
     grid,
@@ -225,13 +236,9 @@ def reconstruct_path(
     prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
     movement = Movement.parse(movement)
-    if repredict < 0:
-        raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
+    cleanup = check_reconstruction(cleanup, repredict)
     if repredict and predictor is None:
         raise InputError("repredict needs a predictor")
-    cleanup = Cleanup.parse(cleanup)
-    if cleanup is Cleanup.JOIN and repredict:
-        raise InputError("the join clean-up works on the single pass of section 2.4, not with --repredict")
     if cleanup is Cleanup.JOIN:
         path, forward, _ = walk(prediction, grid, start, goal, movement)
         if path is not None:

@@ -29,14 +29,6 @@ def turn(x: np.ndarray, symmetry: int, inverse: bool = False, axes=(0, 1)) -> np
     return np.swapaxes(x, *axes) if mirrored else x
 
 
-def turn_point(point, shape, symmetry: int) -> tuple[int, int]:
-    """Where cell ``point`` of a map of ``shape`` lands in view ``symmetry`` (as ``turn`` moves it)."""
-    marker = np.zeros(shape, np.uint8)
-    marker[tuple(point)] = 1
-    row, col = np.argwhere(turn(marker, symmetry))[0]
-    return int(row), int(col)
-
-
 class Views(Predictor):
     """``inner``'s output averaged over ``count`` symmetric views of each map.
 

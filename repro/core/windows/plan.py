@@ -103,11 +103,9 @@ def plan_windows(
 
     ``config``: the settings of every step (``WindowsConfig``). ``cleanup``: ``Cleanup.PATH``
     adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the single pass's (a
-    windowed path has one join per pass) and is refused. ``cleanup`` and ``movement`` come
-    parsed (``repro.core.planner.PlanOptions``)."""
+    windowed path has one join per pass): the planner refuses it (``Planner.mode_for``).
+    ``cleanup`` and ``movement`` come parsed (``repro.core.planner.PlanOptions``)."""
     config = config or WindowsConfig()
-    if cleanup is Cleanup.JOIN:
-        raise InputError("the join clean-up works on the single pass of section 2.4, not with windows")
     grid = np.asarray(grid, dtype=np.uint8)
     # With no corner cutting the windows plan by the paper's rule, the one the network learnt,
     # and each joined path's corner-cutting diagonals are rounded after (``rounded_corners``):

@@ -28,7 +28,7 @@ from repro.core.windows.geometry import octile
 from repro.core.windows.passes import WindowRun, box, window_paths
 
 
-def stations(grid, start: Point, goal: Point, reach: int, movement: Movement) -> list | None:
+def search_chain(grid, start: Point, goal: Point, reach: int, movement: Movement) -> list | None:
     """A chain from ``start`` to ``goal``, each station on the edge of the box of side
     ``2 * reach + 1`` round the one before (the last: ``goal``, inside it); None where none joins."""
     rows, cols = grid.shape
@@ -77,7 +77,7 @@ def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | Non
     """The joined walks of the network along a chain of ``stations`` (legs no view walks
     searched again with smaller boxes), not yet finished; None where no chain joins the ends."""
     reach = run.config.search_reach(run.window)
-    chain = stations(grid, start, goal, reach, run.movement)
+    chain = search_chain(grid, start, goal, reach, run.movement)
     if chain is None:
         return None
     walked = {}  # (a, b) -> the network's walk, or the finer chain that replaces the leg
@@ -98,7 +98,7 @@ def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | Non
             return None  # a leg shorter than two steps would be the search's path, not the network's
         pending = []
         for a, b in failed:
-            finer = stations(grid, a, b, reach, run.movement)
+            finer = search_chain(grid, a, b, reach, run.movement)
             if finer is None:  # cannot happen: a leg's ends are joined within its box
                 return None
             walked[(a, b)] = ("chain", finer)
