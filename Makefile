@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -31,6 +31,10 @@ test: $(STAMP)
 
 test-slow: $(STAMP)
 	$(PY) -m pytest -q -m slow --durations=10
+
+# The docs site, from docs/, the docstrings and results/ (strict: a broken link fails it).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
 
 lint: $(STAMP)
 	$(PY) -m ruff check .
@@ -163,7 +167,7 @@ reproduce: $(STAMP)
 
 # The main job: every table and figure of section 3 from the shipped models in export/.
 paper: $(STAMP)
-	$(PY) -m repro paper --models export --out results --reproduction REPRODUCTION.md
+	$(PY) -m repro paper --models export --out results --reproduction REPRODUCTION.md --readme README.md
 
 # The same evaluation on freshly trained models: make evaluate MODELS=runs/all writes
 # results-runs-all/ (never the shipped results/ unless MODELS=export).

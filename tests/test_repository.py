@@ -42,7 +42,10 @@ def test_the_package_declares_a_console_script_a_version_and_a_device_only_base(
     assert main(["--version"]) == 0 and capsys.readouterr().out.strip() == f"repro {repro.__version__}"
 
 
-@pytest.mark.parametrize("document", ["README.md", "REPRODUCTION.md"])
+@pytest.mark.parametrize(
+    "document",
+    ["README.md", "REPRODUCTION.md", *sorted(f"docs/{p.name}" for p in (ROOT / "docs").glob("*.md"))],
+)
 def test_benchmark_tables_quoted_in_the_documents_are_the_ones_the_benchmarks_wrote(document):
     """Between ``<!-- from results/X.md -->`` and ``<!-- end -->``, every table row is one of X's."""
     import re

@@ -58,11 +58,11 @@ def _paper(args) -> int:
     if args.tables_only:
         from repro.paper.job import write_tables
 
-        write_tables(args.out, args.reproduction, args.models)
+        write_tables(args.out, args.reproduction, args.models, args.readme)
         print(f"wrote {args.out}/tables.md from {args.out}/results.json (nothing scored again)")
         return 0
     clock = time.perf_counter()
-    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction)
+    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction, readme=args.readme)
     minutes = (time.perf_counter() - clock) / 60
     print(
         f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
@@ -115,6 +115,7 @@ def add(sub) -> None:
     p.add_argument(
         "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
     )
+    p.add_argument("--readme", default=None, help="also rewrite the headline table of this README")
     p.add_argument(
         "--tables-only",
         action="store_true",

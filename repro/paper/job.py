@@ -22,7 +22,7 @@ from repro.nn.train import hardware
 from repro.paper import beyond, evaluate, joins, plots, symmetric
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.goals import one_to_many
-from repro.paper.report import tables_markdown, update_reproduction
+from repro.paper.report import tables_markdown, update_readme, update_reproduction
 from repro.paper.scoring import Scorer
 from repro.registry import GENERAL, family_of_file, find
 
@@ -38,6 +38,7 @@ def run_paper(
     limit: int | None = None,
     authors_dir=authors.AUTHORS_DIR,
     reproduction=None,
+    readme=None,
 ) -> dict:
     """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
     models_dir, out_dir = Path(models_dir), Path(out_dir)
@@ -123,7 +124,7 @@ def run_paper(
     results["runs"] = scored_runs(out_dir)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
-    write_tables(out_dir, reproduction, models_dir)
+    write_tables(out_dir, reproduction, models_dir, readme)
     return results
 
 
@@ -135,7 +136,7 @@ def scored_runs(out_dir: Path) -> dict:
     }
 
 
-def write_tables(out_dir, reproduction=None, models_dir=None) -> None:
+def write_tables(out_dir, reproduction=None, models_dir=None, readme=None) -> None:
     """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``.
 
     The runs records ``repro runs`` wrote since, and the manifest's training record where the
@@ -155,6 +156,8 @@ def write_tables(out_dir, reproduction=None, models_dir=None) -> None:
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
     if reproduction:
         update_reproduction(reproduction, results, out_dir.name)
+    if readme:
+        update_readme(readme, results)
 
 
 # Families no table of the paper scores (beyond the paper; make bench-scale scores them): shipping

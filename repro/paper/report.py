@@ -14,6 +14,7 @@ from repro.paper.tables import (
     authors_table,
     beyond_table,
     faithful_table,
+    headline_table,
     join_table,
     length_table,
     models_table,
@@ -198,6 +199,22 @@ def update_reproduction(path, results: dict, results_dir: str = "results") -> No
         for title, name in FIGURES
         if (path.parent / results_dir / name).is_file()
     ]
-    block = "\n".join([BEGIN, body.strip(), "", "### Figures", "", *figures, END])
-    head, rest = text.split(BEGIN, 1)
-    atomic_write_bytes(path, (head + block + rest.split(END, 1)[1]).encode())
+    _write_block(path, text, BEGIN, END, "\n".join([body.strip(), "", "### Figures", "", *figures]))
+
+
+HEADLINE_BEGIN = "<!-- BEGIN HEADLINE: make paper writes this block -->"
+HEADLINE_END = "<!-- END HEADLINE -->"
+
+
+def update_readme(path, results: dict) -> None:
+    """Rewrite README.md's headline table from ``results`` (``headline_table``); the rest stays."""
+    path = Path(path)
+    text = path.read_text() if path.is_file() else ""
+    if HEADLINE_BEGIN not in text or HEADLINE_END not in text:
+        raise InputError(f"{path} lacks the {HEADLINE_BEGIN} ... {HEADLINE_END} markers")
+    _write_block(path, text, HEADLINE_BEGIN, HEADLINE_END, headline_table(results))
+
+
+def _write_block(path: Path, text: str, begin: str, end: str, content: str) -> None:
+    head, rest = text.split(begin, 1)
+    atomic_write_bytes(path, (head + "\n".join([begin, content, end]) + rest.split(end, 1)[1]).encode())
