@@ -126,7 +126,7 @@ def choose_runtime(runtime: str, model_path) -> str:
     from repro.core import openvino_runtime
     from repro.core.runtime import LiteRTPredictor
 
-    if openvino_runtime.installed() and openvino_runtime.cpu_has_bf16():
+    if OURS.openvino_bf16_default and openvino_runtime.installed() and openvino_runtime.cpu_has_bf16():
         if LiteRTPredictor(model_path).precision == "f32":  # int8 runs faster on LiteRT (README)
             return "openvino"
     return "litert"

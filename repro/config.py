@@ -68,6 +68,11 @@ class Choices:
     # (past it, --draw asks), and --png keeps its picture within figure_inches a side.
     draw_cells: int = 120
     figure_inches: float = 12.0
+    # Not in the paper: our choice. --runtime auto runs a float file on OpenVINO in bf16 on a CPU
+    # with bfloat16 units only while make parity's OpenVINO bf16 rows meet a default's bar (the
+    # same paths as Keras on 99% of the maps, SR within 0.5, OP within 1): results/parity.md, on
+    # an AMD EPYC Zen 4 (AVX-512 BF16), met on every shipped model. False: f32 on LiteRT there too.
+    openvino_bf16_default: bool = True
     # Maps past the network's reach: the windows' settings are repro.core.windows.WindowsConfig,
     # passed down with each plan (not read from here).
 

@@ -139,3 +139,24 @@ def test_bfloat16_units_are_amx_or_avx512_bf16(flags, bf16_units):
     from repro.core.cpu import read_cpu
 
     assert read_cpu(f"model name\t: Some CPU\nflags\t\t: {flags}\n").bfloat16_units is bf16_units
+
+
+def test_auto_keeps_bf16_only_as_long_as_the_parity_rows_meet_the_defaults_bar(monkeypatch):
+    from repro.api import choose_runtime
+    from repro.config import OURS
+
+    text = (ROOT / "results" / "parity.md").read_text()
+    rows = [line.split(" | ") for line in text.splitlines() if "| OpenVINO bf16 |" in line]
+    if rows:  # measured on a CPU with bfloat16 units: the rule follows what they say
+        assert OURS.openvino_bf16_default == all(row[-1].strip(" |") == "met" for row in rows)
+    monkeypatch.setattr(openvino_runtime, "installed", lambda: True)
+    monkeypatch.setattr(openvino_runtime, "cpu_has_bf16", lambda: True)
+    import dataclasses
+
+    import repro.api
+
+    missed = dataclasses.replace(OURS, openvino_bf16_default=False)  # rows missed: f32 on LiteRT
+    monkeypatch.setattr(repro.api, "OURS", missed)
+    monkeypatch.setattr(openvino_runtime, "OURS", missed)
+    assert choose_runtime("auto", EXPORT / "fcn_10_float32.tflite") == "litert"
+    assert openvino_runtime.choose_precision("auto", int8_file=False) == "f32"

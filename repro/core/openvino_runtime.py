@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from repro.config import OPENVINO_PRECISIONS
+from repro.config import OPENVINO_PRECISIONS, OURS
 from repro.core.cpu import read_cpu
 from repro.core.predictor import Predictor, fixed_shape_error
 from repro.core.runtime import LiteRTPredictor, quantize
@@ -62,8 +62,8 @@ def choose_precision(precision: str, int8_file: bool) -> str:
         return "int8"
     if precision == "int8":
         raise InputError("int8 is the int8 file's own arithmetic: open an fcn_*_int8.tflite file for it")
-    if precision == "auto":
-        return "bf16" if cpu_has_bf16() else "f32"
+    if precision == "auto":  # bf16 only while make parity's rows keep it a default (repro.config)
+        return "bf16" if cpu_has_bf16() and OURS.openvino_bf16_default else "f32"
     if precision == "bf16" and not cpu_has_bf16():
         raise InputError(
             "--precision bf16 needs a CPU with bfloat16 units (AMX or AVX-512 BF16); this one has "
