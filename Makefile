@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -163,11 +163,16 @@ reproduce: $(STAMP)
 	$(MAKE) --no-print-directory data
 	@for n in $(SIZES); do $(MAKE) --no-print-directory train SIZE=$$n RUNS=5 || exit $$?; done
 	@for n in $(SIZES); do $(MAKE) --no-print-directory ship SIZE=$$n || exit $$?; done
-	$(MAKE) --no-print-directory paper
+	$(MAKE) --no-print-directory paper beyond
 
-# The main job: every table and figure of section 3 from the shipped models in export/.
+# The main job: every table and figure of section 3 from the shipped models in export/, and the
+# faithful rows (minutes: the float32 TFLite files in batches, which make parity shows plan as
+# Keras does). make beyond adds the tables beyond the paper to the same results.
 paper: $(STAMP)
 	$(PY) -m repro paper --models export --out results --reproduction REPRODUCTION.md --readme README.md
+
+beyond: $(STAMP)
+	$(PY) -m repro paper --beyond --models export --out results --reproduction REPRODUCTION.md --readme README.md
 
 # The same evaluation on freshly trained models: make evaluate MODELS=runs/all writes
 # results-runs-all/ (never the shipped results/ unless MODELS=export).

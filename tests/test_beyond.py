@@ -24,7 +24,14 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     reproduction = tmp_path / "REPRODUCTION.md"
     reproduction.write_text(f"# Prose stays\n\n{BEGIN}\nold numbers\n{END}\n\nMore prose.\n")
 
-    results = run_paper(models, tmp_path / "results", limit=4, reproduction=reproduction)
+    paper = run_paper(models, tmp_path / "results", limit=4, reproduction=reproduction, parts=("paper",))
+    assert "views" not in paper and "released_comparison" not in paper  # make paper: the paper's alone
+    results = run_paper(models, tmp_path / "results", limit=4, reproduction=reproduction, parts=("beyond",))
+    kept = results["single"]["10"]["10"]  # make beyond keeps make paper's results (read back as JSON)
+    assert (
+        kept["paths"] == paper["single"][10][10]["paths"]
+        and kept["found"] == paper["single"][10][10]["found"]
+    )
 
     released = results["released_comparison"]
     assert set(released["single"]) == {"fcn_10", "fcn_10_released", "fcn_15", "fcn_15_released"}
@@ -40,7 +47,7 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     # Untrained models on 4 maps may find no path at all: then no model is best.
     assert AUTHORS_NETWORK in ten["op_by_length"]
     assert set(ten["op_by_length"]) <= {ten["best_model"], AUTHORS_NETWORK}
-    assert ten["rows"]["fcn_10_released, 8 views"]["paths"] == 4  # beside, not instead of, the one view
+    assert results["authors_views"]["fcn_10_released, 8 views"]["paths"] == 4  # beside the one view
     assert "fcn_10_released" in ten["rows"] and ten["best_model"] in (None, *ten["rows"])
 
     views = results["views"]

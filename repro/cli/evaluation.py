@@ -62,7 +62,15 @@ def _paper(args) -> int:
         print(f"wrote {args.out}/tables.md from {args.out}/results.json (nothing scored again)")
         return 0
     clock = time.perf_counter()
-    run_paper(args.models, args.out, limit=args.limit, reproduction=args.reproduction, readme=args.readme)
+    parts = ("beyond",) if args.beyond else ("paper",)
+    run_paper(
+        args.models,
+        args.out,
+        limit=args.limit,
+        reproduction=args.reproduction,
+        readme=args.readme,
+        parts=parts,
+    )
     minutes = (time.perf_counter() - clock) / 60
     print(
         f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
@@ -116,6 +124,12 @@ def add(sub) -> None:
         "--reproduction", default=None, help="also rewrite the results block of this Markdown file"
     )
     p.add_argument("--readme", default=None, help="also rewrite the headline table of this README")
+    p.add_argument(
+        "--beyond",
+        action="store_true",
+        help="the tables beyond the paper instead (views, goals, released-style, re-prediction, joins): "
+        "make beyond; each part keeps the other's results",
+    )
     p.add_argument(
         "--tables-only",
         action="store_true",

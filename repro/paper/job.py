@@ -32,6 +32,9 @@ def shipped_models(models_dir: Path) -> dict[int, Path]:
     return {n: model.keras for n in PAPER.sizes if (model := find(models_dir, n))}
 
 
+PARTS = ("paper", "beyond")  # make paper: the paper's tables and figures; make beyond: the rest
+
+
 def run_paper(
     models_dir="export",
     out_dir="results",
@@ -39,11 +42,20 @@ def run_paper(
     authors_dir=authors.AUTHORS_DIR,
     reproduction=None,
     readme=None,
+    parts=PARTS,
 ) -> dict:
-    """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests)."""
+    """Evaluate every shipped model and write tables and figures; ``limit`` maps per set (tests).
+
+    ``parts``: ``"paper"`` the paper's tables and figures (section 3) and the faithful rows;
+    ``"beyond"`` the tables beyond it (symmetric views, one start to several goals, the
+    released-style comparison, multi-path training and re-prediction, the walk's joins). Each
+    part replaces its own keys of ``out_dir/results.json`` and keeps the other's."""
     models_dir, out_dir = Path(models_dir), Path(out_dir)
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be at least 1, got {limit}")
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown or not parts:
+        raise InputError(f"parts of the paper job are {', '.join(PARTS)}, got {', '.join(parts) or 'none'}")
     found = shipped_models(models_dir)
     if not found:
         raise InputError(
@@ -51,24 +63,47 @@ def run_paper(
         )
     scorer = Scorer()
     tests = {n: test_split(n, limit=limit) for n in PAPER.sizes}
-    results = {"models": {n: str(p) for n, p in found.items()}, "limit": limit, "single": {}, "multi": {}}
+    multi_size = min(found, key=lambda n: abs(n - PAPER.multi_size))
+    released = authors.multi_set(authors_dir)
+    multi_sets = {
+        "generated": multi_set(limit),
+        "released": released.subset(slice(0, limit)) if limit else released,
+    }
+    previous = out_dir / "results.json"
+    results = read_json(previous, "results file of repro paper") if previous.is_file() else {}
+    if results.get("limit") != limit or results.get("models_dir") != models_dir.as_posix():
+        results = {}  # another run's keys are not this one's
+    results.update({"models": {n: str(p) for n, p in found.items()}, "limit": limit})
     results["models_dir"] = models_dir.as_posix()
     manifest = models_dir / "MANIFEST.json"
     if manifest.is_file():
         results["manifest"] = json.loads(manifest.read_text())["models"]
+    if "paper" in parts:
+        results.update(
+            _paper_part(scorer, found, tests, multi_size, multi_sets, models_dir, out_dir, limit, authors_dir)
+        )
+    if "beyond" in parts:
+        results.update(
+            _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit, authors_dir)
+        )
+    results["evaluations"] = scorer.evaluations
+    results["runs"] = scored_runs(out_dir)
+    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
+    write_tables(out_dir, reproduction, models_dir, readme)
+    return results
+
+
+def _paper_part(
+    scorer, found, tests, multi_size, multi_sets, models_dir, out_dir, limit, authors_dir
+) -> dict:
+    """Section 3's tables and figures, and the faithful rows on the authors' 10x10 maps."""
+    results = {"single": {}, "multi": {}, "multi_model": multi_size}
     details = {}
     for trained, path in found.items():
         for tested, data in tests.items():
             outcome = scorer.single(path, f"text {tested}", data)
             results["single"].setdefault(trained, {})[tested] = outcome["summary"]
             details[(trained, tested)] = outcome
-    multi_size = min(found, key=lambda n: abs(n - PAPER.multi_size))
-    results["multi_model"] = multi_size
-    released = authors.multi_set(authors_dir)
-    multi_sets = {
-        "generated": multi_set(limit),
-        "released": released.subset(slice(0, limit)) if limit else released,
-    }
     multi_details = {}
     for name, data in multi_sets.items():
         outcome = scorer.multi(found[multi_size], f"multi {name}", data)
@@ -91,8 +126,21 @@ def run_paper(
         name: map_statistics(d.maps, d.lengths, d.starts, d.goals) for name, d in families.items()
     }
     results["authors_10"] = authors_ten(scorer, models_dir, limit, authors_dir)
+    largest = max(PAPER.sizes)
+    timing_model = found.get(largest, found[multi_size])
+    astar_timing = evaluate.time_astar(tests[largest])
+    fcn_seconds = evaluate.time_single_maps(scorer.keras(timing_model), tests[largest])
+    device = f"{hardware()} ({platform.machine()}), Keras single-map call"
+    results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
+    write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
+    return results
+
+
+def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit, authors_dir) -> dict:
+    """The tables beyond the paper (``make beyond``)."""
+    results = {}
     figures_data, _, network_output = figure_maps(limit, authors_dir)
-    results["authors_10"]["rows"].update(symmetric.authors_views(scorer, models_dir, figures_data))
+    results["authors_views"] = symmetric.authors_views(scorer, models_dir, figures_data)
     results["views"] = {
         "views": symmetric.VIEWS,
         "timed_maps": symmetric.TIMED_MAPS,
@@ -108,23 +156,19 @@ def run_paper(
     results["beyond"] = beyond.beyond_the_paper(
         scorer, models_dir, multi_sets, tests[PAPER.multi_size], limit
     )
-    largest = max(PAPER.sizes)
-    timing_model = found.get(largest, found[multi_size])
-    astar_timing = evaluate.time_astar(tests[largest])
-    fcn_seconds = evaluate.time_single_maps(scorer.predictor(timing_model), tests[largest])
-    device = f"{hardware()} ({platform.machine()}), Keras single-map call"
-    results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
+    # the join study reads every cell walked by the paper's walk alone: the paper's own cells too
+    for path in found.values():
+        for tested, data in tests.items():
+            scorer.single(path, f"text {tested}", data)
+    for name, data in multi_sets.items():
+        scorer.multi(found[multi_size], f"multi {name}", data)
+    authors_ten(scorer, models_dir, limit, authors_dir)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
             *scorer.walked(),
         ]
     )
-    results["evaluations"] = scorer.evaluations
-    results["runs"] = scored_runs(out_dir)
-    write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
-    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
-    write_tables(out_dir, reproduction, models_dir, readme)
     return results
 
 

@@ -58,7 +58,8 @@ def tables_markdown(results: dict) -> str:
         parts += [
             f"Beside the paper's walk, not in the paper: each map seen in the {views['views']} symmetries of "
             "the square, the outputs turned back and averaged before the walk (`--symmetries "
-            f"{views['views']}`); time per map: Keras, one map a call, median of the first "
+            f"{views['views']}`); time per map: the float32 TFLite file on LiteRT, one map a call, "
+            "median of the first "
             f"{views['timed_maps']} maps.",
             "",
             views_single_table(views["single"], views["views"]),
@@ -125,7 +126,12 @@ def tables_markdown(results: dict) -> str:
             "Every model walked by the same code on the same maps, scored against our A* optimum; "
             '"+ clean-up" adds the authors\' loop and zig-zag removal.',
             "",
-            authors_table(results["authors_10"]),
+            authors_table(
+                {
+                    **results["authors_10"],
+                    "rows": {**results["authors_10"]["rows"], **results.get("authors_views", {})},
+                }
+            ),
             "",
             f"Their A* ground truth is longer than ours on {truth['theirs_longer']} of {truth['maps']} maps "
             f"(by at most {truth['max_excess']:.3f}) and shorter on {truth['ours_longer']}."

@@ -1,5 +1,9 @@
 """One cached scorer for ``make paper``: each model is scored once per test set and variant.
 
+Each ``.keras`` model is run through its shipped resizable float32 TFLite file where there is
+one (LiteRT, in batches): ``make parity`` shows it gives Keras's paths, in a fraction of the
+time. A model without one (a test's, a fresh training's) runs in Keras.
+
 The paper's tables (section 3) and the tables beyond it ask for overlapping cells: fcn_15 on
 the multi-path sets appears in the paper's multi-path table, in the released-style comparison
 and in the re-prediction table. The scorer loads each model once and keeps each outcome keyed
@@ -17,6 +21,8 @@ from repro.nn.model import load_model
 from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
+THREADS = 2  # LiteRT threads for the batches of make paper (the machines here have 2 cores)
+
 
 class Scorer:
     """Scores shipped ``.keras`` models on named test sets, each combination once."""
@@ -27,11 +33,25 @@ class Scorer:
         self._sets: dict[tuple, Dataset] = {}
 
     def predictor(self, model_path, symmetries: int = 1) -> evaluate.Predictor:
-        """The model (loaded once), its output averaged over ``symmetries`` views (1: the paper's)."""
+        """The model (opened once), its output averaged over ``symmetries`` views (1: the paper's):
+        its float32 resizable TFLite file on LiteRT where shipped beside it, else Keras."""
         path = Path(model_path).resolve()
         if path not in self._predictors:
-            self._predictors[path] = keras_predictor(load_model(path))
+            lite = path.with_name(f"{path.stem}_float32_resizable.tflite")
+            if lite.is_file():
+                from repro.core.runtime import LiteRTPredictor
+
+                self._predictors[path] = LiteRTPredictor(lite, num_threads=THREADS)
+            else:
+                self._predictors[path] = keras_predictor(load_model(path))
         return Views(self._predictors[path], symmetries)
+
+    def keras(self, model_path) -> evaluate.Predictor:
+        """The ``.keras`` model itself, in Keras (the run-time study times a Keras call)."""
+        path = Path(model_path).resolve()
+        if ("keras", path) not in self._predictors:
+            self._predictors[("keras", path)] = keras_predictor(load_model(path))
+        return self._predictors[("keras", path)]
 
     def single(
         self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0, symmetries=1
