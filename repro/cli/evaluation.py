@@ -50,8 +50,6 @@ def _evaluate(args) -> int:
 
 
 def _paper(args) -> int:
-    import time
-
     from repro.nn.train import hardware
     from repro.paper.job import run_paper
 
@@ -61,9 +59,8 @@ def _paper(args) -> int:
         write_tables(args.out, args.reproduction, args.models, args.readme)
         print(f"wrote {args.out}/tables.md from {args.out}/results.json (nothing scored again)")
         return 0
-    clock = time.perf_counter()
     parts = ("beyond",) if args.beyond else ("paper",)
-    run_paper(
+    results = run_paper(
         args.models,
         args.out,
         limit=args.limit,
@@ -71,10 +68,10 @@ def _paper(args) -> int:
         readme=args.readme,
         parts=parts,
     )
-    minutes = (time.perf_counter() - clock) / 60
+    timing = results["timing"][parts[0]]
     print(
         f"wrote {args.out}/tables.md, {args.out}/results.json and the figures "
-        f"in {minutes:.1f} min ({hardware()})"
+        f"in {timing['minutes']} min ({hardware()}, {timing['cpu']})"
     )
     return 0
 

@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import json
 import platform
+import time
 from pathlib import Path
 
 from repro.config import OURS, PAPER
+from repro.core.cpu import describe
 from repro.data import authors, goals
 from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
@@ -50,6 +52,7 @@ def run_paper(
     ``"beyond"`` the tables beyond it (symmetric views, one start to several goals, the
     released-style comparison, multi-path training and re-prediction, the walk's joins). Each
     part replaces its own keys of ``out_dir/results.json`` and keeps the other's."""
+    clock = time.perf_counter()
     models_dir, out_dir = Path(models_dir), Path(out_dir)
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be at least 1, got {limit}")
@@ -86,6 +89,11 @@ def run_paper(
         results.update(
             _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit, authors_dir)
         )
+    timing = dict(results.get("timing") or {})
+    minutes = round((time.perf_counter() - clock) / 60, 1)
+    for part in parts:  # what each make target cost, on which CPU (README quotes it)
+        timing[part] = {"minutes": minutes if len(parts) == 1 else None, "cpu": describe(), "limit": limit}
+    results["timing"] = timing
     results["evaluations"] = scorer.evaluations
     results["runs"] = scored_runs(out_dir)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())

@@ -37,6 +37,15 @@ def tables_markdown(results: dict) -> str:
         + "; paper values as printed in its figures (`repro/paper/numbers.py`).",
         "",
     ]
+    timing = results.get("timing") or {}
+    costs = [
+        f"`make {part}` {t['minutes']} min"
+        for part, t in sorted(timing.items())
+        if t.get("minutes") is not None and not t.get("limit")
+    ]
+    if costs:
+        cpu = next(t["cpu"] for t in timing.values() if t.get("minutes") is not None)
+        parts += [f"Computed by {' and '.join(costs)} on a {cpu} with 2 cores.", ""]
     if results.get("limit"):
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
     if results.get("manifest"):
