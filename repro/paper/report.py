@@ -45,7 +45,7 @@ def tables_markdown(results: dict) -> str:
     ]
     if costs:
         cpu = next(t["cpu"] for t in timing.values() if t.get("minutes") is not None)
-        parts += [f"Computed by {' and '.join(costs)} on a {cpu} with 2 cores.", ""]
+        parts += [f"Computed by {' and '.join(costs)}, on {cpu}, 2 cores.", ""]
     if results.get("limit"):
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
     if results.get("manifest"):
