@@ -109,3 +109,18 @@ def test_the_shipped_files_average_views_alike_batched_or_one_at_a_time():
     batched, one_by_one = Views(resizable, 8)(x), Views(fixed, 8)(x)
     assert np.abs(batched - one_by_one).max() < 1e-4
     assert np.abs(batched - resizable(x)).max() > 1e-3  # eight views are not the one view
+
+
+def test_batches_of_several_views_hold_as_many_maps_as_one_view_would():
+    from repro.core.predictor import FunctionPredictor
+    from repro.paper.evaluate import predict_in_batches
+
+    seen = []
+
+    def network(x):
+        seen.append(len(x))
+        return x[..., 0]
+
+    x = np.zeros((100, 6, 6, 3), np.float32)
+    out = predict_in_batches(Views(FunctionPredictor(network), 8), x, batch=40)
+    assert out.shape == (100, 6, 6) and max(seen) <= 40 and sum(seen) == 8 * 100  # 5 maps x 8 views a call

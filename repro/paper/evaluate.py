@@ -26,6 +26,9 @@ from repro.data.goals import GoalSet
 
 
 def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc: str = "") -> np.ndarray:
+    """``predict`` over ``x`` in batches of ``batch`` maps, fewer for a predictor that sees each map
+    in several views at once (``repro.core.views.Views``: its batch holds every view)."""
+    batch = max(1, batch // getattr(predict, "count", 1))
     parts = []
     for i in tqdm(range(0, len(x), batch), desc=desc or "predict", unit="batch", leave=False):
         parts.append(predict(x[i : i + batch]))
