@@ -27,8 +27,8 @@ def test_the_site_builds_strictly_with_the_cli_reference_generated(tmp_path):
 
 def test_the_readme_stays_short_and_its_headline_table_is_the_one_make_paper_writes():
     from repro.files import read_json
+    from repro.paper.faithful import headline_table
     from repro.paper.report import HEADLINE_BEGIN, HEADLINE_END
-    from repro.paper.tables import headline_table
 
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 150

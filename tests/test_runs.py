@@ -186,7 +186,7 @@ def test_runs_of_a_folder_without_runs_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_the_papers_ten_by_ten_number_is_read_both_ways_against_its_97_5():
-    from repro.paper.tables import faithful_table
+    from repro.paper.faithful import faithful_table
 
     rows = {
         "fcn_10_released": {"paths": 1000, "sr": 100.0, "op": 94.6, "lr": 1.1},

@@ -9,12 +9,11 @@ from pathlib import Path
 from repro.config import PAPER
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
+from repro.paper.faithful import faithful_table, headline_table
 from repro.paper.runs import runs_table, spread
 from repro.paper.tables import (
     authors_table,
     beyond_table,
-    faithful_table,
-    headline_table,
     join_table,
     length_table,
     models_table,
