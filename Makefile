@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -66,6 +66,10 @@ data/released_%.npz: | $(STAMP)
 data/released_authors_%.npz: | $(STAMP)
 	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --tie-break authors --out $@
 
+# Those samples reweighted so that their loops and near ties match the authors' maps too (issue 47).
+data/matched_authors_%.npz: | $(STAMP)
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator matched --tie-break authors --out $@
+
 data/mixed_15.npz: | $(STAMP)
 	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --out $@
 
@@ -113,6 +117,10 @@ train-released: data/released_$(SIZE).npz
 # The tie-break experiment (issue 47): released-style maps, the authors' targets.
 train-released-authors: data/released_authors_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released_authors $(TRAIN_FLAGS)
+
+# Its run on the matched generator (issue 47, item 5): the same targets' rule, the loops matched.
+train-matched-authors: data/matched_authors_$(SIZE).npz
+	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_matched_authors $(TRAIN_FLAGS)
 
 train-multi: data/mixed_15.npz
 	$(PY) -m repro train --data $< --out runs/fcn_15_multi $(TRAIN_FLAGS)

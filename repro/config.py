@@ -52,6 +52,9 @@ class Choices:
     # Not in this paper: the journal version's abstract counts a path "near-optimal" when it is
     # less than 22% longer than the optimum (repro.paper.evaluate.evaluate_goals).
     near_optimal_ratio: float = 1.22
+    # Not in the paper: our choice (issue 47). A map has a near tie when a second corridor, one
+    # sharing no cell with any shortest path, is at most this much longer (repro.data.corridors).
+    near_tie_ratio: float = 1.2
     calibration_maps: int = 300  # int8 calibration maps, from the model's own training split
     # Not in the paper: our choice. int8 clips each block's activations per channel at this quantile of
     # the calibration maps' (repro.nn.integer.activation_caps): their heavy tail would cost the rest
@@ -107,8 +110,9 @@ OURS = Choices()
 # A*'s choice among equally short paths, the training targets' (repro.core.astar): ours, or the
 # rule of the authors' release (not in the paper: read back from their outputs)
 TIE_BREAKS = ("ours", "authors")
-# section 2.2's i.i.d. maps, maps fitted to the authors' maps, or the mixture of a general model
-GENERATORS = ("text", "released", "general")
+# section 2.2's i.i.d. maps, maps fitted to the authors' maps, those reweighted so their loops
+# and near ties match too (repro.data.corridors), or the mixture of a general model
+GENERATORS = ("text", "released", "matched", "general")
 SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
 PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model

@@ -37,6 +37,16 @@ def test_mapstats_compares_the_authors_maps_with_a_generated_set(tmp_path, capsy
     theirs = row.split("|")[2].strip()
     assert theirs == "0.64 / 0.18"  # the README of the figure maps: 64% on the border, 19% corner
     assert "| A* path length <7 / 7-9" in table
+    # issue 47's figures for the authors' maps: cycle rank 18.8, 6.5% with a second corridor within 20%
+    assert "| free-cell cycle rank (4-connected) | 18.83 |" in table
+    assert "| second corridor within 20% of the optimum | 0.065 |" in table
+
+
+def test_fit_released_refuses_a_draw_count_below_one_before_any_work(tmp_path, capsys):
+    out = tmp_path / "fit.json"
+    assert main(["fit-released", "--out", str(out), "--draws", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: --draws must be a positive count, got 0"] and not out.exists()
 
 
 def test_fit_released_refits_every_table_from_an_authors_folder(tmp_path, capsys):
@@ -46,10 +56,12 @@ def test_fit_released_refits_every_table_from_an_authors_folder(tmp_path, capsys
         with np.load(authors.AUTHORS_DIR / name) as archive:
             np.savez(small / name, **{key: archive[key][:30] for key in archive.files})
     out = tmp_path / "fit.json"
-    assert main(["fit-released", "--authors", str(small), "--out", str(out)]) == 0
-    assert "fitted on 30 multi-path and 30 single-path maps" in capsys.readouterr().out
+    assert main(["fit-released", "--authors", str(small), "--out", str(out), "--draws", "60"]) == 0
+    printed = capsys.readouterr().out
+    assert "fitted on 30 multi-path and 30 single-path maps, corridor weights on 60" in printed
     fit = json.loads(out.read_text())
-    assert set(fit) == {"multi", "single", "placement"} and fit["single"]["maps"] == 30
+    assert set(fit) == {"multi", "single", "placement", "corridors"} and fit["single"]["maps"] == 30
+    assert fit["corridors"]["drawn_samples"] == 60
     assert fit["single"] != json.loads(released.FIT_FILE.read_text())["single"]  # refitted, not copied
 
 

@@ -43,7 +43,7 @@ def _data(args) -> int:
 def _mapstats(args) -> int:
     from repro.data.authors import read_any
     from repro.data.mapstats import map_statistics
-    from repro.paper.tables import statistics_table
+    from repro.paper.maptable import statistics_table
 
     columns = {}
     for name in args.files:
@@ -55,14 +55,20 @@ def _mapstats(args) -> int:
 
 def _fit_released(args) -> int:
     from repro.data.authors import AUTHORS_DIR
+    from repro.data.corridors import FIT_SAMPLES
     from repro.data.fit import write_fit
     from repro.data.released import FIT_FILE
 
+    draws = FIT_SAMPLES if args.draws is None else args.draws
+    if draws < 1:
+        raise InputError(f"--draws must be a positive count, got {draws}")
     out = args.out or FIT_FILE
-    table = write_fit(args.authors or AUTHORS_DIR, out)
+    table = write_fit(args.authors or AUTHORS_DIR, out, draws=draws)
+    weights = table["corridors"]
     print(
-        f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps "
-        f"-> {out}"
+        f"fitted on {table['multi']['maps']} multi-path and {table['single']['maps']} single-path maps, "
+        f"corridor weights on {weights['drawn_samples']} released-style draws "
+        f"(the matched generator keeps {weights['acceptance']:.0%} of them) -> {out}"
     )
     return 0
 
@@ -126,6 +132,12 @@ def add(sub) -> None:
     # Path defaults live with their modules (None = theirs), so the parser loads no data layer.
     p.add_argument("--authors", default=None, help="folder of the authors' packed sets (data/authors)")
     p.add_argument("--out", default=None, help="the fit file (repro/data/released_fit.json)")
+    p.add_argument(
+        "--draws",
+        type=int,
+        default=None,
+        help="released-style samples the matched generator's corridor weights are fitted on (4000)",
+    )
     p.set_defaults(handler=_fit_released)
     p = stage(
         sub,

@@ -83,7 +83,8 @@ def default_seed(size: int, multi: bool = False, generator: str = "text", max_st
         return OURS.multi_seed
     if generator == "general":
         return OURS.general_seed
-    offset = OURS.released_seed_offset if generator == "released" else 0
+    # matched shares released's seeds: its sample i is released's wherever the weights keep it
+    offset = OURS.released_seed_offset if generator in ("released", "matched") else 0
     if max_starts > 1:
         return OURS.mixed_seed + offset
     return OURS.seed_for(size) + offset

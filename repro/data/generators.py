@@ -6,6 +6,9 @@ Map families, one ``Generator`` each in ``GENERATORS``:
   start/goal pairs at least 5 apart;
 - ``released``: maps like the authors' own (``repro.data.released``), and on single-path maps
   start/goal pairs placed like theirs (``repro.data.placement``);
+- ``matched``: ``released`` single-path samples kept with fitted weights, so that their loops
+  and near ties match the authors' 10x10 maps too (``repro.data.corridors``); its multi-path
+  maps are ``released``'s;
 - ``general`` (not in the paper): a mixture from open ground to mazes with far-apart and
   window-edge placements (``repro.data.general``), for a general-purpose model.
 
@@ -24,7 +27,7 @@ import numpy as np
 from repro.config import GENERATORS as GENERATOR_NAMES
 from repro.config import OURS, PAPER
 from repro.core.astar import astar
-from repro.data import general, placement, released
+from repro.data import corridors, general, placement, released
 from repro.data.grids import random_map, sample_pair
 
 
@@ -36,6 +39,8 @@ class Generator:
     draw_map: Callable[[int, np.random.Generator, str], np.ndarray]
     # (map, rng) -> (start, goal), or None when this draw failed
     draw_pair: Callable[[np.ndarray, np.random.Generator], tuple | None]
+    # (map, (start, goal), rng) -> whether a drawn single-path sample is kept; None keeps all
+    accept: Callable[[np.ndarray, tuple, np.random.Generator], bool] | None = None
 
 
 def _uniform_pair(grid: np.ndarray, rng: np.random.Generator):
@@ -43,12 +48,17 @@ def _uniform_pair(grid: np.ndarray, rng: np.random.Generator):
 
 
 def _released_pair(grid: np.ndarray, rng: np.random.Generator):
-    return placement.draw_pair(grid, rng, released.placement_table(), PAPER.min_start_goal_distance)
+    return placement.draw_pair(grid, rng, released.fitted("placement"), PAPER.min_start_goal_distance)
+
+
+def _matched_accept(grid: np.ndarray, pair: tuple, rng: np.random.Generator) -> bool:
+    return corridors.accept(grid, pair, rng, released.fitted("corridors"))
 
 
 GENERATORS: dict[str, Generator] = {
     "text": Generator(lambda size, rng, table: random_map(size, rng), _uniform_pair),
     "released": Generator(released.released_map, _released_pair),
+    "matched": Generator(released.released_map, _released_pair, _matched_accept),
     "general": Generator(general.general_map, general.general_pair),
 }
 assert tuple(GENERATORS) == GENERATOR_NAMES, "config.GENERATORS names the registry's entries"
@@ -68,8 +78,11 @@ def make_single_sample(size: int, rng: np.random.Generator, generator: str = "te
             if pair is None:
                 continue
             path = astar(grid, *pair, tie_break=tie_break)
-            if path is not None:
+            if path is None:
+                continue
+            if family.accept is None or family.accept(grid, pair, rng):
                 return grid, [pair[0]], pair[1], [path]
+            break  # rejected: the weights are of (map, pair), so a new map and a new pair
 
 
 def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = "ours"):

@@ -2,7 +2,8 @@
 
 Section 2.2 says p_o = 0.6 i.i.d.; the authors' released maps (NOTES.md) look different. These
 figures say how: densities by row and column, obstacle components by shape, neighbour
-correlations, 2x2 window patterns, straight run lengths, free-space connectivity, path lengths.
+correlations, 2x2 window patterns, straight run lengths, free-space connectivity, path lengths,
+loops and second corridors (``repro.data.corridors``).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from repro.data import corridors
 from repro.data.placement import placement_statistics
 
 RUN_BINS = ("1", "2", "3", "4", "5+")
@@ -127,6 +129,7 @@ def map_statistics(maps: np.ndarray, lengths=None, starts=None, goals=None) -> d
         "windows": window_patterns(maps).round(5).tolist(),
         "free_space": free_connectivity(maps),
     }
+    single = starts is not None and np.asarray(starts).shape[1] == 1
     if lengths is not None:
         finite = np.asarray(lengths, float)
         finite = finite[np.isfinite(finite)]
@@ -137,8 +140,9 @@ def map_statistics(maps: np.ndarray, lengths=None, starts=None, goals=None) -> d
             "max": float(finite.max()),
             "bins": dict(zip(LENGTH_BINS, shares.round(4).tolist(), strict=True)),
         }
-    if starts is not None and np.asarray(starts).shape[1] == 1:
+    if single:
         stats["placement"] = placement_statistics(maps, np.asarray(starts)[:, 0], goals)
+    stats["corridors"] = corridors.statistics(maps, *((np.asarray(starts)[:, 0], goals) if single else ()))
     return stats
 
 

@@ -7,8 +7,9 @@ obstacle with a probability that depends on its left, upper-left, upper and uppe
 neighbours and on whether its row and column are the first, second, middle, second-to-last or
 last. Three of those neighbours and the cell form a 2x2 window, so the mesh reproduces the 2x2
 window statistics, and the two forbidden diagonal patterns, which never occur in the released
-maps, are never drawn. ``repro/released_fit.json`` holds the fitted tables, and the start/goal
-placement of single-path maps (``repro.placement``).
+maps, are never drawn. ``repro/data/released_fit.json`` holds the fitted tables, the start/goal
+placement of single-path maps (``repro.data.placement``) and the matched generator's weights
+(``repro.data.corridors``).
 """
 
 from __future__ import annotations
@@ -104,11 +105,16 @@ def forget_tables() -> None:
     _TABLES.clear()
 
 
-def placement_table() -> dict:
-    """The start/goal placement of single-path maps (``repro.placement``), read once."""
-    if "placement" not in _TABLES:
-        _TABLES["placement"] = load_fit()["placement"]
-    return _TABLES["placement"]
+def fitted(key: str) -> dict:
+    """A fitted table read once: ``"placement"`` (``repro.data.placement``), the start/goal
+    placement of single-path maps, or ``"corridors"`` (``repro.data.corridors``), the matched
+    generator's acceptance weights."""
+    if key not in _TABLES:
+        table = load_fit()
+        if key not in table:
+            raise InputError(f"{FIT_FILE.name} has no {key!r} table: run repro fit-released")
+        _TABLES[key] = table[key]
+    return _TABLES[key]
 
 
 def released_map(n: int, rng: np.random.Generator, table: np.ndarray | str = "multi") -> np.ndarray:

@@ -130,6 +130,7 @@ def _paper_part(
     families["authors' 10x10 test maps"] = figures.subset(slice(0, limit)) if limit else figures
     families["ours, text generator (10x10 test)"] = tests[10]
     families["ours, fitted generator (10x10 test)"] = test_split(10, "released", limit)
+    families["ours, matched generator (10x10 test)"] = test_split(10, "matched", limit)
     results["map_statistics"] = {
         name: map_statistics(d.maps, d.lengths, d.starts, d.goals) for name, d in families.items()
     }

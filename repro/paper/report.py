@@ -10,6 +10,7 @@ from repro.config import PAPER
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
 from repro.paper.faithful import faithful_table, headline_table
+from repro.paper.maptable import statistics_table
 from repro.paper.runs import runs_table, spread
 from repro.paper.tables import (
     authors_table,
@@ -21,7 +22,6 @@ from repro.paper.tables import (
     released_table,
     runtime_table,
     single_table,
-    statistics_table,
     views_multi_table,
     views_single_table,
 )
