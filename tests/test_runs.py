@@ -53,7 +53,7 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     from repro.paper.authors10 import figure_maps
     from repro.paper.runs import runs_table, score_runs
 
-    scored = score_runs(fake_runs(tmp_path / "fcn_10_released"), limit=MAPS)
+    scored = score_runs(fake_runs(tmp_path / "fcn_10_released"), limit=MAPS, beside=("fcn_10_released",))
     # run 0 carries the shipped weights: its scores are the shipped model's, scored the other way
     data = figure_maps(MAPS)[0]
     shipped = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data)["summary"]
@@ -66,8 +66,20 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     cleaned = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data, cleanup=True)["summary"]
     assert first["op_cleanup"] == pytest.approx(cleaned["op"]) and scored["tie_break"] == "ours"
     assert 0 <= first["agreement"] <= 100 and first["tied_maps"] > 0 and first["uncertain"] >= 0
+    # beside them, the shipped file scored the same way equals run 0, which holds its weights
+    authors_row, beside = scored["references"]
+    keys = ("sr", "op", "op_cleanup", "op_views", "agreement", "uncertain", "level")
+    assert beside["label"] == "fcn_10_released" and all(beside[k] == pytest.approx(first[k]) for k in keys)
+    assert authors_row["tie_break"] == "authors" and "op_views" not in authors_row
+    assert authors_row["level"] > 1.0  # the authors' output ends in a batch norm: above 1 on its path
     table = runs_table(scored)
-    assert "**0 (0), shipped**" in table and "31 (21), running" in table and "2.0 h, float32" in table
+    assert "| *beside: fcn_10_released* | - |" in table
+    assert "**0 (0), best**" in table and "31 (21), running" in table and "2.0 h, float32" in table
+    # shipped only where a manifest ships that run of that dataset
+    manifest = {"fcn_10_released": {"dataset_sha256": scored["dataset_sha256"], "best_run": 0}}
+    assert "**0 (0), shipped as fcn_10_released**" in runs_table(scored, manifest)
+    other = {"fcn_10_released": {"dataset_sha256": "another set", "best_run": 0}}
+    assert "**0 (0), best**" in runs_table(scored, other)
     assert "| 2.0 h, float32 | not recorded |" in table and "| 2.0 h, float32 | Some CPU (AVX2) |" in table
 
 
@@ -87,10 +99,24 @@ def test_a_network_that_draws_its_rules_paths_copies_it_on_every_tied_map(rule, 
     )
     own = target_agreement(data, perfect, rule)
     assert own["agreement"] == 100.0 and own["uncertain"] == 0.0 and own["tied_maps"] > 20
+    assert own["level"] == 1.0
     assert target_agreement(data, perfect, other)["agreement"] < 60  # the rules differ on most tied maps
-    unsure = target_agreement(data, np.where(perfect > 0, 0.6, 0.0), rule)  # every path cell at 0.6
-    expected = np.mean([p.sum() - 2 for p in perfect])  # start and goal aside
-    assert unsure["agreement"] == 100.0 and unsure["uncertain"] == pytest.approx(expected)
+    # The paper's net: sure path cells near 0.9 (its last dropout), so 0.89 is sure, not unsure.
+    plateau = target_agreement(data, 0.89 * perfect, rule)
+    assert plateau["uncertain"] == 0.0 and plateau["level"] == pytest.approx(0.89)
+    # one cell beside each path at half the level: one unsure cell a map
+    unsure = 0.89 * perfect
+    for output, grid in zip(unsure, data.maps):
+        free = np.argwhere((grid == 0) & (output == 0))
+        output[tuple(free[0])] = 0.445
+    assert target_agreement(data, unsure, rule)["uncertain"] == 1.0
+
+
+def test_beside_names_only_a_shipped_model(tmp_path):
+    from repro.paper.runs import score_runs
+
+    with pytest.raises(InputError, match="--beside fcn_99: no such shipped model"):
+        score_runs(fake_runs(tmp_path / "fcn_10_released"), limit=MAPS, beside=("fcn_99",))
 
 
 def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
@@ -127,7 +153,7 @@ def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
     write_tables(tmp_path)
     text = (tmp_path / "tables.md").read_text()
     assert "## fcn_10_released, run by run (2 of section 2.3's 5 runs finished)" in text
-    assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), shipped**" in text
+    assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), best**" in text
 
 
 def _scored_manifest(tmp_path):

@@ -77,10 +77,11 @@ def _paper(args) -> int:
 
 
 def _runs(args) -> int:
-    from repro.paper.runs import runs_table, spread, write_runs
+    from repro.paper.runs import runs_table, shipped_records, spread, write_runs
 
-    target, scored = write_runs(args.run, args.out, limit=args.limit, tie_break=args.tie_break)
-    print(runs_table(scored))
+    beside = tuple(name for name in (args.beside or "").split(",") if name)
+    target, scored = write_runs(args.run, args.out, limit=args.limit, tie_break=args.tie_break, beside=beside)
+    print(runs_table(scored, shipped_records()))
     print(f"\n{spread(scored)}\nwrote {target}")
     return 0
 
@@ -143,6 +144,11 @@ def add(sub) -> None:
     p.add_argument("--run", required=True, help="a training output folder (repro train --out) with run_*/")
     p.add_argument("--out", default="results", help="folder of runs_<name>.json, which make paper reads")
     p.add_argument("--limit", type=int, default=None, help="score only the first N maps (a quick smoke run)")
+    p.add_argument(
+        "--beside",
+        default=None,
+        help="shipped models to score the same way beside the runs, comma-separated (fcn_10_released)",
+    )
     p.add_argument(
         "--tie-break",
         choices=TIE_BREAKS,

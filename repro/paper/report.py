@@ -57,7 +57,7 @@ def tables_markdown(results: dict) -> str:
             f"Written by `repro runs --run runs/{name}`; each run's best weights on the authors' "
             f"{scored['maps']} 10x10 figure maps, scored against our A* optimum. {spread(scored)}",
             "",
-            runs_table(scored),
+            runs_table(scored, results.get("manifest")),
             "",
         ]
     parts += ["## Single paths", "", single_table(results["single"]), ""]
