@@ -153,7 +153,7 @@ def test_make_paper_tables_carry_every_runs_record_left_in_results(tmp_path):
     write_tables(tmp_path)
     text = (tmp_path / "tables.md").read_text()
     assert "## fcn_10_released, run by run (2 of section 2.3's 5 runs finished)" in text
-    assert "from 95.00 to 96.50, a spread of 1.50 points" in text and "**1 (1), best**" in text
+    assert "from 95.00 to 96.50 (mean 95.75), a spread of 1.50 points" in text and "**1 (1), best**" in text
 
 
 def _scored_manifest(tmp_path):

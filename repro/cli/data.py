@@ -105,7 +105,8 @@ def add(sub) -> None:
         "--generator",
         choices=GENERATORS,
         default="text",
-        help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps",
+        help="text: i.i.d. p_o=0.6 as section 2.2 says; released: fitted to the authors' maps; matched: "
+        "released, its loops and near ties matched to theirs too; general: the general model's mixture",
     )
     p.add_argument(
         "--tie-break",

@@ -275,6 +275,6 @@ def spread(scored: dict) -> str:
     if len(ops) < 2:
         return f"{len(ops)} run finished; no spread yet."
     return (
-        f"{len(ops)} runs finished: OP (paper's walk) from {min(ops):.2f} to {max(ops):.2f}, "
-        f"a spread of {max(ops) - min(ops):.2f} points."
+        f"{len(ops)} runs finished: OP (paper's walk) from {min(ops):.2f} to {max(ops):.2f} "
+        f"(mean {np.mean(ops):.2f}), a spread of {max(ops) - min(ops):.2f} points."
     )
