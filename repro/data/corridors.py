@@ -113,8 +113,7 @@ def fit(target_rows: np.ndarray, drawn_rows: np.ndarray) -> dict:
 def drawn_features(draw, count: int = FIT_SAMPLES, seed: int = FIT_SEED) -> np.ndarray:
     """Features of ``count`` samples of ``draw(rng) -> (grid, start, goal)``, from one seeded rng."""
     rng = np.random.default_rng(seed)
-    rows = [(rank_class(grid), near_tie(grid, start, goal)) for grid, start, goal in map(draw, [rng] * count)]
-    return np.array(rows, dtype=int).reshape(-1, 2)
+    return features(*zip(*(draw(rng) for _ in range(count)), strict=True))
 
 
 def accept(grid, pair, rng: np.random.Generator, table: dict) -> bool:

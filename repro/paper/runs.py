@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.core.grid import encode_batch
 from repro.core.metrics import summarize
 from repro.core.views import Views
 from repro.files import InputError, atomic_write_json, read_json
@@ -104,7 +105,8 @@ def _network_scores(model, data, tie_break: str, desc: str) -> dict:
     from repro.nn.predict import keras_predictor
 
     predict = keras_predictor(model)
-    output = evaluate.evaluate_single(Views(predict, 1), data, desc=f"{desc}, 1 view")["predictions"]
+    x = encode_batch(data.maps, data.starts[:, :1], data.goals)
+    output = evaluate.predict_in_batches(Views(predict, 1), x, desc=f"{desc}, 1 view")  # walked once, below
     views = evaluate.evaluate_single(Views(predict, VIEWS), data, desc=f"{desc}, {VIEWS} views")["summary"]
     return {**_output_scores(data, output, tie_break), "op_views": views["op"], "sr_views": views["sr"]}
 
