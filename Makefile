@@ -147,9 +147,10 @@ ship: $(STAMP)
 
 # Each run of a best of five scored on the authors' 10x10 maps: results/runs_<name>.json, which
 # make paper puts into REPRODUCTION.md. make runs SIZE=10 VARIANT=_released; BESIDE=fcn_10_released
-# scores that shipped model the same way beside the runs (the authors' network always is).
+# scores that shipped model the same way beside the runs (the authors' network always is);
+# AGAINST=fcn_10_released compares the runs' OP with that record's (issue 47's decision).
 runs: $(STAMP)
-	$(PY) -m repro runs --run runs/fcn_$(SIZE)$(VARIANT) $(if $(BESIDE),--beside $(BESIDE))
+	$(PY) -m repro runs --run runs/fcn_$(SIZE)$(VARIANT) $(if $(BESIDE),--beside $(BESIDE)) $(if $(AGAINST),--against $(AGAINST))
 
 # Re-export the TFLite variants of every shipped .keras model, all or nothing (each model's
 # calibration dataset must be there: make data data-extra). The bytes depend on the CPU;

@@ -7,10 +7,11 @@ function of the pipeline.
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
 from repro.config import SPLITS, TIE_BREAKS
-from repro.files import InputError, json_text
+from repro.files import InputError, json_text, read_json
 
 
 def _evaluate(args) -> int:
@@ -77,12 +78,19 @@ def _paper(args) -> int:
 
 
 def _runs(args) -> int:
+    from repro.paper.decision import compare, comparison_text
     from repro.paper.runs import runs_table, shipped_records, spread, write_runs
 
     beside = tuple(name for name in (args.beside or "").split(",") if name)
-    target, scored = write_runs(args.run, args.out, limit=args.limit, tie_break=args.tie_break, beside=beside)
+    target, scored = write_runs(
+        args.run, args.out, limit=args.limit, tie_break=args.tie_break, beside=beside, against=args.against
+    )
     print(runs_table(scored, shipped_records()))
-    print(f"\n{spread(scored)}\nwrote {target}")
+    print(f"\n{spread(scored)}")
+    if args.against:
+        old = read_json(Path(args.out) / f"runs_{args.against}.json", "runs record of repro runs")
+        print(comparison_text(compare(scored, old)))
+    print(f"wrote {target}")
     return 0
 
 
@@ -154,5 +162,10 @@ def add(sub) -> None:
         choices=TIE_BREAKS,
         default=None,
         help="the rule of the runs' training targets (default: their dataset manifest's in data/, else ours)",
+    )
+    p.add_argument(
+        "--against",
+        default=None,
+        help="another runs record in --out to compare OP with (fcn_10_released: issue 47's decision)",
     )
     p.set_defaults(handler=_runs)

@@ -9,6 +9,7 @@ from pathlib import Path
 from repro.config import PAPER
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
+from repro.paper.decision import compare, comparison_text
 from repro.paper.faithful import faithful_table, headline_table
 from repro.paper.maptable import statistics_table
 from repro.paper.runs import runs_table, spread
@@ -49,7 +50,9 @@ def tables_markdown(results: dict) -> str:
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
     if results.get("manifest"):
         parts += ["## Shipped models (export/MANIFEST.json)", "", models_table(results["manifest"]), ""]
-    for name, scored in (results.get("runs") or {}).items():
+    runs = results.get("runs") or {}
+    for name, scored in runs.items():
+        versus = scored.get("against")
         parts += [
             f"## {name}, run by run ({sum(r['finished'] for r in scored['runs'])} of section 2.3's "
             f"{PAPER.runs} runs finished)",
@@ -60,6 +63,8 @@ def tables_markdown(results: dict) -> str:
             runs_table(scored, results.get("manifest")),
             "",
         ]
+        if versus in runs:
+            parts += [comparison_text(compare(scored, runs[versus])), ""]
     parts += ["## Single paths", "", single_table(results["single"]), ""]
     views = results.get("views")
     if views:

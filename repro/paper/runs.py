@@ -193,9 +193,17 @@ def write_runs(
     authors_dir=None,
     tie_break: str | None = None,
     beside: tuple[str, ...] = (),
+    against: str | None = None,
 ) -> tuple[Path, dict]:
-    """``score_runs`` written to ``out_dir/runs_<name>.json``."""
+    """``score_runs`` written to ``out_dir/runs_<name>.json``; ``against`` names another runs
+    record of ``out_dir`` to compare with (``repro.paper.decision``), kept in the record."""
+    if against and not (Path(out_dir) / f"runs_{against}.json").is_file():
+        raise InputError(
+            f"--against {against}: no {Path(out_dir) / f'runs_{against}.json'}: score it first (repro runs)"
+        )
     scored = score_runs(run_dir, limit, authors_dir, tie_break, beside)
+    if against:
+        scored["against"] = against
     target = Path(out_dir) / f"runs_{scored['name']}.json"
     target.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(target, scored)
