@@ -76,7 +76,8 @@ def comparison_text(c: dict) -> str:
         f"Against {c['old']} (OP with the paper's walk, finished runs): mean {c['new_mean']:.2f} over "
         f"{c['new_runs']} runs against {c['old_mean']:.2f} over {c['old_runs']} "
         f"({c['new_mean'] - c['old_mean']:+.2f} points); a run of {c['new']} beats one of {c['old']} in "
-        f"{100 * c['pairs_won']:.0f}% of the pairs; exact one-sided permutation test p = {c['p']:.3f}."
+        f"{100 * c['pairs_won']:.0f}% of the pairs (a tie counts half); "
+        f"exact one-sided permutation test p = {c['p']:.3f}."
     )
     if not c["decided"]:
         return (
