@@ -7,7 +7,6 @@ function of the pipeline.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
 from repro.config import SPLITS, TIE_BREAKS
@@ -79,7 +78,7 @@ def _paper(args) -> int:
 
 def _runs(args) -> int:
     from repro.paper.decision import compare, comparison_text
-    from repro.paper.runs import runs_table, shipped_records, spread, write_runs
+    from repro.paper.runs import record_path, runs_table, shipped_records, spread, write_runs
 
     beside = tuple(name for name in (args.beside or "").split(",") if name)
     target, scored = write_runs(
@@ -88,7 +87,7 @@ def _runs(args) -> int:
     print(runs_table(scored, shipped_records()))
     print(f"\n{spread(scored)}")
     if args.against:
-        old = read_json(Path(args.out) / f"runs_{args.against}.json", "runs record of repro runs")
+        old = read_json(record_path(args.out, args.against), "runs record of repro runs")
         print(comparison_text(compare(scored, old)))
     print(f"wrote {target}")
     return 0

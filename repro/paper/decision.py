@@ -16,12 +16,9 @@ from __future__ import annotations
 import numpy as np
 
 from repro.config import PAPER
+from repro.paper.runs import finished_op
 
 ALPHA = 0.05  # not in the paper: our choice, the usual one-sided level
-
-
-def _finished_op(scored: dict) -> list[float]:
-    return [float(r["op"]) for r in scored["runs"] if r["finished"]]
 
 
 def _mean_difference(new, old, axis=-1):
@@ -34,7 +31,7 @@ def compare(new: dict, old: dict) -> dict:
     counts half), the exact one-sided permutation p-value, and whether that decides."""
     from scipy.stats import permutation_test
 
-    a, b = _finished_op(new), _finished_op(old)
+    a, b = finished_op(new), finished_op(old)
     result = {
         "new": new["name"],
         "old": old["name"],

@@ -197,17 +197,25 @@ def write_runs(
 ) -> tuple[Path, dict]:
     """``score_runs`` written to ``out_dir/runs_<name>.json``; ``against`` names another runs
     record of ``out_dir`` to compare with (``repro.paper.decision``), kept in the record."""
-    if against and not (Path(out_dir) / f"runs_{against}.json").is_file():
-        raise InputError(
-            f"--against {against}: no {Path(out_dir) / f'runs_{against}.json'}: score it first (repro runs)"
-        )
+    if against and not (old := record_path(out_dir, against)).is_file():
+        raise InputError(f"--against {against}: no {old}: score it first (repro runs)")
     scored = score_runs(run_dir, limit, authors_dir, tie_break, beside)
     if against:
         scored["against"] = against
-    target = Path(out_dir) / f"runs_{scored['name']}.json"
+    target = record_path(out_dir, scored["name"])
     target.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_json(target, scored)
     return target, scored
+
+
+def record_path(out_dir, name: str) -> Path:
+    """Where ``repro runs`` keeps the record of the runs of ``name``."""
+    return Path(out_dir) / f"runs_{name}.json"
+
+
+def finished_op(scored: dict) -> list[float]:
+    """OP with the paper's walk of a runs record's finished runs."""
+    return [float(r["op"]) for r in scored["runs"] if r["finished"]]
 
 
 def shipped_records(models_dir="export") -> dict:
@@ -281,7 +289,7 @@ def _figure(value, spec: str) -> str:
 
 def spread(scored: dict) -> str:
     """The spread of OP between the finished runs, in words."""
-    ops = [r["op"] for r in scored["runs"] if r["finished"]]
+    ops = finished_op(scored)
     if len(ops) < 2:
         return f"{len(ops)} run finished; no spread yet."
     return (
