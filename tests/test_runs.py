@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from repro.files import InputError
+from repro.files import InputError, sha256_file
 from tests.conftest import ROOT
 
 SHIPPED = ROOT / "export" / "fcn_10_released.keras"
@@ -80,6 +80,13 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     assert "**0 (0), shipped as fcn_10_released**" in runs_table(scored, manifest)
     other = {"fcn_10_released": {"dataset_sha256": "another set", "best_run": 0}}
     assert "**0 (0), best**" in runs_table(scored, other)
+    # the beside row keeps the file it scored: once another is shipped under its name, it says so
+    assert beside["sha256"] == sha256_file(SHIPPED) and "| *beside: fcn_10_released* |" in runs_table(
+        scored, other
+    )
+    replaced = {"fcn_10_released": {**other["fcn_10_released"], "files": {"fcn_10_released.keras": "0" * 64}}}
+    label = f"fcn_10_released as shipped before (ours tie-break, sha256 {beside['sha256'][:8]})"
+    assert f"| *beside: {label}* |" in runs_table(scored, replaced)
     assert "| 2.0 h, float32 | not recorded |" in table and "| 2.0 h, float32 | Some CPU (AVX2) |" in table
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from repro.core.grid import encode_batch
 from repro.core.metrics import summarize
 from repro.core.views import Views
-from repro.files import InputError, atomic_write_json, read_json
+from repro.files import InputError, atomic_write_json, read_json, sha256_file
 from repro.paper import evaluate
 from repro.paper.authors10 import AUTHORS_NETWORK, figure_maps
 from repro.paper.tables import markdown_table, segments_text
@@ -170,8 +170,9 @@ def score_runs(
     ]
     for name in beside:
         rule = shipped[name].get("tie_break", "ours")
-        model = load_model(Path(models_dir) / f"{name}.keras")
-        references.append({"label": name, "tie_break": rule, **_network_scores(model, data, rule, name)})
+        file = Path(models_dir) / f"{name}.keras"
+        scores = _network_scores(load_model(file), data, rule, name)
+        references.append({"label": name, "tie_break": rule, "sha256": sha256_file(file), **scores})
     finished = [r for r in rows if r["finished"]]
     best = max(finished, key=lambda r: r["best_val_accuracy"])["run"] if finished else None
     return {
@@ -271,10 +272,29 @@ def runs_table(scored: dict, manifest: dict | None = None) -> str:
     for r in scored.get("references", []):
         views = f"{r['op_views']:.2f}" if "op_views" in r else "-"
         rows.append(
-            [f"*beside: {r['label']}*", "-", "-", "-", "-", f"{r['sr']:.2f} / {r['op']:.2f}"]
+            [
+                f"*beside: {_reference_label(r, manifest)}*",
+                "-",
+                "-",
+                "-",
+                "-",
+                f"{r['sr']:.2f} / {r['op']:.2f}",
+            ]
             + [f"{r['op_cleanup']:.2f}", views, f"{r['agreement']:.1f} ({r['tie_break']})", _uncertain(r)]
         )
     return markdown_table(header, rows)
+
+
+def _reference_label(reference: dict, manifest: dict | None) -> str:
+    """A shipped model scored beside the runs, by name; "as shipped before" where ``manifest``
+    ships another file under that name now (a run of these runs may have replaced it)."""
+    label = reference["label"]
+    files = ((manifest or {}).get(label) or {}).get("files") or {}
+    now = files.get(f"{label}.keras")
+    if reference.get("sha256") and now and now != reference["sha256"]:
+        rule, digest = reference["tie_break"], reference["sha256"][:8]
+        return f"{label} as shipped before ({rule} tie-break, sha256 {digest})"
+    return label
 
 
 def _uncertain(r: dict) -> str:
