@@ -42,11 +42,15 @@ lint: $(STAMP)
 
 data: $(DATASETS)
 
+# repro data draws its targets with the authors' tie-break (issue 47); the sets of the models
+# shipped before that keep ours, so that they rebuild byte for byte (their manifests' sha256).
+OURS_TIES := --tie-break ours
+
 data/single_%.npz: | $(STAMP)
-	$(PY) -m repro data --size $* --samples $(SAMPLES) --out $@
+	$(PY) -m repro data --size $* --samples $(SAMPLES) $(OURS_TIES) --out $@
 
 data/multi_15.npz: | $(STAMP)
-	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi --out $@
+	$(PY) -m repro data --size 15 --samples $(MULTI_SAMPLES) --multi $(OURS_TIES) --out $@
 
 # The authors' test sets in data/authors/, packed from the workspace's ../shared/paper-data, and
 # the released-style generator refitted on them (repro/data/released_fit.json).
@@ -56,11 +60,13 @@ authors: $(STAMP)
 fit-released: $(STAMP)
 	$(PY) -m repro fit-released
 
-# Beyond the paper: maps fitted to the authors' release, and 1-3 starts per map.
-data-extra: data/released_10.npz data/released_15.npz data/mixed_15.npz data/mixed_released_15.npz data/general_20.npz
+# Beyond the paper: maps fitted to the authors' release (with their tie-break: fcn_10_released's
+# set; with ours: the experiment's old runs and fcn_15_released's), and 1-3 starts per map.
+data-extra: data/released_authors_10.npz data/released_10.npz data/released_15.npz data/mixed_15.npz \
+  data/mixed_released_15.npz data/general_20.npz
 
 data/released_%.npz: | $(STAMP)
-	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released --out $@
+	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator released $(OURS_TIES) --out $@
 
 # The same maps with the targets the authors' A* picks among equally short paths (issue 47).
 data/released_authors_%.npz: | $(STAMP)
@@ -71,10 +77,10 @@ data/matched_authors_%.npz: | $(STAMP)
 	$(PY) -m repro data --size $* --samples $(SAMPLES) --generator matched --tie-break authors --out $@
 
 data/mixed_15.npz: | $(STAMP)
-	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --out $@
+	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 $(OURS_TIES) --out $@
 
 data/mixed_released_15.npz: | $(STAMP)
-	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --generator released --out $@
+	$(PY) -m repro data --size 15 --samples $(SAMPLES) --max-starts 3 --generator released $(OURS_TIES) --out $@
 
 # Benchmark (prints a figure, asserts nothing): build the four paper datasets from scratch.
 bench-data: $(STAMP)
@@ -110,11 +116,13 @@ TRAIN_FLAGS = --runs $(RUNS) --resume $(if $(PRECISION),--precision $(PRECISION)
 train: data/single_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE) $(TRAIN_FLAGS)
 
-# Released-style models (make train-released SIZE=10) and the multi-path model (make train-multi).
+# Released-style models (make train-released SIZE=15; the shipped 10x10 one is
+# train-released-authors's) and the multi-path model (make train-multi).
 train-released: data/released_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released $(TRAIN_FLAGS)
 
-# The tie-break experiment (issue 47): released-style maps, the authors' targets.
+# The tie-break experiment (issue 47): released-style maps, the authors' targets; its best run
+# ships as fcn_10_released: make ship SIZE=10 VARIANT=_released RUN=runs/fcn_10_released_authors
 train-released-authors: data/released_authors_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released_authors $(TRAIN_FLAGS)
 
@@ -132,7 +140,7 @@ train-multi-released: data/mixed_released_15.npz
 # The general-purpose model (issue 29, not in the paper): the paper's protocol on the mixture of
 # repro/data/general.py at 20x20; make ship SIZE=20 VARIANT=_general once it has finished.
 data/general_20.npz: | $(STAMP)
-	$(PY) -m repro data --size 20 --samples $(SAMPLES) --generator general --out $@
+	$(PY) -m repro data --size 20 --samples $(SAMPLES) --generator general $(OURS_TIES) --out $@
 
 # One run (our choice, for training time: README says how long an epoch takes); RUNS=5 for the paper's best of five.
 train-general: RUNS = 1
@@ -140,10 +148,11 @@ train-general: data/general_20.npz
 	$(PY) -m repro train --data $< --out runs/fcn_20_general $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
-# make ship SIZE=10 [VARIANT=_released|_multi]
+# make ship SIZE=10 [VARIANT=_released|_multi] [RUN=runs/<another run folder>]
 VARIANT ?=
+RUN ?= runs/fcn_$(SIZE)$(VARIANT)
 ship: $(STAMP)
-	$(PY) -m repro ship --run runs/fcn_$(SIZE)$(VARIANT) --name fcn_$(SIZE)$(VARIANT)
+	$(PY) -m repro ship --run $(RUN) --name fcn_$(SIZE)$(VARIANT)
 
 # Each run of a best of five scored on the authors' 10x10 maps: results/runs_<name>.json, which
 # make paper puts into REPRODUCTION.md. make runs SIZE=10 VARIANT=_released; BESIDE=fcn_10_released

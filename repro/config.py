@@ -25,6 +25,10 @@ class PaperConfig:
     # section 2.2, zero-indexed, in the order of the authors' release (its 2-path outputs use the
     # first two), so "2 searched paths" means the same corners on our set and on theirs
     multi_starts: tuple[tuple[int, int], ...] = ((0, 0), (14, 0), (0, 14))
+    # not in the paper: the authors' release. A*'s choice among equally short target paths (one
+    # of TIE_BREAKS): their rule, read back from their outputs, trains the better networks
+    # (issue 47: five runs against five, results/runs_fcn_10_released_authors.json)
+    tie_break: str = "authors"
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3
     filters: int = 64  # section 2.3

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from oracle import dijkstra_costs
 
-from repro.config import MAX_STARTS
+from repro.config import MAX_STARTS, PAPER
 from repro.core.astar import astar, path_length
 from repro.core.grid import path_map
 from repro.data import authors, dataset
@@ -172,8 +174,8 @@ def test_figure_maps_read_as_a_single_path_set_with_the_authors_output():
 @pytest.mark.parametrize("multi", [False, True])
 def test_the_authors_tie_break_changes_only_the_target_among_equal_paths(multi):
     kind = {"multi": True, "generator": "text"} if multi else {"generator": "released"}
-    ours = dataset.build(10, 40, seed=3, workers=1, **kind)
-    theirs = dataset.build(10, 40, seed=3, workers=1, tie_break="authors", **kind)
+    ours = dataset.build(10, 40, seed=3, workers=1, tie_break="ours", **kind)
+    theirs = dataset.build(10, 40, seed=3, workers=1, **kind)  # the default (issue 47)
     assert ours.manifest["tie_break"] == "ours" and theirs.manifest["tie_break"] == "authors"
     for name in ("maps", "starts", "goals"):
         assert np.array_equal(getattr(ours, name), getattr(theirs, name))
@@ -186,6 +188,28 @@ def test_the_authors_tie_break_changes_only_the_target_among_equal_paths(multi):
             assert np.array_equal(theirs.paths[i, k], path_map((10, 10), path))
     with pytest.raises(InputError, match="--tie-break must be one of ours, authors"):
         dataset.build(10, 4, seed=3, workers=1, tie_break="fifo")
+
+
+def test_repro_data_draws_the_authors_targets_unless_told_ours():
+    from repro.cli import parser
+
+    args = ["data", "--size", "10", "--samples", "1", "--out", "x.npz"]
+    assert PAPER.tie_break == "authors" and parser().parse_args(args).tie_break == "authors"
+    assert parser().parse_args([*args, "--tie-break", "ours"]).tie_break == "ours"
+
+
+def test_make_data_rebuilds_each_set_with_the_tie_break_its_model_was_trained_on():
+    """The sets of the models shipped before the authors' rule became the default keep ours
+    (their manifests' sha256); the sets named for the authors' rule say it."""
+    text = (Path(__file__).parents[1] / "Makefile").read_text()
+    rules = re.findall(r"^(data/\S+\.npz):.*\n\t(.*repro data.*)$", text, flags=re.MULTILINE)
+    assert len(rules) == 8  # the paper's two rules, data-extra's four and the experiment's two
+    assert "OURS_TIES := --tie-break ours" in text and dataset.MAKE_DATA_TIE_BREAK == "ours"
+    for target, recipe in rules:
+        expected = "--tie-break authors" if "authors" in target else "$(OURS_TIES)"
+        assert expected in recipe, target
+    extra = re.search(r"^data-extra:(.*(?:\\\n.*)*)", text, flags=re.MULTILINE).group(1)
+    assert "data/released_authors_10.npz" in extra  # the shipped fcn_10_released's calibration
 
 
 def test_the_authors_tie_break_draws_their_own_paths_on_their_multi_path_set():

@@ -111,9 +111,10 @@ def add(sub) -> None:
     p.add_argument(
         "--tie-break",
         choices=TIE_BREAKS,
-        default="ours",
-        help="A*'s choice among equally short target paths: ours (toward the goal first) or the "
-        "authors' release's (cells in order of path cost, ties to the smaller row, column)",
+        default=PAPER.tie_break,
+        help="A*'s choice among equally short target paths: the authors' release's (the default: "
+        "cells in order of path cost, ties to the smaller row, column) or ours (toward the goal "
+        "first: the rule of the sets make data builds for the other shipped models)",
     )
     p.set_defaults(handler=_data)
     p = stage(

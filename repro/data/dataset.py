@@ -90,6 +90,12 @@ def default_seed(size: int, multi: bool = False, generator: str = "text", max_st
     return OURS.seed_for(size) + offset
 
 
+# The tie-break of the sets ``make data`` builds (the Makefile says so to ``repro data``): the
+# shipped models trained on them came before the authors' rule became the default. The test sets
+# keep it too: a score reads a test map's optimal length, the same under either rule.
+MAKE_DATA_TIE_BREAK = "ours"
+
+
 @functools.cache
 def test_split(size: int, generator: str = "text", limit: int | None = None) -> Dataset:
     """The test split of the single-path set ``make data`` builds for ``size`` and ``generator``.
@@ -100,13 +106,27 @@ def test_split(size: int, generator: str = "text", limit: int | None = None) -> 
     low, high = split_bounds(PAPER.samples)["test"]
     high = low + limit if limit else high
     seed = default_seed(size, generator=generator)
-    return build(size, PAPER.samples, seed, indices=range(low, high), generator=generator)
+    return build(
+        size,
+        PAPER.samples,
+        seed,
+        indices=range(low, high),
+        generator=generator,
+        tie_break=MAKE_DATA_TIE_BREAK,
+    )
 
 
 def multi_set(limit: int | None = None) -> Dataset:
     """The generated multi-path test set (section 2.2's second dataset), or its first maps."""
     count = limit or PAPER.multi_samples
-    return build(PAPER.multi_size, PAPER.multi_samples, OURS.multi_seed, multi=True, indices=range(count))
+    return build(
+        PAPER.multi_size,
+        PAPER.multi_samples,
+        OURS.multi_seed,
+        multi=True,
+        indices=range(count),
+        tie_break=MAKE_DATA_TIE_BREAK,
+    )
 
 
 def _worker_start() -> None:
@@ -145,7 +165,7 @@ def build(
     indices=None,
     generator: str = "text",
     max_starts: int = 1,
-    tie_break: str = "ours",
+    tie_break: str = PAPER.tie_break,
 ) -> Dataset:
     """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
 

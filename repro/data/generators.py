@@ -64,7 +64,9 @@ GENERATORS: dict[str, Generator] = {
 assert tuple(GENERATORS) == GENERATOR_NAMES, "config.GENERATORS names the registry's entries"
 
 
-def make_single_sample(size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = "ours"):
+def make_single_sample(
+    size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = PAPER.tie_break
+):
     """One single-path sample: map, start, goal and the A* path (section 2.2).
 
     ``tie_break`` picks the target among equally short paths (``repro.core.astar``); it draws
@@ -85,7 +87,9 @@ def make_single_sample(size: int, rng: np.random.Generator, generator: str = "te
             break  # rejected: the weights are of (map, pair), so a new map and a new pair
 
 
-def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = "ours"):
+def make_multi_sample(
+    size: int, rng: np.random.Generator, generator: str = "text", tie_break: str = PAPER.tie_break
+):
     """One multi-path sample: fixed corner starts and centre goal, every start reachable."""
     scale = (size - 1) / (PAPER.multi_size - 1)
     starts = [(round(r * scale), round(c * scale)) for r, c in PAPER.multi_starts]
@@ -100,7 +104,11 @@ def make_multi_sample(size: int, rng: np.random.Generator, generator: str = "tex
 
 
 def make_mixed_sample(
-    size: int, rng: np.random.Generator, generator: str = "text", max_starts: int = 3, tie_break: str = "ours"
+    size: int,
+    rng: np.random.Generator,
+    generator: str = "text",
+    max_starts: int = 3,
+    tie_break: str = PAPER.tie_break,
 ):
     """1 to ``max_starts`` random starts to one goal (section 4's proposal; not in the paper).
 
