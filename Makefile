@@ -60,8 +60,8 @@ authors: $(STAMP)
 fit-released: $(STAMP)
 	$(PY) -m repro fit-released
 
-# Beyond the paper: maps fitted to the authors' release (with their tie-break: fcn_10_released's
-# set; with ours: the experiment's old runs and fcn_15_released's), and 1-3 starts per map.
+# Beyond the paper: maps fitted to the authors' release (with their tie-break: the set whose best
+# run replaces fcn_10_released; with ours: the old runs' and fcn_15_released's), 1-3 starts a map.
 data-extra: data/released_authors_10.npz data/released_10.npz data/released_15.npz data/mixed_15.npz \
   data/mixed_released_15.npz data/general_20.npz
 
