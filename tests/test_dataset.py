@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +16,7 @@ from repro.core.grid import path_map
 from repro.data import authors, dataset
 from repro.data.grids import forbidden_windows
 from repro.files import InputError
+from tests.conftest import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -201,7 +201,7 @@ def test_repro_data_draws_the_authors_targets_unless_told_ours():
 def test_make_data_rebuilds_each_set_with_the_tie_break_its_model_was_trained_on():
     """The sets of the models shipped before the authors' rule became the default keep ours
     (their manifests' sha256); the sets named for the authors' rule say it."""
-    text = (Path(__file__).parents[1] / "Makefile").read_text()
+    text = (ROOT / "Makefile").read_text()
     rules = re.findall(r"^(data/\S+\.npz):.*\n\t(.*repro data.*)$", text, flags=re.MULTILINE)
     assert len(rules) == 8  # the paper's two rules, data-extra's four and the experiment's two
     assert "OURS_TIES := --tie-break ours" in text and dataset.MAKE_DATA_TIE_BREAK == "ours"
@@ -209,7 +209,7 @@ def test_make_data_rebuilds_each_set_with_the_tie_break_its_model_was_trained_on
         expected = "--tie-break authors" if "authors" in target else "$(OURS_TIES)"
         assert expected in recipe, target
     extra = re.search(r"^data-extra:(.*(?:\\\n.*)*)", text, flags=re.MULTILINE).group(1)
-    assert "data/released_authors_10.npz" in extra  # the shipped fcn_10_released's calibration
+    assert "data/released_authors_10.npz" in extra  # the calibration set of the next fcn_10_released
 
 
 def test_the_authors_tie_break_draws_their_own_paths_on_their_multi_path_set():
