@@ -61,7 +61,7 @@ fit-released: $(STAMP)
 	$(PY) -m repro fit-released
 
 # Beyond the paper: maps fitted to the authors' release (with their tie-break: the set whose best
-# run replaces fcn_10_released; with ours: the old runs' and fcn_15_released's), 1-3 starts a map.
+# run is fcn_10_released; with ours: the old runs' and fcn_15_released's), 1-3 starts a map.
 data-extra: data/released_authors_10.npz data/released_10.npz data/released_15.npz data/mixed_15.npz \
   data/mixed_released_15.npz data/general_20.npz
 
@@ -122,7 +122,7 @@ train-released: data/released_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released $(TRAIN_FLAGS)
 
 # The tie-break experiment (issue 47): released-style maps, the authors' targets; its best run
-# ships as fcn_10_released: make ship SIZE=10 VARIANT=_released RUN=runs/fcn_10_released_authors
+# is fcn_10_released, shipped by make ship SIZE=10 VARIANT=_released RUN=runs/fcn_10_released_authors
 train-released-authors: data/released_authors_$(SIZE).npz
 	$(PY) -m repro train --data $< --out runs/fcn_$(SIZE)_released_authors $(TRAIN_FLAGS)
 

@@ -47,10 +47,10 @@ def test_five_runs_each_all_above_the_old_decide_a_beat_and_overlapping_ones_do_
     old = record("fcn_10_released", [94.6, 94.87, 94.6, 93.69, 94.28])
     above = compare(record("fcn_10_released_authors", [95.0, 95.1, 95.2, 95.3, 95.7]), old)
     assert above["decided"] and above["beats"] and above["p"] == pytest.approx(1 / 252)
-    assert "the runs of fcn_10_released_authors beat fcn_10_released" in comparison_text(above)
+    assert "the runs of fcn_10_released_authors beat those of fcn_10_released" in comparison_text(above)
     mixed = compare(record("fcn_10_released_authors", [95.7, 94.87, 93.2, 94.0, 94.5]), old)
     assert mixed["decided"] and not mixed["beats"] and mixed["p"] > 0.05
-    assert "do not beat fcn_10_released" in comparison_text(mixed)
+    assert "do not beat those of fcn_10_released" in comparison_text(mixed)
 
 
 def test_unfinished_runs_do_not_count_and_too_few_decide_nothing():
@@ -91,6 +91,6 @@ def test_make_paper_prints_the_comparison_under_the_runs_that_name_another(tmp_p
     runs["new"]["against"] = "old"
     text = tables_markdown({**results, "runs": runs})
     assert (
-        "Against old (OP with the paper's walk, finished runs): mean 95.75 over 2 runs against 94.25" in text
+        "Against the runs of old (OP with the paper's walk, finished runs): mean 95.75 over 2 runs against 94.25" in text
     )
-    assert text.count("Against old") == 1 and "p = 0.167" in text
+    assert text.count("Against the runs of old") == 1 and "p = 0.167" in text

@@ -93,7 +93,9 @@ def test_models_table_names_the_arithmetic_and_the_cpu_of_each_epoch_range():
     assert row.endswith(f"| {cpus} | float32; float32 1-10, mixed_bfloat16 11-40 |")
     # a manifest entry shipped before the CPU was recorded says so rather than guess
     del record["trained_on"]
-    assert "| not recorded; not recorded |" in models_table({"fcn_20": record})
+    assert "| not recorded (each run) |" in models_table({"fcn_20": record})
+    record["precision"]["1"] = [[1, "float32"]]  # runs alike are named once
+    assert models_table({"fcn_20": record}).endswith("| float32 (each run) |")
 
 
 def test_fitted_polynomials_print_their_signs_once():

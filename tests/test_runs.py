@@ -53,7 +53,10 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     from repro.paper.authors10 import figure_maps
     from repro.paper.runs import runs_table, score_runs
 
-    scored = score_runs(fake_runs(tmp_path / "fcn_10_released"), limit=MAPS, beside=("fcn_10_released",))
+    # run 0 is the shipped model's training: its targets' rule is the one its manifest records
+    rule = json.loads((ROOT / "export" / "MANIFEST.json").read_text())["models"]["fcn_10_released"]["tie_break"]
+    runs = fake_runs(tmp_path / "fcn_10_released")
+    scored = score_runs(runs, limit=MAPS, tie_break=rule, beside=("fcn_10_released",))
     # run 0 carries the shipped weights: its scores are the shipped model's, scored the other way
     data = figure_maps(MAPS)[0]
     shipped = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data)["summary"]
@@ -64,7 +67,7 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     assert second["sr"] < first["sr"]
     assert scored["best_run"] == 0  # run 1's accuracy is higher, but it has not finished
     cleaned = evaluate.evaluate_single(keras_predictor(load_model(SHIPPED)), data, cleanup=True)["summary"]
-    assert first["op_cleanup"] == pytest.approx(cleaned["op"]) and scored["tie_break"] == "ours"
+    assert first["op_cleanup"] == pytest.approx(cleaned["op"]) and scored["tie_break"] == rule
     assert 0 <= first["agreement"] <= 100 and first["tied_maps"] > 0 and first["uncertain"] >= 0
     # beside them, the shipped file scored the same way equals run 0, which holds its weights
     authors_row, beside = scored["references"]
@@ -85,7 +88,7 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
         scored, other
     )
     replaced = {"fcn_10_released": {**other["fcn_10_released"], "files": {"fcn_10_released.keras": "0" * 64}}}
-    label = f"fcn_10_released as shipped before (ours tie-break, sha256 {beside['sha256'][:8]})"
+    label = f"fcn_10_released as shipped before ({rule} tie-break, sha256 {beside['sha256'][:8]})"
     assert f"| *beside: {label}* |" in runs_table(scored, replaced)
     assert "| 2.0 h, float32 | not recorded |" in table and "| 2.0 h, float32 | Some CPU (AVX2) |" in table
 

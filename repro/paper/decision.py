@@ -66,11 +66,11 @@ def comparison_text(c: dict) -> str:
     """``compare``'s verdict in one paragraph."""
     if c["p"] is None:
         return (
-            f"Against {c['old']}: {c['new_runs']} and {c['old_runs']} runs finished, too few to compare "
+            f"Against the runs of {c['old']}: {c['new_runs']} and {c['old_runs']} runs finished, too few to compare "
             f"(two at least each; the decision waits for {c['runs']} each)."
         )
     figures = (
-        f"Against {c['old']} (OP with the paper's walk, finished runs): mean {c['new_mean']:.2f} over "
+        f"Against the runs of {c['old']} (OP with the paper's walk, finished runs): mean {c['new_mean']:.2f} over "
         f"{c['new_runs']} runs against {c['old_mean']:.2f} over {c['old_runs']} "
         f"({c['new_mean'] - c['old_mean']:+.2f} points); a run of {c['new']} beats one of {c['old']} in "
         f"{100 * c['pairs_won']:.0f}% of the pairs (a tie counts half); "
@@ -83,4 +83,4 @@ def comparison_text(c: dict) -> str:
         )
     verdict = "beat" if c["beats"] else "do not beat"
     rule = f"{c['runs']} runs each, p <= {ALPHA} wins"
-    return f"{figures} Decided ({rule}): the runs of {c['new']} {verdict} {c['old']}."
+    return f"{figures} Decided ({rule}): the runs of {c['new']} {verdict} those of {c['old']}."

@@ -56,13 +56,20 @@ def segments_text(segments: list, epochs: int) -> str:
     return ", ".join(f"{label} {start}-{end}" for label, (start, end) in zip(labels, ranges, strict=True))
 
 
+def per_run(texts: list[str]) -> str:
+    """One text per run, "; "-separated, or one for all when every run reads the same."""
+    if len(texts) > 1 and len(set(texts)) == 1:
+        return f"{texts[0]} (each run)"
+    return "; ".join(texts)
+
+
 def models_table(manifest: dict) -> str:
     rows = []
     for name, m in sorted(manifest.items()):
         epochs = ", ".join(str(v) for v in m["epochs"].values())
-        arithmetic = "; ".join(segments_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"])
+        arithmetic = per_run([segments_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"]])
         trained_on = m.get("trained_on", {})  # absent from entries shipped before it was recorded
-        cpus = "; ".join(segments_text(trained_on.get(run, []), m["epochs"][run]) for run in m["epochs"])
+        cpus = per_run([segments_text(trained_on.get(run, []), m["epochs"][run]) for run in m["epochs"]])
         rows.append(
             [
                 name,
