@@ -90,7 +90,6 @@ def test_make_paper_prints_the_comparison_under_the_runs_that_name_another(tmp_p
     }
     runs["new"]["against"] = "old"
     text = tables_markdown({**results, "runs": runs})
-    assert (
-        "Against the runs of old (OP with the paper's walk, finished runs): mean 95.75 over 2 runs against 94.25" in text
-    )
+    figures = "mean 95.75 over 2 runs against 94.25"
+    assert f"Against the runs of old (OP with the paper's walk, finished runs): {figures}" in text
     assert text.count("Against the runs of old") == 1 and "p = 0.167" in text

@@ -54,7 +54,9 @@ def test_each_run_is_scored_by_its_own_weights_and_the_best_finished_one_is_ship
     from repro.paper.runs import runs_table, score_runs
 
     # run 0 is the shipped model's training: its targets' rule is the one its manifest records
-    rule = json.loads((ROOT / "export" / "MANIFEST.json").read_text())["models"]["fcn_10_released"]["tie_break"]
+    rule = json.loads((ROOT / "export" / "MANIFEST.json").read_text())["models"]["fcn_10_released"][
+        "tie_break"
+    ]
     runs = fake_runs(tmp_path / "fcn_10_released")
     scored = score_runs(runs, limit=MAPS, tie_break=rule, beside=("fcn_10_released",))
     # run 0 carries the shipped weights: its scores are the shipped model's, scored the other way
@@ -235,3 +237,66 @@ def test_the_papers_ten_by_ten_number_is_read_both_ways_against_its_97_5():
     assert (
         lines[3].startswith("| the authors' release (the walk, then") and "| 95.6 | 97.5 | -1.9 |" in lines[3]
     )
+
+
+def test_a_part_scored_before_a_ship_is_named_stale_and_tables_only_refuses_it(tmp_path):
+    from repro.paper.job import stale_parts
+
+    scored, models, record = _scored_manifest(tmp_path)  # fcn_10_released.keras "aa"
+    shipped = {**record, "files": {"fcn_10_released.keras": "bb", "fcn_10_released_int8.json": "x"}}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": {"fcn_10_released": shipped}}))
+    # make paper scored the new file, make beyond the one before
+    saved = {
+        "manifest": {"fcn_10_released": shipped},
+        "scored_files": {
+            "paper": {"fcn_10_released": {"fcn_10_released.keras": "bb"}},
+            "beyond": scored_files(scored),
+        },
+    }
+    assert stale_parts(saved, models)[1] == {"beyond": ["fcn_10_released"]}
+    # a results file from before the per-part record: every part it timed read as its manifest's
+    legacy = {"manifest": scored, "timing": {"paper": {}, "beyond": {}}}
+    recorded, stale = stale_parts(legacy, models)
+    assert set(recorded) == {"paper", "beyond"} and stale == {
+        "paper": ["fcn_10_released"],
+        "beyond": ["fcn_10_released"],
+    }
+    assert stale_parts(legacy, tmp_path / "nowhere")[1] == {}  # no manifest: nothing to compare
+
+
+def scored_files(manifest: dict) -> dict:
+    return {
+        name: {f: d for f, d in entry["files"].items() if not f.endswith(".json")}
+        for name, entry in manifest.items()
+    }
+
+
+def test_make_paper_alone_after_a_ship_warns_that_the_beyond_tables_are_stale(tmp_path, capsys):
+    from repro.paper.job import write_tables
+
+    results = json.loads((ROOT / "results" / "results.json").read_text())
+    manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())
+    models = tmp_path / "models"
+    models.mkdir()
+    (models / "MANIFEST.json").write_text(json.dumps(manifest))
+    before = json.loads(json.dumps(scored_files(manifest["models"])))
+    before["fcn_10_released"]["fcn_10_released.keras"] = "0" * 64  # the file shipped before
+    results["scored_files"] = {"paper": scored_files(manifest["models"]), "beyond": before}
+    (tmp_path / "results.json").write_text(json.dumps(results))
+    with pytest.raises(InputError, match="^the tables of make beyond .* fcn_10_released: run `make beyond`$"):
+        write_tables(tmp_path, models_dir=models)
+    write_tables(tmp_path, models_dir=models, refuse_stale=False)
+    assert (
+        "warning: the tables of make beyond were scored with other files of fcn_10_released"
+        in capsys.readouterr().err
+    )
+    assert (tmp_path / "tables.md").is_file()
+
+
+def test_the_committed_tables_were_scored_with_the_shipped_files():
+    from repro.files import read_json
+    from repro.paper.job import stale_parts
+
+    saved = read_json(ROOT / "results" / "results.json", "results")
+    recorded, stale = stale_parts(saved, ROOT / "export")
+    assert set(recorded) == {"paper", "beyond"} and stale == {}

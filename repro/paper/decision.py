@@ -66,15 +66,15 @@ def comparison_text(c: dict) -> str:
     """``compare``'s verdict in one paragraph."""
     if c["p"] is None:
         return (
-            f"Against the runs of {c['old']}: {c['new_runs']} and {c['old_runs']} runs finished, too few to compare "
-            f"(two at least each; the decision waits for {c['runs']} each)."
+            f"Against the runs of {c['old']}: {c['new_runs']} and {c['old_runs']} runs finished, "
+            f"too few to compare (two at least each; the decision waits for {c['runs']} each)."
         )
     figures = (
-        f"Against the runs of {c['old']} (OP with the paper's walk, finished runs): mean {c['new_mean']:.2f} over "
-        f"{c['new_runs']} runs against {c['old_mean']:.2f} over {c['old_runs']} "
-        f"({c['new_mean'] - c['old_mean']:+.2f} points); a run of {c['new']} beats one of {c['old']} in "
-        f"{100 * c['pairs_won']:.0f}% of the pairs (a tie counts half); "
-        f"exact one-sided permutation test p = {c['p']:.3f}."
+        f"Against the runs of {c['old']} (OP with the paper's walk, finished runs): "
+        f"mean {c['new_mean']:.2f} over {c['new_runs']} runs against {c['old_mean']:.2f} "
+        f"over {c['old_runs']} ({c['new_mean'] - c['old_mean']:+.2f} points); "
+        f"a run of {c['new']} beats one of {c['old']} in {100 * c['pairs_won']:.0f}% of the pairs "
+        f"(a tie counts half); exact one-sided permutation test p = {c['p']:.3f}."
     )
     if not c["decided"]:
         return (

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -81,6 +82,10 @@ def run_paper(
     manifest = models_dir / "MANIFEST.json"
     if manifest.is_file():
         results["manifest"] = json.loads(manifest.read_text())["models"]
+        # each part's tables hold the files it scored: make paper alone after a ship leaves the
+        # tables of make beyond on the files before (write_tables says so)
+        networks = {name: _networks(entry) for name, entry in results["manifest"].items()}
+        results["scored_files"] = {**(results.get("scored_files") or {}), **dict.fromkeys(parts, networks)}
     if "paper" in parts:
         results.update(
             _paper_part(scorer, found, tests, multi_size, multi_sets, models_dir, out_dir, limit, authors_dir)
@@ -97,7 +102,7 @@ def run_paper(
     results["evaluations"] = scorer.evaluations
     results["runs"] = scored_runs(out_dir)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
-    write_tables(out_dir, reproduction, models_dir, readme)
+    write_tables(out_dir, reproduction, models_dir, readme, refuse_stale=False)
     return results
 
 
@@ -189,19 +194,30 @@ def scored_runs(out_dir: Path) -> dict:
     }
 
 
-def write_tables(out_dir, reproduction=None, models_dir=None, readme=None) -> None:
+def write_tables(out_dir, reproduction=None, models_dir=None, readme=None, refuse_stale=True) -> None:
     """``tables.md`` (and the block of ``reproduction``) drawn from ``out_dir/results.json``.
 
     The runs records ``repro runs`` wrote since, and the manifest's training record where the
     scored files are unchanged (``current_manifest``), go into results.json too, so that it keeps
-    what its tables show.
+    what its tables show. A part of the job whose scored files were shipped over since
+    (``stale_parts``) is refused, or with ``refuse_stale=False`` (the job that has just scored the
+    other part) named in a warning on stderr.
     """
     out_dir = Path(out_dir)
     path = out_dir / "results.json"
     saved = read_json(path, "results file of repro paper")
     folder = Path(models_dir or saved.get("models_dir", "export"))
     manifest = current_manifest(saved.get("manifest"), folder, path)
-    results = {**saved, "runs": scored_runs(out_dir)}
+    recorded, stale = stale_parts(saved, folder)
+    if stale:
+        message = "; ".join(
+            f"the tables of make {part} were scored with other files of {', '.join(names)}: run `make {part}`"
+            for part, names in stale.items()
+        )
+        if refuse_stale:
+            raise InputError(message)
+        print(f"warning: {message}", file=sys.stderr)
+    results = {**saved, "runs": scored_runs(out_dir), **({"scored_files": recorded} if recorded else {})}
     if manifest is not None:
         results["manifest"] = manifest
     if results != saved:
@@ -240,6 +256,26 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
             "run `make paper` to score the shipped models again"
         )
     return now
+
+
+def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
+    """Each part's scored files (``results.json``'s ``scored_files``; one written before it existed
+    read as ``manifest``'s, for every part it timed) and the parts whose files the manifest in
+    ``models_dir`` has shipped over since, with the models that changed (``UNSCORED`` aside)."""
+    recorded = saved.get("scored_files")
+    if recorded is None and saved.get("manifest"):
+        networks = {name: _networks(entry) for name, entry in saved["manifest"].items()}
+        recorded = dict.fromkeys(saved.get("timing") or {}, networks)
+    path = models_dir / "MANIFEST.json"
+    if not recorded or not path.is_file():
+        return recorded or {}, {}
+    now = {name: _networks(entry) for name, entry in read_json(path, "manifest")["models"].items()}
+    stale = {}
+    for part, files in recorded.items():
+        changed = sorted(n for n in set(files) | set(now) if files.get(n) != now.get(n))
+        if changed := [name for name in changed if family_of_file(name) not in UNSCORED]:
+            stale[part] = changed
+    return recorded, stale
 
 
 def _networks(entry: dict) -> dict:
