@@ -237,6 +237,9 @@ def test_the_papers_ten_by_ten_number_is_read_both_ways_against_its_97_5():
     assert (
         lines[3].startswith("| the authors' release (the walk, then") and "| 95.6 | 97.5 | -1.9 |" in lines[3]
     )
+    # a model that finds no path has no OP, and so no gap (an untrained stand-in in a test)
+    rows["fcn_10_released"] = {"paths": 4, "sr": 0.0, "op": None, "lr": None}
+    assert "| - | 97.5 | - |" in faithful_table({"rows": rows}).splitlines()[2]
 
 
 def test_a_part_scored_before_a_ship_is_named_stale_and_tables_only_refuses_it(tmp_path):

@@ -23,7 +23,8 @@ def faithful_table(table: dict, model: str = FAITHFUL) -> str:
         s = table["rows"].get(model + suffix)
         if s is None:
             continue
-        rows.append([reading, model, _ci(s, "sr"), _ci(s, "op"), _num(op), f"{s['op'] - op:+.1f}"])
+        gap = "-" if s["op"] is None else f"{s['op'] - op:+.1f}"  # no path found: no OP
+        rows.append([reading, model, _ci(s, "sr"), _ci(s, "op"), _num(op), gap])
     header = ["reading", "model", "SR % [95% CI]", "OP % [95% CI]", "OP % paper", "OP gap"]
     return markdown_table(header, rows)
 

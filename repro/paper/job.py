@@ -81,11 +81,12 @@ def run_paper(
     results["models_dir"] = models_dir.as_posix()
     manifest = models_dir / "MANIFEST.json"
     if manifest.is_file():
+        before = scored_files(results)
         results["manifest"] = json.loads(manifest.read_text())["models"]
         # each part's tables hold the files it scored: make paper alone after a ship leaves the
         # tables of make beyond on the files before (write_tables says so)
         networks = {name: _networks(entry) for name, entry in results["manifest"].items()}
-        results["scored_files"] = {**(results.get("scored_files") or {}), **dict.fromkeys(parts, networks)}
+        results["scored_files"] = {**before, **dict.fromkeys(parts, networks)}
     if "paper" in parts:
         results.update(
             _paper_part(scorer, found, tests, multi_size, multi_sets, models_dir, out_dir, limit, authors_dir)
@@ -258,17 +259,24 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
     return now
 
 
+def scored_files(saved: dict) -> dict:
+    """Each part's scored model files, by model (``results.json``'s ``scored_files``); a results
+    file written before that record existed reads as its ``manifest``'s, for every part it timed."""
+    if "scored_files" in saved:
+        return dict(saved["scored_files"])
+    if not saved.get("manifest"):
+        return {}
+    networks = {name: _networks(entry) for name, entry in saved["manifest"].items()}
+    return dict.fromkeys(saved.get("timing") or {}, networks)
+
+
 def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
-    """Each part's scored files (``results.json``'s ``scored_files``; one written before it existed
-    read as ``manifest``'s, for every part it timed) and the parts whose files the manifest in
+    """Each part's scored files (``scored_files``) and the parts whose files the manifest in
     ``models_dir`` has shipped over since, with the models that changed (``UNSCORED`` aside)."""
-    recorded = saved.get("scored_files")
-    if recorded is None and saved.get("manifest"):
-        networks = {name: _networks(entry) for name, entry in saved["manifest"].items()}
-        recorded = dict.fromkeys(saved.get("timing") or {}, networks)
+    recorded = scored_files(saved)
     path = models_dir / "MANIFEST.json"
     if not recorded or not path.is_file():
-        return recorded or {}, {}
+        return recorded, {}
     now = {name: _networks(entry) for name, entry in read_json(path, "manifest")["models"].items()}
     stale = {}
     for part, files in recorded.items():
