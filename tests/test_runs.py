@@ -242,7 +242,7 @@ def test_the_papers_ten_by_ten_number_is_read_both_ways_against_its_97_5():
     assert "| - | 97.5 | - |" in faithful_table({"rows": rows}).splitlines()[2]
 
 
-def test_a_part_scored_before_a_ship_is_named_stale_and_tables_only_refuses_it(tmp_path):
+def test_a_part_scored_before_a_ship_is_named_stale(tmp_path):
     from repro.paper.job import stale_parts
 
     scored, models, record = _scored_manifest(tmp_path)  # fcn_10_released.keras "aa"
@@ -253,7 +253,7 @@ def test_a_part_scored_before_a_ship_is_named_stale_and_tables_only_refuses_it(t
         "manifest": {"fcn_10_released": shipped},
         "scored_files": {
             "paper": {"fcn_10_released": {"fcn_10_released.keras": "bb"}},
-            "beyond": scored_files(scored),
+            "beyond": networks_of(scored),
         },
     }
     assert stale_parts(saved, models)[1] == {"beyond": ["fcn_10_released"]}
@@ -267,14 +267,17 @@ def test_a_part_scored_before_a_ship_is_named_stale_and_tables_only_refuses_it(t
     assert stale_parts(legacy, tmp_path / "nowhere")[1] == {}  # no manifest: nothing to compare
 
 
-def scored_files(manifest: dict) -> dict:
+def networks_of(manifest: dict) -> dict:
+    """A manifest's model files and their sha256, by model (the sidecar JSON files aside)."""
     return {
         name: {f: d for f, d in entry["files"].items() if not f.endswith(".json")}
         for name, entry in manifest.items()
     }
 
 
-def test_make_paper_alone_after_a_ship_warns_that_the_beyond_tables_are_stale(tmp_path, capsys):
+def test_make_paper_alone_after_a_ship_warns_that_the_beyond_tables_are_stale_and_tables_only_refuses(
+    tmp_path, capsys
+):
     from repro.paper.job import write_tables
 
     results = json.loads((ROOT / "results" / "results.json").read_text())
@@ -282,9 +285,9 @@ def test_make_paper_alone_after_a_ship_warns_that_the_beyond_tables_are_stale(tm
     models = tmp_path / "models"
     models.mkdir()
     (models / "MANIFEST.json").write_text(json.dumps(manifest))
-    before = json.loads(json.dumps(scored_files(manifest["models"])))
+    before = json.loads(json.dumps(networks_of(manifest["models"])))
     before["fcn_10_released"]["fcn_10_released.keras"] = "0" * 64  # the file shipped before
-    results["scored_files"] = {"paper": scored_files(manifest["models"]), "beyond": before}
+    results["scored_files"] = {"paper": networks_of(manifest["models"]), "beyond": before}
     (tmp_path / "results.json").write_text(json.dumps(results))
     with pytest.raises(InputError, match="^the tables of make beyond .* fcn_10_released: run `make beyond`$"):
         write_tables(tmp_path, models_dir=models)
