@@ -129,17 +129,21 @@ def multi_set(limit: int | None = None) -> Dataset:
     )
 
 
-def _worker_start() -> None:
+def _worker_start(parent: int) -> None:
     """Each pool worker: leave Ctrl-C to the parent, and die with it.
 
     Without this a worker outlives a killed ``data`` command, drawing maps for nobody, and
     prints a BrokenPipeError traceback when it finds the parent gone (Linux: PR_SET_PDEATHSIG).
+    A parent killed before the worker asked for that signal sends none: the worker has been
+    handed to another process by then, so it checks and leaves.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # 1 = PR_SET_PDEATHSIG
     except (OSError, AttributeError):  # not Linux: the parent's pool still ends its workers on exit
-        pass
+        return
+    if os.getppid() != parent:
+        os._exit(1)
 
 
 class _Serial:
@@ -196,7 +200,8 @@ def build(
     ]
     drawn = []
     with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
-        with Pool(workers, initializer=_worker_start) if workers > 1 else _Serial() as pool:
+        pool = Pool(workers, _worker_start, (os.getpid(),)) if workers > 1 else _Serial()
+        with pool:
             for part in pool.imap(make_chunk, jobs):
                 drawn.extend(part)
                 bar.update(len(part))
