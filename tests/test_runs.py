@@ -306,3 +306,16 @@ def test_the_committed_tables_were_scored_with_the_shipped_files():
     saved = read_json(ROOT / "results" / "results.json", "results")
     recorded, stale = stale_parts(saved, ROOT / "export")
     assert set(recorded) == {"paper", "beyond"} and stale == {}
+
+
+def test_the_spread_waits_for_two_finished_runs_and_says_how_many_there_are():
+    from repro.paper.runs import spread
+
+    def run(op, finished=True):
+        return {"op": op, "finished": finished}
+
+    assert spread({"runs": [run(95.7, finished=False)]}) == "0 runs finished; no spread yet."
+    assert spread({"runs": [run(95.7)]}) == "1 run finished; no spread yet."
+    assert "from 94.87 to 96.40 (mean 95.64), a spread of 1.53 points" in spread(
+        {"runs": [run(96.4), run(94.87)]}
+    )

@@ -311,7 +311,7 @@ def spread(scored: dict) -> str:
     """The spread of OP between the finished runs, in words."""
     ops = finished_op(scored)
     if len(ops) < 2:
-        return f"{len(ops)} run finished; no spread yet."
+        return f"{len(ops)} {'run' if len(ops) == 1 else 'runs'} finished; no spread yet."
     return (
         f"{len(ops)} runs finished: OP (paper's walk) from {min(ops):.2f} to {max(ops):.2f} "
         f"(mean {np.mean(ops):.2f}), a spread of {max(ops) - min(ops):.2f} points."
