@@ -85,8 +85,7 @@ def run_paper(
         results["manifest"] = json.loads(manifest.read_text())["models"]
         # each part's tables hold the files it scored: make paper alone after a ship leaves the
         # tables of make beyond on the files before (write_tables says so)
-        networks = {name: _networks(entry) for name, entry in results["manifest"].items()}
-        results["scored_files"] = {**before, **dict.fromkeys(parts, networks)}
+        results["scored_files"] = {**before, **dict.fromkeys(parts, _model_files(results["manifest"]))}
     if "paper" in parts:
         results.update(
             _paper_part(scorer, found, tests, multi_size, multi_sets, models_dir, out_dir, limit, authors_dir)
@@ -266,8 +265,7 @@ def scored_files(saved: dict) -> dict:
         return dict(saved["scored_files"])
     if not saved.get("manifest"):
         return {}
-    networks = {name: _networks(entry) for name, entry in saved["manifest"].items()}
-    return dict.fromkeys(saved.get("timing") or {}, networks)
+    return dict.fromkeys(saved.get("timing") or {}, _model_files(saved["manifest"]))
 
 
 def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
@@ -277,13 +275,18 @@ def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
     path = models_dir / "MANIFEST.json"
     if not recorded or not path.is_file():
         return recorded, {}
-    now = {name: _networks(entry) for name, entry in read_json(path, "manifest")["models"].items()}
+    now = _model_files(read_json(path, "manifest")["models"])
     stale = {}
     for part, files in recorded.items():
         changed = sorted(n for n in set(files) | set(now) if files.get(n) != now.get(n))
         if changed := [name for name in changed if family_of_file(name) not in UNSCORED]:
             stale[part] = changed
     return recorded, stale
+
+
+def _model_files(models: dict) -> dict:
+    """``_networks`` of every entry of a manifest's ``models``, by model."""
+    return {name: _networks(entry) for name, entry in models.items()}
 
 
 def _networks(entry: dict) -> dict:
