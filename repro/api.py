@@ -23,7 +23,7 @@ from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.result import PlanResult
 from repro.files import InputError
-from repro.registry import GENERAL, Model, model_name, parse_name
+from repro.registry import GENERAL, Model, model_name, model_name_3d, parse_name
 
 __all__ = [
     "EXPORT_DIR",
@@ -59,6 +59,8 @@ def default_model(shape, export_dir=EXPORT_DIR) -> Path:
     your own map") has the rule and the user-map suite's numbers behind it. As float32 TFLite:
     LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
     gives Keras's paths (``make parity``)."""
+    if len(shape) == 3:
+        return model_3d(shape, export_dir)
     n = OURS.general_size
     general = _shipped_file(Model(model_name(n, GENERAL), n, GENERAL, Path(export_dir)), shape)
     return general or paper_model(shape, export_dir)
@@ -74,6 +76,16 @@ def paper_model(shape, export_dir=EXPORT_DIR) -> Path:
             return path
     names = ", ".join(model_name(n) for n in PAPER.sizes)
     raise InputError(f"no shipped model ({names}) in {export_dir}; pass --model FILE")
+
+
+def model_3d(shape, export_dir=EXPORT_DIR) -> Path:
+    """The shipped 3D model (``fcn3d_10``, issue 56): its fixed file for its own size, else the
+    resizable one."""
+    n = PAPER.size_3d
+    path = _shipped_file(Model(model_name_3d(n), n, "_3d", Path(export_dir)), shape)
+    if path is None:
+        raise InputError(f"no shipped 3D model ({model_name_3d(n)}) in {export_dir}; pass --model FILE")
+    return path
 
 
 def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
@@ -100,7 +112,7 @@ def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
 def _shipped_file(model: Model, shape) -> Path | None:
     """The model's fixed-size float32 file where the map is its size, else the resizable one;
     the ``.keras`` file only where neither is shipped; None where none is."""
-    files = [model.tflite("float32")] if tuple(shape) == (model.size, model.size) else []
+    files = [model.tflite("float32")] if tuple(shape) == (model.size,) * max(2, len(shape)) else []
     for path in [*files, model.tflite("float32_resizable"), model.keras]:
         if path.is_file():
             return _relative(path)
@@ -189,7 +201,9 @@ def plan(
     ``options`` are ``repro.core.planner.PlanOptions``'s: ``mode`` (``"auto"``, ``"single"``,
     ``"windows"``), ``window``, ``cleanup`` (``"none"``, ``"path"``, ``"join"``, or a bool),
     ``repredict``, ``fallback`` (``"astar"``), ``compare``, ``movement`` (``"paper"`` or
-    ``"none"``: no corner cutting) and ``symmetries`` (1, 4 or 8 views). ``predictor`` reuses a
+    ``"none"``: no corner cutting), ``symmetries`` (1, 4 or 8 views) and ``views`` (``"best"``:
+    the shortest legal path of each view's walk and the average's; ``"mean"``: the average's walk
+    alone; ``repro.core.choose``). ``predictor`` reuses a
     model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened,
     on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at ``precision`` (OpenVINO's).
     ``goal`` may be a list of goals with one start (one path to each, shortest first).
@@ -202,7 +216,7 @@ def plan(
     if world:
         starts, goal = world_points(geometry, starts, goal)
     if predictor is None:
-        shape = check_grid(grid).shape
+        shape = np.shape(grid) if np.ndim(grid) == 3 else check_grid(grid).shape
         model = resolve_model(model, shape) if model else default_model(shape)
         predictor = open_predictor(model, threads, runtime, precision)
     result = Planner(predictor, planner_options).plan(grid, starts, goal)

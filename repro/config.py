@@ -29,6 +29,13 @@ class PaperConfig:
     # of TIE_BREAKS): their rule, read back from their outputs, trains the better networks
     # (issue 47: five runs against five, results/runs_fcn_10_released_authors.json)
     tie_break: str = "authors"
+    # --- 3D (section 4: "straightforward"; the journal version and the authors' release) ------
+    size_3d: int = 10  # not in the paper: the authors' release (10^3 by default, 15^3 and 20^3 options)
+    column_probability_3d: float = 0.5  # not in the paper: the authors' release (a column per (row, col))
+    # not in the paper: the authors' release. Its 3D start and goal are at least n / 2 apart
+    min_start_goal_fraction_3d: float = 0.5
+    # not in the paper: the authors' release. fcn3d_release's first four layers (the text's 64 after)
+    release_3d_first_filters: tuple[int, ...] = (1024, 512, 256, 128)
     # --- Network (section 2.3) ------------------------------------------------------------
     conv_layers: int = 20  # section 2.3
     filters: int = 64  # section 2.3
@@ -50,6 +57,7 @@ class Choices:
     multi_seed: int = 150  # seed of the generated multi-path set
     released_seed_offset: int = 1000  # released-style sets use seed n + 1000
     mixed_seed: int = 315  # the 1-3 start training set (section 4's proposal)
+    seed_3d_offset: int = 3000  # 3D sets use seed n + 3000 (repro.data.maps3d)
     pair_attempts: int = 100  # start/goal draws per map before a new map
     repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
     length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
@@ -111,6 +119,9 @@ PAPER = PaperConfig()
 OURS = Choices()
 
 # Names offered on the command line, defined once.
+DIMS = (2, 3)  # map dimensions: section 2's 2D, and the 3D of the journal version and the release
+# the 3D networks: the text's twenty 64-filter layers (shipped), the release's wider first four
+NETWORKS_3D = ("fcn3d", "fcn3d_release")
 # A*'s choice among equally short paths, the training targets' (repro.core.astar): ours, or the
 # rule of the authors' release (not in the paper: read back from their outputs)
 TIE_BREAKS = ("ours", "authors")
@@ -128,6 +139,9 @@ RUNTIMES = ("auto", "litert", "openvino")
 OPENVINO_PRECISIONS = ("auto", "f32", "bf16")
 # plan and evaluate: views of the map averaged (repro.core.views; not in the paper): 1 is the paper's
 SYMMETRY_COUNTS = (1, 4, 8)
+# how several views are read (repro.core.choose; not in the paper): the shortest legal path of the
+# views' own walks and the average's (the default), or the average's walk alone
+VIEW_READINGS = ("best", "mean")
 # Not in the paper: our cap on --max-starts. Distinct starts at distance >= 5 from one goal get
 # rare fast on a small map; past a handful, drawing them stalls.
 MAX_STARTS = 5

@@ -16,13 +16,16 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from repro.config import VARIANTS
+from repro.config import NETWORKS_3D, VARIANTS
 
 # the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
 FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
 GENERAL = "_general"  # the family made for the maps a user draws: plan's default where shipped
 TFLITE_FILES = (*VARIANTS, "float32_resizable")  # the TFLite files of every shipped model
 NAME = re.compile(r"^fcn_(\d+)(" + "|".join(f for f in FAMILIES if f) + ")?$")
+# 3D models (issue 56): ``{network}_{n}``, family "_3d" (the text's widths) or "_3d_release"
+FAMILIES_3D = {"fcn3d": "_3d", "fcn3d_release": "_3d_release"}
+NAME_3D = re.compile(r"^(fcn3d|fcn3d_release)_(\d+)$")
 
 
 def model_name(size: int, family: str = "") -> str:
@@ -30,6 +33,13 @@ def model_name(size: int, family: str = "") -> str:
     if family not in FAMILIES:
         raise ValueError(f"unknown model family {family!r}")
     return f"fcn_{size}{family}"
+
+
+def model_name_3d(size: int, network: str = "fcn3d") -> str:
+    """``fcn3d_10``, ``fcn3d_release_10``: the 3D networks' names (``repro.nn.model.NETWORKS``)."""
+    if network not in NETWORKS_3D:
+        raise ValueError(f"unknown 3D network {network!r}")
+    return f"{network}_{size}"
 
 
 @dataclass(frozen=True)
@@ -56,14 +66,21 @@ class Model:
 
 def size_from_name(name: str) -> int | None:
     """The map size a model's name starts with (``fcn_20...`` -> 20), or None."""
-    match = re.match(r"fcn_(\d+)", name)
+    match = re.match(r"fcn_(\d+)", name) or re.match(r"fcn3d(?:_release)?_(\d+)", name)
     return int(match.group(1)) if match else None
 
 
 def parse_name(name: str) -> tuple[int, str] | None:
     """(size, family) of a model name, or None where it does not follow the rule."""
     match = NAME.match(name)
-    return (int(match.group(1)), match.group(2) or "") if match else None
+    if match is None:
+        match = NAME_3D.match(name)
+        return (int(match.group(2)), FAMILIES_3D[match.group(1)]) if match else None
+    return int(match.group(1)), match.group(2) or ""
+
+
+def is_3d(family: str) -> bool:
+    return family in FAMILIES_3D.values()
 
 
 def family_of_file(path) -> str | None:
@@ -84,7 +101,7 @@ def shipped(folder="export") -> dict[str, Model]:
     folder = Path(folder)
     manifest = folder / "MANIFEST.json"
     records = json.loads(manifest.read_text())["models"] if manifest.is_file() else {}
-    names = set(records) | {path.stem for path in folder.glob("fcn_*.keras")}
+    names = set(records) | {path.stem for path in folder.glob("fcn*.keras")}
     models = {}
     for name in sorted(names):
         parsed = parse_name(name)

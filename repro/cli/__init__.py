@@ -18,7 +18,7 @@ import os
 import re
 import sys
 
-from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS
+from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS, VIEW_READINGS
 from repro.files import InputError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
@@ -43,10 +43,10 @@ NUMBER = r"\s*(-?[0-9]+(?:\.[0-9]*)?)\s*"
 def point(text: str) -> tuple:
     """``ROW,COL`` in ASCII digits (``int()`` alone would read ``9_0`` as 90), or ``X,Y`` in
     metres with ``--world`` (decimals allowed; ``cell_points`` refuses them as cells)."""
-    match = re.fullmatch(NUMBER + "," + NUMBER, text)
+    match = re.fullmatch(NUMBER + "," + NUMBER + f"(?:,{NUMBER})?", text)
     if match is None:
-        raise argparse.ArgumentTypeError(f"expected ROW,COL in digits, got {text!r}")
-    return tuple(float(v) if "." in v else int(v) for v in match.groups())
+        raise argparse.ArgumentTypeError(f"expected ROW,COL (Z,ROW,COL on a 3-D map) in digits, got {text!r}")
+    return tuple(float(v) if "." in v else int(v) for v in match.groups() if v is not None)
 
 
 def cell_points(points, option: str) -> list:
@@ -105,8 +105,14 @@ def reconstruction_options(p: argparse.ArgumentParser) -> None:
         type=int,
         choices=SYMMETRY_COUNTS,
         default=1,
-        help="views of the map averaged before the walk: 1 the paper's, 4 quarter turns, "
-        "8 turns and mirrors (not in the paper)",
+        help="views of the map: 1 the paper's, 4 quarter turns, 8 turns and mirrors (not in the paper)",
+    )
+    p.add_argument(
+        "--views",
+        choices=VIEW_READINGS,
+        default="best",
+        help="how several views are read: best, the shortest legal path of each view's own walk and "
+        "the average's (--json names the winner); mean, the averaged output walked once",
     )
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from repro.cli import stage
-from repro.config import GENERATORS, MAX_STARTS, PAPER, TIE_BREAKS
+from repro.config import DIMS, GENERATORS, MAX_STARTS, PAPER, TIE_BREAKS
 from repro.files import InputError
 
 
@@ -20,7 +20,7 @@ def _data(args) -> int:
     if args.seed is not None and args.seed < 0:
         raise InputError(f"--seed must be 0 or more, got {args.seed}")
     if args.seed is None:
-        args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts)
+        args.seed = dataset.default_seed(args.size, args.multi, args.generator, args.max_starts, args.dims)
     built = dataset.build(
         args.size,
         args.samples,
@@ -30,10 +30,11 @@ def _data(args) -> int:
         generator=args.generator,
         max_starts=args.max_starts,
         tie_break=args.tie_break,
+        dims=args.dims,
     )
     manifest = dataset.save(built, args.out)
     print(
-        f"wrote {args.out}: {manifest['samples']} maps {args.size}x{args.size}, "
+        f"wrote {args.out}: {manifest['samples']} maps {'x'.join([str(args.size)] * args.dims)}, "
         f"obstacle density {manifest['obstacle_density']:.4f}, "
         f"mean path length {manifest['path_length_mean']:.3f}"
     )
@@ -89,6 +90,13 @@ def add(sub) -> None:
         "Example: repro data --size 10 --samples 30000 --out data/single_10.npz",
     )
     p.add_argument("--size", type=int, required=True, help="map side n")
+    p.add_argument(
+        "--dims",
+        type=int,
+        choices=DIMS,
+        default=2,
+        help="2: section 2.2's maps; 3: the release's n x n x n maps of columns standing on the floor",
+    )
     p.add_argument("--samples", type=int, default=PAPER.samples, help="maps to draw")
     p.add_argument("--seed", type=int, default=None, help="default: the paper dataset's seed for --size")
     p.add_argument("--out", required=True, help="output .npz; a .json manifest is written beside it")

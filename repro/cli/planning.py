@@ -33,7 +33,7 @@ def _plan_command(args) -> int:
     options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
     # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.
     movement = args.corner_rule or ("none" if args.scen else "paper")
-    options["movement"], options["symmetries"] = movement, args.symmetries
+    options["movement"], options["symmetries"], options["views"] = movement, args.symmetries, args.views
     options["mode"], options["window"] = args.mode, args.window
     if args.scen:
         if args.start or args.goal or args.png:
@@ -46,9 +46,14 @@ def _plan_command(args) -> int:
         return 0 if summary["found"] == summary["tasks"] else 1
     if not args.start or not args.goal:
         raise InputError("give --start and --goal (or --scen FILE)")
+    dims = point_dims(args.start + args.goal)
+    if dims == 3 and args.world:
+        raise InputError("--world takes X,Y in metres of a 2-D ROS map; a 3-D map takes Z,ROW,COL cells")
     if not args.world:
         cell_points(args.start, "--start"), cell_points(args.goal, "--goal")
-    grid = read_map(args.map, unknown=args.unknown)
+    grid = read_map(args.map, unknown=args.unknown, dims=dims)
+    if dims == 2 and grid.ndim == 3:
+        raise InputError(f"{args.map} is a 3-D map: give --start and --goal as Z,ROW,COL")
     goal = args.goal[0] if len(args.goal) == 1 else args.goal
     result = plan(
         grid,
@@ -60,10 +65,24 @@ def _plan_command(args) -> int:
         **runtime_options(args),
         **options,
     )
+    if dims == 3:
+        from repro.drawing3d import draw_3d, save_png_3d
+
+        draw, save_png = (lambda result, force: draw_3d(result)), save_png_3d
     print(json_text(result.to_json()) if args.json else draw(result, args.draw), flush=True)
     if args.png:  # after the result, so that a failing picture does not hide it
         save_png(result, args.png)
     return 0 if result.complete else 1
+
+
+def point_dims(points) -> int:
+    """2 where every point is ROW,COL, 3 where every one is Z,ROW,COL; a mixture is refused."""
+    sizes = {len(p) for p in points}
+    if len(sizes) > 1:
+        raise InputError(
+            "give every --start and --goal as ROW,COL (a 2-D map) or every one as Z,ROW,COL (3-D)"
+        )
+    return sizes.pop()
 
 
 def add(sub) -> None:
@@ -73,7 +92,8 @@ def add(sub) -> None:
         "the network's paths on your own map",
         "Cells are ROW,COL from 0 at the top left. An image map: one pixel a cell, brightness below "
         "half (8- or 16-bit) or a transparent pixel an obstacle. Exit codes: 0 every path found, "
-        "1 some path not found or unreachable, 2 bad input. "
+        "1 some path not found or unreachable, 2 bad input. A 3-D map (a (z, row, col) .npy array, or "
+        "text layers separated by blank lines, the floor first) takes Z,ROW,COL points. "
         "Example: repro plan --map tests/maps/rooms.txt --start 0,0 --goal 5,4 "
         "--compare",
     )
@@ -85,7 +105,10 @@ def add(sub) -> None:
     )
     runtime_arguments(p)
     p.add_argument(
-        "--start", type=point, action="append", help="ROW,COL (repeatable; required without --scen)"
+        "--start",
+        type=point,
+        action="append",
+        help="ROW,COL, or Z,ROW,COL on a 3-D map (repeatable; required without --scen)",
     )
     p.add_argument(
         "--goal",

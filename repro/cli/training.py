@@ -9,8 +9,10 @@ from __future__ import annotations
 import sys
 
 from repro.cli import stage
-from repro.config import OURS, PAPER, PRECISIONS
+from repro.config import NETWORKS_3D, OURS, PAPER, PRECISIONS
 from repro.files import InputError
+
+NETWORKS = ("fcn", *NETWORKS_3D)  # repro.nn.model.NETWORKS, named here without loading TensorFlow
 
 
 def _train(args) -> int:
@@ -35,6 +37,7 @@ def _train(args) -> int:
         verbose=args.verbose,
         precision=args.precision,
         only_run=args.only_run,
+        network=args.network,
         pause_after=None if args.pause_after is None else 60 * args.pause_after,
     )
     summary = train.train(args.data, args.out, options)
@@ -109,6 +112,13 @@ def add(sub) -> None:
         "--epochs", type=int, default=OURS.max_epochs, help="epoch cap (early stopping normally ends first)"
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the first run; run r uses seed + r")
+    p.add_argument(
+        "--network",
+        choices=NETWORKS,
+        default=None,
+        help="fcn: the paper's 2D network; fcn3d: its 3x3x3 twin as the text describes it (a 3D set's "
+        "default); fcn3d_release: the release's 3D widths (1024, 512, 256, 128 first), for a GPU",
+    )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(
         "--only-run",

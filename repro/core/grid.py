@@ -145,20 +145,22 @@ def encode_batch(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.
     """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2) or (M,j,2).
 
     A point of (-1, -1) is padding (a map with fewer starts or goals than k) and is left out.
+    3-D maps (M,n,n,n) take (z, row, col) points the same way (``repro.core.grid3d``).
     """
+    dims = maps.ndim - 1
     x = np.zeros(maps.shape + (3,), dtype=np.float32)
     x[..., 0] = maps
     index = np.arange(len(maps))
-    for channel, points in ((1, starts), (2, goals.reshape(len(maps), -1, 2))):
+    for channel, points in ((1, starts), (2, goals.reshape(len(maps), -1, dims))):
         for k in range(points.shape[1]):
             used = points[:, k, 0] >= 0
-            x[index[used], points[used, k, 0], points[used, k, 1], channel] = 1.0
+            x[(index[used], *points[used, k].T, channel)] = 1.0
     return x
 
 
 def path_map(shape, path) -> np.ndarray:
-    """A uint8 map with 1 on every cell of ``path``, start and goal included."""
+    """A uint8 map with 1 on every cell of ``path``, start and goal included (2-D or 3-D)."""
     out = np.zeros(shape, dtype=np.uint8)
-    for row, col in path:
-        out[row, col] = 1
+    for cell in path:
+        out[tuple(cell)] = 1
     return out

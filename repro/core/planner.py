@@ -19,6 +19,7 @@ import numpy as np
 
 from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
+from repro.core.choose import check_reading, chosen_path
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, check_reconstruction, reconstruct_path
@@ -42,7 +43,10 @@ class PlanOptions:
     fallback: str | None = None  # "astar": A*'s path where the network's is not found
     compare: bool = False  # add A*'s optimum and the length ratio
     movement: Movement = Movement.PAPER  # the corner rule of the walk, its validation and A*
-    symmetries: int = 1  # 1: the paper's one view; 4 or 8: views averaged (not in the paper)
+    symmetries: int = 1  # 1: the paper's one view; 4 or 8 views (not in the paper)
+    # how the views are read (repro.core.choose): "best", the shortest legal path of each view's
+    # walk and the average's; "mean", the average's walk alone. Windows read the average.
+    views: str = "best"
     windows: WindowsConfig = field(default_factory=WindowsConfig)  # every setting of the windows
 
     def __post_init__(self):
@@ -57,6 +61,7 @@ class PlanOptions:
         choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
         if self.fallback not in (None, "astar"):
             raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
+        check_reading(self.views)
         if self.symmetries not in SYMMETRY_COUNTS:
             names = ", ".join(map(str, SYMMETRY_COUNTS))
             raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
@@ -122,6 +127,10 @@ class Planner:
         ``goal`` may be several goals with one start (the journal's other direction, not in this
         paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
+        if np.ndim(grid) == 3:  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
+            from repro.core.planner3d import plan_3d
+
+            return plan_3d(self.predictor, options, grid, starts, goal)
         grid = check_grid(grid)
         starts = check_points(grid, starts, "start")
         goals = as_goals(grid, goal)
@@ -135,9 +144,9 @@ class Planner:
         walked = list(dict.fromkeys(t for t in tasks if t[0] != t[1]))
         counted = Counted(self.views)
         clock = time.perf_counter()
-        prediction, found, searched = np.zeros(grid.shape, np.float32), {}, set()
+        prediction, found, searched, winners = np.zeros(grid.shape, np.float32), {}, set(), {}
         if walked:
-            prediction, found, searched = self._walk(grid, walked, counted, mode)
+            prediction, found, searched, winners = self._walk(grid, walked, counted, mode)
         total = time.perf_counter() - clock
         seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
         cut_off = set()
@@ -149,6 +158,7 @@ class Planner:
         results = [self._result(grid, task, found, cut_off, len(goals) > 1) for task in tasks]
         for task, result in zip(tasks, results, strict=True):
             result.searched = task in searched
+            result.view = winners.get(task) if result.source == "fcn" else None
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
             results.sort(key=lambda r: math.inf if r.length is None else r.length)
         return PlanResult(
@@ -162,14 +172,21 @@ class Planner:
             mode=mode,
             passes=counted.maps,
             symmetries=options.symmetries,
+            views=self.reading(mode),
             goals=goals,
             runtime=self.predictor.backend,
             precision=self.predictor.precision,
         )
 
-    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set]:
-        """The output, the walked path (or None) of each (start, goal) task, and the tasks whose
-        stations came from the windows' exit search."""
+    def reading(self, mode: str) -> str | None:
+        """How this plan reads its views: "best" or "mean" (windows read the average); None for one view."""
+        if self.options.symmetries == 1:
+            return None
+        return "mean" if mode == "windows" else self.options.views
+
+    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set, dict]:
+        """The output, the walked path (or None) of each (start, goal) task, the tasks whose
+        stations came from the windows' exit search, and each task's winning view (chosen reading)."""
         options = self.options
         starts = list(dict.fromkeys(t[0] for t in tasks))
         goals = list(dict.fromkeys(t[1] for t in tasks))
@@ -191,13 +208,26 @@ class Planner:
             paths = [p[::-1] if p and reverse else p for p in planned.paths]
             keys = [(target, e) if reverse else (e, target) for e in ends]
             searched = {key for key, flag in zip(keys, planned.searched, strict=True) if flag}
-            return planned.output, dict(zip(keys, paths, strict=True)), searched
-        prediction = counted(encode(grid, starts, goals)[None])[0]
+            return planned.output, dict(zip(keys, paths, strict=True)), searched, {}
+        x = encode(grid, starts, goals)[None]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
+        if self.reading(mode) == "best":
+            outputs = counted.each_view(x)[:, 0]
+            prediction = np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)
+            chosen = {
+                t: chosen_path(outputs, prediction, grid, *t, predictor=counted, **kwargs) for t in tasks
+            }
+            return (
+                prediction,
+                {t: c[0] for t, c in chosen.items()},
+                set(),
+                {t: c[1] for t, c in chosen.items()},
+            )
+        prediction = counted(x)[0]
         paths = {
             (s, g): reconstruct_path(prediction, grid, s, g, predictor=counted, **kwargs) for s, g in tasks
         }
-        return prediction, paths, set()
+        return prediction, paths, set(), {}
 
     def _result(self, grid, task, found, cut_off, by_goal) -> PathResult:
         """One task's ``PathResult``: its path, and A*'s optimum where compared or for a fallback."""

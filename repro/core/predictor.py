@@ -93,11 +93,16 @@ class FunctionPredictor(Predictor):
 def fixed_shape_error(predictor: Predictor, shape) -> InputError:
     """The one line for a map that a fixed-size file cannot take (a larger one: a smaller one is
     padded, ``Padded``)."""
-    rows, cols = predictor.map_shape
     name = predictor.path.name if predictor.path is not None else predictor.name
+    fixed, given = ("x".join(str(int(v)) for v in s) for s in (predictor.map_shape, shape))
+    if len(predictor.map_shape) == 3:  # 3D files are not padded (repro.core.planner3d)
+        return InputError(
+            f"{name} takes {fixed} maps only, got a {given} map: use a resizable file "
+            "(*_float32_resizable.tflite)"
+        )
     return InputError(
-        f"{name} takes maps of at most {rows}x{cols} cells (smaller ones are padded with obstacles), "
-        f"got a {int(shape[0])}x{int(shape[1])} map: use a resizable file (*_float32_resizable.tflite)"
+        f"{name} takes maps of at most {fixed} cells (smaller ones are padded with obstacles), "
+        f"got a {given} map: use a resizable file (*_float32_resizable.tflite)"
     )
 
 
@@ -137,8 +142,15 @@ class Counted(Predictor):
         self.precision = inner.precision
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self._counted(self.inner, x)
+
+    def each_view(self, x: np.ndarray) -> np.ndarray:
+        """The inner ``repro.core.views.Views``' outputs view by view, counted as one pass."""
+        return self._counted(self.inner.each_view, x)
+
+    def _counted(self, function, x: np.ndarray) -> np.ndarray:
         clock = time.perf_counter()
-        y = self.inner(x)
+        y = function(x)
         self.seconds += time.perf_counter() - clock
         self.maps += len(x)
         self.calls += 1

@@ -23,6 +23,7 @@ class PathResult:
     goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
     unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
     searched: bool = False  # windows: the network's walks between stations of the exit search
+    view: int | str | None = None  # the chosen reading's winner: a view's index or "mean" (repro.core.choose)
 
     @property
     def found(self) -> bool:
@@ -57,7 +58,8 @@ class PlanResult:
     seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
     mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
     passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
-    symmetries: int = 1  # views averaged in each pass
+    symmetries: int = 1  # views of the map in each pass
+    views: str | None = None  # how they were read: "best" or "mean" (repro.core.choose); None: one view
     goals: list = field(default_factory=list)  # every goal, as given
     runtime: str | None = None  # the predictor's: "litert", "openvino", "keras", ...
     precision: str | None = None  # its arithmetic: "f32", "bf16", "int8"
@@ -95,6 +97,7 @@ class PlanResult:
             "mode": self.mode,
             "passes": self.passes,
             "symmetries": self.symmetries,
+            "views": self.views,
             "seconds": self.seconds,
             "shape": list(self.grid.shape),
             "goal": list(self.goal) if self.goal else None,
@@ -116,6 +119,7 @@ class PlanResult:
                     "optimal": p.optimal,
                     "unreachable": p.unreachable,
                     "searched": p.searched,
+                    "view": p.view,
                     "path": [list(c) for c in p.path] if p.path else None,
                     **(
                         {"path_world": self.geometry.path_to_world(p.path) if p.path else None}

@@ -60,19 +60,22 @@ class LiteRTPredictor(Predictor):
         self.path = model_path
         self.input = self.interpreter.get_input_details()[0]
         self.output = self.interpreter.get_output_details()[0]
-        if len(self.input["shape"]) != 4 or self.input["shape"][-1] != 3:
-            raise InputError(f"{model_path}: input {self.input['shape'].tolist()} is not [1, n, m, 3]")
-        if len(self.output["shape"]) != 4 or self.output["shape"][-1] != 1:
+        rank = len(self.input["shape"])  # 4: a 2D map, 5: a 3D one (repro.core.grid3d)
+        if rank not in (4, 5) or self.input["shape"][-1] != 3:
+            shape = self.input["shape"].tolist()
+            raise InputError(f"{model_path}: input {shape} is not [1, n, m, 3] or [1, n, n, n, 3]")
+        if len(self.output["shape"]) != rank or self.output["shape"][-1] != 1:
             shape = self.output["shape"].tolist()
             raise InputError(f"{model_path}: output {shape} is not one [1, n, m, 1] map")
+        self.dims = rank - 2
         signature = np.asarray(self.input.get("shape_signature", self.input["shape"]))
-        fixed = tuple(int(v) for v in self.input["shape"][1:3])
-        self.map_shape = None if (signature[1:3] < 0).any() else fixed
+        fixed = tuple(int(v) for v in self.input["shape"][1:-1])
+        self.map_shape = None if (signature[1:-1] < 0).any() else fixed
         self.batches = bool(signature[0] < 0)  # a resizable batch: __call__ runs maps together
         self.precision = "f32" if self.input["dtype"] == np.float32 else "int8"
         self._shape = None
 
-    def _prepare(self, shape: tuple[int, int], batch: int = 1) -> None:
+    def _prepare(self, shape: tuple[int, ...], batch: int = 1) -> None:
         if self._shape == (batch, *shape):
             return
         if not self.resizable and shape != self.map_shape:
@@ -86,8 +89,9 @@ class LiteRTPredictor(Predictor):
         self._shape = (batch, *shape)
 
     def _run(self, x: np.ndarray) -> np.ndarray:
-        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one invoke."""
-        self._prepare(tuple(x.shape[1:3]), len(x))
+        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one invoke
+        (3D: (B, n, n, n, 3) to (B, n, n, n))."""
+        self._prepare(tuple(x.shape[1:-1]), len(x))
         scale, zero = self.input["quantization"]
         if self.input["dtype"] != np.float32:
             x = quantize(x, scale, zero, self.input["dtype"])
@@ -107,6 +111,6 @@ class LiteRTPredictor(Predictor):
         """(B, n, m, 3) to (B, n, m): the ``Predictor`` convention. A model with a resizable
         batch runs ``chunk`` maps per invocation, any other one map at a time."""
         if not len(x):
-            return np.zeros(x.shape[:3], np.float32)
+            return np.zeros(x.shape[:-1], np.float32)
         step = chunk if self.batches else 1
         return np.concatenate([self._run(x[i : i + step]) for i in range(0, len(x), step)])

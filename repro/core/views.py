@@ -5,7 +5,8 @@ costs and the corner rule of section 2.2 are the same. The network, which learnt
 invariance, errs differently in each view. ``Views`` shows it the map in 1, 4 (quarter turns)
 or 8 (turns and mirrors) views, undoes each transform on the output and averages, so a cell that
 one view leaves weak is held up by the others; the walk of section 2.4 then reads the average
-in the map's own frame, unchanged. numpy only.
+in the map's own frame, unchanged (``--views mean``). ``each_view`` gives every view's output
+apart, for the chosen reading (``--views best``, ``repro.core.choose``). numpy only.
 """
 
 from __future__ import annotations
@@ -48,12 +49,23 @@ class Views(Predictor):
             raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.count == 1:
+            self._check(x)
+            return self.inner(x)
+        return np.mean(self.each_view(x), axis=0, dtype=np.float64).astype(np.float32)
+
+    def _check(self, x: np.ndarray) -> None:
         # every pass, single or in windows, is checked before it runs (a fixed-size file runs its
         # batch map by map, so one map is what it holds at once)
         maps, views = (len(x), self.count) if self.batches else (1, 1)
         check_memory(x.shape[1:3], self.backend, maps=maps, views=views)
+
+    def each_view(self, x: np.ndarray) -> np.ndarray:
+        """(count, B, n, m): each view's output turned back into the map's frame, view 0 the map
+        as it is (the chosen reading of ``repro.core.choose`` walks each one)."""
+        self._check(x)
         if self.count == 1:
-            return self.inner(x)
+            return self.inner(x)[None]
         x = np.asarray(x, dtype=np.float32)
         views = [np.ascontiguousarray(turn(x, s, axes=(1, 2))) for s in range(self.count)]
         outputs: list = [None] * self.count
@@ -62,4 +74,4 @@ class Views(Predictor):
             y = self.inner(np.concatenate([views[s] for s in chosen]))
             for k, s in enumerate(chosen):
                 outputs[s] = turn(y[k * len(x) : (k + 1) * len(x)], s, inverse=True, axes=(1, 2))
-        return np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)
+        return np.stack(outputs)

@@ -24,7 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from repro import __version__
-from repro.config import GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS, TIE_BREAKS
+from repro.config import DIMS, GENERATORS, MAX_STARTS, OURS, PAPER, SPLITS, TIE_BREAKS
 from repro.core.astar import path_length
 from repro.core.grid import path_map
 from repro.core.memory import available_memory
@@ -43,7 +43,8 @@ ARRAYS = {"maps": np.uint8, "starts": np.int64, "goals": np.int64, "paths": np.u
 
 @dataclass
 class Dataset:
-    """Samples in memory: maps (M,n,n), starts (M,k,2), goals (M,2), paths (M,k,n,n), lengths (M,k)."""
+    """Samples in memory: maps (M,n,n), starts (M,k,2), goals (M,2), paths (M,k,n,n), lengths (M,k);
+    a 3D set: maps (M,n,n,n), starts (M,1,3), goals (M,3), paths (M,1,n,n,n)."""
 
     maps: np.ndarray
     starts: np.ndarray
@@ -77,8 +78,12 @@ def split_bounds(count: int) -> dict[str, tuple[int, int]]:
     }
 
 
-def default_seed(size: int, multi: bool = False, generator: str = "text", max_starts: int = 1) -> int:
+def default_seed(
+    size: int, multi: bool = False, generator: str = "text", max_starts: int = 1, dims: int = 2
+) -> int:
     """The seed ``make data`` uses for each kind of set; the paper job regenerates test splits from it."""
+    if dims == 3:
+        return OURS.seed_3d_offset + size
     if multi:
         return OURS.multi_seed
     if generator == "general":
@@ -170,8 +175,11 @@ def build(
     generator: str = "text",
     max_starts: int = 1,
     tie_break: str = PAPER.tie_break,
+    dims: int = 2,
 ) -> Dataset:
     """Draw ``samples`` samples in parallel; the result does not depend on ``workers``.
+
+    ``dims=3``: the release's 3D maps of columns (``repro.data.maps3d``), one path each.
 
     ``indices`` draws only those samples of the full set (e.g. its test split), identical to
     the same positions of the whole file, since sample i depends on (seed, i) alone.
@@ -188,18 +196,27 @@ def build(
         raise InputError(f"--tie-break must be one of {', '.join(TIE_BREAKS)}, got {tie_break!r}")
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be at least 1, got {workers}")
+    if dims not in DIMS:
+        raise InputError(f"--dims must be one of {', '.join(map(str, DIMS))}, got {dims}")
+    if dims == 3 and (multi or max_starts > 1 or generator != "text"):
+        raise InputError(
+            "3D sets have one start a map on the release's maps: no --multi, --max-starts or --generator"
+        )
     indices = list(range(samples) if indices is None else indices)
     workers = workers or os.cpu_count() or 1
-    check_build_memory(size, len(indices), MAX_STARTS if max_starts > 1 or multi else 1, workers)
+    check_build_memory(size, len(indices), MAX_STARTS if max_starts > 1 or multi else 1, workers, dims=dims)
     chunk = max(1, min(250, len(indices) // (4 * workers) or 1))
     if multi and max_starts > 1:
         raise InputError("--multi (fixed corners) and --max-starts (random starts) exclude each other")
     jobs = [
-        (size, multi, seed, indices[i : i + chunk], generator, max_starts, tie_break)
+        (size, multi, seed, indices[i : i + chunk], generator, max_starts, tie_break, dims)
         for i in range(0, len(indices), chunk)
     ]
     drawn = []
-    with tqdm(total=len(indices), desc=f"data {size}x{size}", unit="map", mininterval=1.0) as bar:
+    shape = (size,) * dims
+    with tqdm(
+        total=len(indices), desc=f"data {'x'.join(map(str, shape))}", unit="map", mininterval=1.0
+    ) as bar:
         pool = Pool(workers, _worker_start, (os.getpid(),)) if workers > 1 else _Serial()
         with pool:
             for part in pool.imap(make_chunk, jobs):
@@ -207,24 +224,33 @@ def build(
                 bar.update(len(part))
     k = len(drawn[0][1])
     maps = np.stack([s[0] for s in drawn]).astype(np.uint8)
-    starts = np.array([s[1] for s in drawn], dtype=np.int64).reshape(len(drawn), k, 2)
+    starts = np.array([s[1] for s in drawn], dtype=np.int64).reshape(len(drawn), k, dims)
     goals = np.array([s[2] for s in drawn], dtype=np.int64)
-    empty = np.zeros((size, size), np.uint8)
-    paths = np.stack([[path_map((size, size), p) if p else empty for p in s[3]] for s in drawn]).astype(
-        np.uint8
-    )
+    empty = np.zeros(shape, np.uint8)
+    paths = np.stack([[path_map(shape, p) if p else empty for p in s[3]] for s in drawn]).astype(np.uint8)
     lengths = np.array([[path_length(p) if p else math.nan for p in s[3]] for s in drawn], dtype=np.float64)
     manifest = {
         "seed": seed,
         "size": size,
+        "dims": dims,
         "samples": samples,
         "multi": multi,
         "generator": generator,
         "max_starts": max_starts,
         "tie_break": tie_break,
         "starts_per_map": k,
-        "obstacle_probability": PAPER.obstacle_probability,
-        "min_start_goal_distance": PAPER.min_start_goal_distance,
+        **(
+            {
+                "generator": "columns",
+                "column_probability": PAPER.column_probability_3d,
+                "min_start_goal_distance": size * PAPER.min_start_goal_fraction_3d,
+            }
+            if dims == 3
+            else {
+                "obstacle_probability": PAPER.obstacle_probability,
+                "min_start_goal_distance": PAPER.min_start_goal_distance,
+            }
+        ),
         "splits": split_bounds(samples),
     }
     dataset = Dataset(maps, starts, goals, paths, lengths, manifest)
@@ -237,9 +263,11 @@ def build(
 WORKER_BYTES_PER_CELL, PARENT_BYTES_PER_CELL = 64, 2
 
 
-def check_build_memory(size: int, samples: int, starts: int, workers: int, available=None) -> None:
+def check_build_memory(
+    size: int, samples: int, starts: int, workers: int, available=None, dims: int = 2
+) -> None:
     """Refuse, before any map is drawn, a set whose maps would not fit in the memory free here."""
-    cells = size * size
+    cells = size**dims
     need = workers * cells * WORKER_BYTES_PER_CELL + samples * cells * (1 + starts) * PARENT_BYTES_PER_CELL
     available = available_memory() if available is None else available
     if available is not None and need > 0.8 * available:
@@ -251,8 +279,9 @@ def check_build_memory(size: int, samples: int, starts: int, workers: int, avail
 
 def statistics(dataset: Dataset) -> dict:
     """Obstacle density and path-length figures recorded in the manifest."""
-    used = dataset.paths.any(axis=(2, 3))  # padding slots of mixed sets hold no path
-    steps = dataset.paths.sum(axis=(2, 3))[used] - 1
+    cells = tuple(range(2, dataset.paths.ndim))
+    used = dataset.paths.any(axis=cells)  # padding slots of mixed sets hold no path
+    steps = dataset.paths.sum(axis=cells)[used] - 1
     lengths = dataset.lengths[used]
     return {
         "obstacle_density": float(dataset.maps.mean()),
@@ -341,25 +370,27 @@ def check_points(arrays: dict, origin) -> None:
     maps = arrays["maps"]
     if len(maps) == 0:
         raise InputError(f"dataset {origin} holds no maps")
-    rows, cols = maps.shape[1:]
+    shape = np.array(maps.shape[1:])
     starts, goals = arrays["starts"], arrays["goals"]
     used = starts[..., 0] >= 0
     for name, points in (("start", starts[used]), ("goal", goals)):
-        inside = (points[:, 0] >= 0) & (points[:, 0] < rows) & (points[:, 1] >= 0) & (points[:, 1] < cols)
+        inside = ((points >= 0) & (points < shape)).all(axis=1)
         if not inside.all():
             bad = tuple(int(v) for v in points[np.argmin(inside)])
-            raise InputError(f"dataset {origin}: a {name} {bad} lies outside the {rows}x{cols} grid")
+            raise InputError(
+                f"dataset {origin}: a {name} {bad} lies outside the {'x'.join(map(str, shape))} grid"
+            )
 
 
 def check_shapes(arrays: dict, origin) -> None:
-    if arrays["maps"].ndim != 3 or arrays["starts"].ndim != 3:
-        raise InputError(f"dataset {origin}: maps must be (M, n, m) and starts (M, k, 2)")
-    count, rows, cols = arrays["maps"].shape
+    if arrays["maps"].ndim not in (3, 4) or arrays["starts"].ndim != 3:
+        raise InputError(f"dataset {origin}: maps must be (M, n, m) or (M, n, n, n) and starts (M, k, dims)")
+    count, *cells = arrays["maps"].shape
     k = arrays["starts"].shape[1]
     expected = {
-        "starts": (count, k, 2),
-        "goals": (count, 2),
-        "paths": (count, k, rows, cols),
+        "starts": (count, k, len(cells)),
+        "goals": (count, len(cells)),
+        "paths": (count, k, *cells),
         "lengths": (count, k),
     }
     for name, shape in expected.items():

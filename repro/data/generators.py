@@ -142,7 +142,11 @@ def make_mixed_sample(
 
 def make_chunk(job):
     """Samples ``indices`` of one set: the unit of work of ``dataset.build``'s process pool."""
-    size, multi, seed, indices, generator, max_starts, tie_break = job
+    size, multi, seed, indices, generator, max_starts, tie_break, dims = job
+    if dims == 3:
+        from repro.data.maps3d import make_sample3
+
+        return [make_sample3(size, np.random.default_rng([seed, i]), tie_break) for i in indices]
     if max_starts > 1:
         return [
             make_mixed_sample(size, np.random.default_rng([seed, i]), generator, max_starts, tie_break)

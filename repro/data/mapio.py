@@ -40,10 +40,14 @@ class GridMap(np.ndarray):
 YAML_SUFFIXES = (".yaml", ".yml")
 
 
-def read_map(path, stdin=None, unknown: str = "obstacle") -> np.ndarray:
+def read_map(path, stdin=None, unknown: str = "obstacle", dims: int = 2) -> np.ndarray:
     """Read any supported map file, chosen by its suffix (and header for ``.map``); ``-`` reads
     a text grid or a MovingAI map from ``stdin`` (standard input by default). A map_server YAML
-    file gives a ``GridMap``, whose unknown cells are planned as ``unknown`` (obstacle or free)."""
+    file gives a ``GridMap``, whose unknown cells are planned as ``unknown`` (obstacle or free).
+    ``dims=3``: a 3D map, a (z, row, col) ``.npy`` array or a text file of layers separated by
+    blank lines, the floor first (``parse_text_layers``)."""
+    if dims == 3:
+        return read_map_3d(path)
     if str(path) == "-":
         stream = stdin or sys.stdin
         if stream is None:  # started with <&-
@@ -76,6 +80,38 @@ def read_map(path, stdin=None, unknown: str = "obstacle") -> np.ndarray:
     if grid.size == 0:
         raise InputError(f"map file {path}: the map has no cells (shape {grid.shape[0]}x{grid.shape[1]})")
     return grid
+
+
+def read_map_3d(path) -> np.ndarray:
+    """A 3D map from a (z, row, col) ``.npy`` array or a text file of layers."""
+    path = Path(path)
+    check_regular_file(path, "map file")
+    if path.suffix.lower() == ".npy":
+        grid = read_npy(path)
+    else:
+        grid = parse_text_layers(_read_text(path, "map file"), path)
+    if grid.ndim != 3:
+        raise InputError(f"map file {path} holds a 2-D map; Z,ROW,COL points need a 3-D one")
+    return grid
+
+
+def parse_text_layers(text: str, origin="text") -> np.ndarray:
+    """A 3D map in text: layers of rows as ``parse_text_grid`` reads them, separated by blank
+    lines, z = 0 (the floor) first; every layer of the same shape."""
+    layers, current = [], []
+    for line in [*text_lines(text), ""]:
+        if line.strip(" \t"):
+            current.append(line)
+        elif current:
+            layers.append(parse_text_grid("\n".join(current), origin))
+            current = []
+    if not layers:
+        raise InputError(f"{origin}: the map is empty")
+    shapes = {layer.shape for layer in layers}
+    if len(shapes) > 1:
+        shown = ", ".join("x".join(map(str, s)) for s in sorted(shapes))
+        raise InputError(f"{origin}: the layers differ in shape ({shown}); each is one z of a 3-D map")
+    return np.stack(layers)
 
 
 # Formats a user may try that are not maps here, and what to do instead.
@@ -222,9 +258,9 @@ def read_npy(path: Path) -> np.ndarray:
         raise InputError(f"map file {path} is an .npz archive, not one .npy array")
     if array.dtype.kind not in "biuf":  # structured, complex, strings, objects: no 0/1 grid
         raise InputError(f"map file {path}: dtype {array.dtype} is not a grid of 0 and 1 numbers")
-    if array.ndim != 2:
+    if array.ndim not in (2, 3):
         shape = "x".join(str(v) for v in array.shape) or "a scalar"
-        raise InputError(f"map file {path}: array must be 2-D, got shape {shape}")
+        raise InputError(f"map file {path}: array must be 2-D (or 3-D: z, row, col), got shape {shape}")
     if not np.isin(array, (0, 1)).all():
         raise InputError(f"map file {path}: array must hold only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8)

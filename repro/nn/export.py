@@ -172,6 +172,8 @@ def export_model(
     check_output_folder(out_dir, "--out")
     model = load_model(model_path)  # a missing or broken file is said first, before its size
     n = model_size(model_path, size)
+    if len(model.input_shape) == 5:  # no int8 file, so no layer is rewritten: any depth exports
+        return export_3d(model, model_path, out_dir, n)
     check_is_fcn(model, model_path)
     stem = model_path.stem
     calibration_maps = calibration_inputs(n, calibration, data)
@@ -209,6 +211,32 @@ def export_model(
                         **calibration_record,
                     }
                 atomic_write_bytes(out_dir / name, content)
+                record = sidecar(content, name, n, variant, model_path, bool(suffix), ops, extra)
+                atomic_write_json((out_dir / name).with_suffix(".json"), record)
+                written.append(out_dir / name)
+    return written
+
+
+# The 3D files (issue 56): TFLite's CONV_3D and CONV_3D_TRANSPOSE have float kernels only: the
+# int8 converter leaves both in float between a QUANTIZE and a DEQUANTIZE, so no int8 file ships.
+VARIANTS_3D = ("float32", "float16")
+
+
+def export_3d(model, model_path: Path, out_dir: Path, n: int) -> list[Path]:
+    """A 3D model's float32 and float16 files for (1, n, n, n, 3) and a resizable float32 one."""
+    written = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for spatial, suffix in (((n, n, n), ""), ((None, None, None), "_resizable")):
+            saved = str(Path(tmp) / f"saved{suffix}")
+            batch = 1 if spatial[0] else None
+            signature = [tf.TensorSpec([batch, *spatial, 3], tf.float32, name="maps")]
+            model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
+            for variant in VARIANTS_3D if not suffix else ("float32",):
+                name = f"{model_path.stem}_{variant}{suffix}.tflite"
+                content = convert(saved, variant, None)
+                ops = check_builtin_ops(content, name)
+                atomic_write_bytes(out_dir / name, content)
+                extra = {"output_meaning": "output map (section 2.3)", "dims": 3}
                 record = sidecar(content, name, n, variant, model_path, bool(suffix), ops, extra)
                 atomic_write_json((out_dir / name).with_suffix(".json"), record)
                 written.append(out_dir / name)

@@ -27,8 +27,10 @@ class KerasPredictor(Predictor):
         self.model, self.batch_size = model, batch_size
         self.path = Path(path) if path is not None else None
 
+        rank = len(model.input_shape)  # 4: 2D maps, 5: 3D maps (issue 56)
+
         @tf.function(
-            input_signature=[tf.TensorSpec([None, None, None, 3], tf.float32)], reduce_retracing=True
+            input_signature=[tf.TensorSpec([None] * (rank - 1) + [3], tf.float32)], reduce_retracing=True
         )
         def call(x):
             return model(x, training=False)
@@ -39,7 +41,7 @@ class KerasPredictor(Predictor):
         x = np.asarray(x, dtype=np.float32)
         step = self.batch_size
         parts = [self._call(x[i : i + step]).numpy()[..., 0] for i in range(0, len(x), step)]
-        return np.concatenate(parts) if parts else np.zeros(x.shape[:3], np.float32)
+        return np.concatenate(parts) if parts else np.zeros(x.shape[:-1], np.float32)
 
 
 def keras_predictor(model: keras.Model, batch_size: int = 256) -> KerasPredictor:

@@ -17,7 +17,7 @@ Layout of ``out/``::
 
 from __future__ import annotations
 
-import contextlib
+import dataclasses
 import os
 import time
 from dataclasses import dataclass
@@ -38,9 +38,9 @@ from repro.files import (
     check_output_folder,
     read_json,
 )
-from repro.nn.model import build_model, compile_model, strip_optimizer
+from repro.nn.model import build_model, compile_model, dims_of, strip_optimizer
 from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
-from repro.registry import model_name
+from repro.registry import model_name, model_name_3d
 
 
 def set_seed(seed: int) -> None:
@@ -132,11 +132,28 @@ class TrainOptions:
     # Train this run alone (seed + run); the other runs' finished states in ``out/`` count towards
     # the best of ``runs``. Not in the paper: our choice, so five runs spread over sessions or machines.
     only_run: int | None = None
+    # repro.nn.model.NETWORKS; None: the paper's for a 2D set, "fcn3d" (the text's widths) for 3D
+    network: str | None = None
 
 
-def switch_precision(saved: keras.Model, precision: str, config: PaperConfig = PAPER) -> keras.Model:
+def distribution_strategy() -> tf.distribute.Strategy:
+    """The strategy training runs under, found by itself: every GPU where there are several,
+    every logical CPU device where a caller split the CPU into several (the distributed test),
+    else the default one-device strategy (one CPU or one GPU)."""
+    gpus = tf.config.list_logical_devices("GPU")
+    if len(gpus) > 1:
+        return tf.distribute.MirroredStrategy([d.name for d in gpus])
+    cpus = tf.config.list_logical_devices("CPU")
+    if not gpus and len(cpus) > 1:
+        return tf.distribute.MirroredStrategy([d.name for d in cpus])
+    return tf.distribute.get_strategy()
+
+
+def switch_precision(
+    saved: keras.Model, precision: str, config: PaperConfig = PAPER, network: str = "fcn"
+) -> keras.Model:
     """The saved model's weights and optimizer state in a network computing at ``precision``."""
-    model = compile_model(build_model(config, precision=precision), config)
+    model = compile_model(build_model(config, precision=precision, network=network), config)
     model.set_weights(saved.get_weights())
     model.optimizer.build(model.trainable_variables)
     for target, source in zip(model.optimizer.variables, saved.optimizer.variables, strict=True):
@@ -176,8 +193,8 @@ def train_run(
             raise InputError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
     set_seed((state or {}).get("seed", options.seed + run) + (state or {}).get("epoch", 0))
     (x_train, y_train), (x_val, y_val) = data
-    strategy = tf.distribute.MirroredStrategy() if len(tf.config.list_physical_devices("GPU")) > 1 else None
-    with strategy.scope() if strategy else contextlib.nullcontext():
+    network = (state or {}).get("network") or options.network or "fcn"
+    with distribution_strategy().scope():
         if state is not None and state["epoch"] > 0:
             model = keras.saving.load_model(run_dir / "checkpoint.keras")
             print(f"run {run}: resuming after epoch {state['epoch']} on {describe()}", flush=True)
@@ -190,13 +207,28 @@ def train_run(
                     )
                 save_best_weights(model, run_dir / BEST_WEIGHTS)
             if options.precision not in (None, state["precision"][-1][1]):
-                model = switch_precision(model, options.precision, config)
+                model = switch_precision(model, options.precision, config, network)
                 state["precision"].append([state["epoch"] + 1, options.precision])
                 print(f"run {run}: {options.precision} from epoch {state['epoch'] + 1}", flush=True)
         else:
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
-            print(f"run {run}: seed {state['seed']}, {state['precision'][0][1]}, on {describe()}", flush=True)
-            model = compile_model(build_model(config, precision=state["precision"][0][1]), config)
+            if network != "fcn":
+                state["network"] = network
+            print(
+                f"run {run}: {network}, seed {state['seed']}, {state['precision'][0][1]}, on {describe()}",
+                flush=True,
+            )
+            model = compile_model(
+                build_model(config, precision=state["precision"][0][1], network=network), config
+            )
+    replicas = distribution_strategy().num_replicas_in_sync
+    if replicas > 1:
+        # MirroredStrategy splits each batch across replicas and refuses unequal halves; a set
+        # whose length is a multiple of the replicas ends in such a batch (64 is one already).
+        keep = len(x_train) - len(x_train) % replicas
+        x_train, y_train = x_train[:keep], y_train[:keep]
+        keep = len(x_val) - len(x_val) % replicas
+        x_val, y_val = x_val[:keep], y_val[:keep]
     stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at)
     if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
@@ -230,6 +262,11 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     check_output_folder(out_dir, "--out")  # a file, or a read-only place, before anything is read
     dataset = load(data_path)
     size = dataset.maps.shape[1]
+    dims = dataset.maps.ndim - 1
+    network = options.network or ("fcn3d" if dims == 3 else "fcn")
+    if dims_of(network) != dims:
+        raise InputError(f"{data_path} holds {dims}D maps; network {network} plans in {dims_of(network)}D")
+    options = dataclasses.replace(options, network=network)
     train_split, validation_split = dataset.split("train"), dataset.split("validation")
     if len(train_split) == 0 or len(validation_split) == 0:
         raise InputError(
@@ -249,13 +286,14 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         waiting = [r for r, s in enumerate(states) if s is None]
         return {"finished": False, "waiting_for": waiting, "runs": [s for s in states if s is not None]}
     best = max(states, key=lambda s: s["best_val_accuracy"])
-    model = build_model(config)
+    model = build_model(config, network=network)
     load_best_weights(model, out_dir / f"run_{best['run']}" / BEST_WEIGHTS)
-    final = out_dir / f"{model_name(size)}.keras"
+    final = out_dir / f"{model_name(size) if dims == 2 else model_name_3d(size, network)}.keras"
     atomic_save_model(strip_optimizer(model, config), final)
     summary = {
         "finished": True,
         "size": size,
+        "network": network,
         "dataset": str(data_path),
         "dataset_sha256": dataset.manifest.get("sha256"),
         "tie_break": tie_break_of(dataset.manifest),

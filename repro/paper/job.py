@@ -22,7 +22,7 @@ from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes, read_json
 from repro.files import json_ready as clean
 from repro.nn.train import hardware
-from repro.paper import beyond, evaluate, joins, plots, symmetric
+from repro.paper import beyond, evaluate, joins, plots, symmetric, three_d
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.goals import one_to_many
 from repro.paper.report import tables_markdown, update_readme, update_reproduction
@@ -147,6 +147,7 @@ def _paper_part(
     device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
+    results["three_d"] = three_d.evaluate_3d(models_dir, three_d.SIZES_PAPER, limit)
     return results
 
 
@@ -177,6 +178,7 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
     for name, data in multi_sets.items():
         scorer.multi(found[multi_size], f"multi {name}", data)
     authors_ten(scorer, models_dir, limit, authors_dir)
+    results["three_d_beyond"] = three_d.evaluate_3d(models_dir, three_d.SIZES_BEYOND, limit)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),

@@ -26,6 +26,7 @@ from repro.paper.tables import (
     views_multi_table,
     views_single_table,
 )
+from repro.paper.three_d import TIMED_MAPS, table_3d
 
 
 def tables_markdown(results: dict) -> str:
@@ -180,6 +181,16 @@ def tables_markdown(results: dict) -> str:
             join_table(results["joins"]),
             "",
         ]
+    three = merged_3d(results)
+    if three is not None:
+        parts += [
+            "## Three dimensions (the journal version's 3D maps)",
+            "",
+            three_d_words(),
+            "",
+            table_3d(three),
+            "",
+        ]
     if results.get("beyond"):
         parts += [
             "## Beyond the paper: multi-path training and re-prediction",
@@ -192,6 +203,27 @@ def tables_markdown(results: dict) -> str:
             "",
         ]
     return "\n".join(parts)
+
+
+def merged_3d(results: dict) -> dict | None:
+    """make paper's 3D column (10^3) and make beyond's (15^3, 20^3) as one table's record."""
+    parts = [results[k] for k in ("three_d", "three_d_beyond") if results.get(k)]
+    if not parts:
+        return None
+    scored = [p for p in parts if "columns" in p]
+    if not scored:
+        return parts[0]
+    return {"model": scored[0]["model"], "columns": {k: v for p in scored for k, v in p["columns"].items()}}
+
+
+def three_d_words() -> str:
+    return (
+        "The shipped 3D model on 2000 test maps of each size, drawn as the authors' release draws its "
+        "3D maps (a column on each (row, col) with probability 0.5, height uniform in 1..n; start and "
+        "goal at least n/2 apart); 26 moves, scored against our 3D A*. The journal's claim: optimal or "
+        "within 10% of the optimum on more than 99.5% of the maps. A* ms: the search alone, mean of the "
+        f"first {TIMED_MAPS} maps; FCN ms: one map a call with its walk, median."
+    )
 
 
 BEGIN, END = "<!-- BEGIN RESULTS: make paper writes this block -->", "<!-- END RESULTS -->"

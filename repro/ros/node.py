@@ -38,6 +38,7 @@ PARAMETERS = {
     "model": "",  # a file or a shipped model's name; "": plan's default (the general model)
     "mode": "auto",
     "symmetries": 1,
+    "views": "best",  # how several views are read (repro.core.choose): "best" or "mean"
     "runtime": "auto",
     "threads": 1,
     "corner_rule": "paper",
@@ -78,6 +79,7 @@ class PlannerNode(Node):
         options = PlanOptions(
             mode=s["mode"],
             symmetries=int(s["symmetries"]),
+            views=s["views"],
             movement=s["corner_rule"],
             fallback=s["fallback"] or None,
         )

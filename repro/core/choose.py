@@ -1,0 +1,56 @@
+"""The chosen reading of symmetric views (issue 54; not in the paper): each view's output is
+walked on its own, the averaged output's walk is one more candidate, and the shortest legal
+path is kept.
+
+Why averaging loses: where the targets break ties between shortest paths by a rule that depends
+on the map's orientation (the authors' A*: ties to the smaller row and column), a turned view
+draws the turned map's own tie-break path, another of the map's shortest paths; the average
+spreads its mass over several of them and the walk wanders between them. Each view alone holds
+one path whole, and a legal path can be checked and measured for free.
+
+Candidates are tried in a fixed order, view 0 (the map as it is) to the last, then the average;
+a candidate wins only by being shorter, so ties go to the lowest view and a plan is reproducible.
+A candidate as long as the octile distance cannot be beaten: the rest are not walked. Every
+candidate goes through ``reconstruct_path`` (its clean-up and validation), so an illegal one
+never wins; where none is found the planner's fallback applies as with one view. numpy only.
+"""
+
+from __future__ import annotations
+
+import math
+
+from repro.config import OURS, VIEW_READINGS
+from repro.core.astar import path_length
+from repro.core.reconstruct import reconstruct_path
+from repro.files import InputError
+
+MEAN = "mean"  # the label of the averaged output's candidate
+
+
+def check_reading(reading: str) -> str:
+    if reading not in VIEW_READINGS:
+        raise InputError(f"--views must be one of {', '.join(VIEW_READINGS)}, got {reading!r}")
+    return reading
+
+
+def octile(a, b) -> float:
+    """The shortest path's length on an open 8-connected grid: a lower bound on every map."""
+    dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
+    return max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
+
+
+def chosen_path(outputs, mean, grid, start, goal, **walk_options):
+    """The shortest legal path walked on each of ``outputs`` (the views, in the map's frame) and
+    on ``mean``: (path or None, the winner: its view's index or ``MEAN``, or None)."""
+    best, best_length, winner = None, math.inf, None
+    bound = octile(start, goal) + OURS.length_tolerance
+    for label, output in [*enumerate(outputs), (MEAN, mean)]:
+        path = reconstruct_path(output, grid, start, goal, **walk_options)
+        if path is None:
+            continue
+        length = path_length(path)
+        if length < best_length - OURS.length_tolerance:
+            best, best_length, winner = path, length, label
+            if length <= bound:
+                break
+    return best, winner

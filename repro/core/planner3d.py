@@ -1,0 +1,97 @@
+"""The planner's 3D branch (the journal version's 3D mazes; section 4 says the method extends):
+one forward pass for every start, section 2.4's walk in 26-neighbourhoods, validation, A* to
+compare with or fall back to. ``repro.core.planner.Planner.plan`` hands it every (z, row, col)
+map, so ``repro.api.plan`` and ``repro plan`` take 3D maps as they take 2D ones. numpy only.
+
+What 3D does not have (refused in one line): windows (a 3D model plans a map in one pass, a
+resizable file at any size), symmetric views, re-prediction, the join clean-up, several goals,
+and movement rules other than ``repro.core.grid3d``'s.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from repro.core.astar3d import astar3d, reachable3
+from repro.core.grid import Movement
+from repro.core.grid3d import check_grid3, check_point3, encode3, path_length3
+from repro.core.predictor import Counted
+from repro.core.reconstruct import Cleanup
+from repro.core.result import PathResult, PlanResult
+from repro.core.walk3d import reconstruct_path3
+from repro.files import InputError
+
+TRIVIAL = "trivial"
+
+
+def check_options_3d(options) -> None:
+    """Refuse, in one line, what a 3D plan cannot do."""
+    refused = [
+        (options.mode == "windows", "--mode windows (a 3D map is planned in one pass)"),
+        (options.symmetries != 1, "--symmetries (views are 2D's)"),
+        (options.repredict, "--repredict"),
+        (options.cleanup is Cleanup.JOIN, "--join-cleanup"),
+        (options.movement is not Movement.PAPER, "--movement none (3D has one rule: repro.core.grid3d)"),
+    ]
+    for given, what in refused:
+        if given:
+            raise InputError(f"a 3D map takes no {what}")
+
+
+def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
+    """Paths from each start to ``goal`` on a (z, rows, cols) ``grid`` (1 = obstacle)."""
+    check_options_3d(options)
+    grid = check_grid3(grid)
+    if isinstance(starts, np.ndarray):
+        starts = starts.tolist()
+    if not isinstance(starts, list | tuple) or not starts:
+        raise InputError("give at least one start as a list of (z, row, col) triples")
+    if np.ndim(goal) != 1:
+        raise InputError("a 3D plan takes one goal, a (z, row, col) triple")
+    starts = [check_point3(grid, s, "start") for s in starts]
+    goal = check_point3(grid, goal, "goal")
+    walked = list(dict.fromkeys(s for s in starts if s != goal))
+    counted = Counted(predictor)
+    clock = time.perf_counter()
+    prediction, found = np.zeros(grid.shape, np.float32), {}
+    if walked:
+        prediction = counted(encode3(grid, walked, goal)[None])[0]
+        found = {
+            s: reconstruct_path3(prediction, grid, s, goal, cleanup=bool(options.cleanup)) for s in walked
+        }
+    total = time.perf_counter() - clock
+    cut_off = set()
+    if any(p is None for p in found.values()) and not options.compare:
+        cut_off = set(walked) - reachable3(grid, goal)
+    results = []
+    for start in starts:
+        if start == goal:
+            results.append(PathResult(start, [start], TRIVIAL, 0.0 if options.compare else None, goal))
+            continue
+        path = found[start]
+        result = PathResult(start, path, "fcn" if path else None, goal=goal)
+        result.unreachable = start in cut_off
+        if options.compare or (options.fallback and path is None):
+            optimum = astar3d(grid, start, goal)
+            result.astar_length = path_length3(optimum) if optimum else math.inf
+            result.unreachable = optimum is None
+            if path is None and optimum is not None and options.fallback:
+                result.path, result.source = optimum, "astar"
+        results.append(result)
+    return PlanResult(
+        grid=grid,
+        goal=goal,
+        paths=results,
+        prediction=prediction,
+        model=predictor.name,
+        model_sha256=predictor.sha256,
+        seconds={"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total},
+        mode="single",
+        passes=counted.maps,
+        goals=[goal],
+        runtime=predictor.backend,
+        precision=predictor.precision,
+    )

@@ -1,0 +1,50 @@
+"""The 3D table (issue 56): scored with an oracle predictor, and said plainly when no model ships."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from repro.core.predictor import FunctionPredictor
+from repro.data import dataset
+from repro.paper.report import merged_3d
+from repro.paper.three_d import evaluate_3d, evaluate_size, table_3d
+
+
+def test_an_oracle_scores_100_and_a_blank_output_scores_nothing():
+    data = dataset.build(6, 12, seed=7, workers=1, dims=3)
+    oracle = {m.tobytes(): p for m, p in zip(data.maps, data.paths[:, 0])}
+
+    def perfect(x):
+        return np.stack([oracle[m[..., 0].astype(np.uint8).tobytes()] for m in x]).astype(np.float32)
+
+    summary = evaluate_size(FunctionPredictor(perfect), data)
+    assert summary["paths"] == 12 and summary["sr"] == 100.0 and summary["op"] == 100.0
+    assert summary["within_10"] == 100.0 and summary["astar_ms"] > 0
+    blank = evaluate_size(FunctionPredictor(lambda x: np.zeros(x.shape[:-1], np.float32)), data)
+    assert blank["found"] == 0 and blank["sr"] == 0.0
+
+
+def test_without_a_shipped_3d_model_the_table_says_so(tmp_path):
+    results = evaluate_3d(tmp_path, (10,))
+    assert "not shipped" in results["missing"]
+    assert table_3d(merged_3d({"three_d": results})).startswith("No 3D table: fcn3d_10 is not shipped")
+
+
+def test_make_paper_and_make_beyond_columns_join_in_one_table():
+    column = {
+        "paths": 2000,
+        "sr": 99.5,
+        "op": 90.0,
+        "lr": 1.05,
+        "within_10": 99.7,
+        "astar_ms": 9.0,
+        "fcn_ms": 3.0,
+    }
+    merged = merged_3d(
+        {
+            "three_d": {"model": "m", "columns": {"10": column}},
+            "three_d_beyond": {"model": "m", "columns": {"15": column}},
+        }
+    )
+    table = table_3d(merged)
+    assert "10x10x10" in table and "15x15x15" in table and table.index("10x10x10") < table.index("15x15x15")

@@ -1,0 +1,128 @@
+"""3D data and training end to end on tiny sets (issue 56), and training under MirroredStrategy."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from repro.core.grid3d import validate_path3
+from repro.data import dataset
+from repro.files import InputError
+from tests.conftest import ROOT
+
+# Tests train the 3D network's shape at a tiny width and depth; the real one is 20 x 64 wide.
+TINY_LAYERS, TINY_FILTERS, EPOCHS = 3, 8, 4
+
+
+@pytest.fixture(scope="module")
+def tiny3d(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tiny3d") / "tiny3d_6.npz"
+    dataset.save(dataset.build(6, 40, seed=4, workers=1, dims=3), path)
+    return path
+
+
+def test_a_3d_set_holds_valid_astar_paths_and_records_its_layout(tiny3d):
+    data = dataset.load(tiny3d)
+    assert data.maps.shape == (40, 6, 6, 6) and data.starts.shape == (40, 1, 3)
+    assert data.paths.shape == (40, 1, 6, 6, 6)
+    manifest = data.manifest
+    assert manifest["dims"] == 3 and manifest["generator"] == "columns"
+    assert manifest["tie_break"] == "authors" and manifest["min_start_goal_distance"] == 3.0
+    for i in range(5):
+        start, goal = tuple(data.starts[i, 0]), tuple(data.goals[i])
+        assert np.linalg.norm(np.subtract(start, goal)) >= 3.0
+        cells = {tuple(int(v) for v in c) for c in np.argwhere(data.paths[i, 0])}
+        assert start in cells and goal in cells and not data.maps[i][data.paths[i, 0] == 1].any()
+    # a path map has as many cells as its A* path, and the A* path is a legal one
+    from repro.core.astar3d import astar3d
+
+    path = astar3d(data.maps[0], tuple(data.starts[0, 0]), tuple(data.goals[0]))
+    assert validate_path3(data.maps[0], path, path[0], path[-1]) and len(path) == data.paths[0, 0].sum()
+
+
+def test_a_3d_set_does_not_depend_on_the_worker_count():
+    one = dataset.build(5, 8, seed=9, workers=1, dims=3)
+    two = dataset.build(5, 8, seed=9, workers=2, dims=3)
+    assert np.array_equal(one.maps, two.maps) and np.array_equal(one.paths, two.paths)
+
+
+def test_3d_options_that_have_no_meaning_are_refused():
+    with pytest.raises(InputError, match="3D sets"):
+        dataset.build(5, 8, seed=1, dims=3, multi=True)
+    with pytest.raises(InputError, match="--dims"):
+        dataset.build(5, 8, seed=1, dims=4)
+
+
+@pytest.fixture(scope="module")
+def one_device_run(tiny3d, tmp_path_factory):
+    """The tiny 3D network trained in this process on its one CPU device: (folder, summary)."""
+    from repro.config import PaperConfig
+    from repro.nn.train import TrainOptions, train
+
+    out = tmp_path_factory.mktemp("run3d")
+    tiny = PaperConfig(conv_layers=TINY_LAYERS, filters=TINY_FILTERS)
+    return out, train(tiny3d, out, TrainOptions(runs=1, epochs=EPOCHS, verbose=0), tiny)
+
+
+def losses_of(run_dir) -> list[float]:
+    return [row["loss"] for row in json.loads((run_dir / "run_0" / "state.json").read_text())["history"]]
+
+
+def test_a_tiny_3d_model_trains_end_to_end_and_its_loss_falls(one_device_run):
+    from repro.nn.model import load_model, network_of
+
+    out, summary = one_device_run
+    assert summary["network"] == "fcn3d" and summary["model"] == "fcn3d_6.keras"
+    assert json.loads((out / "run_0" / "state.json").read_text())["network"] == "fcn3d"
+    losses = losses_of(out)
+    assert len(losses) == EPOCHS and losses[-1] < losses[0]
+    model = load_model(out / "fcn3d_6.keras")
+    assert network_of(model) == "fcn3d" and model.output_shape == (None, None, None, None, 1)
+
+
+def test_a_2d_network_is_refused_for_a_3d_set(tiny3d, tmp_path):
+    from repro.nn.train import TrainOptions, train
+
+    with pytest.raises(InputError, match="3D maps"):
+        train(tiny3d, tmp_path / "run", TrainOptions(runs=1, epochs=1, network="fcn"))
+
+
+DISTRIBUTED = f"""
+import json, sys
+import tensorflow as tf
+devices = int(sys.argv[2])
+if devices > 1:
+    cpu = tf.config.list_physical_devices("CPU")[0]
+    tf.config.set_logical_device_configuration(cpu, [tf.config.LogicalDeviceConfiguration()] * devices)
+from repro.config import PaperConfig
+from repro.nn.train import TrainOptions, distribution_strategy, train
+strategy = distribution_strategy()
+tiny = PaperConfig(conv_layers={TINY_LAYERS}, filters={TINY_FILTERS})
+train(sys.argv[1], sys.argv[3], TrainOptions(runs=1, epochs={EPOCHS}, verbose=0), tiny)
+state = json.load(open(sys.argv[3] + "/run_0/state.json"))
+losses = [r["loss"] for r in state["history"]]
+print(json.dumps({{"replicas": strategy.num_replicas_in_sync, "losses": losses}}))
+"""
+
+
+def test_training_under_mirrored_strategy_on_two_cpu_devices_falls_as_on_one(
+    tiny3d, one_device_run, tmp_path
+):
+    done = subprocess.run(
+        [sys.executable, "-c", DISTRIBUTED, str(tiny3d), "2", str(tmp_path / "run")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["replicas"] == 2
+    two, one = result["losses"], losses_of(one_device_run[0])
+    assert two[-1] < two[0], two
+    # the same data and seed: the two end within a factor of two of each other
+    assert 0.5 < two[-1] / one[-1] < 2.0, (one, two)
