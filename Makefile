@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -146,6 +146,16 @@ data/general_20.npz: | $(STAMP)
 train-general: RUNS = 1
 train-general: data/general_20.npz
 	$(PY) -m repro train --data $< --out runs/fcn_20_general $(TRAIN_FLAGS)
+
+# 3D (issue 56): the release's n^3 maps of columns (26,000 / 2,000 / 2,000 as in 2D) and the
+# text's network with 3x3x3 kernels, one run (our choice: an epoch of 10^3 takes over an hour on 2
+# cores). A run carried between sessions: cp -r carry/fcn3d_10 runs/ first, then make train-3d.
+data/single3d_%.npz: | $(STAMP)
+	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --out $@
+
+train-3d: RUNS = 1
+train-3d: data/single3d_10.npz
+	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi] [RUN=runs/<another run folder>]

@@ -95,9 +95,10 @@ def family_of_file(path) -> str | None:
     return parsed[1] if parsed else None
 
 
-def shipped(folder="export") -> dict[str, Model]:
+def shipped(folder="export", dims: int = 2) -> dict[str, Model]:
     """Every model in ``folder`` by name: the manifest's where it lists them, else the ``.keras``
-    files present; only those whose ``.keras`` file is there."""
+    files present; only those whose ``.keras`` file is there, and that plan in ``dims`` (2: the
+    paper's models, every table of section 3; 3: the 3D ones)."""
     folder = Path(folder)
     manifest = folder / "MANIFEST.json"
     records = json.loads(manifest.read_text())["models"] if manifest.is_file() else {}
@@ -105,7 +106,7 @@ def shipped(folder="export") -> dict[str, Model]:
     models = {}
     for name in sorted(names):
         parsed = parse_name(name)
-        if parsed is None or not (folder / f"{name}.keras").is_file():
+        if parsed is None or not (folder / f"{name}.keras").is_file() or is_3d(parsed[1]) != (dims == 3):
             continue
         size = int(records.get(name, {}).get("size") or parsed[0])
         models[name] = Model(name, size, parsed[1], folder)

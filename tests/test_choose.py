@@ -147,3 +147,30 @@ def test_an_unknown_reading_is_one_line():
 
     with pytest.raises(InputError, match="--views must be one of best, mean"):
         PlanOptions(views="median")
+
+
+def test_the_headline_block_gains_the_chosen_reading_row():
+    from repro.paper.faithful import CHOSEN_ROW, headline_table
+
+    row = {"paths": 1000, "sr": 100.0, "op": 99.9}
+    table = headline_table({"single": {}, "authors_10": {"rows": {CHOSEN_ROW: row}}})
+    assert "8 views, the shortest walk kept" in table and "| 1000 | 100.0 | 99.9 | 99.9 | 97.5 |" in table
+    assert "shortest walk" not in headline_table({"single": {}, "authors_10": {"rows": {}}})
+
+
+def test_evaluation_scores_the_chosen_reading_of_a_views_predictor():
+    from repro.core.views import Views
+    from repro.data import dataset
+    from repro.paper.evaluate import evaluate_single
+
+    data = dataset.build(8, 20, seed=2, workers=1)
+    truth = {m.tobytes(): p for m, p in zip(data.maps, data.paths[:, 0])}
+
+    def only_view_0(x):  # the true path in the map as given, nothing in any turned view
+        return np.stack([truth.get(v[..., 0].astype(np.uint8).tobytes(), np.zeros(v.shape[:2])) for v in x])
+
+    best = evaluate_single(Views(FunctionPredictor(only_view_0), 8), data, reading="best")
+    assert best["summary"]["sr"] == 100.0 and best["summary"]["op"] == 100.0
+    # the candidates' average is the one output a caller sees, as with the mean reading
+    mean = evaluate_single(Views(FunctionPredictor(only_view_0), 8), data, reading="mean")
+    assert np.allclose(best["predictions"], mean["predictions"])

@@ -71,3 +71,15 @@ def test_every_figure_in_the_prose_is_one_the_code_printed(page):
         if match.group() not in written:
             missing.append(match.group())
     assert not missing, f"{page} quotes figures no results file holds: {sorted(set(missing))}"
+
+
+def test_every_module_path_the_docs_and_docstrings_name_exists():
+    # issue 55: seven paths went stale when the windows moved into repro/core/windows/
+    texts = [
+        ROOT / "README.md",
+        ROOT / "REPRODUCTION.md",
+        *(ROOT / "docs").glob("*.md"),
+        *(ROOT / "repro").rglob("*.py"),
+    ]
+    named = {m for path in texts for m in re.findall(r"repro/[A-Za-z0-9_/]+\.py", path.read_text())}
+    assert named and sorted(p for p in named if not (ROOT / p).is_file()) == []

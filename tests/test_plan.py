@@ -193,6 +193,21 @@ def test_mode_auto_plans_the_general_model_through_windows_at_every_size_and_a_p
         Planner(LiteRTPredictor(general), PlanOptions(repredict=1)).plan(grid, [(0, 0)], (11, 11))
 
 
+@pytest.mark.parametrize("content", ["{not json", "[1, 2]", '{"planning": 5}'])
+def test_a_corrupt_sidecar_is_one_line_not_silently_the_defaults(tmp_path, capsys, content):
+    import shutil
+
+    from repro.__main__ import main
+
+    model = tmp_path / "fcn_20_float32_resizable.tflite"
+    shutil.copyfile(ROOT / "export" / "fcn_20_float32_resizable.tflite", model)
+    model.with_suffix(".json").write_text(content)
+    rooms = str(ROOT / "tests" / "maps" / "rooms.txt")
+    code = main(["plan", "--map", rooms, "--start", "0,0", "--goal", "5,4", "--model", str(model)])
+    err = capsys.readouterr().err
+    assert code == 2 and "is not a readable sidecar JSON" in err and len(err.strip().splitlines()) == 1
+
+
 def test_planning_a_map_with_the_defaults_never_imports_tensorflow():
     import subprocess
     import sys
@@ -352,3 +367,31 @@ def test_the_shipped_general_model_plans_empty_maps_by_default_within_two_percen
     assert np.mean(ratios) <= 1.02 and max(ratios) <= 1.10, np.round(ratios, 3)
     # the paper models fcn_10 and fcn_20 walk these (--mode windows) at 1.9 times the optimum on average
     assert np.mean(walked) <= 1.05, np.round(walked, 3)
+
+
+@pytest.mark.parametrize("runtime", ["litert", "openvino"])
+def test_one_predictor_shared_by_four_threads_gives_the_serial_paths(runtime):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from repro.api import open_predictor
+    from repro.core.planner import Planner
+
+    if runtime == "openvino":
+        pytest.importorskip("openvino", reason="OpenVINO is an optional extra")
+    predictor = open_predictor(
+        ROOT / "export" / "fcn_20_float32_resizable.tflite",
+        runtime=runtime,
+        precision="f32" if runtime == "openvino" else "auto",
+    )
+    planner = Planner(predictor, PlanOptions(mode="single"))
+    rng = np.random.default_rng(4)
+    tasks = []
+    while len(tasks) < 24:
+        grid = (rng.random((20, 20)) < 0.25).astype(np.uint8)
+        free = np.argwhere(grid == 0)
+        start, goal = (tuple(int(v) for v in free[i]) for i in rng.choice(len(free), 2, replace=False))
+        tasks.append((grid, start, goal))
+    serial = [planner.plan(g, [s], t).paths[0].path for g, s, t in tasks]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda task: planner.plan(task[0], [task[1]], task[2]).paths[0].path, tasks))
+    assert threaded == serial

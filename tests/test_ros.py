@@ -110,17 +110,22 @@ def session(tmp_path_factory):
 
 
 def publish_map(client_node, rows):
+    """Publish ``rows`` (or a ready ``OccupancyGrid``) latched on 'map'."""
     latched = QoSProfile(
         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
     )
     publisher = client_node.create_publisher(OccupancyGrid, "map", latched)
-    publisher.publish(occupancy(rows))
+    publisher.publish(rows if isinstance(rows, OccupancyGrid) else occupancy(rows))
     return publisher
 
 
-def request(client_node, client, start, goal, geometry, timeout=30.0) -> Path:
+def request(client_node, client, start, goal, geometry, timeout=30.0, goal_yaw=0.0) -> Path:
     call = GetPlan.Request()
     call.start, call.goal = pose(start, geometry), pose(goal, geometry)
+    call.goal.pose.orientation.z, call.goal.pose.orientation.w = (
+        math.sin(goal_yaw / 2),
+        math.cos(goal_yaw / 2),
+    )
     future = client.call_async(call)
     rclpy.spin_until_future_complete(client_node, future, timeout_sec=timeout)
     assert future.done(), "make_plan did not answer"
@@ -174,11 +179,34 @@ def test_the_node_plans_on_a_published_map_in_metres_and_keeps_serving(session):
     text = log.read_text()
     assert "no plan: goal" in text and "lies off the map" in text and "is on an obstacle" in text
 
+    # Each pose faces along the path (nav2's planners do so), the last the goal's own way.
+    turned = request(client_node, client, START, GOAL, geometry, goal_yaw=math.pi / 2)
+    points = [(p.pose.position.x, p.pose.position.y) for p in turned.poses]
+    for (a, b), p in zip(zip(points, points[1:]), turned.poses):
+        yaw = 2 * math.atan2(p.pose.orientation.z, p.pose.orientation.w)
+        assert abs(math.remainder(yaw - math.atan2(b[1] - a[1], b[0] - a[0]), 2 * math.pi)) < 1e-6
+    last = turned.poses[-1].pose.orientation
+    assert abs(last.z - math.sin(math.pi / 4)) < 1e-6 and abs(last.w - math.cos(math.pi / 4)) < 1e-6
+
     # A new map replaces the old: the way round is closed, the gap open.
     publish_map(client_node, SECOND)
     wait_for_map(client_node, client, geometry, log, 2)
     cells = cells_of(request(client_node, client, START, GOAL, geometry), geometry)
     assert is_legal_path(known(SECOND), cells, START, GOAL)
+
+    # A refused map is not planned on as the old one: an empty path, and the reason in the log,
+    # until a good map comes.
+    broken = occupancy(FIRST)
+    broken.info.resolution = 0.0
+    publish_map(client_node, broken)
+    end = time.monotonic() + 30
+    while "map refused" not in log.read_text() and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    assert not request(client_node, client, START, GOAL, geometry).poses
+    assert "no map: the last one was refused" in log.read_text()
+    publish_map(client_node, SECOND)
+    wait_for_map(client_node, client, geometry, log, 3)
+    assert request(client_node, client, START, GOAL, geometry).poses
     del first
 
 

@@ -56,9 +56,23 @@ def test_scale_mode_grades_between_the_thresholds_and_alpha_is_unknown(tmp_path)
     rgba[0, :, :3] = [[254] * 3, [100] * 3, [100] * 3]
     rgba[0, :, 3] = [255, 255, 0]
     ros = read_yaml(write_map(tmp_path, rgba, "RGBA", mode="scale"))
-    between = round(99 * ((255 - 100) / 255 - 0.196) / (0.65 - 0.196))  # 84
-    assert ros.values.tolist() == [[0, between, -1]]
-    assert ros.grid.tolist() == [[0, 1, 1]]  # 84 >= 65: occupied; transparent: unknown
+    # nav2's factor 100: p = 155 / 255 = 0.6078, (0.6078 - 0.196) / 0.454 = 0.907, x 100 -> 91
+    assert ros.values.tolist() == [[0, 91, -1]]
+    assert ros.grid.tolist() == [[0, 1, 1]]  # 91 >= 65: occupied; transparent: unknown
+
+
+@pytest.mark.parametrize("suffix", [".png", ".pgm"])
+def test_a_16_bit_picture_is_scaled_by_its_white_level_not_clipped(tmp_path, suffix):
+    # grey 10280 of 65535 is 40 of 255: p = 215 / 255 = 0.843, occupied; 65535 is white, free
+    levels = np.array([[10280, 65535, 10280]], ">u2")
+    if suffix == ".png":
+        from PIL import Image
+
+        Image.fromarray(levels.astype(np.uint16)).save(tmp_path / "m.png")
+    else:
+        (tmp_path / "m.pgm").write_bytes(b"P5\n3 1\n65535\n" + levels.tobytes())
+    (tmp_path / "m.yaml").write_text(f"image: m{suffix}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    assert read_yaml(tmp_path / "m.yaml").values.tolist() == [[100, 0, 100]]
 
 
 def test_raw_mode_takes_the_value_and_unknown_past_100(tmp_path):

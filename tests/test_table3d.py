@@ -48,3 +48,13 @@ def test_make_paper_and_make_beyond_columns_join_in_one_table():
     )
     table = table_3d(merged)
     assert "10x10x10" in table and "15x15x15" in table and table.index("10x10x10") < table.index("15x15x15")
+
+
+def test_the_table_modules_load_without_tensorflow():
+    # issue 55: scoring imported TensorFlow at module level, 12 s before any table was rendered
+    import subprocess
+    import sys
+
+    code = "import sys, repro.paper.scoring, repro.paper.report; print('tensorflow' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "False", done.stderr[-500:]

@@ -84,6 +84,28 @@ def test_a_tiny_3d_model_trains_end_to_end_and_its_loss_falls(one_device_run):
     assert network_of(model) == "fcn3d" and model.output_shape == (None, None, None, None, 1)
 
 
+def test_a_finished_3d_run_ships_its_float_files_and_a_manifest_entry(one_device_run, tmp_path):
+    from repro.nn.ship import ship
+    from repro.registry import shipped
+
+    out, _ = one_device_run
+    record = ship(out, tmp_path)
+    assert record["size"] == 6 and record["calibration"]["maps"] == 0
+    assert sorted(record["files"]) == sorted(
+        f"fcn3d_6{suffix}"
+        for suffix in (
+            ".keras",
+            "_float32.tflite",
+            "_float32.json",
+            "_float16.tflite",
+            "_float16.json",
+            "_float32_resizable.tflite",
+            "_float32_resizable.json",
+        )
+    )
+    assert list(shipped(tmp_path, dims=3)) == ["fcn3d_6"] and shipped(tmp_path) == {}
+
+
 def test_a_2d_network_is_refused_for_a_3d_set(tiny3d, tmp_path):
     from repro.nn.train import TrainOptions, train
 

@@ -145,6 +145,21 @@ def test_a_map_within_the_window_gets_the_papers_single_pass_first():
     assert planned.passes == 1 and oracle.calls == 1 and all(planned.paths)
 
 
+def test_the_second_sweep_runs_with_straightening_off(monkeypatch):
+    # issue 55: the sweep (tighten) was gated on straighten, so straighten=False dropped it too
+    from repro.core.windows import finishing
+
+    sweeps = []
+    real = finishing.tighten
+    monkeypatch.setattr(finishing, "tighten", lambda *args, **kw: sweeps.append(1) or real(*args, **kw))
+    grid = np.zeros((15, 15), np.uint8)
+    windows_plan(grid, [(0, 0), (14, 0)], (7, 14), Oracle(), tighten=True, straighten=False)
+    assert len(sweeps) == 2  # one a start
+    sweeps.clear()
+    windows_plan(grid, [(0, 0), (14, 0)], (7, 14), Oracle(), tighten=False, straighten=False)
+    assert sweeps == []
+
+
 @pytest.mark.slow  # asserts the shipped model's quality: retraining must not break make test
 def test_the_shipped_model_plans_a_48_map_through_windows_and_a_small_one_in_one_pass():
     from repro.core.planner import Planner, PlanOptions

@@ -219,8 +219,14 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
         f"Planner.plan --runtime auto ({chosen} {auto.predictor.precision}), float32 file, 1 thread": auto
     }
     views = PlanOptions(symmetries=8)
+    resizable = LiteRTPredictor(files["float32_resizable"])
+    # one view, 8 averaged and 8 chosen (issue 54) on the same file, interleaved with the rest
+    planners["Planner.plan 1 view, LiteRT float32 resizable, 1 thread"] = Planner(resizable)
+    planners["Planner.plan 8 views averaged (--views mean), LiteRT float32 resizable, 1 thread"] = Planner(
+        resizable, PlanOptions(symmetries=8, views="mean")
+    )
     planners["Planner.plan 8 views, LiteRT float32 resizable (one batch), 1 thread"] = Planner(
-        LiteRTPredictor(files["float32_resizable"]), views
+        resizable, views
     )
     if measurable_precisions():
         best = "bf16" if "bf16" in measurable_precisions() else "f32"

@@ -12,6 +12,8 @@ so it is refused). The int8 file runs as it is. ``openvino`` is an extra
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS, OURS
@@ -92,6 +94,7 @@ class OpenVINOPredictor(Predictor):
             "INFERENCE_PRECISION_HINT": "f32" if self.precision == "int8" else self.precision,
         }
         self._compiled: dict[tuple, object] = {}
+        self._lock = threading.Lock()
 
     def _request(self, shape: tuple[int, ...]):
         if shape not in self._compiled:
@@ -106,7 +109,13 @@ class OpenVINOPredictor(Predictor):
         return self._compiled[shape]
 
     def _run(self, x: np.ndarray) -> np.ndarray:
-        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one inference."""
+        """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one inference.
+        Threads sharing the predictor take turns: an infer request's output tensor is reused by
+        the next inference, so each answer is copied out before the next one runs (issue 55)."""
+        with self._lock:
+            return self._infer(x)
+
+    def _infer(self, x: np.ndarray) -> np.ndarray:
         request = self._request(tuple(x.shape))
         if self.precision == "int8":
             scale, zero = self.input["quantization"]
@@ -115,7 +124,7 @@ class OpenVINOPredictor(Predictor):
         if self.precision == "int8":
             scale, zero = self.output["quantization"]
             y = (y.astype(np.float32) - zero) * scale
-        return np.asarray(y, dtype=np.float32)
+        return np.array(y, dtype=np.float32)  # a copy: the request's tensor is overwritten next time
 
     def __call__(self, x: np.ndarray, chunk: int = 64) -> np.ndarray:
         """(B, n, m, 3) to (B, n, m): a resizable batch ``chunk`` maps a call, else one map."""

@@ -49,9 +49,13 @@ class Predictor:
         for sidecar in sidecars if path.suffix == ".keras" else sidecars[:1]:
             if sidecar.is_file():
                 try:
-                    return dict(json.loads(sidecar.read_text()).get("planning") or {})
-                except (OSError, ValueError):
-                    return {}
+                    record = json.loads(sidecar.read_text())
+                    return dict(record.get("planning") or {})
+                except (OSError, ValueError, AttributeError, TypeError):
+                    # a broken sidecar would plan by other settings without a word (issue 55)
+                    raise InputError(
+                        f"{sidecar} is not a readable sidecar JSON (repro export writes it anew)"
+                    ) from None
         return {}
 
     @property

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,7 @@ class LiteRTPredictor(Predictor):
         self.batches = bool(signature[0] < 0)  # a resizable batch: __call__ runs maps together
         self.precision = "f32" if self.input["dtype"] == np.float32 else "int8"
         self._shape = None
+        self._lock = threading.Lock()
 
     def _prepare(self, shape: tuple[int, ...], batch: int = 1) -> None:
         if self._shape == (batch, *shape):
@@ -90,7 +92,12 @@ class LiteRTPredictor(Predictor):
 
     def _run(self, x: np.ndarray) -> np.ndarray:
         """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one invoke
-        (3D: (B, n, n, n, 3) to (B, n, n, n))."""
+        (3D: (B, n, n, n, 3) to (B, n, n, n)). One thread at a time: an interpreter holds one
+        input and one output, so threads sharing a predictor take turns (issue 55)."""
+        with self._lock:
+            return self._invoke(x)
+
+    def _invoke(self, x: np.ndarray) -> np.ndarray:
         self._prepare(tuple(x.shape[1:-1]), len(x))
         scale, zero = self.input["quantization"]
         if self.input["dtype"] != np.float32:

@@ -90,3 +90,10 @@ def check_yaw(yaw: float, origin: str) -> None:
 def yaw_of(x: float, y: float, z: float, w: float) -> float:
     """The rotation about z of a quaternion (a ROS pose's orientation)."""
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def headings(points) -> list[float]:
+    """Each (x, y) point's yaw toward the next one, in radians; the last keeps the one before's
+    (a single point: 0). What a controller follows along a path, as nav2's planners give it."""
+    yaws = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(points, points[1:])]
+    return yaws + yaws[-1:] if yaws else [0.0] * len(points)

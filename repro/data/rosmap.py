@@ -7,7 +7,8 @@ p = (255 - x) / 255 (x / 255 with ``negate: 1``), then by mode:
 
 - trinary (the default): occupied (100) where p > occupied_thresh, free (0) where
   p < free_thresh, unknown (-1) between;
-- scale: the same ends, 99 (p - free) / (occupied - free) between, unknown where transparent;
+- scale: the same ends, 100 (p - free) / (occupied - free) between, rounded, unknown where
+  transparent (nav2's map_io; ROS 1's map_server used 99);
 - raw: the value x itself, unknown past 100.
 
 The occupancy values become the grid by ``repro.core.world.occupancy_grid``: occupied from 65
@@ -67,7 +68,7 @@ def occupancy_values(grey: np.ndarray, alpha: np.ndarray | None, meta: dict) -> 
     occupied, free = meta["occupied_thresh"], meta["free_thresh"]
     values = np.full(grey.shape, -1, np.int16)
     if meta["mode"] == "scale":
-        between = np.rint(99.0 * (p - free) / (occupied - free)).astype(np.int16)
+        between = np.rint(100.0 * (p - free) / (occupied - free)).astype(np.int16)  # nav2's factor
         values = np.where((p >= free) & (p <= occupied), between, values)
     values[p > occupied] = 100
     values[p < free] = 0
@@ -123,6 +124,11 @@ def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     try:
         with Image.open(path) as image:
             image.load()
+            if image.mode.startswith("I;16") or (image.mode == "I" and image.format == "PPM"):
+                # 16-bit grey: Pillow holds a PNG's or a PGM's levels on 0-65535 (a PGM's maxval
+                # scaled to it); convert() would clip them to 0-255, so every dark wall turned
+                # white. Scaled by the white level instead, Netpbm's rule.
+                return np.asarray(image, dtype=np.float64) * 255.0 / 65535.0, None
             has_alpha = "A" in image.getbands() or "transparency" in image.info
             mode = "RGBA" if has_alpha else "RGB"
             pixels = np.asarray(image.convert(mode), dtype=np.float64)

@@ -248,7 +248,9 @@ def _calibration(data, files: list[Path]) -> dict:
     """What int8 was calibrated on: a dataset's train split (with its sha256), or generated maps,
     and how many maps, as the int8 file's sidecar counts them (a train split shorter than asked
     gives all it has)."""
-    int8 = next(f for f in files if f.name.endswith("_int8.tflite"))
+    int8 = next((f for f in files if f.name.endswith("_int8.tflite")), None)
+    if int8 is None:  # a 3D model: no int8 file (repro.nn.export.VARIANTS_3D), nothing calibrated
+        return {"dataset": None, "dataset_sha256": None, "maps": 0}
     return {
         "dataset": str(data) if data else None,
         "dataset_sha256": sha256_file(data) if data else None,

@@ -19,6 +19,7 @@ from repro.data import authors
 from repro.data.dataset import Dataset
 from repro.data.mapstats import LENGTH_BINS, length_bin
 from repro.paper import evaluate
+from repro.paper.faithful import CHOSEN_ROW, FAITHFUL
 from repro.paper.scoring import Scorer
 from repro.registry import shipped
 
@@ -59,6 +60,12 @@ def authors_ten(
             if not cleanup and outcome["summary"]["op"] > best_op:
                 best, best_op = path.stem, outcome["summary"]["op"]
                 per_length[path.stem] = _op_by_length(outcome["fcn_lengths"][:, 0], ours[:, 0])
+    faithful = shipped(models_dir).get(FAITHFUL)
+    if faithful is not None:  # the chosen reading of 8 views (issue 54): README's headline row
+        outcome = scorer.single(
+            faithful.keras, "authors' 10x10 figure maps", data, symmetries=8, reading="best"
+        )
+        rows[CHOSEN_ROW] = outcome["summary"]
     per_length = {name: per_length[name] for name in (best, AUTHORS_NETWORK) if name}
     difference = theirs.lengths[:, 0] - ours[:, 0]
     # Where their network is not optimal, is its path as long as their own (non-optimal) A*'s?

@@ -17,6 +17,7 @@ from tqdm import tqdm
 
 from repro.config import OURS
 from repro.core.astar import astar_search, path_length
+from repro.core.choose import chosen_path
 from repro.core.grid import encode_batch
 from repro.core.metrics import at_least_found, path_steps, summarize
 from repro.core.predictor import Predictor
@@ -35,30 +36,52 @@ def predict_in_batches(predict: Predictor, x: np.ndarray, batch: int = 500, desc
     return np.concatenate(parts)
 
 
+def predicted(predict: Predictor, x: np.ndarray, reading: str, desc: str = ""):
+    """The averaged output of every map, and each view's apart where the chosen reading walks
+    them (``repro.core.choose``; (views, M, n, m)), else None: one prediction serves both."""
+    if reading == "best" and getattr(predict, "count", 1) > 1:
+        views = np.concatenate(
+            [
+                predict.each_view(x[i : i + max(1, 500 // predict.count)])
+                for i in range(0, len(x), max(1, 500 // predict.count))
+            ],
+            axis=1,
+        )
+        return np.mean(views, axis=0, dtype=np.float64).astype(np.float32), views
+    return predict_in_batches(predict, x, desc=desc), None
+
+
 def score_paths(
-    data: Dataset, predictions: np.ndarray, k: int, cleanup: bool = False, repredict: int = 0, predict=None
+    data: Dataset,
+    predictions: np.ndarray,
+    k: int,
+    cleanup: bool = False,
+    repredict: int = 0,
+    predict=None,
+    views=None,
 ) -> dict:
     """Reconstruct the first ``k`` starts' paths of every map; lengths are inf when not found.
 
-    ``repredict`` rounds use ``predict`` (a batch predictor) on the stuck ends (section 4).
+    ``repredict`` rounds use ``predict`` (a batch predictor) on the stuck ends (section 4);
+    ``views`` (each view's output apart) walks the chosen reading.
     """
     tasks = [[(s, goal) for s in starts[:k]] for starts, goal in zip(data.starts, data.goals)]
-    fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict)
+    fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict, views)
     return {"fcn_lengths": fcn, "astar_lengths": data.lengths[:, :k], "paths": paths}
 
 
-def walk_tasks(predictions, maps, tasks, cleanup=False, repredict=0, predict=None):
+def walk_tasks(predictions, maps, tasks, cleanup=False, repredict=0, predict=None, views=None):
     """Section 2.4's walk for each (start, goal) of ``tasks[i]`` on map i's one prediction:
-    the lengths (M, k; inf where not found) and the paths."""
+    the lengths (M, k; inf where not found) and the paths. With ``views`` (V, M, n, m), each
+    task's path is the chosen reading's (``repro.core.choose``), the average one more candidate."""
     fcn = np.full((len(maps), len(tasks[0]) if tasks else 0), math.inf)
     paths = []
+    options = {"cleanup": cleanup, "repredict": repredict, "predictor": predict}
     for i, pairs in enumerate(tasks):
-        found = [
-            reconstruct_path(
-                predictions[i], maps[i], s, g, cleanup=cleanup, repredict=repredict, predictor=predict
-            )
-            for s, g in pairs
-        ]
+        if views is not None:
+            found = [chosen_path(views[:, i], predictions[i], maps[i], s, g, **options)[0] for s, g in pairs]
+        else:
+            found = [reconstruct_path(predictions[i], maps[i], s, g, **options) for s, g in pairs]
         paths.append(found)
         for j, path in enumerate(found):
             if path is not None:
@@ -67,25 +90,35 @@ def walk_tasks(predictions, maps, tasks, cleanup=False, repredict=0, predict=Non
 
 
 def evaluate_single(
-    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+    predict: Predictor,
+    data: Dataset,
+    cleanup: bool = False,
+    desc: str = "",
+    repredict: int = 0,
+    reading="mean",
 ) -> dict:
-    """SR / OP / LR of one model on one single-path test set."""
+    """SR / OP / LR of one model on one single-path test set (``reading``: how views are read)."""
     x = encode_batch(data.maps, data.starts[:, :1], data.goals)
-    predictions = predict_in_batches(predict, x, desc=desc)
-    scored = score_paths(data, predictions, 1, cleanup, repredict, predict)
+    predictions, views = predicted(predict, x, reading, desc)
+    scored = score_paths(data, predictions, 1, cleanup, repredict, predict, views)
     summary = summarize(scored["fcn_lengths"][:, 0], scored["astar_lengths"][:, 0])
     return {"summary": summary, "predictions": predictions, **scored}
 
 
 def evaluate_multi(
-    predict: Predictor, data: Dataset, cleanup: bool = False, desc: str = "", repredict: int = 0
+    predict: Predictor,
+    data: Dataset,
+    cleanup: bool = False,
+    desc: str = "",
+    repredict: int = 0,
+    reading="mean",
 ) -> dict:
     """For 1, 2, 3 searched paths: >=1 / >=2 / 3 found, and OP / LR over every searched path."""
     rows, details = {}, {}
     for k in range(1, data.starts.shape[1] + 1):
         x = encode_batch(data.maps, data.starts[:, :k], data.goals)
-        predictions = predict_in_batches(predict, x, desc=f"{desc} {k} path(s)")
-        scored = score_paths(data, predictions, k, cleanup, repredict, predict)
+        predictions, views = predicted(predict, x, reading, f"{desc} {k} path(s)")
+        scored = score_paths(data, predictions, k, cleanup, repredict, predict, views)
         found = np.isfinite(scored["fcn_lengths"])
         summary = summarize(scored["fcn_lengths"].ravel(), scored["astar_lengths"].ravel())
         summary.update({f"found_at_least_{j}": at_least_found(found, j) for j in range(1, k + 1)})
@@ -95,7 +128,12 @@ def evaluate_multi(
 
 
 def evaluate_goals(
-    predict: Predictor, data: GoalSet, cleanup: bool = False, desc: str = "", repredict: int = 0
+    predict: Predictor,
+    data: GoalSet,
+    cleanup: bool = False,
+    desc: str = "",
+    repredict: int = 0,
+    reading="mean",
 ) -> dict:
     """The journal's one-to-many direction: for 1, 2, 3 goals in one pass, >=j found, OP / LR
     over every searched path, the share of maps with every path optimal or near it (the
@@ -104,9 +142,9 @@ def evaluate_goals(
     rows, details = {}, {}
     for k in range(1, data.goals.shape[1] + 1):
         x = encode_batch(data.maps, data.starts[:, None], data.goals[:, :k])
-        predictions = predict_in_batches(predict, x, desc=f"{desc} {k} goal(s)")
+        predictions, views = predicted(predict, x, reading, f"{desc} {k} goal(s)")
         tasks = [[(tuple(s), tuple(g)) for g in goals[:k]] for s, goals in zip(data.starts, data.goals)]
-        fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict)
+        fcn, paths = walk_tasks(predictions, data.maps, tasks, cleanup, repredict, predict, views)
         best = data.lengths[:, :k]
         found = np.isfinite(fcn)
         summary = summarize(fcn.ravel(), best.ravel())

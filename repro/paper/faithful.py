@@ -8,6 +8,8 @@ from repro.paper import numbers as paper_numbers
 from repro.paper.tables import _ci, _num, markdown_table
 
 FAITHFUL = "fcn_10_released"  # the faithful 10x10 model: the paper's protocol on maps like the authors'
+# beyond the paper (issue 54): 8 views, each walked, the shortest legal path kept (repro.core.choose)
+CHOSEN_ROW = f"{FAITHFUL}, 8 views, the shortest walk kept"
 READINGS = (
     ("the paper's text (the walk alone, section 2.4)", ""),
     ("the authors' release (the walk, then its loop and zig-zag clean-up)", " + clean-up"),
@@ -63,5 +65,17 @@ def headline_table(results: dict) -> str:
                     _num(paper_op),
                 ]
             )
+    chosen = (results.get("authors_10") or {}).get("rows", {}).get(CHOSEN_ROW)
+    if chosen is not None:
+        rows.append(
+            [
+                f"{FAITHFUL}, the authors' 10x10 maps, 8 views, the shortest walk kept (not in the paper)",
+                chosen["paths"],
+                _num(chosen["sr"]),
+                _num(paper_numbers.SINGLE[10][10][0]),
+                _num(chosen["op"]),
+                _num(paper_op),
+            ]
+        )
     header = ["model and maps", "maps", "SR % ours", "SR % paper", "OP % ours", "OP % paper"]
     return markdown_table(header, rows)

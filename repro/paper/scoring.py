@@ -17,8 +17,6 @@ from pathlib import Path
 
 from repro.core.views import Views
 from repro.data.dataset import Dataset
-from repro.nn.model import load_model
-from repro.nn.predict import keras_predictor
 from repro.paper import evaluate
 
 THREADS = 2  # LiteRT threads for the batches of make paper (the machines here have 2 cores)
@@ -43,40 +41,65 @@ class Scorer:
 
                 self._predictors[path] = LiteRTPredictor(lite, num_threads=THREADS)
             else:
-                self._predictors[path] = keras_predictor(load_model(path))
+                self._predictors[path] = _keras(path)
         return Views(self._predictors[path], symmetries)
 
     def keras(self, model_path) -> evaluate.Predictor:
         """The ``.keras`` model itself, in Keras (the run-time study times a Keras call)."""
         path = Path(model_path).resolve()
         if ("keras", path) not in self._predictors:
-            self._predictors[("keras", path)] = keras_predictor(load_model(path))
+            self._predictors[("keras", path)] = _keras(path)
         return self._predictors[("keras", path)]
 
     def single(
-        self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0, symmetries=1
+        self,
+        model_path,
+        set_name: str,
+        data: Dataset,
+        *,
+        cleanup=False,
+        repredict=0,
+        symmetries=1,
+        reading="mean",
     ) -> dict:
-        """``evaluate.evaluate_single`` of one model on the set called ``set_name``."""
-        return self._score("single", model_path, set_name, data, cleanup, repredict, symmetries)
+        """``evaluate.evaluate_single`` of one model on the set called ``set_name``; several views
+        read by ``reading`` (``"mean"``: averaged, ``"best"``: chosen, ``repro.core.choose``)."""
+        return self._score("single", model_path, set_name, data, cleanup, repredict, symmetries, reading)
 
     def multi(
-        self, model_path, set_name: str, data: Dataset, *, cleanup=False, repredict=0, symmetries=1
+        self,
+        model_path,
+        set_name: str,
+        data: Dataset,
+        *,
+        cleanup=False,
+        repredict=0,
+        symmetries=1,
+        reading="mean",
     ) -> dict:
         """``evaluate.evaluate_multi`` of one model on the multi-path set called ``set_name``."""
-        return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries)
+        return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries, reading)
 
-    def goals(self, model_path, set_name: str, data, *, symmetries=1) -> dict:
+    def goals(self, model_path, set_name: str, data, *, symmetries=1, reading="mean") -> dict:
         """``evaluate.evaluate_goals`` (one start, 1-3 goals) of one model on a ``GoalSet``."""
-        return self._score("goals", model_path, set_name, data, False, 0, symmetries)
+        return self._score("goals", model_path, set_name, data, False, 0, symmetries, reading)
 
-    def _score(self, kind, model_path, set_name, data, cleanup, repredict, symmetries) -> dict:
-        key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries)
+    def _score(
+        self, kind, model_path, set_name, data, cleanup, repredict, symmetries, reading="mean"
+    ) -> dict:
+        reading = reading if symmetries > 1 else "mean"  # one view: one reading
+        key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries, reading)
         if key not in self._outcomes:
             evaluate_set = getattr(evaluate, f"evaluate_{kind}")  # single, multi or goals
             desc = f"{Path(model_path).stem} on {set_name}" + (f", K={repredict}" if repredict else "")
-            desc += f", {symmetries} views" if symmetries > 1 else ""
+            desc += f", {symmetries} views ({reading})" if symmetries > 1 else ""
             self._outcomes[key] = evaluate_set(
-                self.predictor(model_path, symmetries), data, cleanup=cleanup, repredict=repredict, desc=desc
+                self.predictor(model_path, symmetries),
+                data,
+                cleanup=cleanup,
+                repredict=repredict,
+                desc=desc,
+                reading=reading,
             )
             self._sets[key] = data
         return self._outcomes[key]
@@ -85,7 +108,7 @@ class Scorer:
         """(label, set, predictions, k) of every cell scored with the paper's walk alone (no
         clean-up, no re-prediction, one view), multi-path sets once per number of searched paths."""
         for key, outcome in self._outcomes.items():
-            path, set_name, kind, cleanup, repredict, symmetries = key
+            path, set_name, kind, cleanup, repredict, symmetries, _ = key
             if cleanup or repredict or symmetries > 1:
                 continue
             if kind == "goals":
@@ -100,3 +123,11 @@ class Scorer:
     def evaluations(self) -> int:
         """How many (model, set, variant) cells were computed: a test counts them."""
         return len(self._outcomes)
+
+
+def _keras(path: Path) -> evaluate.Predictor:
+    """A ``.keras`` model in Keras: TensorFlow loads here, not when the tables are rendered."""
+    from repro.nn.model import load_model
+    from repro.nn.predict import keras_predictor
+
+    return keras_predictor(load_model(path))

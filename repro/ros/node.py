@@ -18,6 +18,7 @@ request. SIGINT and SIGTERM end it cleanly: exit 130 and 0.
 
 from __future__ import annotations
 
+import math
 import signal
 import sys
 
@@ -30,7 +31,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from repro.core.world import OCCUPIED_PERCENT, MapGeometry, occupancy_grid, yaw_of
+from repro.core.world import OCCUPIED_PERCENT, MapGeometry, headings, occupancy_grid, yaw_of
 from repro.files import InputError
 
 NAME = "repro_planner"
@@ -58,7 +59,7 @@ class PlannerNode(Node):
         latched = QoSProfile(
             depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
         )
-        self.grid = self.geometry = self.frame = None
+        self.grid = self.geometry = self.frame = self.refused = None
         self.initial = None
         self.create_subscription(OccupancyGrid, "map", self.on_map, latched)
         self.create_subscription(PoseWithCovarianceStamped, "initialpose", self.on_initial_pose, 10)
@@ -101,8 +102,11 @@ class PlannerNode(Node):
             )
         except (InputError, ValueError) as error:
             self.get_logger().error(f"map refused: {error}")
+            # the previous map is forgotten: planning on it would cross the new map's walls
+            self.grid, self.refused = None, str(error)
             return
         self.grid, self.geometry, self.frame = grid, geometry, message.header.frame_id or "map"
+        self.refused = None
         self.get_logger().info(
             f"map {grid.shape[1]}x{grid.shape[0]} cells of {info.resolution:g} m in frame {self.frame}, "
             f"{int(unknown_cells.sum())} unknown (planned as {unknown})"
@@ -114,7 +118,10 @@ class PlannerNode(Node):
         path.header.frame_id = self.frame or "map"
         path.header.stamp = self.get_clock().now().to_msg()
         if self.grid is None:
-            self.get_logger().warning("no plan: no map received yet on 'map'")
+            if self.refused:
+                self.get_logger().warning(f"no map: the last one was refused ({self.refused})")
+            else:
+                self.get_logger().warning("no plan: no map received yet on 'map'")
             return path
         try:
             start = self._cell(start_pose, "start")
@@ -128,12 +135,15 @@ class PlannerNode(Node):
             why = "the goal is unreachable" if found.unreachable else "the network missed it"
             self.get_logger().warning(f"no plan from {start} to {goal}: {why}")
             return path
-        for x, y in self.geometry.path_to_world(found.path):
+        points = self.geometry.path_to_world(found.path)
+        for (x, y), yaw in zip(points, headings(points), strict=True):
             pose = PoseStamped()
             pose.header = path.header
             pose.pose.position.x, pose.pose.position.y = x, y
-            pose.pose.orientation.w = 1.0
+            # along the path, as nav2's planners give it; the goal keeps its own orientation
+            pose.pose.orientation.z, pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
             path.poses.append(pose)
+        path.poses[-1].pose.orientation = goal_pose.pose.orientation
         self.get_logger().info(
             f"plan {start} -> {goal}: {len(found.path) - 1} steps, "
             f"{found.length * self.geometry.resolution:.3f} m ({found.source})"

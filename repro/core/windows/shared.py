@@ -24,7 +24,7 @@ def shared_pass(run: WindowRun, grid, starts, goal, level: Level) -> list:
         return window_walk(prediction, grid, starts[i], goal, run.movement, rounded, run.config)
 
     paths = walk_in_views(run, len(starts), predict, walk)
-    if level is Level.TOP and run.config.straighten:
+    if level is Level.TOP and (run.config.straighten or run.config.tighten):  # finish() runs each apart
         # The caller's own map fits one window: its walks get the finishing's straight lines
         # too (on open ground the network's walk wanders; a line is legal and shorter). With
         # several starts in the pass, the second sweep too: the network learnt one start a
