@@ -231,9 +231,46 @@ def test_goal_pose_plans_from_the_initial_pose_and_publishes_the_path(session):
     assert cells[0] == START and cells[-1] == GOAL
 
 
+def test_a_parameter_change_at_run_time_is_refused_in_words(session):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    node, client_node, log = session
+    client = client_node.create_client(SetParameters, "/repro_planner/set_parameters")
+    assert client.wait_for_service(timeout_sec=30)
+    call = SetParameters.Request()
+    value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=8)
+    call.parameters = [Parameter(name="symmetries", value=value)]
+    future = client.call_async(call)
+    rclpy.spin_until_future_complete(client_node, future, timeout_sec=30)
+    result = future.result().results[0]
+    assert not result.successful and "reads its parameters once, at start" in result.reason
+    assert "parameter change refused: symmetries" in log.read_text()
+
+
 def test_sigterm_ends_the_node_cleanly(session):
     node, _, log = session
     node.send_signal(signal.SIGTERM)
     assert node.wait(timeout=30) == 0
     print(log.read_text())  # the node's own log of the requests above (pytest -s shows it)
     assert "Traceback" not in log.read_text()
+
+
+@pytest.mark.parametrize(
+    "param, message",
+    [
+        ("threads:=abc", "parameter threads must be a whole number"),
+        ("threads:=1.5", "parameter threads must be a whole number"),
+        ("symmetries:=eight", "parameter symmetries must be a whole number"),
+        ("unknown_is_free:=maybe", "parameter unknown_is_free must be true or false"),
+        ("occupied_thresh:=0.65", "map_server's occupied_thresh 0.65 is 65"),
+        ("occupied_thresh:=150", "got 150"),
+        ("symmetries:=3", "parameter symmetries must be one of 1, 4, 8"),
+    ],
+)
+def test_a_bad_parameter_is_one_line_and_exit_2(param, message):
+    env = {**os.environ, **local_dds(150 + os.getpid() % 50)}
+    command = [sys.executable, "-m", "repro", "ros", "--ros-args", "-p", param]
+    done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=env, timeout=60)
+    assert done.returncode == 2, done.stderr[-1500:]
+    assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr

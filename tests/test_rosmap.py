@@ -143,3 +143,21 @@ def test_plan_reads_a_yaml_map_and_answers_in_metres(tmp_path, capsys):
     assert code == 2 and "metres X,Y need --world" in err
     code, _, err = run(capsys, "--map", yaml_map, "--world", "--start", "9.0,9.0", "--goal=-0.72,2.03")
     assert code == 2 and "lies off the map" in err
+
+
+def test_png_onto_the_picture_a_yaml_map_names_is_refused_before_any_work(tmp_path, capsys):
+    yaml_path = write_map(tmp_path, [[255] * 6] * 4)
+    before = (tmp_path / "m.png").read_bytes()
+    argv = ["--map", yaml_path, "--start", "0,0", "--goal", "3,5", "--png", str(tmp_path / "m.png")]
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and "is the map's picture file" in err
+    assert (tmp_path / "m.png").read_bytes() == before
+
+
+def test_trinary_mode_averages_alpha_into_the_colour_as_map_server_does(tmp_path):
+    # RGBA: (255, 255, 255, 0) -> mean 191.25, p = 0.25: unknown; opaque white: free;
+    # (0, 0, 0, 0) -> mean 0: occupied. Grey + alpha (255, 0) -> mean 127.5, p = 0.5: unknown.
+    rgba = np.array([[[255, 255, 255, 0], [255, 255, 255, 255], [0, 0, 0, 0]]], np.uint8)
+    assert read_yaml(write_map(tmp_path, rgba, "RGBA")).values.tolist() == [[-1, 0, 100]]
+    grey_alpha = np.array([[[255, 0], [255, 255]]], np.uint8)
+    assert read_yaml(write_map(tmp_path, grey_alpha, "LA")).values.tolist() == [[-1, 0]]

@@ -6,6 +6,8 @@ function of the pipeline.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from repro.cli import (
     cell_points,
     cleanup_option,
@@ -28,7 +30,11 @@ def _plan_command(args) -> int:
     from repro.drawing import draw, save_png
 
     if args.png:
-        inputs = (("--map", args.map), ("--scen", args.scen), ("--model", args.model))
+        inputs = [("--map", args.map), ("--scen", args.scen), ("--model", args.model)]
+        if args.map and str(args.map).lower().endswith((".yaml", ".yml")) and Path(args.map).is_file():
+            from repro.data.rosmap import image_of  # the picture the YAML names is read too
+
+            inputs.append(("map's picture", image_of(args.map)))
         check_output_path(args.png, (".png",), "--png", inputs)
     options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
     # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.

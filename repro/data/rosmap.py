@@ -41,6 +41,17 @@ class RosMap:
     geometry: MapGeometry
 
 
+def image_of(path) -> Path | None:
+    """The picture a map_server YAML file names, resolved beside it; None where the YAML names
+    none it can read (``read_yaml`` says why when the map is read)."""
+    path = Path(path)
+    try:
+        image = Path(_metadata(path)["image"])
+    except (InputError, KeyError, TypeError):
+        return None
+    return image if image.is_absolute() else path.parent / image
+
+
 def read_yaml(path, unknown: str = "obstacle") -> RosMap:
     """A map_server YAML file and its picture, by map_server's rule (the module docstring)."""
     path = Path(path)
@@ -50,20 +61,25 @@ def read_yaml(path, unknown: str = "obstacle") -> RosMap:
         image_path = path.parent / image_path
     if not image_path.is_file():
         raise InputError(f"{path}: its image {image_path} does not exist")
-    grey, alpha = _pixels(image_path)
-    values = occupancy_values(grey, alpha, meta)
+    grey, alpha, colours = _pixels(image_path)
+    values = occupancy_values(grey, alpha, meta, colours)
     grid, unknown_cells = occupancy_grid(values, unknown=unknown)
     origin = meta["origin"]
     geometry = MapGeometry(meta["resolution"], origin[0], origin[1], *grid.shape)
     return RosMap(values, grid, unknown_cells, unknown, geometry)
 
 
-def occupancy_values(grey: np.ndarray, alpha: np.ndarray | None, meta: dict) -> np.ndarray:
-    """map_server's occupancy value of each pixel (grey and alpha 0-255)."""
+def occupancy_values(grey: np.ndarray, alpha: np.ndarray | None, meta: dict, colours: int = 3) -> np.ndarray:
+    """map_server's occupancy value of each pixel (grey and alpha 0-255; ``colours``: the
+    picture's colour channels, 1 grey or 3)."""
     if meta["mode"] == "raw":
         values = grey.round().astype(np.int16)
         values[values > 100] = -1
         return values
+    if meta["mode"] == "trinary" and alpha is not None:
+        # map_server averages every channel, alpha too, in trinary mode (its image_loader:
+        # avg_channels is all of them there), so a transparent white pixel reads as grey
+        grey = (grey * colours + alpha) / (colours + 1)
     p = grey / 255.0 if meta["negate"] else (255.0 - grey) / 255.0
     occupied, free = meta["occupied_thresh"], meta["free_thresh"]
     values = np.full(grey.shape, -1, np.int16)
@@ -117,8 +133,9 @@ def _metadata(path: Path) -> dict:
     return meta
 
 
-def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """Grey (the mean of the colour channels, 0-255) and alpha (0-255, None where opaque)."""
+def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
+    """Grey (the mean of the colour channels, 0-255), alpha (0-255, None where the picture has
+    none) and the count of colour channels (1 for grey, 3 for colour)."""
     from PIL import Image, UnidentifiedImageError
 
     try:
@@ -128,11 +145,12 @@ def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                 # 16-bit grey: Pillow holds a PNG's or a PGM's levels on 0-65535 (a PGM's maxval
                 # scaled to it); convert() would clip them to 0-255, so every dark wall turned
                 # white. Scaled by the white level instead, Netpbm's rule.
-                return np.asarray(image, dtype=np.float64) * 255.0 / 65535.0, None
+                return np.asarray(image, dtype=np.float64) * 255.0 / 65535.0, None, 1
             has_alpha = "A" in image.getbands() or "transparency" in image.info
+            colours = 1 if image.mode in ("L", "LA", "1") else 3
             mode = "RGBA" if has_alpha else "RGB"
             pixels = np.asarray(image.convert(mode), dtype=np.float64)
     except (UnidentifiedImageError, OSError, SyntaxError):
         raise InputError(f"map image {path} is not a readable picture") from None
     grey = pixels[..., :3].mean(axis=2)
-    return grey, (pixels[..., 3] if has_alpha else None)
+    return grey, (pixels[..., 3] if has_alpha else None), colours

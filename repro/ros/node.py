@@ -27,6 +27,8 @@ import rclpy
 from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
 from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -49,13 +51,41 @@ PARAMETERS = {
 }
 
 
+OCCUPANCY_FORM = "an occupancy value 0-100 (map_server's occupied_thresh 0.65 is 65)"
+
+
+def check_settings(settings: dict) -> dict:
+    """The parameters' values checked at start, each wrong one refused in one line."""
+    from repro.config import SYMMETRY_COUNTS, VIEW_READINGS
+
+    threshold = settings["occupied_thresh"]
+    if not 0 <= threshold <= 100:
+        raise InputError(f"parameter occupied_thresh must be {OCCUPANCY_FORM}, got {threshold}")
+    if settings["threads"] < 1:
+        raise InputError(f"parameter threads must be at least 1, got {settings['threads']}")
+    if settings["symmetries"] not in SYMMETRY_COUNTS:
+        raise InputError(f"parameter symmetries must be one of {', '.join(map(str, SYMMETRY_COUNTS))}")
+    if settings["views"] not in VIEW_READINGS:
+        raise InputError(
+            f"parameter views must be one of {', '.join(VIEW_READINGS)}, got {settings['views']!r}"
+        )
+    return settings
+
+
 class PlannerNode(Node):
     def __init__(self):
         super().__init__(NAME)
         for name, default in PARAMETERS.items():
-            self.declare_parameter(name, default)
-        self.settings = {name: self.get_parameter(name).value for name in PARAMETERS}
+            try:
+                self.declare_parameter(name, default)
+            except ParameterException:  # a value of another type: rclpy's traceback, one line here
+                kind = {bool: "true or false", int: "a whole number", str: "a name"}[type(default)]
+                kind = OCCUPANCY_FORM if name == "occupied_thresh" else kind
+                raise InputError(f"parameter {name} must be {kind} (default {default!r})") from None
+        self.settings = check_settings({name: self.get_parameter(name).value for name in PARAMETERS})
         self.planner = self._open()  # once: every map and request after uses it
+        # read once, at start: a change at run time is refused in words, never silently ignored
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         latched = QoSProfile(
             depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
         )
@@ -67,6 +97,12 @@ class PlannerNode(Node):
         self.publisher = self.create_publisher(Path, "plan", 10)
         self.create_service(GetPlan, "make_plan", self.on_make_plan)
         self.get_logger().info(f"ready: {self._describe()}")
+
+    def _on_set_parameters(self, parameters):
+        names = ", ".join(p.name for p in parameters)
+        reason = f"{names}: the node reads its parameters once, at start; restart it with the new value"
+        self.get_logger().warning(f"parameter change refused: {reason}")
+        return SetParametersResult(successful=False, reason=reason)
 
     def _describe(self) -> str:
         s = self.settings
