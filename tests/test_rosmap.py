@@ -94,11 +94,30 @@ def test_colour_is_the_mean_of_the_channels(tmp_path):
         ({"resolution": 0}, "positive number of metres"),
         ({"free_thresh": 0.8}, "free_thresh < occupied_thresh"),
         ({"image": "missing.png"}, "does not exist"),
+        ({"image": "null"}, "image must be a picture's file name, got None"),
+        ({"image": "5"}, "image must be a picture's file name, got 5"),
+        ({"image": "[a, b]"}, "image must be a picture's file name"),
+        ({"image": "sub"}, "is a directory, not a picture"),
+        ({"image": "/dev/zero"}, "is not a regular file"),
+        ({"negate": 0.5}, "negate is 0 or 1, got 0.5"),
+        ({"resolution": "true"}, "resolution must be a number, got True"),
+        ({"occupied_thresh": "high"}, "occupied_thresh must be a number"),
+        ({"origin": "[0.0, 0.0]"}, r"origin is \[x, y, yaw\]"),
     ],
 )
 def test_a_yaml_map_it_cannot_read_faithfully_is_one_line(tmp_path, meta, message):
+    (tmp_path / "sub").mkdir()
     with pytest.raises(InputError, match=message):
         read_yaml(write_map(tmp_path, GREYS, **meta))
+
+
+def test_a_picture_past_pillows_safe_size_is_one_line(tmp_path, monkeypatch):
+    from PIL import Image
+
+    path = write_map(tmp_path, [[255] * 40] * 40)
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 100)  # 1600 pixels: past twice the limit
+    with pytest.raises(InputError, match="more pixels than Pillow reads safely"):
+        read_yaml(path)
 
 
 def test_cells_and_metres_convert_both_ways():

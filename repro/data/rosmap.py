@@ -59,6 +59,10 @@ def read_yaml(path, unknown: str = "obstacle") -> RosMap:
     image_path = Path(meta["image"])
     if not image_path.is_absolute():
         image_path = path.parent / image_path
+    if image_path.is_dir():
+        raise InputError(f"{path}: its image {image_path} is a directory, not a picture")
+    if image_path.exists() and not image_path.is_file():
+        raise InputError(f"{path}: its image {image_path} is not a regular file (a pipe or a device)")
     if not image_path.is_file():
         raise InputError(f"{path}: its image {image_path} does not exist")
     grey, alpha, colours = _pixels(image_path)
@@ -108,29 +112,30 @@ def _metadata(path: Path) -> dict:
     if missing:
         raise InputError(f"{path}: a map_server YAML file needs {', '.join(missing)}")
     meta = {**DEFAULTS, **meta}
-    try:
-        meta["resolution"] = float(meta["resolution"])
-        origin = [float(v) for v in meta["origin"]]
-        meta["occupied_thresh"], meta["free_thresh"] = (
-            float(meta["occupied_thresh"]),
-            float(meta["free_thresh"]),
-        )
-        meta["negate"] = int(meta["negate"])
-    except (TypeError, ValueError):
-        raise InputError(
-            f"{path}: resolution, origin [x, y, yaw], thresholds and negate must be numbers"
-        ) from None
-    if len(origin) != 3:
-        raise InputError(f"{path}: origin is [x, y, yaw], got {len(origin)} numbers")
+    if not isinstance(meta["image"], str) or not meta["image"]:
+        raise InputError(f"{path}: image must be a picture's file name, got {meta['image']!r}")
+    for key in ("resolution", "occupied_thresh", "free_thresh"):
+        meta[key] = _number(path, key, meta[key])
+    if meta["negate"] not in (0, 1) or isinstance(meta["negate"], float) and not meta["negate"].is_integer():
+        raise InputError(f"{path}: negate is 0 or 1, got {meta['negate']!r}")
+    meta["negate"] = int(meta["negate"])
+    if not isinstance(meta["origin"], list) or len(meta["origin"]) != 3:
+        raise InputError(f"{path}: origin is [x, y, yaw], got {meta['origin']!r}")
+    origin = [_number(path, "origin", v) for v in meta["origin"]]
     check_yaw(origin[2], str(path))
     meta["origin"] = origin
     if meta["mode"] not in MODES:
         raise InputError(f"{path}: mode must be one of {', '.join(MODES)}, got {meta['mode']!r}")
-    if meta["negate"] not in (0, 1):
-        raise InputError(f"{path}: negate is 0 or 1, got {meta['negate']}")
     if not 0 <= meta["free_thresh"] < meta["occupied_thresh"] <= 1:
         raise InputError(f"{path}: thresholds must satisfy 0 <= free_thresh < occupied_thresh <= 1")
     return meta
+
+
+def _number(path: Path, key: str, value) -> float:
+    """A YAML number (YAML's true and false are no numbers here), or one line naming the key."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"{path}: {key} must be a number, got {value!r}")
+    return float(value)
 
 
 def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
@@ -150,6 +155,9 @@ def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
             colours = 1 if image.mode in ("L", "LA", "1") else 3
             mode = "RGBA" if has_alpha else "RGB"
             pixels = np.asarray(image.convert(mode), dtype=np.float64)
+    except Image.DecompressionBombError:
+        limit = Image.MAX_IMAGE_PIXELS
+        raise InputError(f"map image {path} has more pixels than Pillow reads safely ({limit:,})") from None
     except (UnidentifiedImageError, OSError, SyntaxError):
         raise InputError(f"map image {path} is not a readable picture") from None
     grey = pixels[..., :3].mean(axis=2)
