@@ -90,11 +90,15 @@ def _path_lines(result: PlanResult, single: bool) -> list[str]:
         name = _name(result, p, label(index, single))
         if p.found:
             text = f"{name}: {len(p.path) - 1} steps, length {p.length:.3f}"
-            text += f" ({source_words(p.source)})"
+            text += f" ({source_words(p.source)}" + (
+                f": the network's plan stopped, {p.reason})" if p.reason else ")"
+            )
             text += "; its stations from the exit search" if p.searched else ""
         else:
             text = f"{name}: not found"
-            if p.unreachable:
+            if p.reason:
+                text += f" (the plan stopped: {p.reason}; --fallback astar answers with A*)"
+            elif p.unreachable:
                 text += " (the goal is unreachable)"
             elif p.source is None:
                 text += " (the goal is reachable: the network missed it)"

@@ -48,25 +48,24 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     assert AUTHORS_NETWORK in ten["op_by_length"]
     assert set(ten["op_by_length"]) <= {ten["best_model"], AUTHORS_NETWORK}
     assert results["authors_views"]["fcn_10_released, 8 views"]["paths"] == 4  # beside the one view
+    assert results["authors_views"]["fcn_10_released, 8 views chosen"]["paths"] == 4  # issue 54
+    from repro.paper.faithful import CHOSEN_ROW
+
+    assert ten["rows"][CHOSEN_ROW]["paths"] == 4  # README's headline row
     assert "fcn_10_released" in ten["rows"] and ten["best_model"] in (None, *ten["rows"])
 
     views = results["views"]
     assert views["single"][10][20]["paths"] == 4 and set(views["single"]) == {10, 15}
-    assert {"ms_one_view", "ms_views"} <= set(views["single"][15][10])
+    assert {"ms_one_view", "ms_views", "chosen"} <= set(views["single"][15][10])
     assert list(views["multi"]) == [
-        "fcn_15",
-        "fcn_15, 8 views",
-        "fcn_15_released",
-        "fcn_15_released, 8 views",
-        "fcn_15_multi",
-        "fcn_15_multi, 8 views",
-        "fcn_15_multi_released",
-        "fcn_15_multi_released, 8 views",
+        f"{name}{row}"
+        for name in ("fcn_15", "fcn_15_released", "fcn_15_multi", "fcn_15_multi_released")
+        for row in ("", ", 8 views", ", 8 views chosen")
     ]
     assert views["multi"]["fcn_15, 8 views"]["released"][3]["paths"] == 12  # 4 maps x 3 searched paths
 
     goals = results["goals"]  # issue 30: one start to 1-3 goals, both sets read in reverse
-    assert list(goals)[:2] == ["fcn_15", "fcn_15, 8 views"]
+    assert list(goals)[:3] == ["fcn_15", "fcn_15, 8 views", "fcn_15, 8 views chosen"]
     assert set(goals["fcn_15"]) == {"generated", "released"}
     assert goals["fcn_15_multi_released, 8 views"]["released"][3]["paths"] == 12
     assert {"near_optimal_all", "nearest_right"} <= set(goals["fcn_15"]["generated"][2])
@@ -90,6 +89,8 @@ def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_p
     assert text.startswith("# Prose stays") and text.endswith("More prose.\n") and "old numbers" not in text
     assert "| 10x10 | 20x20 | 4 |" in text and "](results/bars_single.png)" in text
     assert "| 10x10, 8 views | 20x20 | 4 |" in text and "| fcn_15_released, 8 views |" in text
+    assert "| fcn_15_released, 8 views chosen |" in text and "SR / OP %, the shortest walk kept" in text
+    assert "No 3D table: fcn3d_10 is not shipped yet" in text  # issue 56: said, not left out
     assert "## One start to several goals" in text and "released multi-path set read in reverse" in text
     for figure in (
         "examples_single",

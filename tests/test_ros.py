@@ -266,11 +266,14 @@ def test_sigterm_ends_the_node_cleanly(session):
         ("occupied_thresh:=0.65", "map_server's occupied_thresh 0.65 is 65"),
         ("occupied_thresh:=150", "got 150"),
         ("symmetries:=3", "parameter symmetries must be one of 1, 4, 8"),
+        ("model:=", "Couldn't parse parameter override rule: '-p model:='"),
+        ("--params-file", "Couldn't parse params file"),
     ],
 )
-def test_a_bad_parameter_is_one_line_and_exit_2(param, message):
+def test_a_bad_parameter_is_one_line_and_exit_2(param, message, tmp_path):
     env = {**os.environ, **local_dds(150 + os.getpid() % 50)}
-    command = [sys.executable, "-m", "repro", "ros", "--ros-args", "-p", param]
+    argv = ["--params-file", str(tmp_path / "missing.yaml")] if param == "--params-file" else ["-p", param]
+    command = [sys.executable, "-m", "repro", "ros", "--ros-args", *argv]
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=env, timeout=60)
     assert done.returncode == 2, done.stderr[-1500:]
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr

@@ -40,7 +40,7 @@ def _plan_command(args) -> int:
     # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.
     movement = args.corner_rule or ("none" if args.scen else "paper")
     options["movement"], options["symmetries"], options["views"] = movement, args.symmetries, args.views
-    options["mode"], options["window"] = args.mode, args.window
+    options["mode"], options["window"], options["budget"] = args.mode, args.window, args.budget
     if args.scen:
         if args.start or args.goal or args.png:
             raise InputError("--scen plans the file's tasks: give no --start, --goal or --png with it")
@@ -79,6 +79,21 @@ def _plan_command(args) -> int:
     if args.png:  # after the result, so that a failing picture does not hide it
         save_png(result, args.png)
     return 0 if result.complete else 1
+
+
+def budget_seconds(text: str) -> float | None:
+    """``--budget``: positive seconds, or ``none`` for no bound."""
+    import argparse
+
+    if text.lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = 0.0
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds or none, got {text!r}")
+    return value
 
 
 def point_dims(points) -> int:
@@ -169,6 +184,14 @@ def add(sub) -> None:
         "side a fixed-size model takes)",
     )
     reconstruction_options(p)
+    p.add_argument(
+        "--budget",
+        type=budget_seconds,
+        default=OURS.plan_budget,
+        metavar="SECONDS",
+        help=f"time a plan may take (default {OURS.plan_budget:g}; none: no bound); past it the fallback's "
+        "path, or no path, with the reason",
+    )
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")
     p.add_argument("--compare", action="store_true", help="add the A* optimum and the length ratio")
     p.add_argument("--png", type=nonempty, default=None, help="write a picture of the result")

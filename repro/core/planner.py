@@ -17,8 +17,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from repro.config import SYMMETRY_COUNTS
+from repro.config import OURS, SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
+from repro.core.budget import Budget, Budgeted, OverBudget, running
 from repro.core.choose import check_reading, chosen_path
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
@@ -48,6 +49,8 @@ class PlanOptions:
     # walk and the average's; "mean", the average's walk alone. Windows read the average.
     views: str = "best"
     windows: WindowsConfig = field(default_factory=WindowsConfig)  # every setting of the windows
+    # seconds a plan may take (None: no bound); past them its fallback answers (repro.core.budget)
+    budget: float | None = OURS.plan_budget
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
@@ -62,6 +65,8 @@ class PlanOptions:
         if self.fallback not in (None, "astar"):
             raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
         check_reading(self.views)
+        if self.budget is not None and not (isinstance(self.budget, int | float) and self.budget > 0):
+            raise InputError(f"--budget must be a positive number of seconds, got {self.budget!r}")
         if self.symmetries not in SYMMETRY_COUNTS:
             names = ", ".join(map(str, SYMMETRY_COUNTS))
             raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
@@ -93,7 +98,8 @@ class Planner:
                 f"{self.predictor.window} cells a side, so its windows are at most that"
             )
         # a fixed-size file plans smaller maps padded with obstacles, in one pass as in windows
-        self.views = Views(Padded(self.predictor), self.options.symmetries)
+        self.views = Views(Budgeted(Padded(self.predictor)), self.options.symmetries)
+        self.cancel = None  # a threading.Event another thread may set: the plan ends at its next pass
 
     def window_for(self, shape) -> int:
         """The window side on a map of ``shape``: the one asked for, but no larger than the map's
@@ -145,12 +151,17 @@ class Planner:
         counted = Counted(self.views)
         clock = time.perf_counter()
         prediction, found, searched, winners = np.zeros(grid.shape, np.float32), {}, set(), {}
+        stopped = None
         if walked:
-            prediction, found, searched, winners = self._walk(grid, walked, counted, mode)
+            try:
+                with running(Budget(options.budget, self.cancel)):
+                    prediction, found, searched, winners = self._walk(grid, walked, counted, mode)
+            except OverBudget as error:  # every path of the plan is the fallback's, or none
+                stopped, found = str(error), dict.fromkeys(walked)
         total = time.perf_counter() - clock
         seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
         cut_off = set()
-        if any(path is None for path in found.values()) and not options.compare:
+        if any(path is None for path in found.values()) and not options.compare and stopped is None:
             # Whether a missed end could reach the other at all: one flood from the shared end.
             shared = goals[0] if len(goals) == 1 else starts[0]
             ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
@@ -158,6 +169,7 @@ class Planner:
         results = [self._result(grid, task, found, cut_off, len(goals) > 1) for task in tasks]
         for task, result in zip(tasks, results, strict=True):
             result.searched = task in searched
+            result.reason = stopped if task in found else None
             result.view = winners.get(task) if result.source == "fcn" else None
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
             results.sort(key=lambda r: math.inf if r.length is None else r.length)

@@ -23,6 +23,7 @@ class PathResult:
     goal: tuple[int, int] | None = None  # this path's goal (the plan's goal unless several were given)
     unreachable: bool = False  # no path at all joins start and goal (A* or a flood said so)
     searched: bool = False  # windows: the network's walks between stations of the exit search
+    reason: str | None = None  # why the network gave no path: past the time budget, or cancelled
     view: int | str | None = None  # the chosen reading's winner: a view's index or "mean" (repro.core.choose)
 
     @property
@@ -120,6 +121,7 @@ class PlanResult:
                     "unreachable": p.unreachable,
                     "searched": p.searched,
                     "view": p.view,
+                    "reason": p.reason,
                     "path": [list(c) for c in p.path] if p.path else None,
                     **(
                         {"path_world": self.geometry.path_to_world(p.path) if p.path else None}

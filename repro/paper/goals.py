@@ -22,17 +22,19 @@ from repro.registry import FAMILIES, find
 def one_to_many(scorer, models_dir: Path, goal_sets: dict) -> dict:
     """{model label: {set name: {goals k: summary}}} for every 15x15 family shipped, 1 and 8 views
     (``scorer``: a ``repro.paper.scoring.Scorer``)."""
-    from repro.paper.symmetric import VIEWS, label  # the scorer's side: TensorFlow
+    from repro.paper.symmetric import READINGS, label  # the scorer's side
 
     table = {}
     for family in FAMILIES:
         model = find(models_dir, PAPER.multi_size, family)
         if model is None:
             continue
-        for views in (1, VIEWS):
-            name = model.name if views == 1 else label(model.name)
+        for views, reading in ((1, "mean"), *READINGS):
+            name = model.name if views == 1 else label(model.name, reading)
             table[name] = {
-                set_name: scorer.goals(model.keras, f"goals {set_name}", data, symmetries=views)["rows"]
+                set_name: scorer.goals(
+                    model.keras, f"goals {set_name}", data, symmetries=views, reading=reading
+                )["rows"]
                 for set_name, data in goal_sets.items()
             }
     return table

@@ -112,8 +112,10 @@ def single_table(single: dict) -> str:
 def views_single_table(table: dict, views: int) -> str:
     """The single-path cells with ``views`` views averaged, and the time per map of 1 and of ``views``."""
     rows = []
+    chosen = any("chosen" in s for row in table.values() for s in row.values())
     for trained, row in sorted(table.items(), key=lambda kv: int(kv[0])):
         for tested, s in sorted(row.items(), key=lambda kv: int(kv[0])):
+            best = [_sr_op(s["chosen"]) if "chosen" in s else "-"] if chosen else []
             rows.append(
                 [
                     f"{trained}x{trained}, {views} views",
@@ -122,10 +124,12 @@ def views_single_table(table: dict, views: int) -> str:
                     _ci(s, "sr"),
                     _ci(s, "op"),
                     _ci(s, "lr", 3),
+                    *best,
                     f"{s['ms_one_view']:.2f} / {s['ms_views']:.2f}",
                 ]
             )
     header = ["trained", "tested", "maps", "SR % [95% CI]", "OP % [95% CI]", "LR [95% CI]"]
+    header += ["SR / OP %, the shortest walk kept"] if chosen else []
     return markdown_table(header + [f"ms per map, 1 / {views} views"], rows)
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import signal
 import sys
+import threading
 
 import numpy as np
 import rclpy
@@ -29,13 +30,16 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.exceptions import ParameterException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from repro.config import OURS
 from repro.core.world import OCCUPIED_PERCENT, MapGeometry, headings, occupancy_grid, yaw_of
 from repro.files import InputError
 
+RCLError = rclpy_implementation.RCLError  # what rclpy.init raises on arguments rcl cannot parse
 NAME = "repro_planner"
 PARAMETERS = {
     "model": "",  # a file or a shipped model's name; "": plan's default (the general model)
@@ -46,6 +50,7 @@ PARAMETERS = {
     "threads": 1,
     "corner_rule": "paper",
     "fallback": "",  # "astar": A*'s path where the network's is not found
+    "budget": OURS.plan_budget,  # seconds a plan may take (repro.core.budget); 0: no bound
     "occupied_thresh": OCCUPIED_PERCENT,
     "unknown_is_free": False,
 }
@@ -61,6 +66,10 @@ def check_settings(settings: dict) -> dict:
     threshold = settings["occupied_thresh"]
     if not 0 <= threshold <= 100:
         raise InputError(f"parameter occupied_thresh must be {OCCUPANCY_FORM}, got {threshold}")
+    if settings["budget"] < 0:
+        raise InputError(
+            f"parameter budget is seconds a plan may take (0: no bound), got {settings['budget']}"
+        )
     if settings["threads"] < 1:
         raise InputError(f"parameter threads must be at least 1, got {settings['threads']}")
     if settings["symmetries"] not in SYMMETRY_COUNTS:
@@ -79,7 +88,12 @@ class PlannerNode(Node):
             try:
                 self.declare_parameter(name, default)
             except ParameterException:  # a value of another type: rclpy's traceback, one line here
-                kind = {bool: "true or false", int: "a whole number", str: "a name"}[type(default)]
+                kind = {
+                    bool: "true or false",
+                    int: "a whole number",
+                    float: "a number with a point (30.0)",
+                    str: "a name",
+                }[type(default)]
                 kind = OCCUPANCY_FORM if name == "occupied_thresh" else kind
                 raise InputError(f"parameter {name} must be {kind} (default {default!r})") from None
         self.settings = check_settings({name: self.get_parameter(name).value for name in PARAMETERS})
@@ -119,6 +133,7 @@ class PlannerNode(Node):
             views=s["views"],
             movement=s["corner_rule"],
             fallback=s["fallback"] or None,
+            budget=float(s["budget"]) or None,
         )
         # no shape: a name picks its resizable file, and the default is the general model's
         model = resolve_model(s["model"]) if s["model"] else default_model((0, 0))
@@ -169,6 +184,7 @@ class PlannerNode(Node):
         found = result.paths[0]
         if not found.found:
             why = "the goal is unreachable" if found.unreachable else "the network missed it"
+            why = f"the plan stopped, {found.reason}" if found.reason else why
             self.get_logger().warning(f"no plan from {start} to {goal}: {why}")
             return path
         points = self.geometry.path_to_world(found.path)
@@ -213,10 +229,21 @@ def run(ros_args: list[str]) -> int:
     """Start the node, serve until SIGINT (exit 130) or SIGTERM (exit 0)."""
     stopped = {}
 
+    cancel = threading.Event()  # set by a signal: a plan in flight ends at its next pass
+
     def stop(number, frame):
         stopped["signal"] = number
+        cancel.set()
 
-    rclpy.init(args=["repro", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    from repro.core.runtime import silenced
+
+    try:
+        with silenced(2):  # rcl logs "Failed to parse global arguments" too: the one line is below
+            rclpy.init(args=["repro", *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    except RCLError as error:  # rcl's own parse of --ros-args: a bad -p rule, a missing params file
+        said = str(error).split("failed to initialize rcl: ", 1)[-1].split(". Error:", 1)[0]
+        print(f"error: the ROS arguments: {said}", file=sys.stderr)
+        return 2
     previous = {s: signal.signal(s, stop) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
@@ -225,6 +252,7 @@ def run(ros_args: list[str]) -> int:
         except InputError as error:  # a bad parameter: one line, as every stage says it
             print(f"error: {error}", file=sys.stderr)
             return 2
+        node.planner.cancel = cancel
         while not stopped and rclpy.ok():
             rclpy.spin_once(node, timeout_sec=0.1)
     finally:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import heapq
 
 from repro.core.astar import reachable
+from repro.core.budget import check
 from repro.core.grid import Movement, Point, neighbours
 from repro.core.windows.config import Level
 from repro.core.windows.geometry import octile
@@ -36,6 +37,7 @@ def search_chain(grid, start: Point, goal: Point, reach: int, movement: Movement
     parent, flooded = {start: None}, set()
     heap = [(octile(start, goal), 0.0, start)]
     while heap:
+        check()  # the plan's time budget (repro.core.budget): a big map's search is long
         _, cost, here = heapq.heappop(heap)
         r0, c0 = max(0, here[0] - reach), max(0, here[1] - reach)
         r1, c1 = min(rows, here[0] + reach + 1), min(cols, here[1] + reach + 1)

@@ -1,0 +1,70 @@
+"""A plan's time budget and its cancellation (issue 55; not in the paper): nothing waits unbounded.
+
+``Budget`` is checked between the planner's network passes (``Budgeted``, around its predictor)
+and between the exit search's floods (``check``, through the plan's context), so a plan past
+its seconds, or cancelled from another thread (a node told to stop), ends at the next pass. The
+planner then answers with its fallback's path (A*) where one is asked for, else no path, and
+says why. numpy only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import threading
+import time
+
+import numpy as np
+
+from repro.core.predictor import Predictor
+
+
+class OverBudget(Exception):
+    """Raised at the first check past the deadline, or once cancelled; its text says which."""
+
+
+class Budget:
+    """``seconds`` from now (None: no deadline), and an optional ``cancel`` event."""
+
+    def __init__(self, seconds: float | None = None, cancel: threading.Event | None = None):
+        self.seconds, self.cancel = seconds, cancel
+        self.deadline = None if seconds is None else time.monotonic() + seconds
+
+    def check(self) -> None:
+        if self.cancel is not None and self.cancel.is_set():
+            raise OverBudget("cancelled")
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise OverBudget(f"past the time budget of {self.seconds:g} s")
+
+
+_CURRENT: contextvars.ContextVar[Budget | None] = contextvars.ContextVar("budget", default=None)
+
+
+@contextlib.contextmanager
+def running(budget: Budget):
+    """``budget`` is the one ``check`` sees in this thread until the block ends."""
+    token = _CURRENT.set(budget)
+    try:
+        yield budget
+    finally:
+        _CURRENT.reset(token)
+
+
+def check() -> None:
+    """The current plan's budget checked (nothing where no plan set one)."""
+    budget = _CURRENT.get()
+    if budget is not None:
+        budget.check()
+
+
+class Budgeted(Predictor):
+    """Another predictor whose every call first checks the current budget."""
+
+    def __init__(self, inner: Predictor):
+        self.inner = inner
+        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
+        self.batches, self.precision = inner.batches, inner.precision
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        check()
+        return self.inner(x)

@@ -1,0 +1,77 @@
+"""A plan's time budget and cancellation (issue 55): nothing waits unbounded, and it says why."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from repro.core.astar import astar, path_length
+from repro.core.planner import Planner, PlanOptions
+from repro.core.predictor import FunctionPredictor
+from repro.files import InputError
+from tests.conftest import ROOT
+from tests.oracle import Oracle
+
+
+def slow(seconds: float):
+    oracle = Oracle()
+
+    def predict(x):
+        time.sleep(seconds)
+        return oracle(x)
+
+    return FunctionPredictor(predict)
+
+
+GRID = np.zeros((60, 60), np.uint8)
+GRID[10:50, 30] = 1
+START, GOAL = (0, 0), (59, 59)
+
+
+def test_past_its_budget_a_plan_answers_with_the_fallback_and_says_why():
+    options = PlanOptions(mode="windows", budget=0.5, fallback="astar")
+    clock = time.monotonic()
+    result = Planner(slow(0.3), options).plan(GRID, [START], GOAL)
+    assert time.monotonic() - clock < 5
+    path = result.paths[0]
+    assert path.source == "astar" and path.reason == "past the time budget of 0.5 s"
+    assert path.length == pytest.approx(path_length(astar(GRID, START, GOAL)))
+    assert result.to_json()["paths"][0]["reason"] == "past the time budget of 0.5 s"
+
+
+def test_without_a_fallback_it_gives_no_path_and_the_reason():
+    result = Planner(slow(0.3), PlanOptions(mode="windows", budget=0.5)).plan(GRID, [START], GOAL)
+    assert not result.paths[0].found and "time budget" in result.paths[0].reason
+    from repro.drawing import draw
+
+    assert "the plan stopped: past the time budget of 0.5 s" in draw(result)
+
+
+def test_a_cancelled_plan_ends_at_its_next_pass():
+    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None))
+    planner.cancel = threading.Event()
+    threading.Timer(0.3, planner.cancel.set).start()
+    clock = time.monotonic()
+    result = planner.plan(GRID, [START], GOAL)
+    assert time.monotonic() - clock < 2 and result.paths[0].reason == "cancelled"
+
+
+def test_within_its_budget_a_plan_is_the_networks_and_a_bad_budget_is_one_line():
+    result = Planner(Oracle(), PlanOptions(mode="windows", budget=60)).plan(GRID, [START], GOAL)
+    assert result.paths[0].source == "fcn" and result.paths[0].reason is None
+    with pytest.raises(InputError, match="--budget must be a positive number of seconds"):
+        PlanOptions(budget=0)
+
+
+def test_the_cli_takes_seconds_or_none(tmp_path, capsys):
+    from tests.plan_cli import run
+
+    (tmp_path / "m.txt").write_text("....\n....\n")
+    model = str(ROOT / "export" / "fcn_10_float32_resizable.tflite")
+    argv = ["--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "1,3", "--model", model]
+    assert run(capsys, *argv, "--budget", "none")[0] == 0
+    code, _, err = run(capsys, *argv, "--budget", "0")
+    assert code == 2 and "positive number of seconds or none" in err
