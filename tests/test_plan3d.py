@@ -158,3 +158,19 @@ def test_the_cli_refuses_mixed_points_and_a_3d_map_with_2d_points(exported3d, tm
     (tmp_path / "ragged.txt").write_text(". .\n. .\n\n. . .\n")
     code, _, err = run(capsys, "--map", str(tmp_path / "ragged.txt"), "--start", "0,0,0", "--goal", "1,0,0")
     assert code == 2 and "layers differ" in err
+
+
+def test_make_parity_rows_a_shipped_3d_model_against_keras(exported3d):
+    from repro.bench.parity import parity_3d, parity_table
+
+    folder, _ = exported3d
+    rows = parity_3d(folder, maps=6)
+    assert [r["runtime"] for r in rows] == [
+        "Keras",
+        "LiteRT float32",
+        "LiteRT float16",
+        "LiteRT float32_resizable",
+    ]
+    float32 = rows[1]
+    assert float32["max_abs_error"] < 1e-4 and rows[0]["model"] == f"fcn3d_{N}"
+    assert f"| fcn3d_{N} | test (6) | LiteRT float16 |" in parity_table(rows)

@@ -112,6 +112,52 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
             )
             if label.startswith("test") and micro_maps:
                 rows.append(_micro_row(base, lite["int8"], data.subset(slice(0, micro_maps)), x[:micro_maps]))
+    return rows + parity_3d(models_dir, maps)
+
+
+def _walked_3d(data, output) -> tuple[list, dict]:
+    """The 3D walk on each map's output: its paths, and SR / OP against the set's A* lengths."""
+    from repro.core.grid3d import path_length3
+    from repro.core.walk3d import reconstruct_path3
+
+    paths = [
+        reconstruct_path3(output[i], data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i]))
+        for i in range(len(data))
+    ]
+    lengths = np.array([path_length3(p) if p else np.inf for p in paths])
+    return paths, summarize(lengths, data.lengths[:, 0])
+
+
+def parity_3d(models_dir, maps: int) -> list[dict]:
+    """Each shipped 3D model (issue 56): LiteRT's float files against Keras on its own test maps."""
+    from repro.nn.export import VARIANTS_3D
+    from repro.paper.three_d import test_split_3d
+
+    rows = []
+    for shipped_model in shipped(models_dir, dims=3).values():
+        files = {v: shipped_model.tflite(v) for v in (*VARIANTS_3D, "float32_resizable")}
+        if not all(path.is_file() for path in files.values()):
+            continue
+        data = test_split_3d(shipped_model.size, limit=maps)
+        x = encode_batch(data.maps, data.starts, data.goals)
+        reference = keras_predictor(load_model(shipped_model.keras))(x)
+        paths, summary = _walked_3d(data, reference)
+        base = {"model": shipped_model.name, "n": shipped_model.size, "maps": f"test ({len(data)})"}
+        rows.append({**base, "runtime": "Keras", "sr": summary["sr"], "op": summary["op"], "same_paths": 1.0})
+        for variant, path in files.items():
+            output = LiteRTPredictor(path)(x)
+            lite_paths, lite = _walked_3d(data, output)
+            rows.append(
+                {
+                    **base,
+                    "runtime": f"LiteRT {variant}",
+                    "max_abs_error": float(np.abs(output - reference).max()),
+                    "mean_abs_error": float(np.abs(output - reference).mean()),
+                    "same_paths": float(np.mean([a == b for a, b in zip(lite_paths, paths)])),
+                    "sr": lite["sr"],
+                    "op": lite["op"],
+                }
+            )
     return rows
 
 
