@@ -231,6 +231,23 @@ def test_goal_pose_plans_from_the_initial_pose_and_publishes_the_path(session):
     assert cells[0] == START and cells[-1] == GOAL
 
 
+def test_a_burst_of_25_requests_is_answered_every_one(session):
+    node, client_node, log = session
+    geometry = MapGeometry(RESOLUTION, *ORIGIN, len(FIRST), len(FIRST[0]))
+    client = client_node.create_client(GetPlan, "make_plan")
+    assert client.wait_for_service(timeout_sec=30)
+    futures = []
+    for _ in range(25):
+        call = GetPlan.Request()
+        call.start, call.goal = pose(START, geometry), pose(GOAL, geometry)
+        futures.append(client.call_async(call))
+    end = time.monotonic() + 60
+    while not all(f.done() for f in futures) and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.1)
+    assert sum(f.done() for f in futures) == 25
+    assert all(f.result().plan.poses for f in futures)
+
+
 def test_a_parameter_change_at_run_time_is_refused_in_words(session):
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters

@@ -51,6 +51,7 @@ PARAMETERS = {
     "corner_rule": "paper",
     "fallback": "",  # "astar": A*'s path where the network's is not found
     "budget": OURS.plan_budget,  # seconds a plan may take (repro.core.budget); 0: no bound
+    "queue_depth": 100,  # make_plan requests held while one is planned (rclpy's default: 10)
     "occupied_thresh": OCCUPIED_PERCENT,
     "unknown_is_free": False,
 }
@@ -70,6 +71,8 @@ def check_settings(settings: dict) -> dict:
         raise InputError(
             f"parameter budget is seconds a plan may take (0: no bound), got {settings['budget']}"
         )
+    if settings["queue_depth"] < 1:
+        raise InputError(f"parameter queue_depth must be at least 1, got {settings['queue_depth']}")
     if settings["threads"] < 1:
         raise InputError(f"parameter threads must be at least 1, got {settings['threads']}")
     if settings["symmetries"] not in SYMMETRY_COUNTS:
@@ -109,7 +112,9 @@ class PlannerNode(Node):
         self.create_subscription(PoseWithCovarianceStamped, "initialpose", self.on_initial_pose, 10)
         self.create_subscription(PoseStamped, "goal_pose", self.on_goal_pose, 10)
         self.publisher = self.create_publisher(Path, "plan", 10)
-        self.create_service(GetPlan, "make_plan", self.on_make_plan)
+        # a burst of requests waits in the queue (rclpy's default keeps 10 and drops the rest)
+        requests = QoSProfile(depth=int(self.settings["queue_depth"]), reliability=ReliabilityPolicy.RELIABLE)
+        self.create_service(GetPlan, "make_plan", self.on_make_plan, qos_profile=requests)
         self.get_logger().info(f"ready: {self._describe()}")
 
     def _on_set_parameters(self, parameters):
