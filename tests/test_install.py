@@ -60,7 +60,6 @@ def run_blocked(*argv: str, cwd=None) -> subprocess.CompletedProcess:
             ["plan", "--map", "tests/maps/rooms.txt", "--start", "0,0", "--goal", "5,4", "--png", "x.png"],
             "--png needs matplotlib",
         ),
-        (["plan", "--map", "m.png", "--start", "0,0", "--goal", "5,4"], "a picture map needs PIL"),
         (
             [
                 "plan",
@@ -96,6 +95,8 @@ def test_a_feature_without_its_extra_says_which_to_install_in_one_line(tmp_path,
     [
         (["ros", "--ros-args", "-p", "model:=fcn_20"], "repro ros needs rclpy", "ros"),
         (["plan", "--map", "m.yaml", "--start", "0,0", "--goal", "1,1"], "a ROS YAML map needs yaml", "maps"),
+        # issue 55: Pillow alone is enough, the maps extra brings it (not the whole pipeline)
+        (["plan", "--map", "m.png", "--start", "0,0", "--goal", "5,4"], "a picture map needs PIL", "maps"),
     ],
 )
 def test_the_robot_features_without_their_extra_say_which_to_install(argv, message, extra):

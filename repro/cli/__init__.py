@@ -193,7 +193,7 @@ EXTRAS = {
     "pipeline": ("tensorflow", "keras", "scipy", "matplotlib", "PIL", "tqdm"),
     "micro": ("tflite_micro",),
     "bench": ("tcod",),
-    "maps": ("yaml",),
+    "maps": ("yaml", "PIL"),
     "ros": ("rclpy",),
 }
 
@@ -236,7 +236,10 @@ def check_extras(args) -> None:
     """One line naming the extra to install where an optional module is missing."""
     for module, what in _needed(args):
         if not _installed(module):
-            extra = next(name for name, modules in EXTRAS.items() if module in modules)
+            # the smallest extra that brings it: a picture map needs maps (Pillow), not the pipeline
+            extra = min(
+                (name for name, modules in EXTRAS.items() if module in modules), key=lambda n: len(EXTRAS[n])
+            )
             raise InputError(f'{what} needs {module}, which is not installed: pip install "repro[{extra}]"')
 
 
