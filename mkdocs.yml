@@ -1,6 +1,8 @@
 site_name: repro — one-shot path planning with an FCN
 site_description: Kulvicius et al.'s one-shot path planner, reproduced, shipped and run on a robot
 docs_dir: docs
+exclude_docs: |
+  hooks.py
 site_dir: site
 strict: true
 theme:

@@ -23,6 +23,11 @@ def test_the_site_builds_strictly_with_the_cli_reference_generated(tmp_path):
     for option in ("--tie-break", "--unknown", "--world", "--ros-args"):  # from the parsers themselves
         assert option in cli, option
     assert (tmp_path / "results" / "examples_single.png").is_file()
+    # issue 55: names keep their capitals, hooks.py stays out of the site, and the included
+    # results files' titles sit below the benchmarks page's own (one h1: the page's)
+    assert "ROS 2" in cli and "ros 2" not in cli and not (tmp_path / "hooks.py").exists()
+    assert "<td><code>ros_args</code></td>\n<td>required</td>" not in cli
+    assert (tmp_path / "benchmarks" / "index.html").read_text().count("<h1") == 1
 
 
 def test_the_readme_stays_short_and_its_headline_table_is_the_one_make_paper_writes():
