@@ -27,7 +27,8 @@ def add(sub) -> None:
         "the planner as a ROS 2 node (repro_planner: map, make_plan, goal_pose -> plan)",
         "Example: repro ros --ros-args -p model:=fcn_20_general -p corner_rule:=none -r __ns:=/robot1. "
         "Parameters: model, mode, symmetries, views, runtime, threads, corner_rule, fallback, "
-        "budget (seconds), queue_depth, occupied_thresh (0-100), unknown_is_free. SIGINT exits 130, SIGTERM 0.",
+        "budget (seconds), queue_depth, occupied_thresh (0-100), unknown_is_free. "
+        "SIGINT exits 130, SIGTERM 0.",
     )
     p.add_argument("ros_args", nargs="*", help="--ros-args and ROS 2's own arguments after it")
     p.set_defaults(handler=_ros)
