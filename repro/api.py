@@ -29,6 +29,7 @@ __all__ = [
     "EXPORT_DIR",
     "PlanResult",
     "default_model",
+    "open_model",
     "open_predictor",
     "paper_model",
     "plan",
@@ -182,6 +183,14 @@ def open_predictor(model_path, threads: int = 1, runtime: str = "auto", precisio
     return KerasPredictor(load_model(model_path), path=model_path)
 
 
+def open_model(model=None, shape=(0, 0), threads: int = 1, runtime: str = "auto", precision: str = "auto"):
+    """The one way a model is opened to plan (``plan``, ``plan_scenarios``, the ROS node): the
+    file or shipped name given, else the default for a map of ``shape`` ((0, 0): any shape, the
+    resizable file), as a ``Predictor``."""
+    path = resolve_model(model, shape) if model else default_model(shape)
+    return open_predictor(path, threads, runtime, precision)
+
+
 def plan(
     grid,
     starts,
@@ -217,8 +226,7 @@ def plan(
         starts, goal = world_points(geometry, starts, goal)
     if predictor is None:
         shape = np.shape(grid) if np.ndim(grid) == 3 else check_grid(grid).shape
-        model = resolve_model(model, shape) if model else default_model(shape)
-        predictor = open_predictor(model, threads, runtime, precision)
+        predictor = open_model(model, shape, threads, runtime, precision)
     result = Planner(predictor, planner_options).plan(grid, starts, goal)
     if geometry is not None:
         unknown = getattr(grid, "unknown", None)
@@ -252,9 +260,7 @@ def plan_scenarios(
     if not scenarios:
         raise InputError("the scenario file lists no task")
     options = PlanOptions(**options)
-    shape = check_grid(grid).shape
-    model = resolve_model(model, shape) if model else default_model(shape)
-    planner = Planner(open_predictor(model, threads, runtime, precision), options)
+    planner = Planner(open_model(model, check_grid(grid).shape, threads, runtime, precision), options)
     tasks = []
     for scenario in scenarios:
         result = planner.plan(grid, [scenario.start], scenario.goal)

@@ -234,7 +234,9 @@ def test_goal_pose_plans_from_the_initial_pose_and_publishes_the_path(session):
 def test_a_burst_of_25_requests_is_answered_every_one(session):
     node, client_node, log = session
     geometry = MapGeometry(RESOLUTION, *ORIGIN, len(FIRST), len(FIRST[0]))
-    client = client_node.create_client(GetPlan, "make_plan")
+    # the client's own queue holds the burst too: a writer keeps only its last `depth` requests
+    deep = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    client = client_node.create_client(GetPlan, "make_plan", qos_profile=deep)
     assert client.wait_for_service(timeout_sec=30)
     futures = []
     for _ in range(25):

@@ -128,7 +128,7 @@ class PlannerNode(Node):
         return f"model {self.planner.predictor.name}, mode {s['mode']}, corner rule {s['corner_rule']}"
 
     def _open(self):
-        from repro.api import default_model, open_predictor, resolve_model
+        from repro.api import open_model
         from repro.core.planner import Planner, PlanOptions
 
         s = self.settings
@@ -141,8 +141,7 @@ class PlannerNode(Node):
             budget=float(s["budget"]) or None,
         )
         # no shape: a name picks its resizable file, and the default is the general model's
-        model = resolve_model(s["model"]) if s["model"] else default_model((0, 0))
-        return Planner(open_predictor(model, int(s["threads"]), s["runtime"]), options)
+        return Planner(open_model(s["model"] or None, (0, 0), int(s["threads"]), s["runtime"]), options)
 
     def on_map(self, message: OccupancyGrid) -> None:
         info = message.info
