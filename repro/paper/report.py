@@ -39,14 +39,13 @@ def tables_markdown(results: dict) -> str:
         "",
     ]
     timing = results.get("timing") or {}
-    costs = [
-        f"`make {part}` {t['minutes']} min"
-        for part, t in sorted(timing.items())
-        if t.get("minutes") is not None and not t.get("limit")
+    timed = [
+        (part, t) for part, t in sorted(timing.items()) if t.get("minutes") is not None and not t.get("limit")
     ]
-    if costs:
-        cpu = next(t["cpu"] for t in timing.values() if t.get("minutes") is not None)
-        parts += [f"Computed by {' and '.join(costs)}, on {cpu}, 2 cores.", ""]
+    if timed:
+        # each part on its own CPU: the two may have run in different sessions, on different machines
+        costs = [f"`make {part}` {t['minutes']} min on {t['cpu']}" for part, t in timed]
+        parts += [f"Computed by {' and '.join(costs)}, 2 cores.", ""]
     if results.get("limit"):
         parts += [f"**Smoke run: {results['limit']} maps per set, not the paper's protocol.**", ""]
     if results.get("manifest"):
