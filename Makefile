@@ -151,7 +151,7 @@ train-general: data/general_20.npz
 # text's network with 3x3x3 kernels, one run (our choice: an epoch of 10^3 takes over an hour on 2
 # cores). A run carried between sessions: cp -r carry/fcn3d_10 runs/ first, then make train-3d.
 data/single3d_%.npz: | $(STAMP)
-	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --out $@
+	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --tie-break authors --out $@
 
 train-3d: RUNS = 1
 train-3d: data/single3d_10.npz

@@ -81,9 +81,6 @@ class Choices:
     memory_check_floor: int = 256 * 2**20  # a pass needing less is not checked (about 100k cells)
     # Not in the paper: our choice. plan draws a map in the terminal up to this many cells a side
     # (past it, --draw asks), and --png keeps its picture within figure_inches a side.
-    # Not in the paper: our choice (issue 55). Seconds a plan may take (the API, repro plan and the
-    # ROS node); past them the planner answers with its fallback (A*) or no path, and says why.
-    plan_budget: float = 60.0
     draw_cells: int = 120
     figure_inches: float = 12.0
     # Not in the paper: our choice. --runtime auto runs a float file on OpenVINO in bf16 on a CPU

@@ -203,10 +203,11 @@ def test_make_data_rebuilds_each_set_with_the_tie_break_its_model_was_trained_on
     (their manifests' sha256); the sets named for the authors' rule say it."""
     text = (ROOT / "Makefile").read_text()
     rules = re.findall(r"^(data/\S+\.npz):.*\n\t(.*repro data.*)$", text, flags=re.MULTILINE)
-    assert len(rules) == 8  # the paper's two rules, data-extra's four and the experiment's two
+    assert len(rules) == 9  # the paper's two rules, data-extra's four, the experiment's two, 3D's
     assert "OURS_TIES := --tie-break ours" in text and dataset.MAKE_DATA_TIE_BREAK == "ours"
     for target, recipe in rules:
-        expected = "--tie-break authors" if "authors" in target else "$(OURS_TIES)"
+        # issue 56's 3D set came after the choice: the authors' rule, as the release draws it
+        expected = "--tie-break authors" if "authors" in target or "3d" in target else "$(OURS_TIES)"
         assert expected in recipe, target
     extra = re.search(r"^data-extra:(.*(?:\\\n.*)*)", text, flags=re.MULTILINE).group(1)
     assert "data/released_authors_10.npz" in extra  # the calibration set of the next fcn_10_released

@@ -230,7 +230,11 @@ def test_the_api_takes_integer_points_and_arrays_and_refuses_the_rest():
 
 def test_a_point_on_the_command_line_is_digits_only(tmp_path, capsys):
     code, _, err = run(capsys, "--map", empty(tmp_path / "m.npy"), "--start", "0,0", "--goal", "9_0,9")
-    assert code == 2 and one_line(err) and "expected ROW,COL in digits, got '9_0,9'" in err
+    assert (
+        code == 2
+        and one_line(err)
+        and "expected ROW,COL in digits (Z,ROW,COL on a 3-D map), got '9_0,9'" in err
+    )
 
 
 def test_stage_messages_name_what_the_user_gave(tmp_path, capsys):

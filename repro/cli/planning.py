@@ -19,6 +19,7 @@ from repro.cli import (
     stage,
 )
 from repro.config import MODES, OURS
+from repro.core.budget import DEFAULT_BUDGET
 from repro.core.windows.config import DEFAULT_WINDOW
 from repro.core.world import UNKNOWN_AS
 from repro.files import InputError, check_output_path, json_text
@@ -187,9 +188,9 @@ def add(sub) -> None:
     p.add_argument(
         "--budget",
         type=budget_seconds,
-        default=OURS.plan_budget,
+        default=DEFAULT_BUDGET,
         metavar="SECONDS",
-        help=f"time a plan may take (default {OURS.plan_budget:g}; none: no bound); past it the fallback's "
+        help=f"time a plan may take (default {DEFAULT_BUDGET:g}; none: no bound); past it the fallback's "
         "path, or no path, with the reason",
     )
     p.add_argument("--fallback", choices=("astar",), default=None, help="A* for paths the network misses")

@@ -18,6 +18,10 @@ import numpy as np
 
 from repro.core.predictor import Predictor
 
+# Not in the paper: our choice (issue 55). Seconds a plan may take by default (the API, repro plan
+# and the ROS node); past them the planner answers with its fallback (A*) or no path, and says why.
+DEFAULT_BUDGET = 60.0
+
 
 class OverBudget(Exception):
     """Raised at the first check past the deadline, or once cancelled; its text says which."""

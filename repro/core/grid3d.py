@@ -43,6 +43,15 @@ _RULES = tuple((sum(map(abs, m)), _orderings(m)) for m in MOVES3)
 STEP_LENGTHS = (0.0, 1.0, math.sqrt(2.0), math.sqrt(3.0))  # by the count of axes a step changes
 
 
+def is_grid3d(grid) -> bool:
+    """Whether ``grid`` is a (z, row, col) map: the planner's and the API's 3D branch. A ragged
+    list is no 3D map (its own checks name it)."""
+    try:
+        return np.ndim(grid) == 3
+    except ValueError:  # numpy's "inhomogeneous shape"
+        return False
+
+
 def check_grid3(grid) -> np.ndarray:
     """Return ``grid`` as an (n, m, k) uint8 0/1 array, or raise InputError naming the problem."""
     try:

@@ -17,11 +17,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from repro.config import OURS, SYMMETRY_COUNTS
+from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
-from repro.core.budget import Budget, Budgeted, OverBudget, running
+from repro.core.budget import DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
 from repro.core.choose import check_reading, chosen_path
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
+from repro.core.grid3d import is_grid3d
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, check_reconstruction, reconstruct_path
 from repro.core.result import PathResult, PlanResult
@@ -50,7 +51,7 @@ class PlanOptions:
     views: str = "best"
     windows: WindowsConfig = field(default_factory=WindowsConfig)  # every setting of the windows
     # seconds a plan may take (None: no bound); past them its fallback answers (repro.core.budget)
-    budget: float | None = OURS.plan_budget
+    budget: float | None = DEFAULT_BUDGET
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
@@ -133,7 +134,7 @@ class Planner:
         ``goal`` may be several goals with one start (the journal's other direction, not in this
         paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
-        if np.ndim(grid) == 3:  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
+        if is_grid3d(grid):  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
             from repro.core.planner3d import plan_3d
 
             return plan_3d(self.predictor, options, grid, starts, goal)

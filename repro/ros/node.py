@@ -35,7 +35,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from repro.config import OURS
+from repro.core.budget import DEFAULT_BUDGET
 from repro.core.world import OCCUPIED_PERCENT, MapGeometry, headings, occupancy_grid, yaw_of
 from repro.files import InputError
 
@@ -50,7 +50,7 @@ PARAMETERS = {
     "threads": 1,
     "corner_rule": "paper",
     "fallback": "",  # "astar": A*'s path where the network's is not found
-    "budget": OURS.plan_budget,  # seconds a plan may take (repro.core.budget); 0: no bound
+    "budget": DEFAULT_BUDGET,  # seconds a plan may take (repro.core.budget); 0: no bound
     "queue_depth": 100,  # make_plan requests held while one is planned (rclpy's default: 10)
     "occupied_thresh": OCCUPIED_PERCENT,
     "unknown_is_free": False,
