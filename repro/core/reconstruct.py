@@ -129,8 +129,10 @@ def remove_loops(path: list[Point]) -> list[Point]:
     return out
 
 
-def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER) -> list[Point]:
-    """Drop each point whose two path neighbours are themselves one legal step apart."""
+def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER, allowed=None) -> list[Point]:
+    """Drop each point whose two path neighbours are themselves one legal step apart
+    (``allowed(grid, a, b)``: the step rule, by default ``movement``'s; 3D passes its own)."""
+    allowed = allowed or (lambda grid, a, b: move_allowed(grid, a, b, movement))
     path = list(path)
     changed = True
     while changed:
@@ -138,7 +140,7 @@ def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER)
         i = 1
         while i < len(path) - 1:
             a, b = path[i - 1], path[i + 1]
-            if max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b, movement):
+            if max(abs(p - q) for p, q in zip(a, b)) == 1 and allowed(grid, a, b):
                 del path[i]
                 changed = True
             else:

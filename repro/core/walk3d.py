@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from repro.core.grid3d import Point3, move_allowed3, neighbours3, validate_path3
-from repro.core.reconstruct import remove_loops
+from repro.core.reconstruct import remove_loops, remove_zigzags
 
 
 def _adjacent(grid, a: Point3, b: Point3) -> bool:
@@ -71,29 +71,13 @@ def walk3d(prediction: np.ndarray, grid: np.ndarray, start: Point3, goal: Point3
     return None, forward, backward
 
 
-def remove_zigzags3(path: list[Point3], grid: np.ndarray) -> list[Point3]:
-    """Drop each point whose two path neighbours are themselves one legal step apart."""
-    path = list(path)
-    changed = True
-    while changed:
-        changed = False
-        i = 1
-        while i < len(path) - 1:
-            if _adjacent(grid, path[i - 1], path[i + 1]) and path[i - 1] != path[i + 1]:
-                del path[i]
-                changed = True
-            else:
-                i += 1
-    return path
-
-
 def reconstruct_path3(prediction, grid, start, goal, *, cleanup: bool = False) -> list[Point3] | None:
     """A valid 3D path from ``start`` to ``goal`` read off ``prediction``, or None (not found)."""
     grid = np.asarray(grid, dtype=np.uint8)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
     path = walk3d(prediction, grid, start, goal)[0]
     if path is not None and cleanup:
-        path = remove_zigzags3(remove_loops(path), grid)
+        path = remove_zigzags(remove_loops(path), grid, allowed=move_allowed3)
     if path is None:
         return None
     return path if validate_path3(grid, path, start, goal) else None

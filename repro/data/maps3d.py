@@ -9,12 +9,11 @@ least n/2 apart (Euclidean), the goal reachable from the start; the target is th
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from repro.config import OURS, PAPER
 from repro.core.astar3d import astar3d
+from repro.data.grids import sample_pair
 
 
 def column_map(n: int, rng: np.random.Generator, p_column: float = PAPER.column_probability_3d) -> np.ndarray:
@@ -25,24 +24,12 @@ def column_map(n: int, rng: np.random.Generator, p_column: float = PAPER.column_
     return (z < heights[None]).astype(np.uint8)
 
 
-def sample_pair3(grid: np.ndarray, rng: np.random.Generator, min_distance: float):
-    """Distinct free start and goal at Euclidean distance >= ``min_distance``, or None."""
-    free = np.argwhere(grid == 0)
-    if len(free) < 2:
-        return None
-    i, j = rng.choice(len(free), size=2, replace=False)
-    start, goal = tuple(int(v) for v in free[i]), tuple(int(v) for v in free[j])
-    if math.dist(start, goal) < min_distance:
-        return None
-    return start, goal
-
-
 def make_sample3(size: int, rng: np.random.Generator, tie_break: str = PAPER.tie_break):
     """One 3D single-path sample: map, [start], goal, [A* path]."""
     while True:
         grid = column_map(size, rng)
         for _ in range(OURS.pair_attempts):
-            pair = sample_pair3(grid, rng, size * PAPER.min_start_goal_fraction_3d)
+            pair = sample_pair(grid, rng, size * PAPER.min_start_goal_fraction_3d)  # any dims
             if pair is None:
                 continue
             path = astar3d(grid, *pair, tie_break=tie_break)

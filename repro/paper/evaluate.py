@@ -40,13 +40,8 @@ def predicted(predict: Predictor, x: np.ndarray, reading: str, desc: str = ""):
     """The averaged output of every map, and each view's apart where the chosen reading walks
     them (``repro.core.choose``; (views, M, n, m)), else None: one prediction serves both."""
     if reading == "best" and getattr(predict, "count", 1) > 1:
-        views = np.concatenate(
-            [
-                predict.each_view(x[i : i + max(1, 500 // predict.count)])
-                for i in range(0, len(x), max(1, 500 // predict.count))
-            ],
-            axis=1,
-        )
+        step = max(1, 500 // predict.count)  # as predict_in_batches: a batch holds every view
+        views = np.concatenate([predict.each_view(x[i : i + step]) for i in range(0, len(x), step)], axis=1)
         return np.mean(views, axis=0, dtype=np.float64).astype(np.float32), views
     return predict_in_batches(predict, x, desc=desc), None
 
