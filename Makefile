@@ -153,9 +153,17 @@ train-general: data/general_20.npz
 data/single3d_%.npz: | $(STAMP)
 	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --tie-break authors --out $@
 
+# 3D trains in two stages (not in the paper: our choice): WARMUP_EPOCHS on 6^3 maps, whose path
+# cells are 2.5% of a map, then 10^3 from those weights; from a random start on 10^3 maps (path
+# cells under 1%) the network settles on "no path anywhere" (REPRODUCTION.md).
+WARMUP_EPOCHS ?= 5
+runs/fcn3d_6/fcn3d_6.keras: RUNS = 1
+runs/fcn3d_6/fcn3d_6.keras: | data/single3d_6.npz
+	$(PY) -m repro train --data data/single3d_6.npz --out runs/fcn3d_6 --network fcn3d --epochs $(WARMUP_EPOCHS) $(TRAIN_FLAGS)
+
 train-3d: RUNS = 1
-train-3d: data/single3d_10.npz
-	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d $(TRAIN_FLAGS)
+train-3d: data/single3d_10.npz | runs/fcn3d_6/fcn3d_6.keras
+	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d --init runs/fcn3d_6/fcn3d_6.keras $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi] [RUN=runs/<another run folder>]

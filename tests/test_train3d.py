@@ -148,3 +148,38 @@ def test_training_under_mirrored_strategy_on_two_cpu_devices_falls_as_on_one(
     assert two[-1] < two[0], two
     # the same data and seed: the two end within a factor of two of each other
     assert 0.5 < two[-1] / one[-1] < 2.0, (one, two)
+
+
+def test_a_run_started_from_a_smaller_maps_model_begins_at_its_weights(one_device_run, tmp_path):
+    """--init (a curriculum): one epoch on a few maps moves the weights far less than the
+    distance between the init's weights and a fresh network's."""
+    from repro.config import PaperConfig
+    from repro.nn.model import build_model, load_model
+    from repro.nn.train import TrainOptions, train
+
+    out, _ = one_device_run
+    init = out / "fcn3d_6.keras"
+    tiny = PaperConfig(conv_layers=TINY_LAYERS, filters=TINY_FILTERS)
+    small = tmp_path / "tiny3d_5.npz"
+    dataset.save(dataset.build(5, 20, seed=7, workers=1, dims=3), small)
+    summary = train(small, tmp_path / "run", TrainOptions(runs=1, epochs=1, verbose=0, init=str(init)), tiny)
+    assert summary["init"]["model"] == "fcn3d_6.keras" and len(summary["init"]["sha256"]) == 64
+    kernel = [w for w in load_model(init).weights if "conv_2" in w.path and "kernel" in w.path][0].numpy()
+    after = [w for w in load_model(tmp_path / "run" / "fcn3d_5.keras").weights if "conv_2" in w.path]
+    fresh = [w for w in build_model(tiny, network="fcn3d").weights if "conv_2" in w.path]
+    moved = np.abs(after[0].numpy() - kernel).max()
+    assert moved < 0.2 * np.abs(fresh[0].numpy() - kernel).max()
+    other = tmp_path / "run" / "fcn3d_5.keras"  # a run resumed under another --init is refused
+    with pytest.raises(InputError, match="did not start from"):
+        train(small, tmp_path / "run", TrainOptions(runs=1, epochs=1, resume=True, init=str(other)), tiny)
+
+
+def test_an_init_model_of_another_network_is_refused_before_training(tiny3d, tmp_path):
+    from repro.nn.model import build_model
+    from repro.nn.train import TrainOptions, train
+
+    two_d = tmp_path / "fcn_6.keras"
+    build_model().save(two_d)
+    with pytest.raises(InputError, match="not a fcn3d model"):
+        train(tiny3d, tmp_path / "run", TrainOptions(runs=1, epochs=1, init=str(two_d)))
+    assert not (tmp_path / "run").exists()

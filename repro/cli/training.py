@@ -38,6 +38,7 @@ def _train(args) -> int:
         precision=args.precision,
         only_run=args.only_run,
         network=args.network,
+        init=args.init,
         pause_after=None if args.pause_after is None else 60 * args.pause_after,
     )
     summary = train.train(args.data, args.out, options)
@@ -118,6 +119,13 @@ def add(sub) -> None:
         default=None,
         help="fcn: the paper's 2D network; fcn3d: its 3x3x3 twin as the text describes it (a 3D set's "
         "default); fcn3d_release: the release's 3D widths (1024, 512, 256, 128 first), for a GPU",
+    )
+    p.add_argument(
+        "--init",
+        default=None,
+        metavar="MODEL",
+        help="start each new run from this .keras model's weights (same network; a curriculum: "
+        "smaller maps first, e.g. fcn3d_6.keras for a 10^3 set); not in the paper: our choice",
     )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(

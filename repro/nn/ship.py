@@ -77,6 +77,12 @@ def ship(
         "epochs": {str(r["run"]): r["epoch"] for r in summary["runs"]},
         "best_epochs": {str(r["run"]): r["best_epoch"] for r in summary["runs"]},
         "stopped_by": {str(r["run"]): r.get("stopped_by") for r in summary["runs"]},
+        # the model each run started from (train --init, a curriculum), where one did
+        **(
+            {"init": {str(r["run"]): r["init"] for r in summary["runs"] if r.get("init")}}
+            if any(r.get("init") for r in summary["runs"])
+            else {}
+        ),
         "precision": {str(r["run"]): r["precision"] for r in summary["runs"]},  # [first epoch, policy]
         "wall_seconds": round(sum(r["seconds"] for r in summary["runs"]), 1),
         "hardware": summary.get("hardware"),

@@ -37,8 +37,9 @@ from repro.files import (
     atomic_write_json,
     check_output_folder,
     read_json,
+    sha256_file,
 )
-from repro.nn.model import build_model, compile_model, dims_of, strip_optimizer
+from repro.nn.model import build_model, compile_model, dims_of, load_model, network_of, strip_optimizer
 from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
 from repro.registry import model_name, model_name_3d
 
@@ -134,6 +135,11 @@ class TrainOptions:
     only_run: int | None = None
     # repro.nn.model.NETWORKS; None: the paper's for a 2D set, "fcn3d" (the text's widths) for 3D
     network: str | None = None
+    # A .keras model of the same network whose weights each new run starts from (Adam starts
+    # afresh): a curriculum, smaller maps first, since one set of weights runs at every size.
+    # Not in the paper: our choice, for the 3D network, whose path cells are under 1% of a 10^3
+    # map and which, from a random start there, settles on "no path anywhere" (REPRODUCTION.md).
+    init: str | None = None
 
 
 def distribution_strategy() -> tf.distribute.Strategy:
@@ -161,6 +167,19 @@ def switch_precision(
     return model
 
 
+def start_from(model: keras.Model, path: Path, state: dict) -> None:
+    """Give a new run the weights of the model at ``path``; its state records which (name, digest)."""
+    source = load_model(path)
+    if network_of(source) != network_of(model):
+        raise InputError(f"--init {path} is not a {network_of(model)} model (it is {network_of(source)})")
+    try:
+        model.set_weights(source.get_weights())
+    except ValueError:  # same network name, other widths (a tiny test config, say)
+        raise InputError(f"--init {path}: its layers do not match this run's network") from None
+    state["init"] = {"model": path.name, "sha256": sha256_file(path)}
+    print(f"run {state['run']}: starting from the weights of {path.name}", flush=True)
+
+
 def train_run(
     run_dir: Path,
     run: int,
@@ -180,6 +199,11 @@ def train_run(
         state = read_json(state_file, "training state")
         if state.get("dataset_sha256") != dataset_sha256:
             raise InputError(f"{run_dir} was trained on another dataset; give its own --data or a new --out")
+        started = (state.get("init") or {}).get("sha256")
+        if options.init is not None and started != sha256_file(options.init):
+            raise InputError(
+                f"{run_dir} holds a run that did not start from {options.init}; give a new --out"
+            )
         if state["finished"]:
             if state.get("stopped_by") == "epoch cap" and options.epochs > state["epoch"]:
                 raise InputError(
@@ -221,6 +245,8 @@ def train_run(
             model = compile_model(
                 build_model(config, precision=state["precision"][0][1], network=network), config
             )
+            if options.init is not None:
+                start_from(model, Path(options.init), state)
     replicas = distribution_strategy().num_replicas_in_sync
     if replicas > 1:
         # MirroredStrategy splits each batch across replicas and refuses unequal halves; a set
@@ -267,6 +293,8 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     if dims_of(network) != dims:
         raise InputError(f"{data_path} holds {dims}D maps; network {network} plans in {dims_of(network)}D")
     options = dataclasses.replace(options, network=network)
+    if options.init is not None and network_of(load_model(options.init)) != network:
+        raise InputError(f"--init {options.init} is not a {network} model (this set trains {network})")
     train_split, validation_split = dataset.split("train"), dataset.split("validation")
     if len(train_split) == 0 or len(validation_split) == 0:
         raise InputError(
@@ -301,6 +329,7 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         "best_run": best["run"],
         "best_val_accuracy": best["best_val_accuracy"],
         "best_of": len(states),
+        "init": best.get("init"),
         "model": final.name,
         "hardware": hardware(),
     }
