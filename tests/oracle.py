@@ -29,7 +29,7 @@ def dijkstra_costs(grid: np.ndarray, start, corner_cutting: str = "paper") -> np
                     continue
                 if dr and dc:
                     sides = (grid[r, nc], grid[nr, c])
-                    if all(sides) if corner_cutting == "paper" else any(sides):
+                    if corner_cutting != "any" and (all(sides) if corner_cutting == "paper" else any(sides)):
                         continue
                 sources.append(index[r, c])
                 targets.append(index[nr, nc])

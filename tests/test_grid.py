@@ -32,6 +32,28 @@ def test_repair_only_frees_cells_and_leaves_no_pattern():
         assert (fixed <= raw).all()
 
 
+def rescan_repair(grid, rng):
+    """Section 2.2's repair as first written: rescan the whole map after every repair."""
+    grid = grid.copy()
+    while len(bad := np.argwhere(forbidden_windows(grid))):
+        r, c = bad[0]
+        cells = ((r, c), (r + 1, c + 1)) if grid[r, c] else ((r, c + 1), (r + 1, c))
+        grid[cells[int(rng.integers(2))]] = 0
+    return grid
+
+
+def test_repair_makes_the_same_repairs_as_a_rescan_after_each_one():
+    """The datasets' bytes depend on it: the same cells freed, the same draws taken."""
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        shape = tuple(int(v) for v in rng.integers(1, 25, size=2))
+        raw = (rng.random(shape) < rng.uniform(0.1, 0.7)).astype(np.uint8)
+        seed = int(rng.integers(1 << 30))
+        ours, theirs = np.random.default_rng(seed), np.random.default_rng(seed)
+        assert np.array_equal(repair_forbidden(raw, ours), rescan_repair(raw, theirs))
+        assert ours.integers(1 << 30) == theirs.integers(1 << 30)
+
+
 def test_random_maps_have_no_forbidden_pattern_and_lower_density():
     rng = np.random.default_rng(2)
     maps = [random_map(15, rng) for _ in range(300)]

@@ -1,4 +1,5 @@
-"""The exit search of the windows (``repro.core.search``): stations where the coarse route fails."""
+"""The exit search of the windows (``repro.core.windows.search``, ``tiles``): stations where the
+coarse route fails, from one labelling of the map's tiles."""
 
 from __future__ import annotations
 
@@ -9,15 +10,17 @@ import numpy as np
 import pytest
 
 from repro.core.astar import path_length
+from repro.core.grid import Movement
 from repro.core.windows import DEFAULT_WINDOW, WindowsConfig
 from repro.core.windows.passes import box
-from repro.core.windows.search import search_chain
+from repro.core.windows.search import fewer_stations, leg_chain
+from repro.core.windows.tiles import leg_span, search_chain, tile_graph
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path, windows_plan
 
 RESIZABLE = ROOT / "export" / "fcn_20_float32_resizable.tflite"
-REACH = WindowsConfig().search_reach(DEFAULT_WINDOW)  # the search's box round a station reaches this far
+TILE = WindowsConfig().search_tile(DEFAULT_WINDOW)  # the search's tile side
 
 
 def serpentine(n: int = 32) -> np.ndarray:
@@ -30,49 +33,91 @@ def serpentine(n: int = 32) -> np.ndarray:
     return grid
 
 
-def joined_in_box(grid, a, b, reach) -> bool:
-    """Whether a path inside the box of ``reach`` round ``a`` joins ``a`` to ``b`` (scipy's Dijkstra)."""
-    r0, c0 = max(0, a[0] - reach), max(0, a[1] - reach)
-    view = grid[r0 : a[0] + reach + 1, c0 : a[1] + reach + 1]
-    inside = (b[0] - r0, b[1] - c0)
-    if not (0 <= inside[0] < view.shape[0] and 0 <= inside[1] < view.shape[1]):
-        return False
-    return bool(np.isfinite(dijkstra_costs(view, (a[0] - r0, a[1] - c0))[inside]))
+def joined_in_window(grid, a, b, window=DEFAULT_WINDOW) -> bool:
+    """Whether a path inside the window of the leg a -> b joins its ends (scipy's Dijkstra)."""
+    r0, c0 = box(grid.shape, a, b, window)
+    view = grid[r0 : r0 + window, c0 : c0 + window]
+    return bool(np.isfinite(dijkstra_costs(view, (a[0] - r0, a[1] - c0))[b[0] - r0, b[1] - c0]))
+
+
+def random_task(rng):
+    n, m = int(rng.integers(12, 40)), int(rng.integers(12, 40))
+    grid = (rng.random((n, m)) < rng.uniform(0.2, 0.45)).astype(np.uint8)
+    start, goal = (0, 0), (n - 1, m - 1)
+    grid[start] = grid[goal] = 0
+    return grid, start, goal
 
 
 def test_the_search_finds_a_chain_wherever_a_path_joins_the_ends_and_none_elsewhere():
     rng = np.random.default_rng(30)
     checked = {True: 0, False: 0}
     for draw in range(24):
-        n = int(rng.integers(12, 40))
-        grid = (rng.random((n, n)) < rng.uniform(0.2, 0.45)).astype(np.uint8)
-        start, goal = (0, 0), (n - 1, n - 1)
-        grid[start] = grid[goal] = 0
+        grid, start, goal = random_task(rng)
         joined = bool(np.isfinite(dijkstra_costs(grid, start)[goal]))
-        chain = search_chain(grid, start, goal, REACH, "paper")
+        chain = search_chain(grid, start, goal, TILE, "paper")
         assert (chain is not None) == joined, draw
         checked[joined] += 1
         if chain is None:
             continue
         assert chain[0] == start and chain[-1] == goal and len(set(chain)) == len(chain)
         for a, b in zip(chain, chain[1:]):
-            # each station on the edge of the box round the one before, joined to it inside the box
-            distance = max(abs(a[0] - b[0]), abs(a[1] - b[1]))
-            assert distance == REACH or (b == goal and distance <= REACH)
-            assert joined_in_box(grid, a, b, REACH)
+            # each station in the tile of the one before or one step past it, joined inside its window
+            assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= leg_span(TILE)
+            assert joined_in_window(grid, a, b)
     assert checked[True] >= 5 and checked[False] >= 5  # both answers were put to the test
 
 
-def test_each_legs_window_holds_the_whole_box_of_its_first_station():
-    for n in (20, 23, 64):
-        for a in [(0, 0), (n // 2, 3), (n - 1, n - 1), (5, n - 2)]:
-            for dr in range(-REACH, REACH + 1):
-                for dc in (-REACH, REACH):
-                    b = (min(max(a[0] + dr, 0), n - 1), min(max(a[1] + dc, 0), n - 1))
-                    r0, c0 = box((n, n), a, b, DEFAULT_WINDOW)
-                    size = min(DEFAULT_WINDOW, n)
-                    assert r0 <= max(0, a[0] - REACH) and min(n, a[0] + REACH + 1) <= r0 + size
-                    assert c0 <= max(0, a[1] - REACH) and min(n, a[1] + REACH + 1) <= c0 + size
+@pytest.mark.parametrize("movement", ["paper", "none", "any"])
+def test_each_tiles_components_are_the_cells_a_path_inside_the_tile_joins(movement):
+    rng = np.random.default_rng(31)
+    for _ in range(6):
+        grid, _, _ = random_task(rng)
+        tile = int(rng.integers(1, 8))
+        labels = tile_graph(grid, tile, Movement(movement)).labels
+        for top in range(0, grid.shape[0], tile):
+            for left in range(0, grid.shape[1], tile):
+                view = grid[top : top + tile, left : left + tile]
+                for a in [tuple(c) for c in np.argwhere(view == 0)][:4]:
+                    reached = np.isfinite(dijkstra_costs(view, a, movement))
+                    same = labels[top : top + tile, left : left + tile] == labels[top + a[0], left + a[1]]
+                    assert np.array_equal(same, reached)
+
+
+def test_fewer_stations_keeps_legs_within_the_reach_that_a_path_inside_their_window_joins():
+    rng = np.random.default_rng(32)
+    reach = WindowsConfig().reach(DEFAULT_WINDOW)
+    merged = 0
+    for _ in range(20):
+        grid, start, goal = random_task(rng)
+        chain = search_chain(grid, start, goal, TILE, "paper")
+        if chain is None:
+            continue
+        fewer = fewer_stations(grid.shape, chain, DEFAULT_WINDOW, reach, TILE)
+        assert fewer[0] == start and fewer[-1] == goal and set(fewer) <= set(chain)
+        merged += len(chain) - len(fewer)
+        for a, b in zip(fewer, fewer[1:]):
+            assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= reach and joined_in_window(grid, a, b)
+    assert merged > 0  # some legs were merged
+
+
+def test_each_legs_window_holds_its_tile_and_the_step_past_it():
+    for window in (5, 7, 12, DEFAULT_WINDOW):
+        tile = WindowsConfig().search_tile(window)
+        for n in (window, window + 3, 64):
+            for top, left in [(0, 0), (tile, 2 * tile), ((n - 1) // tile * tile, (n - 1) // tile * tile)]:
+                cells = [(top + i, left + j) for i in range(tile) for j in range(tile)]
+                cells = [c for c in cells if c[0] < n and c[1] < n]
+                ring = [
+                    (r, c)
+                    for r in range(top - 1, top + tile + 1)
+                    for c in range(left - 1, left + tile + 1)
+                    if 0 <= r < n and 0 <= c < n
+                ]
+                for a in cells:
+                    for b in ring:
+                        r0, c0 = box((n, n), a, b, window)
+                        rect = [*cells, b]
+                        assert all(r0 <= r < r0 + window and c0 <= c < c0 + window for r, c in rect)
 
 
 def test_a_one_wide_maze_the_coarse_route_loses_is_planned_on_its_only_route():
@@ -101,13 +146,19 @@ def test_a_blind_network_gets_no_path_however_the_stations_are_found():
     without = windows_plan(grid, [start], goal, blind, search=False)
     planned = windows_plan(grid, [start], goal, blind)
     assert without.paths == planned.paths == [None] and planned.searched == [False]
-    # Each leg tried in every view, then each split once into legs of half the reach, tried the
+    # Each leg tried in every view, then each split once into legs of tiles half the size, tried the
     # same way; never legs of one step, which would walk without the network.
-    chain = search_chain(grid, start, goal, REACH, "paper")
-    finer = [search_chain(grid, a, b, REACH // 2, "paper") for a, b in zip(chain, chain[1:])]
-    legs = len(chain) - 1 + sum(len(c) - 1 for c in finer)
+    reach = WindowsConfig().reach(DEFAULT_WINDOW)
+    chain = search_chain(grid, start, goal, TILE, "paper")
+    chain = fewer_stations(grid.shape, chain, DEFAULT_WINDOW, reach, TILE)
+    finer = [
+        leg_chain(grid, a, b, DEFAULT_WINDOW, TILE // 2, "paper", reach) for a, b in zip(chain, chain[1:])
+    ]
+    legs = list(zip(chain, chain[1:])) + [leg for c in finer for leg in zip(c, c[1:])]
     views = len(WindowsConfig().symmetries)
-    assert planned.passes - without.passes == views * legs
+    # a leg of one step is walked at its first pass: the walk steps onto the goal beside it
+    steps = [max(abs(a[0] - b[0]), abs(a[1] - b[1])) for a, b in legs]
+    assert planned.passes - without.passes == sum(1 if s == 1 else views for s in steps)
     assert planned.calls - without.calls == views * 2
 
 

@@ -289,7 +289,11 @@ def test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes_than_t
     for planned in (receding, batched):
         path = planned.paths[0]
         assert is_legal_path(grid, path, start, goal) and path_length(path) <= 1.05 * cost
-    assert receding.calls == receding.passes and batched.calls < batched.passes < receding.passes
+    assert receding.calls == receding.passes and batched.calls < batched.passes <= receding.passes
+    # the walks alone (the second sweep skips the stretches already straight in both)
+    receding = windows_plan(grid, [start], goal, Oracle(), batched=False, tighten=False)
+    batched = windows_plan(grid, [start], goal, Oracle(), tighten=False)
+    assert batched.calls < batched.passes < receding.passes == receding.calls
 
 
 # Mazes and the text generator's p_o = 0.6 maps are left out here: their corridors' topology is
@@ -376,10 +380,10 @@ def test_each_step_is_switched_by_its_setting_alone():
     oracle = Oracle()
     base = windows_plan(grid, [start], goal, oracle)
     assert base.paths[0] is not None and is_legal_path(grid, base.paths[0], start, goal)
-    # No stations: the receding window alone walks it, one window a call (batched: several).
+    # No stations: the receding window alone walks it, one window a call (batched windows
+    # share calls: test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes...).
     receding = windows_plan(grid, [start], goal, Oracle(), batched=False)
     assert receding.paths[0] is not None and receding.passes == receding.calls
-    assert base.passes > base.calls
     # No finishing: the joined walks as they are, never shorter than the finished path.
     raw = windows_plan(grid, [start], goal, Oracle(), tighten=False, straighten=False)
     assert path_length(raw.paths[0]) >= path_length(base.paths[0]) - 1e-9 and raw.passes < base.passes

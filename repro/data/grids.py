@@ -23,21 +23,39 @@ def forbidden_windows(grid: np.ndarray) -> np.ndarray:
 def repair_forbidden(grid: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Free one obstacle of each forbidden 2x2 window until none remains (section 2.2).
 
-    Windows are repaired in row-major order; freeing a cell can create a new forbidden window
-    next to it, so we rescan after every repair. Each repair frees one of the window's two
-    obstacle cells, chosen by ``rng``.
+    Windows are repaired in row-major order, the first forbidden one each time; freeing a cell
+    can create a new forbidden window next to it, so after every repair the first is found
+    again. Each repair frees one of the window's two obstacle cells, chosen by ``rng``. Only
+    the four windows round the freed cell can change, so they alone are looked at again, and
+    the search for the first goes on from the last one (an earlier window turns forbidden only
+    round the freed cell): the same repairs as a rescan of the whole map each time, at the
+    cost of one scan.
     """
     grid = grid.copy()
+    if min(grid.shape) < 2:
+        return grid
+    mask = forbidden_windows(grid)
+    width = mask.shape[1]
+    flat = mask.reshape(-1)
+    at = 0
     while True:
-        bad = np.argwhere(forbidden_windows(grid))
-        if len(bad) == 0:
+        at += int(flat[at:].argmax()) if at < flat.size else 0
+        if at >= flat.size or not flat[at]:
             return grid
-        r, c = bad[0]
+        r, c = divmod(at, width)
         if grid[r, c]:  # obstacles on the main diagonal
             cells = ((r, c), (r + 1, c + 1))
         else:  # obstacles on the anti-diagonal
             cells = ((r, c + 1), (r + 1, c))
-        grid[cells[int(rng.integers(2))]] = 0
+        freed = cells[int(rng.integers(2))]
+        grid[freed] = 0
+        r0, c0 = max(0, freed[0] - 1), max(0, freed[1] - 1)
+        r1, c1 = min(mask.shape[0], freed[0] + 1), min(width, freed[1] + 1)
+        mask[r0:r1, c0:c1] = forbidden_windows(grid[r0 : r1 + 1, c0 : c1 + 1])
+        earlier = np.flatnonzero(mask[r0:r1, c0:c1])
+        for k in earlier.tolist():  # a window round the freed cell before the one repaired
+            i, j = divmod(k, c1 - c0)
+            at = min(at, (r0 + i) * width + c0 + j)
 
 
 def random_map(n: int, rng: np.random.Generator, p_obstacle: float = PAPER.obstacle_probability):

@@ -26,10 +26,12 @@ from one ``WindowsConfig`` (``config``) passed down:
    free cells, then half the lookahead (and a walk ``slack`` longer than the straight line
    tries nearer); where all fail, that coarse cell is blocked and the route planned again, at
    most ``replans`` times.
-4. **Exit search** (``search``, where ``search``). Where no window finds a way (a maze), the
-   stations come from a search over the edges of small flooded boxes instead of the route, and
-   the network walks each leg in its window; a leg no view walks is searched again with smaller
-   boxes (``search_levels``).
+4. **Exit search** (``search``, ``tiles``, where ``search``). Where no window finds a way (a
+   maze), the stations come from a search instead of the route: the map, cut into tiles a
+   third of the window a side, is labelled once into each tile's components, and the shortest
+   walk through the graph of components gives a station where it enters each one; the network
+   walks each leg in its window, and a leg no view walks is searched again inside its window
+   with tiles half the size (``search_levels``).
 5. **Finishing** (``finishing``, ``geometry``). Each joined path's loops are cut; a second sweep
    of windows along it keeps each new walk that is shorter (``tighten``); stretches become
    straight lines where legal and shorter (``straighten``); the path is validated. With no

@@ -39,7 +39,7 @@ class WindowsConfig:
     batched: bool = True  # stations: window goals fixed along the coarse route, their windows one batch
     station_spacing: int = 9  # stations: cells between those goals, so each window has room round its leg
     search: bool = True  # exit search: where the windows find no way (repro.core.windows.search)
-    search_levels: int = 1  # exit search: a leg no view walks searched again with boxes half the size
+    search_levels: int = 1  # exit search: a leg no view walks searched again with tiles half the size
     # with no corner cutting, a stuck walk read by the paper's rule, its corners rounded (passes)
     round_corners: bool = True
     # with no corner cutting, the windows plan by the paper's rule and round the corners after
@@ -74,9 +74,10 @@ class WindowsConfig:
         """The cells between stations: ``station_spacing``, within the reach of one window."""
         return min(self.station_spacing, self.reach(window))
 
-    def search_reach(self, window: int) -> int:
-        """The exit search's box reaches a third of the window round its station."""
-        return max(2, (window - 1) // 3)
+    def search_tile(self, window: int) -> int:
+        """The exit search's tile side: a third of the window, and small enough that the window
+        of a leg, centred between its ends, holds the leg's tile and the step out of it."""
+        return max(1, min((window - 1) // 3, (window - 3) // 2))
 
     def changed(self) -> dict:
         """The settings that differ from the defaults (what a benchmark row states)."""

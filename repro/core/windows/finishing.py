@@ -9,14 +9,15 @@ from repro.core.astar import EPSILON, path_length
 from repro.core.grid import Point
 from repro.core.reconstruct import remove_loops, validate_path
 from repro.core.windows.config import Level
-from repro.core.windows.geometry import straighten
+from repro.core.windows.geometry import octile, straighten
 from repro.core.windows.passes import WindowRun, box, window_path, window_paths
 
 
 def tighten(run: WindowRun, grid, path: list, reach: int, level: Level) -> list:
     """A second sweep of windows along the joined path: each stretch that fits one window is
     predicted again between its two ends, and the new walk replaces it where it is shorter.
-    Windows overlap by half, so each join of the first sweep lies inside one of them. Batched
+    Windows overlap by half, so each join of the first sweep lies inside one of them; a stretch
+    already as short as the octile distance of its ends is left as it is. Batched
     (``plan_windows``), the sweep is two batches of stretches end to end, the second shifted by
     half a stretch."""
     if run.config.batched:
@@ -30,7 +31,7 @@ def tighten(run: WindowRun, grid, path: list, reach: int, level: Level) -> list:
     i = 0
     while i < len(path) - 2:
         j = _reach(path, i, reach)
-        if j - i >= 2:
+        if j - i >= 2 and not _straight(path, i, j):
             corner = box(grid.shape, path[i], path[j], run.window)
             path = _shorter(path, i, j, window_path(run, grid, corner, path[i], path[j], level))
         if j + 1 >= len(path):
@@ -57,10 +58,16 @@ def _stretches(path: list, reach: int, first: int | None) -> list:
     stretches, i = [], first
     while i < len(path) - 2:
         j = _reach(path, i, reach)
-        if j - i >= 2:
+        if j - i >= 2 and not _straight(path, i, j):
             stretches.append((i, j))
         i = j
     return stretches
+
+
+def _straight(path: list, i: int, j: int) -> bool:
+    """Whether stretch i..j is as short as an open map allows (the octile distance of its ends):
+    no window can draw it shorter, so the sweep spends no pass on it."""
+    return path_length(path[i : j + 1]) <= octile(path[i], path[j]) + EPSILON
 
 
 def _shorter(path: list, i: int, j: int, fresh) -> list:

@@ -3,11 +3,11 @@ large obstacles to go. numpy only."""
 
 from __future__ import annotations
 
-from repro.core.astar import reachable
 from repro.core.windows.coarse import coarse_factor, coarse_grid
 from repro.core.windows.config import Level
 from repro.core.windows.geometry import pulled
 from repro.core.windows.passes import WindowRun
+from repro.core.windows.tiles import component_labels
 
 
 def coarse_route(run: WindowRun, grid, starts, goal, plan, blocked=()) -> list:
@@ -34,10 +34,10 @@ def coarse_route(run: WindowRun, grid, starts, goal, plan, blocked=()) -> list:
     # Where pooling by share cuts a start off the goal (a maze's corridors are narrower than a
     # block), the passages are kept (``coarse_grid``); elsewhere they would open walls that a
     # free strip runs along. A flood, not a plan: the route is still the network's.
-    if config.coarse_keeps_corridors and not set(coarse_starts) <= reachable(
-        coarse, coarse_goal, movement=run.movement
-    ):
-        coarse = pooled(True)
+    if config.coarse_keeps_corridors:
+        labels = component_labels(coarse, max(coarse.shape), run.movement)
+        if any(labels[s] != labels[coarse_goal] for s in coarse_starts):
+            coarse = pooled(True)
     moving = [s for s in coarse_starts if s != coarse_goal]
     found = dict(zip(moving, plan(run, coarse, moving, coarse_goal, Level.COARSE))) if moving else {}
     # The route only says which way round the obstacles to go: its detours would become the path's.

@@ -4,84 +4,80 @@ network in its window. numpy only.
 
 A maze's corridors are narrower than a pooled block and its one route has no second way round,
 so no coarse map within the window keeps it (README, "Maps of any size"). The search does not
-pool: it floods a box round each station (a flood, not a plan: it says which cells a path inside
-the box reaches, not the path) and takes as the next stations the cells on the box's edge next
-to a free cell that no flood has reached yet, the ones nearest the goal first, until a box holds
-the goal. A free cell next to a flooded one lies inside that flood's box (so it is flooded too)
-or just past the box's edge, beside a station taken there (or within two steps of one, which
-its own box reaches): the floods spread to every cell a path reaches, so where a path joins
-the ends the search finds a chain of stations, and where none does it says so. The box reaches
-a third of the window from its station, so the window of each leg (centred between its ends)
-holds its whole box and a path the network can walk. A leg that no view of the network walks is
-searched again with boxes half the size, ``WindowsConfig.search_levels`` times, never with legs under two
-steps: a leg of one step needs no network, and the path would be the search's.
+pool: it labels the map once, cut into tiles (``repro.core.windows.tiles``), and walks the graph
+of the tiles' components, which joins two cells exactly where the map does; where none joins
+the ends it says so. Its stations are the cells where that walk enters each component, so two
+stations in a row lie in one tile and one step past it, and the window of each leg (centred
+between its ends) holds that tile and a path inside it the network can walk
+(``WindowsConfig.search_tile``). A leg that no view of the network walks is searched again
+inside its window with tiles half the size, ``WindowsConfig.search_levels`` times, never with
+tiles under two cells: a leg of one step needs no network, and the path would be the search's.
 """
 
 from __future__ import annotations
 
-import heapq
-
-from repro.core.astar import reachable
-from repro.core.budget import check
-from repro.core.grid import Movement, Point, neighbours
+from repro.core.grid import Point
 from repro.core.windows.config import Level
-from repro.core.windows.geometry import octile
 from repro.core.windows.passes import WindowRun, box, window_paths
+from repro.core.windows.tiles import search_chain
 
 
-def search_chain(grid, start: Point, goal: Point, reach: int, movement: Movement) -> list | None:
-    """A chain from ``start`` to ``goal``, each station on the edge of the box of side
-    ``2 * reach + 1`` round the one before (the last: ``goal``, inside it); None where none joins."""
-    rows, cols = grid.shape
-    blocked = grid.tolist()
-    parent, flooded = {start: None}, set()
-    heap = [(octile(start, goal), 0.0, start)]
-    while heap:
-        check()  # the plan's time budget (repro.core.budget): a big map's search is long
-        _, cost, here = heapq.heappop(heap)
-        r0, c0 = max(0, here[0] - reach), max(0, here[1] - reach)
-        r1, c1 = min(rows, here[0] + reach + 1), min(cols, here[1] + reach + 1)
-        inside = {
-            (r + r0, c + c0)
-            for r, c in reachable(grid[r0:r1, c0:c1], (here[0] - r0, here[1] - c0), movement=movement)
-        }
-        flooded |= inside
-        if goal in inside:
-            chain = [here]
-            while parent[chain[-1]] is not None:
-                chain.append(parent[chain[-1]])
-            return chain[::-1] + ([goal] if here != goal else [])
-        claimed = set()
-        edge = [
-            (r, c)
-            for r, c in inside
-            if (r == r0 > 0) or (r == r1 - 1 < rows - 1) or (c == c0 > 0) or (c == c1 - 1 < cols - 1)
-        ]
-        for cell in sorted(edge, key=lambda cell: (octile(cell, goal), cell)):
-            out = [
-                step
-                for step, _ in neighbours(blocked, cell, movement)
-                if not (r0 <= step[0] < r1 and c0 <= step[1] < c1) and step not in flooded
-            ]
-            # A station already taken reaches these cells through its own box (two orthogonal
-            # steps from a cell beside it): one station per opening, not one per cell.
-            if cell in parent or not out or all(step in claimed for step in out):
-                continue
-            parent[cell] = here
-            for r, c in out:
-                claimed.update(((r, c), (r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)))
-            step_cost = cost + octile(here, cell)
-            heapq.heappush(heap, (step_cost + octile(cell, goal), step_cost, cell))
-    return None
+def leg_chain(grid, a, b, window: int, tile: int, movement, spacing: int) -> list | None:
+    """The search's stations from ``a`` to ``b`` inside the window of their leg (its tiles cut
+    from the window's corner), in map cells, as few as ``fewer_stations`` leaves."""
+    r0, c0 = box(grid.shape, a, b, window)
+    view = grid[r0 : r0 + window, c0 : c0 + window]
+    chain = search_chain(view, (a[0] - r0, a[1] - c0), (b[0] - r0, b[1] - c0), tile, movement)
+    if chain is None:
+        return None
+    chain = [(r + r0, c + c0) for r, c in chain]
+    return fewer_stations(grid.shape, chain, window, spacing, tile, origin=(r0, c0))
+
+
+def fewer_stations(shape, chain: list, window: int, spacing: int, tile: int, origin=(0, 0)) -> list:
+    """``chain`` less the stations a longer leg can skip. A leg of the search's chain runs inside
+    the tile of its first station and one step past it (``repro.core.windows.tiles``), so legs
+    merged into one are joined inside its window where that window holds each of their tiles
+    and steps; a merged leg also stays within ``spacing`` cells (a pass's reach). The network
+    then walks fewer, longer legs, as it does along a route. No flood: rectangles only.
+    ``origin``: the cell the tiles were cut from."""
+
+    def leg_rect(a, b):  # the tile of ``a`` and ``b`` beside it, as (top, left, bottom, right)
+        top = (a[0] - origin[0]) // tile * tile + origin[0]
+        left = (a[1] - origin[1]) // tile * tile + origin[1]
+        bottom, right = min(top + tile, shape[0]) - 1, min(left + tile, shape[1]) - 1
+        return min(top, b[0]), min(left, b[1]), max(bottom, b[0]), max(right, b[1])
+
+    def holds(rect, a, b):
+        r0, c0 = box(shape, a, b, window)
+        return r0 <= rect[0] and c0 <= rect[1] and rect[2] < r0 + window and rect[3] < c0 + window
+
+    kept, rect = [chain[0]], None
+    for previous, station in zip(chain, chain[1:]):
+        leg = leg_rect(previous, station)
+        here = kept[-1]
+        merged = (
+            leg
+            if rect is None
+            else (min(rect[0], leg[0]), min(rect[1], leg[1]), max(rect[2], leg[2]), max(rect[3], leg[3]))
+        )
+        near = max(abs(station[0] - here[0]), abs(station[1] - here[1])) <= spacing
+        if here == previous or (near and holds(merged, here, station)):
+            rect = merged
+        else:
+            kept.append(previous)
+            rect = leg
+    return kept + [chain[-1]] if len(chain) > 1 else kept
 
 
 def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | None:
     """The joined walks of the network along a chain of ``stations`` (legs no view walks
-    searched again with smaller boxes), not yet finished; None where no chain joins the ends."""
-    reach = run.config.search_reach(run.window)
-    chain = search_chain(grid, start, goal, reach, run.movement)
+    searched again with smaller tiles), not yet finished; None where no chain joins the ends."""
+    tile = run.config.search_tile(run.window)
+    chain = search_chain(grid, start, goal, tile, run.movement)
     if chain is None:
         return None
+    chain = fewer_stations(grid.shape, chain, run.window, run.config.reach(run.window), tile)
     walked = {}  # (a, b) -> the network's walk, or the finer chain that replaces the leg
     pending = list(zip(chain, chain[1:]))
     levels = run.config.search_levels
@@ -95,13 +91,13 @@ def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | Non
                 walked[leg] = ("walk", path)
         if not failed:
             break
-        reach //= 2
-        if level == levels or reach < 2:
+        tile //= 2
+        if level == levels or tile < 2:
             return None  # a leg shorter than two steps would be the search's path, not the network's
         pending = []
         for a, b in failed:
-            finer = search_chain(grid, a, b, reach, run.movement)
-            if finer is None:  # cannot happen: a leg's ends are joined within its box
+            finer = leg_chain(grid, a, b, run.window, tile, run.movement, run.config.reach(run.window))
+            if finer is None:  # cannot happen: a leg's ends are joined within its window
                 return None
             walked[(a, b)] = ("chain", finer)
             pending += list(zip(finer, finer[1:]))
