@@ -99,8 +99,10 @@ parity: $(STAMP)
 
 # Maps of 10 to 256 cells and the MovingAI arena: the paper's one pass, the windows mode and
 # pure-Python A* side by side (beyond the paper). 20 to 45 minutes on 2 cores; it resumes.
+# PART=robot: a robot's maps at full size alone (results/scale_robot.md); PART=families the rest
+PART ?= all
 bench-scale: $(STAMP)
-	$(PY) -m repro bench scale --out results/scale.md
+	$(PY) -m repro bench scale --part $(PART) --out results/scale$(if $(filter all,$(PART)),,_$(PART)).md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

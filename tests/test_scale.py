@@ -48,6 +48,20 @@ def test_the_scale_benchmark_scores_and_resumes_from_its_partial_file(tmp_path, 
     assert "| density 0.2-0.3, opposite corners | 24 | windows |" in scale.scale_table(rows)
 
 
+def test_the_robot_part_plans_the_long_wall_beside_astar():
+    from repro.bench import scale
+
+    grid, start, goal, optimum, _ = worlds.tasks("one long wall, its gap at one end", 40, 1, seed=2)[0]
+    assert grid[20, :38].all() and not grid[20, 38:].any() and (start, goal) == ((0, 0), (39, 0))
+    assert path_length(optimum) > 2 * 38  # along the wall and back
+    robot = (("one long wall, its gap at one end", 40, 1),)
+    rows = scale.scale(sizes=(), arena=None, part="robot", robot=robot)
+    assert [r["planner"] for r in rows] == ["windows", scale.GENERAL_PLANNERS[1]]
+    for r in rows:
+        assert r["size"] == 40 and r["SR"] == 100.0 and r["LR"] <= 1.05 and r["astar_ms"] > 0
+    assert scale.scale(sizes=(24,), maps=1, arena=None, part="robot", robot=()) == []
+
+
 def test_the_scale_benchmark_adds_the_general_models_rows_where_it_is_shipped(tmp_path):
     from repro.bench import scale
 

@@ -69,6 +69,14 @@ NEAREST_PLANNERS = ("plan's default (nearest model, auto)", "nearest paper model
 GENERAL_PLANNERS = (f"{GENERAL_MODEL} alone (one pass)", f"{GENERAL_MODEL}, windows")
 SIZES = (10, 16, 20, 32, 64, 128, 256)  # below the window (the nearest paper model's rows), at it, past it
 SEED = 18  # the benchmark's maps: draw i of side n uses the seed (18, n, i)
+# A robot's map at full size (issue 55's targets: the long wall within 5 s, the 2000 x 2000
+# rooms within 10 s, one core, default options): (family, side, maps), every planner of the
+# windows beside pure-Python A*.
+ROBOT_ROWS = (
+    ("one long wall, its gap at one end", 600, 1),
+    ("rooms, pairs >= n/2 apart", 2000, 2),
+)
+PARTS = ("all", "families", "robot")  # --part: the families at each size, the robot's maps, or both
 
 
 def parse_sizes(text: str) -> list[int]:
@@ -152,8 +160,11 @@ def arena_tasks(path: Path = ARENA) -> list:
     return out
 
 
-def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None) -> list:
-    """Every row of the table; ``partial`` (a .json path) keeps finished rows across runs."""
+def scale(
+    sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None, part="families", robot=ROBOT_ROWS
+) -> list:
+    """Every row of the table (``part``: of ``PARTS``); ``partial`` (a .json path) keeps finished
+    rows across runs."""
     folder = Path(models_dir)
     files = {
         PAPER_MODEL: Model(PAPER_MODEL, DEFAULT_WINDOW, "", folder).tflite("float32_resizable"),
@@ -176,7 +187,7 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
     key = {
         "models_sha256": {str(path): sha256_file(path) for path in {*files.values(), *defaults.values()}},
         "seed": SEED,
-        "version": 7,
+        "version": 8,
     }
     done = {}
     if partial and Path(partial).is_file():
@@ -198,24 +209,30 @@ def scale(sizes=SIZES, maps=None, models_dir="export", arena=ARENA, partial=None
                 atomic_write_json(partial, {"key": key, "rows": done})
         rows.append(done[ident])
 
-    for n in sizes:
+    drawn = {}  # (family, n, count) -> its tasks, drawn once for all its rows
+
+    def tasks_of(family: str, n: int, count: int):
+        def draw():
+            if (family, n, count) not in drawn:
+                tasks = worlds.tasks(family, n, count, SEED)
+                drawn[family, n, count] = [(g, s, t, path_length(p), sec) for g, s, t, p, sec in tasks]
+            return drawn[family, n, count]
+
+        return draw
+
+    for n in sizes if part != "robot" else ():
         if n in defaults:  # opened once for the side
             predictors[NEAREST_PLANNERS[0]] = Counted(LiteRTPredictor(defaults[n]))
         for family in worlds.FAMILIES:
             count = maps or default_maps(n, family)
-            cache = {}
-
-            def tasks_of(family=family, n=n, count=count, cache=cache):
-                if "tasks" not in cache:
-                    drawn = worlds.tasks(family, n, count, SEED)
-                    cache["tasks"] = [(g, s, t, path_length(p), sec) for g, s, t, p, sec in drawn]
-                return cache["tasks"]
-
             names = PLANNERS if family == TARGET_FAMILY else PLANNERS[:2]
             default = (nearest,) if n in defaults else ()
             for name in (*names, *default, *general):
-                row(name, family, n, count, "paper", tasks_of)
-    if arena and Path(arena).is_file():
+                row(name, family, n, count, "paper", tasks_of(family, n, count))
+    for family, n, count in robot if part != "families" else ():
+        for name in ("windows", *general[1:]):  # plan's default is the general model's windows
+            row(name, family, n, count, "paper", tasks_of(family, n, count))
+    if arena and Path(arena).is_file() and part != "robot":
         cache = {}
 
         def arena_of():
@@ -264,9 +281,9 @@ def run(args) -> str:
     sizes = parse_sizes(args.sizes) if args.sizes else SIZES
     if args.maps is not None and args.maps < 1:
         raise InputError(f"--maps must be at least 1, got {args.maps}")
-    rows = scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=_partial(args))
+    rows = scale(sizes=sizes, maps=args.maps, models_dir=args.models, partial=_partial(args), part=args.part)
     text = scale_table(rows)
-    if not any(r["size"] == 49 for r in rows):
+    if args.part != "robot" and not any(r["size"] == 49 for r in rows):
         text += f"\n\n{ARENA} is absent here: no MovingAI rows."
     return text
 

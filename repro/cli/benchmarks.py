@@ -57,6 +57,12 @@ def add(sub) -> None:
     p.add_argument(
         "--sizes", default=None, help="scale: map sides, comma-separated (default: repro.bench.scale.SIZES)"
     )
+    p.add_argument(
+        "--part",
+        choices=("all", "families", "robot"),
+        default="all",
+        help="scale: the map families at each size, a robot's maps at full size (600, 2000), or both",
+    )
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
     p.add_argument(
         "--micro-maps", type=int, default=100, help="parity: maps run under TFLite Micro per model (0: none)"

@@ -87,6 +87,19 @@ def maze(n: int, rng: np.random.Generator, corridor: int = 2) -> np.ndarray:
     return grid
 
 
+def long_wall(n: int, rng: np.random.Generator) -> np.ndarray:
+    """One wall across the middle row, its gap the last two cells (issue 55: the map that made
+    the exit search flood 20,000 boxes); the same map for every draw."""
+    grid = np.zeros((n, n), np.uint8)
+    grid[n // 2, : n - 2] = 1
+    return grid
+
+
+def _wall_ends(grid: np.ndarray, rng: np.random.Generator):
+    """The two corners on the side the gap is not: the path runs the wall's whole length twice."""
+    return (0, 0), (len(grid) - 1, 0)
+
+
 def _corners(grid: np.ndarray, rng: np.random.Generator):
     """Opposite corners, one diagonal or the other, both freed."""
     n = len(grid) - 1
@@ -117,10 +130,16 @@ FAMILIES: dict[str, tuple[Callable, Callable]] = {
 }
 
 
+# A robot's map at full size (``make bench-scale``'s last rows, issue 55): drawn at one size each.
+ROBOT_FAMILIES: dict[str, tuple[Callable, Callable]] = {
+    "one long wall, its gap at one end": (long_wall, _wall_ends),
+}
+
+
 def tasks(family: str, n: int, count: int, seed: int, movement="paper") -> list:
     """``count`` tasks (map, start, goal, A* path, A* seconds) of one family; draw i uses the
     seed (seed, n, i). The seconds are the whole pure-Python ``astar`` call."""
-    make_map, place = FAMILIES[family]
+    make_map, place = {**FAMILIES, **ROBOT_FAMILIES}[family]
     out = []
     index = 0
     while len(out) < count:
