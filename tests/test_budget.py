@@ -59,6 +59,23 @@ def test_a_cancelled_plan_ends_at_its_next_pass():
     assert time.monotonic() - clock < 2 and result.paths[0].reason == "cancelled"
 
 
+def test_a_cancelled_plan_runs_no_fallback_and_the_search_labelling_checks_the_budget(monkeypatch):
+    import repro.core.planner as planner_module
+    from repro.core.budget import Budget, OverBudget, running
+    from repro.core.windows.tiles import component_labels
+
+    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None, fallback="astar"))
+    planner.cancel = threading.Event()
+    threading.Timer(0.3, planner.cancel.set).start()
+    monkeypatch.setattr(planner_module, "astar", lambda *a, **k: pytest.fail("A* after a cancel"))
+    path = planner.plan(GRID, [START], GOAL).paths[0]
+    assert path.path is None and path.source is None and path.reason == "cancelled"
+    stop = threading.Event()
+    stop.set()
+    with running(Budget(None, stop)), pytest.raises(OverBudget, match="cancelled"):
+        component_labels(GRID, 6, "paper")
+
+
 def test_within_its_budget_a_plan_is_the_networks_and_a_bad_budget_is_one_line():
     result = Planner(Oracle(), PlanOptions(mode="windows", budget=60)).plan(GRID, [START], GOAL)
     assert result.paths[0].source == "fcn" and result.paths[0].reason is None

@@ -267,10 +267,30 @@ def test_a_parameter_change_at_run_time_is_refused_in_words(session):
     assert "parameter change refused: symmetries" in log.read_text()
 
 
-def test_sigterm_ends_the_node_cleanly(session):
-    node, _, log = session
+def test_sigterm_during_a_long_plan_ends_the_node_within_a_second_cleanly(session):
+    node, client_node, log = session
+    # 600 x 600 cells, one long wall with its gap at one end: seconds of windows and exit search
+    wall = ["." * 600] * 300 + ["#" * 598 + ".."] + ["." * 600] * 299
+    publisher = publish_map(client_node, wall)
+    end = time.monotonic() + 60
+    while "map 600x600 cells" not in log.read_text() and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    geometry = MapGeometry(RESOLUTION, *ORIGIN, 600, 600)
+    client = client_node.create_client(GetPlan, "make_plan")
+    call = GetPlan.Request()
+    call.start, call.goal = pose((0, 0), geometry), pose((599, 0), geometry)
+    client.call_async(call)
+    end = time.monotonic() + 1.5  # the request reaches the node, and its plan is under way
+    while time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.1)
+    clock = time.monotonic()
     node.send_signal(signal.SIGTERM)
     assert node.wait(timeout=30) == 0
+    waited = time.monotonic() - clock
+    client_node.destroy_publisher(publisher)
+    text = log.read_text()
+    assert "the plan stopped, cancelled" in text  # cut at its next pass, no A* after it
+    assert waited < 1.0, f"the node took {waited:.1f} s to stop"
     print(log.read_text())  # the node's own log of the requests above (pytest -s shows it)
     assert "Traceback" not in log.read_text()
 

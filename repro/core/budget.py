@@ -4,7 +4,7 @@
 and between the exit search's floods (``check``, through the plan's context), so a plan past
 its seconds, or cancelled from another thread (a node told to stop), ends at the next pass. The
 planner then answers with its fallback's path (A*) where one is asked for, else no path, and
-says why. numpy only.
+says why; a cancelled plan answers at once, no path and no A* (the node is stopping). numpy only.
 """
 
 from __future__ import annotations
@@ -23,6 +23,9 @@ from repro.core.predictor import Predictor
 DEFAULT_BUDGET = 60.0
 
 
+CANCELLED = "cancelled"  # the reason of a cancelled plan: it runs no fallback either
+
+
 class OverBudget(Exception):
     """Raised at the first check past the deadline, or once cancelled; its text says which."""
 
@@ -36,7 +39,7 @@ class Budget:
 
     def check(self) -> None:
         if self.cancel is not None and self.cancel.is_set():
-            raise OverBudget("cancelled")
+            raise OverBudget(CANCELLED)
         if self.deadline is not None and time.monotonic() > self.deadline:
             raise OverBudget(f"past the time budget of {self.seconds:g} s")
 

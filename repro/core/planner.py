@@ -19,7 +19,7 @@ import numpy as np
 
 from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
-from repro.core.budget import DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
+from repro.core.budget import CANCELLED, DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
 from repro.core.choose import check_reading, chosen_path
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.grid3d import is_grid3d
@@ -167,7 +167,8 @@ class Planner:
             shared = goals[0] if len(goals) == 1 else starts[0]
             ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
             cut_off = ends - reachable(grid, shared, movement=options.movement)
-        results = [self._result(grid, task, found, cut_off, len(goals) > 1) for task in tasks]
+        cancelled = stopped == CANCELLED  # no A* either: whoever cancelled waits for no path
+        results = [self._result(grid, task, found, cut_off, len(goals) > 1, cancelled) for task in tasks]
         for task, result in zip(tasks, results, strict=True):
             result.searched = task in searched
             result.reason = stopped if task in found else None
@@ -242,7 +243,7 @@ class Planner:
         }
         return prediction, paths, set(), {}
 
-    def _result(self, grid, task, found, cut_off, by_goal) -> PathResult:
+    def _result(self, grid, task, found, cut_off, by_goal, cancelled=False) -> PathResult:
         """One task's ``PathResult``: its path, and A*'s optimum where compared or for a fallback."""
         options = self.options
         start, goal = task
@@ -251,7 +252,7 @@ class Planner:
         path = found[task]
         result = PathResult(start, path, "fcn" if path else None, goal=goal)
         result.unreachable = (goal if by_goal else start) in cut_off
-        if options.compare or (options.fallback and path is None):
+        if not cancelled and (options.compare or (options.fallback and path is None)):
             optimum = astar(grid, start, goal, movement=options.movement)
             result.astar_length = path_length(optimum) if optimum else math.inf
             result.unreachable = optimum is None
