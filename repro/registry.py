@@ -16,7 +16,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from repro.config import NETWORKS_3D, VARIANTS
+from repro.config import NETWORKS_3D, OURS, VARIANTS
 
 # the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
 FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
@@ -125,11 +125,9 @@ def planning_record(name: str, size: int) -> dict:
     size, its finishing pays within one window too; the paper's: section 2.4's single pass)."""
     parsed = parse_name(name)
     family = parsed[1] if parsed else ""
-    from repro.core.windows import DEFAULT_WINDOW
-
     return {
         "family": family or "paper",
         "trained_size": int(size),
-        "window": DEFAULT_WINDOW,
+        "window": OURS.window,
         "default_mode": "windows" if family == GENERAL else "auto",
     }

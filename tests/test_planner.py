@@ -149,3 +149,20 @@ def test_options_are_parsed_once_into_their_types():
     assert predictor.map_shape == (10, 10) and not predictor.resizable and predictor.window == 10
     assert Planner(predictor).window == 10 and len(predictor.sha256) == 64
     assert LiteRTPredictor(MODEL).resizable and LiteRTPredictor(MODEL).window == 20
+
+
+def test_the_window_is_one_setting_and_the_predictor_needs_no_windows_to_know_it():
+    import dataclasses
+    import subprocess
+    import sys
+
+    from repro.core.windows import WindowsConfig
+    from tests.conftest import ROOT
+
+    assert "window" not in {f.name for f in dataclasses.fields(PlanOptions)}  # windows.window alone
+    assert PlanOptions(window=12).windows.window == 12
+    assert PlanOptions(windows=WindowsConfig(window=14)).windows.window == 14
+    assert Planner(FunctionPredictor(lambda x: x[..., :1]), PlanOptions(window=12)).window == 12
+    probe = "import sys, repro.core.predictor, repro.registry; print('repro.core.windows' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import InitVar, dataclass, field, replace
 
 import numpy as np
 
@@ -39,7 +39,8 @@ class PlanOptions:
 
     mode: str = "auto"  # "single" (the paper), "windows" (our choice), "auto": windows past the
     # window, and at every size for a model whose sidecar says so (Predictor.windows_everywhere)
-    window: int | None = None  # --window: sets windows.window (None: the predictor's window)
+    # --window: the windows' side, kept in ``windows.window`` alone (None: the predictor's window)
+    window: InitVar[int | None] = None
     cleanup: Cleanup = Cleanup.NONE  # section 2.4's walk as it is, or a clean-up (repro.core.reconstruct)
     repredict: int = 0  # section 4's proposal: rounds of prediction between stuck ends
     fallback: str | None = None  # "astar": A*'s path where the network's is not found
@@ -53,15 +54,14 @@ class PlanOptions:
     # seconds a plan may take (None: no bound); past them its fallback answers (repro.core.budget)
     budget: float | None = DEFAULT_BUDGET
 
-    def __post_init__(self):
+    def __post_init__(self, window):
         set_ = object.__setattr__  # frozen: the parsed values replace the given ones
         set_(self, "cleanup", check_reconstruction(self.cleanup, self.repredict))
         set_(self, "movement", Movement.parse(self.movement))
         if not isinstance(self.windows, WindowsConfig):
             raise InputError(f"windows must be a WindowsConfig, got {type(self.windows).__name__}")
-        if self.window is not None:  # checked by the windows' own rule (WindowsConfig.min_window)
-            set_(self, "windows", replace(self.windows, window=int(self.window)))
-        set_(self, "window", self.windows.window)
+        if window is not None:  # checked by the windows' own rule (WindowsConfig.min_window)
+            set_(self, "windows", replace(self.windows, window=int(window)))
         choose_mode(self.mode, (1, 1), 2)  # refuses an unknown mode
         if self.fallback not in (None, "astar"):
             raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
@@ -92,7 +92,7 @@ class Planner:
     def __init__(self, predictor: Predictor, options: PlanOptions | None = None):
         self.predictor = as_predictor(predictor)
         self.options = options or PlanOptions()
-        self.window = self.options.window or self.predictor.window
+        self.window = self.options.windows.window or self.predictor.window
         if self.predictor.map_shape is not None and self.window > self.predictor.window:
             raise InputError(
                 f"--window {self.window}: {self.predictor.name} takes maps of at most "

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from repro.config import OURS
 from repro.files import InputError, sha256_file
 
 
@@ -41,7 +42,7 @@ class Predictor:
         """How to plan with this model, as its sidecar JSON says (``repro.registry.planning_record``,
         written by ``repro export``): family, trained size, window, default mode. A ``.keras``
         file reads the sidecar of its resizable float32 file beside it; a model without one plans
-        by the defaults (``DEFAULT_WINDOW``, mode ``auto``'s single pass within the window)."""
+        by the defaults (``OURS.window``, mode ``auto``'s single pass within the window)."""
         if self.path is None:
             return {}
         path = Path(self.path)
@@ -61,12 +62,10 @@ class Predictor:
     @property
     def window(self) -> int:
         """The window side of ``--mode windows``: the side a fixed-size file takes, else its
-        sidecar's window, else ``DEFAULT_WINDOW``."""
-        from repro.core.windows.config import DEFAULT_WINDOW  # the windows import this module
-
+        sidecar's window, else ``OURS.window`` (the windows' ``DEFAULT_WINDOW``)."""
         if self.map_shape is not None:
             return min(self.map_shape)
-        return int(self.planning.get("window", DEFAULT_WINDOW))
+        return int(self.planning.get("window", OURS.window))
 
     @property
     def windows_everywhere(self) -> bool:

@@ -10,9 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from enum import Enum
 
+from repro.config import OURS
 from repro.files import InputError
 
-DEFAULT_WINDOW = 20  # every pass sees at most this many cells a side: the largest size trained on
+DEFAULT_WINDOW = OURS.window  # every pass sees at most this many cells a side: the largest size trained on
 
 
 class Level(Enum):
