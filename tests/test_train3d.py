@@ -183,3 +183,22 @@ def test_an_init_model_of_another_network_is_refused_before_training(tiny3d, tmp
     with pytest.raises(InputError, match="not a fcn3d model"):
         train(tiny3d, tmp_path / "run", TrainOptions(runs=1, epochs=1, init=str(two_d)))
     assert not (tmp_path / "run").exists()
+
+
+def test_path_weights_weigh_path_cells_and_reach_the_loss(tiny3d, one_device_run, tmp_path):
+    from repro.config import PaperConfig
+    from repro.nn.train import TrainOptions, path_weights, train
+
+    y = np.zeros((1, 2, 2, 2, 1), np.float32)
+    y[0, 1, 0, 1, 0] = 1.0
+    weights = path_weights(y, 5.0)
+    assert weights.shape == (1, 2, 2, 2) and weights.sum() == 7 + 5 and weights[0, 1, 0, 1] == 5
+    assert path_weights(y, None) is None
+    tiny = PaperConfig(conv_layers=TINY_LAYERS, filters=TINY_FILTERS)
+    summary = train(tiny3d, tmp_path, TrainOptions(runs=1, epochs=1, verbose=0, path_weight=50.0), tiny)
+    state = json.loads((tmp_path / "run_0" / "state.json").read_text())
+    assert state["path_weight"] == 50.0 and summary["path_weight"] == 50.0
+    # the same seed and maps: path cells 50 times heavier make the first epoch's loss far larger
+    assert losses_of(tmp_path)[0] > 1.5 * losses_of(one_device_run[0])[0]
+    with pytest.raises(InputError, match="--path-weight"):
+        train(tiny3d, tmp_path / "bad", TrainOptions(runs=1, epochs=1, path_weight=0.0), tiny)

@@ -39,6 +39,7 @@ def _train(args) -> int:
         only_run=args.only_run,
         network=args.network,
         init=args.init,
+        path_weight=args.path_weight,
         pause_after=None if args.pause_after is None else 60 * args.pause_after,
     )
     summary = train.train(args.data, args.out, options)
@@ -126,6 +127,14 @@ def add(sub) -> None:
         metavar="MODEL",
         help="start each new run from this .keras model's weights (same network; a curriculum: "
         "smaller maps first, e.g. fcn3d_6.keras for a 10^3 set); not in the paper: our choice",
+    )
+    p.add_argument(
+        "--path-weight",
+        type=float,
+        default=None,
+        metavar="W",
+        help="weight of each path cell in the MSE, 1 elsewhere (default: the paper's plain MSE); "
+        "not in the paper: our choice for 3D maps, whose path cells are 1-2.5%% of a map",
     )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(

@@ -77,6 +77,7 @@ def ship(
         "epochs": {str(r["run"]): r["epoch"] for r in summary["runs"]},
         "best_epochs": {str(r["run"]): r["best_epoch"] for r in summary["runs"]},
         "stopped_by": {str(r["run"]): r.get("stopped_by") for r in summary["runs"]},
+        **({"path_weight": summary["path_weight"]} if summary.get("path_weight") else {}),
         # the model each run started from (train --init, a curriculum), where one did
         **(
             {"init": {str(r["run"]): r["init"] for r in summary["runs"] if r.get("init")}}

@@ -140,6 +140,11 @@ class TrainOptions:
     # Not in the paper: our choice, for the 3D network, whose path cells are under 1% of a 10^3
     # map and which, from a random start there, settles on "no path anywhere" (REPRODUCTION.md).
     init: str | None = None
+    # Each path cell's weight in the MSE, the other cells' 1 (None: the paper's plain MSE). Not in
+    # the paper: our choice for 3D, whose path cells are 1-2.5% of a map against about 11% of a
+    # 10 x 10 one, and where the plain MSE's network settles on no path anywhere. Recorded in
+    # state.json; a resumed run keeps its own; validation stays unweighted.
+    path_weight: float | None = None
 
 
 def distribution_strategy() -> tf.distribute.Strategy:
@@ -165,6 +170,13 @@ def switch_precision(
     for target, source in zip(model.optimizer.variables, saved.optimizer.variables, strict=True):
         target.assign(source)
     return model
+
+
+def path_weights(y: np.ndarray, weight: float | None) -> np.ndarray | None:
+    """Per-cell weights of the MSE: ``weight`` on path cells, 1 elsewhere (None: unweighted)."""
+    if weight is None:
+        return None
+    return (1.0 + (weight - 1.0) * y[..., 0]).astype(np.float32)
 
 
 def start_from(model: keras.Model, path: Path, state: dict) -> None:
@@ -238,6 +250,8 @@ def train_run(
             state = new_state(run, options.seed + run, options.precision or "float32", dataset_sha256)
             if network != "fcn":
                 state["network"] = network
+            if options.path_weight is not None:
+                state["path_weight"] = float(options.path_weight)
             print(
                 f"run {run}: {network}, seed {state['seed']}, {state['precision'][0][1]}, on {describe()}",
                 flush=True,
@@ -260,6 +274,7 @@ def train_run(
         model.fit(
             x_train,
             y_train,
+            sample_weight=path_weights(y_train, state.get("path_weight")),
             batch_size=config.batch_size,
             epochs=options.epochs,
             initial_epoch=state["epoch"],
@@ -282,6 +297,8 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     pause_at = None if options.pause_after is None else time.perf_counter() + options.pause_after
     if options.runs < 1 or options.epochs < 1:
         raise InputError("runs and epochs must be positive")
+    if options.path_weight is not None and not options.path_weight > 0:
+        raise InputError(f"--path-weight must be a positive number, got {options.path_weight}")
     if options.precision not in (None, *PRECISIONS):
         raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     out_dir = Path(out_dir)
@@ -330,6 +347,7 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
         "best_val_accuracy": best["best_val_accuracy"],
         "best_of": len(states),
         "init": best.get("init"),
+        "path_weight": best.get("path_weight"),
         "model": final.name,
         "hardware": hardware(),
     }
