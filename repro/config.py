@@ -89,13 +89,11 @@ class Choices:
     # an AMD EPYC Zen 4 (AVX-512 BF16), met on every shipped model. False: f32 on LiteRT there too.
     openvino_bf16_default: bool = True
     # Maps past the network's reach: the windows' settings are repro.core.windows.WindowsConfig,
-    # passed down with each plan (not read from here), but for the default window side, which
-    # the models' sidecars and the predictors read too: every pass sees at most this many cells a
-    # side, the largest size the paper trained on.
-    window: int = 20
+    # passed down with each plan (not read from here); the default window side is
+    # repro.core.predictor.DEFAULT_WINDOW, where a model's window is read.
 
     # --- The general-purpose model (repro.data.general, issue 29; not in the paper: our choices) --
-    general_size: int = 20  # trained at the windows' default side (window above)
+    general_size: int = 20  # trained at the windows' default side (repro.core.predictor.DEFAULT_WINDOW)
     # its window tasks put the goal this close to an edge, as the windows' margin was when its
     # data was drawn; the data's own setting, so a change of the planner's margin leaves it be
     general_window_margin: int = 2

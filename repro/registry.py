@@ -16,7 +16,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from repro.config import NETWORKS_3D, OURS, VARIANTS
+from repro.config import NETWORKS_3D, VARIANTS
+from repro.core.predictor import DEFAULT_WINDOW
 
 # the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
 FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
@@ -128,6 +129,6 @@ def planning_record(name: str, size: int) -> dict:
     return {
         "family": family or "paper",
         "trained_size": int(size),
-        "window": OURS.window,
+        "window": DEFAULT_WINDOW,
         "default_mode": "windows" if family == GENERAL else "auto",
     }

@@ -17,8 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.config import OURS
 from repro.files import InputError, sha256_file
+
+# Not in the paper: our choice. A model's windows (repro.core.windows) see at most this many cells a
+# side unless its sidecar says otherwise: the largest size the paper trained on.
+DEFAULT_WINDOW = 20
 
 
 class Predictor:
@@ -42,7 +45,7 @@ class Predictor:
         """How to plan with this model, as its sidecar JSON says (``repro.registry.planning_record``,
         written by ``repro export``): family, trained size, window, default mode. A ``.keras``
         file reads the sidecar of its resizable float32 file beside it; a model without one plans
-        by the defaults (``OURS.window``, mode ``auto``'s single pass within the window)."""
+        by the defaults (``DEFAULT_WINDOW``, mode ``auto``'s single pass within the window)."""
         if self.path is None:
             return {}
         path = Path(self.path)
@@ -62,10 +65,10 @@ class Predictor:
     @property
     def window(self) -> int:
         """The window side of ``--mode windows``: the side a fixed-size file takes, else its
-        sidecar's window, else ``OURS.window`` (the windows' ``DEFAULT_WINDOW``)."""
+        sidecar's window, else ``DEFAULT_WINDOW``."""
         if self.map_shape is not None:
             return min(self.map_shape)
-        return int(self.planning.get("window", OURS.window))
+        return int(self.planning.get("window", DEFAULT_WINDOW))
 
     @property
     def windows_everywhere(self) -> bool:

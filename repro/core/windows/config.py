@@ -10,10 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from enum import Enum
 
-from repro.config import OURS
+from repro.core.predictor import DEFAULT_WINDOW  # where a model's window is read; re-exported
 from repro.files import InputError
 
-DEFAULT_WINDOW = OURS.window  # every pass sees at most this many cells a side: the largest size trained on
+__all__ = ["DEFAULT_WINDOW", "Level", "WindowsConfig"]
 
 
 class Level(Enum):
