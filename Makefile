@@ -155,17 +155,19 @@ train-general: data/general_20.npz
 data/single3d_%.npz: | $(STAMP)
 	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --tie-break authors --out $@
 
-# 3D trains in two stages (not in the paper: our choice): WARMUP_EPOCHS on 6^3 maps, whose path
-# cells are 2.5% of a map, then 10^3 from those weights; from a random start on 10^3 maps (path
-# cells under 1%) the network settles on "no path anywhere" (REPRODUCTION.md).
+# 3D (not in the paper: our choices). Under the plain MSE the network settles on "no path
+# anywhere" (REPRODUCTION.md), so path cells weigh more: as much, against the rest, as a 10x10
+# map's path cells do (10% of the authors' 10x10 maps' cells): 5 on 6^3 maps (2.3%), 14 on
+# 10^3 (0.8%). And it
+# trains in two stages: WARMUP_EPOCHS on 6^3 maps, then 10^3 from those weights.
 WARMUP_EPOCHS ?= 5
 runs/fcn3d_6/fcn3d_6.keras: RUNS = 1
 runs/fcn3d_6/fcn3d_6.keras: | data/single3d_6.npz
-	$(PY) -m repro train --data data/single3d_6.npz --out runs/fcn3d_6 --network fcn3d --epochs $(WARMUP_EPOCHS) $(TRAIN_FLAGS)
+	$(PY) -m repro train --data data/single3d_6.npz --out runs/fcn3d_6 --network fcn3d --epochs $(WARMUP_EPOCHS) --path-weight 5 $(TRAIN_FLAGS)
 
 train-3d: RUNS = 1
 train-3d: data/single3d_10.npz | runs/fcn3d_6/fcn3d_6.keras
-	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d --init runs/fcn3d_6/fcn3d_6.keras $(TRAIN_FLAGS)
+	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d --init runs/fcn3d_6/fcn3d_6.keras --path-weight 14 $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi] [RUN=runs/<another run folder>]

@@ -134,7 +134,7 @@ def add(sub) -> None:
         default=None,
         metavar="W",
         help="weight of each path cell in the MSE, 1 elsewhere (default: the paper's plain MSE); "
-        "not in the paper: our choice for 3D maps, whose path cells are 1-2.5%% of a map",
+        "not in the paper: our choice for 3D maps, whose path cells are under 2.5%% of a map",
     )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(

@@ -141,7 +141,7 @@ class TrainOptions:
     # map and which, from a random start there, settles on "no path anywhere" (REPRODUCTION.md).
     init: str | None = None
     # Each path cell's weight in the MSE, the other cells' 1 (None: the paper's plain MSE). Not in
-    # the paper: our choice for 3D, whose path cells are 1-2.5% of a map against about 11% of a
+    # the paper: our choice for 3D, whose path cells are 0.8-2.3% of a map against 10% of a
     # 10 x 10 one, and where the plain MSE's network settles on no path anywhere. Recorded in
     # state.json; a resumed run keeps its own; validation stays unweighted.
     path_weight: float | None = None
