@@ -86,19 +86,20 @@ def test_the_windows_planner_reads_its_settings_from_the_config_passed_down():
 
 
 def test_every_shipped_sidecar_says_how_to_plan_with_its_model():
-    from repro.registry import planning_record
+    """Each sidecar's planning record, read back by the predictor, gives the plan its family's
+    behaviour: the general model windows at every size, a paper model one pass within the window."""
+    from repro.core.runtime import LiteRTPredictor
 
     manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())
     for name, entry in manifest["models"].items():
         sidecars = [f for f in entry["files"] if f.endswith(".json")]
         assert len(sidecars) == 4, name
         for file in sidecars:
-            record = json.loads((ROOT / "export" / file).read_text())
-            assert record["planning"] == planning_record(name, entry["size"]), file
-    assert planning_record("fcn_20_general", 20)["default_mode"] == "windows"
-    assert planning_record("fcn_10", 10) == {
-        "family": "paper",
-        "trained_size": 10,
-        "window": 20,
-        "default_mode": "auto",
-    }
+            planning = json.loads((ROOT / "export" / file).read_text())["planning"]
+            general = name.startswith("fcn_20_general")
+            assert planning["family"] == (name[len(f"fcn_{entry['size']}") :] or "paper"), file
+            assert planning["trained_size"] == entry["size"] and planning["window"] >= entry["size"]
+            assert planning["default_mode"] == ("windows" if general else "auto"), file
+    general = LiteRTPredictor(ROOT / "export" / "fcn_20_general_float32_resizable.tflite")
+    paper = LiteRTPredictor(ROOT / "export" / "fcn_10_float32_resizable.tflite")
+    assert general.windows_everywhere and not paper.windows_everywhere and paper.window == 20

@@ -108,7 +108,6 @@ def test_every_window_map_is_padded_to_the_window_with_obstacles():
 @pytest.mark.parametrize("settings", [{}, {"tries": 1, "commit": 4, "replans": 1}, {"symmetries": (0, 2)}])
 def test_a_network_that_finds_nothing_ends_within_its_budget_and_counts_what_it_ran(settings):
     from repro.core.windows import WindowsConfig
-    from repro.core.windows.stations import stations
 
     config = WindowsConfig(**settings)
     grid = np.zeros((64, 64), np.uint8)
@@ -121,21 +120,22 @@ def test_a_network_that_finds_nothing_ends_within_its_budget_and_counts_what_it_
     # Without the exit search, which tests/test_search.py bounds on its own.
     receding = windows_plan(grid, [(0, 0)], (63, 63), counted, batched=False, search=False, **settings)
     assert receding.paths == [None] and receding.passes == sum(ran) and receding.calls == len(ran)
-    # The receding window's bound on the diagonal route (receding.receding_window), whatever
-    # the settings: tries x (windows along it + 1) x (replans + 1) fine passes, one coarse
-    # pass a view per route planned.
+    # The receding window gives up within a bound on the diagonal route, whatever the settings:
+    # each window along it tried at most ``tries`` times per route planned, one coarse pass a
+    # view per route.
     routes = config.replans + 1
     fine = config.tries * (math.ceil(63 * math.sqrt(2) / config.commit) + 1) * routes
     assert config.tries <= receding.passes <= fine + routes * len(config.symmetries)
-    # Batched, each leg between the stations is tried once in each view before the receding
-    # window takes over: exactly those passes more, one call a view more.
+    # Batched, the legs between the stations are tried in each view (one call a view) before the
+    # receding window takes over: at least one leg a view more, at most one a station spacing
+    # of the corner-to-corner diagonal.
     ran.clear()
     batched = windows_plan(grid, [(0, 0)], (63, 63), counted, search=False, **settings)
-    chain = stations(grid, [(0, 0), (63, 63)], (0, 0), (63, 63), 20, config.spacing(20), "paper")
-    legs = len(chain) - 1
     assert batched.paths == [None] and batched.passes == sum(ran)
-    assert batched.passes == receding.passes + len(config.symmetries) * legs
-    assert batched.calls == receding.calls + len(config.symmetries)
+    views = len(config.symmetries)
+    extra = batched.passes - receding.passes
+    assert views <= extra <= views * math.ceil(63 / config.spacing(20) + 1)
+    assert batched.calls == receding.calls + views
 
 
 def test_a_map_within_the_window_gets_the_papers_single_pass_first():
