@@ -11,13 +11,14 @@ import json
 
 
 def test_paper_job_adds_released_and_beyond_tables_when_their_models_exist(tmp_path):
+    from repro.config import PaperConfig
     from repro.nn.model import build_model
     from repro.paper.job import run_paper
     from repro.paper.report import BEGIN, END
 
     models = tmp_path / "export"
     models.mkdir()
-    model = build_model()
+    model = build_model(PaperConfig(conv_layers=2, filters=8))  # the tables' wiring, not a model's quality
     shipped = ["fcn_10", "fcn_10_released", "fcn_15", "fcn_15_released"]
     for name in shipped + ["fcn_15_multi", "fcn_15_multi_released"]:
         model.save(models / f"{name}.keras")

@@ -11,8 +11,13 @@ import time
 
 import pytest
 
+from repro.config import PaperConfig
 from repro.data import dataset
 from tests.conftest import ROOT
+
+# The paper's network shape at a tiny depth and width, where a test checks the training's
+# bookkeeping, not a model's quality (the real one is 20 x 64 wide).
+TINY = PaperConfig(conv_layers=3, filters=8)
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +56,7 @@ def test_tiny_end_to_end_train_and_evaluate(tiny_data, tmp_path, capsys):
     from repro.nn.train import TrainOptions, train
 
     out = tmp_path / "run"
-    summary = train(tiny_data, out, TrainOptions(runs=2, epochs=2, verbose=0))
+    summary = train(tiny_data, out, TrainOptions(runs=2, epochs=2, verbose=0), TINY)
     assert summary["best_of"] == 2 and summary["size"] == 10
     assert (out / "fcn_10.keras").is_file() and (out / "summary.json").is_file()
     for r in range(2):
@@ -163,24 +168,24 @@ def test_finished_runs_are_not_redone_and_a_bad_resume_is_refused(tiny_data, tmp
 
     other = tmp_path / "other_12.npz"
     dataset.save(dataset.build(12, 60, seed=4, workers=1), other)
-    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
+    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0), TINY)
     before = (tmp_path / "out" / "run_0" / "state.json").read_text()
-    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, resume=True, verbose=0))
+    train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, resume=True, verbose=0), TINY)
     assert (tmp_path / "out" / "run_0" / "state.json").read_text() == before
     with pytest.raises(ValueError, match="stopped at the epoch cap of 1; .* --epochs 3 cannot extend it"):
-        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=3, resume=True, verbose=0))
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=3, resume=True, verbose=0), TINY)
     with pytest.raises(ValueError, match="--resume"):
-        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0))
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=1, verbose=0), TINY)
     with pytest.raises(ValueError, match="another dataset"):
-        train(other, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+        train(other, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0), TINY)
     state_file = tmp_path / "out" / "run_0" / "state.json"
     state = json.loads(state_file.read_text())
     state_file.write_text(json.dumps(dict(state, finished=False)))
     with pytest.raises(ValueError, match="no checkpoint"):
-        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0), TINY)
     state_file.write_text("{not json")
     with pytest.raises(ValueError, match="state.json"):
-        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0))
+        train(tiny_data, tmp_path / "out", TrainOptions(runs=1, epochs=2, resume=True, verbose=0), TINY)
 
 
 def test_the_cpu_of_each_epoch_is_kept_as_segments_and_unrecorded_epochs_say_none():
