@@ -159,7 +159,8 @@ data/single3d_%.npz: | $(STAMP)
 # anywhere" (REPRODUCTION.md), so path cells weigh more: as much, against the rest, as a 10x10
 # map's path cells do (10% of the authors' 10x10 maps' cells): 5 on 6^3 maps (2.3%), 14 on
 # 10^3 (0.8%). And it
-# trains in two stages: WARMUP_EPOCHS on 6^3 maps, then 10^3 from those weights.
+# trains in two stages: WARMUP_EPOCHS on 6^3 maps, then 10^3 from those weights. Not yet a
+# recipe that trains: the weighted warm-up settled on a constant in its second epoch too.
 WARMUP_EPOCHS ?= 5
 runs/fcn3d_6/fcn3d_6.keras: RUNS = 1
 runs/fcn3d_6/fcn3d_6.keras: | data/single3d_6.npz
