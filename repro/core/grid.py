@@ -44,6 +44,15 @@ class Movement(StrEnum):
             return not (side1 or side2)
         return True
 
+    def allows_all(self, side1: np.ndarray, side2: np.ndarray) -> np.ndarray:
+        """``allows`` over arrays of side cells at once (the exit search's labelling)."""
+        side1, side2 = side1.astype(bool), side2.astype(bool)
+        if self is Movement.PAPER:
+            return ~(side1 & side2)
+        if self is Movement.NONE:
+            return ~(side1 | side2)
+        return np.ones(side1.shape, bool)
+
 
 def check_grid(grid) -> np.ndarray:
     """Return ``grid`` as a 2-D uint8 0/1 array, or raise ValueError naming the problem."""

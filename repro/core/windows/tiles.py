@@ -33,10 +33,8 @@ def legal_moves(grid: np.ndarray, step: Point, movement: Movement):
     target = (slice(max(0, dr), rows - max(0, -dr)), slice(max(0, dc), cols - max(0, -dc)))
     free = grid == 0
     legal = free[source] & free[target]
-    if dr and dc and movement is not Movement.ANY:
-        side1 = grid[source[0], target[1]].astype(bool)  # the cell beside the step in its row
-        side2 = grid[target[0], source[1]].astype(bool)  # and in its column
-        legal &= ~(side1 & side2) if movement is Movement.PAPER else ~(side1 | side2)
+    if dr and dc:  # the cells beside the step in its row and in its column
+        legal &= movement.allows_all(grid[source[0], target[1]], grid[target[0], source[1]])
     return source, target, legal
 
 
