@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d bench-data bench bench-scale bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d bench-data bench bench-scale bench-views bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -104,6 +104,11 @@ PART ?= all
 bench-scale: $(STAMP)
 	$(PY) -m repro bench scale --part $(PART) --out results/scale$(if $(filter all,$(PART)),,_$(PART)).md
 
+# Symmetric views through windows (issue 54): one view, 8 averaged, 8 chosen leg by leg and 8
+# chosen whole paths on 64 x 64 maps and the MovingAI Boston_0_256 city map; about 15 minutes.
+bench-views: $(STAMP)
+	$(PY) -m repro bench views --out results/views.md
+
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)
 
@@ -155,20 +160,18 @@ train-general: data/general_20.npz
 data/single3d_%.npz: | $(STAMP)
 	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --tie-break authors --out $@
 
-# 3D (not in the paper: our choices). Under the plain MSE the network settles on "no path
-# anywhere" (REPRODUCTION.md), so path cells weigh more: as much, against the rest, as a 10x10
-# map's path cells do (10% of the authors' 10x10 maps' cells): 5 on 6^3 maps (2.3%), 14 on
-# 10^3 (0.8%). And it
-# trains in two stages: WARMUP_EPOCHS on 6^3 maps, then 10^3 from those weights. Not yet a
-# recipe that trains: the weighted warm-up settled on a constant in its second epoch too.
+# 3D (not in the paper: our choice). From random weights the network settles on "no path
+# anywhere" under the plain MSE (REPRODUCTION.md), so it starts from the shipped 2D planner, its
+# 3x3 kernels inflated to 3x3x3 (--init with a 2D model), and trains in two stages, the paper's
+# loss and optimiser throughout: WARMUP_EPOCHS on 6^3 maps, then 10^3 from those weights.
 WARMUP_EPOCHS ?= 5
 runs/fcn3d_6/fcn3d_6.keras: RUNS = 1
 runs/fcn3d_6/fcn3d_6.keras: | data/single3d_6.npz
-	$(PY) -m repro train --data data/single3d_6.npz --out runs/fcn3d_6 --network fcn3d --epochs $(WARMUP_EPOCHS) --path-weight 5 $(TRAIN_FLAGS)
+	$(PY) -m repro train --data data/single3d_6.npz --out runs/fcn3d_6 --network fcn3d --epochs $(WARMUP_EPOCHS) --init export/fcn_10.keras $(TRAIN_FLAGS)
 
 train-3d: RUNS = 1
 train-3d: data/single3d_10.npz | runs/fcn3d_6/fcn3d_6.keras
-	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d --init runs/fcn3d_6/fcn3d_6.keras --path-weight 14 $(TRAIN_FLAGS)
+	$(PY) -m repro train --data $< --out runs/fcn3d_10 --network fcn3d --init runs/fcn3d_6/fcn3d_6.keras $(TRAIN_FLAGS)
 
 # Copy a finished run to export/ with its TFLite variants and MANIFEST.json entry.
 # make ship SIZE=10 [VARIANT=_released|_multi] [RUN=runs/<another run folder>]

@@ -104,9 +104,8 @@ def plan_with(outputs_by_view, starts, goal, count=4, **options):
 
     predictor, prepare = views_predictor(outputs_by_view, count)
     prepare(encode(OPEN, starts, goal))
-    return Planner(predictor, PlanOptions(mode="single", symmetries=count, **options)).plan(
-        OPEN, starts, goal
-    )
+    options.setdefault("mode", "single")
+    return Planner(predictor, PlanOptions(symmetries=count, **options)).plan(OPEN, starts, goal)
 
 
 def test_the_planner_chooses_and_the_mean_reading_does_not_and_the_json_names_the_winner():
@@ -174,3 +173,28 @@ def test_evaluation_scores_the_chosen_reading_of_a_views_predictor():
     # the candidates' average is the one output a caller sees, as with the mean reading
     mean = evaluate_single(Views(FunctionPredictor(only_view_0), 8), data, reading="mean")
     assert np.allclose(best["predictions"], mean["predictions"])
+
+
+def test_windows_choose_each_leg_on_the_views_outputs_and_the_mean_reading_walks_the_average():
+    from repro.core.windows import WindowsConfig
+
+    raw = WindowsConfig(tighten=False, straighten=False)  # the walks as walked, no finishing lines
+    outputs = {0: drawn(DETOUR, 1.0), 1: drawn(STRAIGHT, 0.6)}
+    plans = {
+        views: plan_with(outputs, [START], GOAL, mode="windows", window=5, windows=raw, views=views)
+        for views in ("best", "mean")
+    }
+    assert plans["best"].mode == "windows" and plans["best"].paths[0].path == STRAIGHT
+    assert plans["mean"].paths[0].path == DETOUR
+    assert plans["best"].to_json()["views"] == "best"
+
+
+def test_windows_try_again_only_in_views_the_chosen_reading_has_not_seen():
+    from repro.core.windows.passes import WindowRun
+
+    def run(choose):
+        return WindowRun(None, 20, None, choose=choose).fallback_symmetries()
+
+    assert run(1) == (0, 4, 2, 6)  # one view a pass: each fallback view is new
+    assert run(4) == (0, 4)  # quarter turns: the mirrored ones are new once
+    assert run(8) == (0,)  # every view is in the first pass

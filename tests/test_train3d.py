@@ -175,14 +175,46 @@ def test_a_run_started_from_a_smaller_maps_model_begins_at_its_weights(one_devic
 
 
 def test_an_init_model_of_another_network_is_refused_before_training(tiny3d, tmp_path):
+    from repro.config import PaperConfig
     from repro.nn.model import build_model
     from repro.nn.train import TrainOptions, train
 
-    two_d = tmp_path / "fcn_6.keras"
-    build_model().save(two_d)
-    with pytest.raises(InputError, match="not a fcn3d model"):
-        train(tiny3d, tmp_path / "run", TrainOptions(runs=1, epochs=1, init=str(two_d)))
+    tiny = PaperConfig(conv_layers=TINY_LAYERS, filters=TINY_FILTERS)
+    three_d = tmp_path / "fcn3d_6.keras"
+    build_model(tiny, network="fcn3d").save(three_d)
+    two_d_set = tmp_path / "single_6.npz"
+    dataset.save(dataset.build(6, 20, seed=1, workers=1), two_d_set)
+    with pytest.raises(InputError, match="not a fcn model"):  # a 3D model cannot start a 2D run
+        train(two_d_set, tmp_path / "run", TrainOptions(runs=1, epochs=1, init=str(three_d)), tiny)
     assert not (tmp_path / "run").exists()
+
+
+def test_a_2d_model_starting_a_3d_run_is_inflated_and_answers_as_it_on_a_map_alike_on_every_floor(
+    tiny3d, tmp_path
+):
+    from repro.config import PaperConfig
+    from repro.core.grid import encode
+    from repro.data.grids import random_map
+    from repro.nn.model import build_model
+    from repro.nn.train import TrainOptions, start_from, train
+
+    tiny = PaperConfig(conv_layers=TINY_LAYERS, filters=TINY_FILTERS)
+    two_d = build_model(tiny)
+    rng = np.random.default_rng(3)
+    for layer in two_d.layers:  # trained-looking statistics, so the check is not of zeros and ones
+        layer.set_weights([w + rng.normal(0, 0.1, w.shape).astype(w.dtype) for w in layer.get_weights()])
+    path = tmp_path / "fcn_6.keras"
+    two_d.save(path)
+    three_d, state = build_model(tiny, network="fcn3d"), {"run": 0}
+    start_from(three_d, path, state)
+    assert state["init"]["inflated"] is True
+    x2 = encode(random_map(8, rng), [(0, 0)], (7, 7))[None]
+    floors = 2 * (TINY_LAYERS + 1) + 1  # the middle floor lies beyond every layer's reach of the ends
+    x3 = np.repeat(x2[:, None], floors, axis=1)
+    middle = np.asarray(three_d(x3, training=False))[0, floors // 2]
+    np.testing.assert_allclose(middle, np.asarray(two_d(x2, training=False))[0], atol=1e-4)
+    summary = train(tiny3d, tmp_path / "run", TrainOptions(runs=1, epochs=1, verbose=0, init=str(path)), tiny)
+    assert summary["init"]["inflated"] is True
 
 
 def test_path_weights_weigh_path_cells_and_reach_the_loss(tiny3d, one_device_run, tmp_path):

@@ -124,3 +124,14 @@ def test_batches_of_several_views_hold_as_many_maps_as_one_view_would():
     x = np.zeros((100, 6, 6, 3), np.float32)
     out = predict_in_batches(Views(FunctionPredictor(network), 8), x, batch=40)
     assert out.shape == (100, 6, 6) and max(seen) <= 40 and sum(seen) == 8 * 100  # 5 maps x 8 views a call
+
+
+@pytest.mark.parametrize("symmetry", range(8))
+def test_a_cell_carried_into_a_turned_view_and_back_is_the_same_cell(symmetry):
+    from repro.bench.views import point_maps
+
+    grid = np.arange(12).reshape(3, 4)
+    forward, back = point_maps(grid.shape, symmetry)
+    turned = turn(grid, symmetry)
+    for cell in np.ndindex(grid.shape):
+        assert turned[forward(cell)] == grid[cell] and back(forward(cell)) == cell

@@ -14,6 +14,7 @@ BENCHMARKS = {
     "latency": "repro.bench.latency",  # ms per map of every runtime beside A* (make bench)
     "parity": "repro.bench.parity",  # the TFLite files against Keras (make parity)
     "scale": "repro.bench.scale",  # maps of any size (make bench-scale)
+    "views": "repro.bench.views",  # symmetric views through windows (make bench-views)
 }
 
 

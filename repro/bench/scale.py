@@ -119,7 +119,12 @@ def _planner(predictors: dict, name: str, movement) -> Planner:
 
 def _score(predictors: dict, name: str, tasks: list, movement, label: str) -> dict:
     """One row: ``tasks`` are (map, start, goal, optimum length, A* seconds)."""
-    planner = _planner(predictors, name, movement)
+    return score(_planner(predictors, name, movement), tasks, label)
+
+
+def score(planner, tasks: list, label: str) -> dict:
+    """One row of ``planner`` (a ``Planner``, or what has its ``plan`` and ``predictor``) on
+    ``tasks``: (map, start, goal, optimum length, A* seconds)."""
     lengths, passes, calls, seconds, searched = [], [], [], [], []
     for grid, start, goal, _, _ in tqdm(tasks, desc=label, leave=False, mininterval=5):
         before, clock = planner.predictor.calls, time.perf_counter()

@@ -125,8 +125,9 @@ def add(sub) -> None:
         "--init",
         default=None,
         metavar="MODEL",
-        help="start each new run from this .keras model's weights (same network; a curriculum: "
-        "smaller maps first, e.g. fcn3d_6.keras for a 10^3 set); not in the paper: our choice",
+        help="start each new run from this .keras model's weights (same network: a curriculum, "
+        "smaller maps first; a 2D fcn model for a 3D run: its 3x3 kernels inflated to 3x3x3, "
+        "e.g. export/fcn_10.keras); not in the paper: our choice",
     )
     p.add_argument(
         "--path-weight",

@@ -186,17 +186,17 @@ class Planner:
             mode=mode,
             passes=counted.maps,
             symmetries=options.symmetries,
-            views=self.reading(mode),
+            views=self.reading(),
             goals=goals,
             runtime=self.predictor.backend,
             precision=self.predictor.precision,
         )
 
-    def reading(self, mode: str) -> str | None:
-        """How this plan reads its views: "best" or "mean" (windows read the average); None for one view."""
+    def reading(self) -> str | None:
+        """How this plan reads its views: "best" or "mean" (windows choose leg by leg); None for one view."""
         if self.options.symmetries == 1:
             return None
-        return "mean" if mode == "windows" else self.options.views
+        return self.options.views
 
     def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set, dict]:
         """The output, the walked path (or None) of each (start, goal) task, the tasks whose
@@ -218,6 +218,7 @@ class Planner:
                 config=options.windows,
                 cleanup=options.cleanup,
                 movement=options.movement,
+                choose=options.symmetries if self.reading() == "best" else 1,
             )
             paths = [p[::-1] if p and reverse else p for p in planned.paths]
             keys = [(target, e) if reverse else (e, target) for e in ends]
@@ -225,7 +226,7 @@ class Planner:
             return planned.output, dict(zip(keys, paths, strict=True)), searched, {}
         x = encode(grid, starts, goals)[None]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
-        if self.reading(mode) == "best":
+        if self.reading() == "best":
             outputs = counted.each_view(x)[:, 0]
             prediction = np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)
             chosen = {

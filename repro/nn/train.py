@@ -136,7 +136,8 @@ class TrainOptions:
     # repro.nn.model.NETWORKS; None: the paper's for a 2D set, "fcn3d" (the text's widths) for 3D
     network: str | None = None
     # A .keras model of the same network whose weights each new run starts from (Adam starts
-    # afresh): a curriculum, smaller maps first, since one set of weights runs at every size.
+    # afresh): a curriculum, smaller maps first, since one set of weights runs at every size; a
+    # 2D fcn model starting a 3D run is inflated (``start_from``).
     # Not in the paper: our choice, for the 3D network, whose path cells are under 1% of a 10^3
     # map and which, from a random start there, settles on "no path anywhere" (REPRODUCTION.md).
     init: str | None = None
@@ -180,16 +181,36 @@ def path_weights(y: np.ndarray, weight: float | None) -> np.ndarray | None:
 
 
 def start_from(model: keras.Model, path: Path, state: dict) -> None:
-    """Give a new run the weights of the model at ``path``; its state records which (name, digest)."""
+    """Give a new run the weights of the model at ``path``; its state records which (name, digest).
+
+    A 2D ``fcn`` model starting a 3D run of the same widths is inflated: each 3x3 kernel becomes
+    a 3x3x3 one, spread evenly over the three z taps, so on a map alike on every floor the 3D
+    network answers as the 2D one (Carreira and Zisserman's inflation, I3D; not in the paper:
+    our choice, so the 3D network starts from a planner rather than from noise)."""
     source = load_model(path)
-    if network_of(source) != network_of(model):
+    inflate = network_of(source) == "fcn" and dims_of(network_of(model)) == 3
+    if network_of(source) != network_of(model) and not inflate:
         raise InputError(f"--init {path} is not a {network_of(model)} model (it is {network_of(source)})")
+    weights = [inflated(w) for w in source.get_weights()] if inflate else source.get_weights()
     try:
-        model.set_weights(source.get_weights())
-    except ValueError:  # same network name, other widths (a tiny test config, say)
+        model.set_weights(weights)
+    except ValueError:  # same network name, other widths (a tiny test config, the release's 3D)
         raise InputError(f"--init {path}: its layers do not match this run's network") from None
-    state["init"] = {"model": path.name, "sha256": sha256_file(path)}
-    print(f"run {state['run']}: starting from the weights of {path.name}", flush=True)
+    state["init"] = {
+        "model": path.name,
+        "sha256": sha256_file(path),
+        **({"inflated": True} if inflate else {}),
+    }
+    how = "inflated to 3D" if inflate else "as they are"
+    print(f"run {state['run']}: starting from the weights of {path.name}, {how}", flush=True)
+
+
+def inflated(weight: np.ndarray) -> np.ndarray:
+    """A 2D kernel (3, 3, in, out) as a 3D one (3, 3, 3, in, out), a third on each z tap; any
+    other weight (biases, batch normalisation) as it is."""
+    if weight.ndim != 4:
+        return weight
+    return np.repeat(weight[None], weight.shape[0], axis=0) / weight.shape[0]
 
 
 def train_run(
@@ -310,8 +331,10 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     if dims_of(network) != dims:
         raise InputError(f"{data_path} holds {dims}D maps; network {network} plans in {dims_of(network)}D")
     options = dataclasses.replace(options, network=network)
-    if options.init is not None and network_of(load_model(options.init)) != network:
-        raise InputError(f"--init {options.init} is not a {network} model (this set trains {network})")
+    if options.init is not None:
+        given = network_of(load_model(options.init))
+        if given != network and not (given == "fcn" and dims == 3):  # a 2D model inflates (start_from)
+            raise InputError(f"--init {options.init} is not a {network} model (this set trains {network})")
     train_split, validation_split = dataset.split("train"), dataset.split("validation")
     if len(train_split) == 0 or len(validation_split) == 0:
         raise InputError(

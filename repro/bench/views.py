@@ -1,0 +1,179 @@
+"""Symmetric views past the window (``make bench-views``; issue 54, not in the paper).
+
+Windows mode (``repro.core.windows``) on maps past the network's reach, plan's default model
+(the general model where shipped, else ``fcn_20``) under LiteRT, one thread, four readings side
+by side on the same tasks:
+
+- one view (the paper's);
+- 8 views averaged, every window's output the average of its eight views;
+- 8 views, chosen leg by leg: each window's leg walked on each view's output and on the average,
+  the shortest legal leg kept (``WindowRun.choose``, what ``--views best`` does in windows);
+- 8 views, chosen whole paths: the whole one-view plan on each of the map's eight turns and
+  mirrors, turned back, and the averaged plan, the shortest kept (nine plans a task).
+
+Maps: the families' target one (density 0.2-0.3, opposite corners) at 64 x 64, and the MovingAI
+city map ``Boston_0_256.map`` (no scenario file: far-apart tasks, at least half the map apart,
+drawn in its largest region, judged against pure-Python A*, its rule: no corner cutting).
+Columns as ``make bench-scale``'s. A benchmark: it prints figures and asserts nothing.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from repro.api import default_model
+from repro.bench.scale import TARGET_FAMILY, scale_table, score
+from repro.core.astar import astar, path_length, reachable
+from repro.core.planner import Planner, PlanOptions
+from repro.core.predictor import Counted
+from repro.core.runtime import LiteRTPredictor
+from repro.core.views import turn
+from repro.data import worlds
+from repro.data.grids import sample_pair
+from repro.data.mapio import read_map
+from repro.files import InputError
+
+BOSTON = Path("../shared/benchmarks/movingai/Boston_0_256.map")
+SEED = 54  # the tasks: the family's draws and Boston's pairs
+VIEWS = 8
+READINGS = ("1 view", "8 views averaged", "8 views, chosen leg by leg", "8 views, chosen whole paths")
+
+
+def largest_region(grid: np.ndarray, movement: str) -> np.ndarray:
+    """The map with every free cell outside its largest connected region blocked."""
+    unseen = {tuple(int(v) for v in cell) for cell in np.argwhere(grid == 0)}
+    best: set = set()
+    while unseen:
+        region = reachable(grid, next(iter(unseen)), movement=movement)
+        unseen -= region
+        best = max(best, region, key=len)
+    out = np.ones_like(grid)
+    for cell in best:
+        out[cell] = 0
+    return out
+
+
+def map_tasks(grid: np.ndarray, count: int, rng: np.random.Generator, movement: str) -> list:
+    """``count`` tasks (map, start, goal, A* length, A* seconds) at least half the map apart in
+    its largest region."""
+    region = largest_region(grid, movement)
+    out = []
+    while len(out) < count:
+        pair = sample_pair(region, rng, max(grid.shape) / 2)
+        if pair is None:
+            continue
+        clock = time.perf_counter()
+        optimum = astar(grid, *pair, movement=movement)
+        out.append((grid, *pair, path_length(optimum), time.perf_counter() - clock))
+    return out
+
+
+def point_maps(shape, symmetry: int):
+    """(to the turned map, back to the map's frame): each a function of a cell."""
+    index = turn(np.arange(shape[0] * shape[1]).reshape(shape), symmetry)
+    where = np.argsort(index.ravel())
+
+    def forward(cell):
+        return tuple(int(v) for v in divmod(int(where[cell[0] * shape[1] + cell[1]]), index.shape[1]))
+
+    def back(cell):
+        return tuple(int(v) for v in divmod(int(index[cell]), shape[1]))
+
+    return forward, back
+
+
+class WholePaths:
+    """The chosen reading over whole plans: the one-view plan on each of the map's ``VIEWS``
+    turns and mirrors, turned back, then the averaged plan; the shortest path is kept (ties: the
+    lower view). Quacks as a ``Planner`` for ``repro.bench.scale.score``."""
+
+    def __init__(self, predictor: Counted, movement: str):
+        self.predictor = predictor
+        self.one = Planner(predictor, PlanOptions(mode="windows", movement=movement))
+        self.mean = Planner(
+            predictor, PlanOptions(mode="windows", movement=movement, symmetries=VIEWS, views="mean")
+        )
+
+    def plan(self, grid, starts, goal):
+        best, passes = None, 0
+        for symmetry in range(VIEWS + 1):
+            if symmetry == VIEWS:
+                result = self.mean.plan(grid, starts, goal)
+            else:
+                forward, back = point_maps(grid.shape, symmetry)
+                result = self.one.plan(turn(grid, symmetry), [forward(s) for s in starts], forward(goal))
+                for path in result.paths:
+                    path.path = path.path and [back(cell) for cell in path.path]
+            passes += result.passes
+            found = result.paths[0]
+            if found.found and (best is None or found.length < best.paths[0].length - 1e-9):
+                best = result
+        best = best or result
+        best.passes = passes
+        return best
+
+
+def planner_of(predictor: Counted, reading: str, movement: str):
+    if reading == READINGS[3]:
+        return WholePaths(predictor, movement)
+    symmetries, views = {
+        READINGS[0]: (1, "best"),
+        READINGS[1]: (VIEWS, "mean"),
+        READINGS[2]: (VIEWS, "best"),
+    }[reading]
+    return Planner(
+        predictor, PlanOptions(mode="windows", movement=movement, symmetries=symmetries, views=views)
+    )
+
+
+def views_rows(models_dir="export", boston=BOSTON, family_maps: int = 20, boston_tasks: int = 6) -> list:
+    """Every row: the target family at 64 x 64, then Boston (where ``boston`` is a file)."""
+    model = default_model((256, 256), Path(models_dir))  # past the window: its resizable file
+    if not Path(model).is_file():
+        raise InputError(f"{model} is absent: the views benchmark runs on plan's default model")
+    predictor = Counted(LiteRTPredictor(model))
+    sets = [
+        (
+            TARGET_FAMILY,
+            64,
+            "paper",
+            lambda: [
+                (g, s, t, path_length(p), sec)
+                for g, s, t, p, sec in worlds.tasks(TARGET_FAMILY, 64, family_maps, SEED)
+            ],
+        )
+    ]
+    if Path(boston).is_file():
+        sets.append(
+            (
+                f"MovingAI {Path(boston).name}, far-apart pairs",
+                256,
+                "none",
+                lambda: map_tasks(read_map(boston), boston_tasks, np.random.default_rng(SEED), "none"),
+            )
+        )
+    rows = []
+    for family, n, movement, draw in sets:
+        tasks = draw()
+        for reading in READINGS:
+            planner = planner_of(predictor, reading, movement)
+            rows.append(
+                {
+                    "size": n,
+                    "family": family,
+                    "planner": f"{Path(model).stem}, {reading}",
+                    **score(planner, tasks, f"{n} {family}: {reading}"),
+                }
+            )
+    return rows
+
+
+def run(args) -> str:
+    rows = views_rows(models_dir=args.models)
+    text = scale_table(rows)
+    if not Path(BOSTON).is_file():
+        text += f"\n\n{BOSTON} is absent here: no Boston rows."
+    return text
