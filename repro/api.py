@@ -212,9 +212,9 @@ def plan(
     ``"windows"``), ``window``, ``cleanup`` (``"none"``, ``"path"``, ``"join"``, or a bool),
     ``repredict``, ``fallback`` (``"astar"``), ``compare``, ``movement`` (``"paper"`` or
     ``"none"``: no corner cutting), ``symmetries`` (1, 4 or 8 views) and ``views`` (``"best"``:
-    the shortest legal path of each view's walk and the average's; ``"mean"``: the average's walk
-    alone; ``repro.core.choose``). ``predictor`` reuses a
-    model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened,
+    the shortest legal path of each view's walk and the average's, in windows mode of each view's
+    whole plan and the averaged plan; ``"mean"``: the average's walk alone; ``repro.core.choose``).
+    ``predictor`` reuses a model opened by ``open_predictor``; else ``model`` (a file) or the shipped default is opened,
     on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at ``precision`` (OpenVINO's).
     ``goal`` may be a list of goals with one start (one path to each, shortest first).
     A map with a ``geometry`` (a ``repro.core.world.MapGeometry``: ``read_map`` of a ROS YAML map

@@ -175,7 +175,7 @@ def test_evaluation_scores_the_chosen_reading_of_a_views_predictor():
     assert np.allclose(best["predictions"], mean["predictions"])
 
 
-def test_windows_choose_each_leg_on_the_views_outputs_and_the_mean_reading_walks_the_average():
+def test_windows_choose_among_whole_plans_in_each_view_and_the_mean_reading_walks_the_average():
     from repro.core.windows import WindowsConfig
 
     raw = WindowsConfig(tighten=False, straighten=False)  # the walks as walked, no finishing lines
@@ -184,17 +184,7 @@ def test_windows_choose_each_leg_on_the_views_outputs_and_the_mean_reading_walks
         views: plan_with(outputs, [START], GOAL, mode="windows", window=5, windows=raw, views=views)
         for views in ("best", "mean")
     }
-    assert plans["best"].mode == "windows" and plans["best"].paths[0].path == STRAIGHT
-    assert plans["mean"].paths[0].path == DETOUR
-    assert plans["best"].to_json()["views"] == "best"
-
-
-def test_windows_try_again_only_in_views_the_chosen_reading_has_not_seen():
-    from repro.core.windows.passes import WindowRun
-
-    def run(choose):
-        return WindowRun(None, 20, None, choose=choose).fallback_symmetries()
-
-    assert run(1) == (0, 4, 2, 6)  # one view a pass: each fallback view is new
-    assert run(4) == (0, 4)  # quarter turns: the mirrored ones are new once
-    assert run(8) == (0,)  # every view is in the first pass
+    best = plans["best"]
+    assert best.mode == "windows" and best.paths[0].path == STRAIGHT and best.paths[0].view == 1
+    assert plans["mean"].paths[0].path == DETOUR and plans["mean"].paths[0].view is None
+    assert best.to_json()["views"] == "best" and best.to_json()["paths"][0]["view"] == 1

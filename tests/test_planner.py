@@ -104,7 +104,7 @@ def test_passes_count_every_re_prediction():
     assert result.paths[0].path is None and result.passes == 4  # the pass and three more
 
 
-def test_views_are_counted_once_and_averaged_in_every_mode():
+def test_views_are_counted_once_and_averaged_in_every_mode_and_chosen_windows_stop_at_the_octile_distance():
     grid = np.zeros((30, 30), np.uint8)
     seen = []
 
@@ -116,11 +116,21 @@ def test_views_are_counted_once_and_averaged_in_every_mode():
         grid[:12, :12], [(0, 0)], (11, 11)
     )
     assert single.passes == 1 and seen == [8] and single.symmetries == 8
-    windows = Planner(FunctionPredictor(spy), PlanOptions(symmetries=4, mode="windows", window=12))
+    windows = Planner(
+        FunctionPredictor(spy), PlanOptions(symmetries=4, mode="windows", window=12, views="mean")
+    )
     result = windows.plan(grid, [(0, 0)], (29, 29))
     # Each window comes as its 4 views; a batch of windows as 4 views of each.
     assert result.complete and all(n % 4 == 0 for n in seen[1:]) and max(seen[1:]) > 4
     assert result.passes == sum(seen[1:]) // 4
+    # Chosen, windows plan whole in each view; the map as it is already gives the octile
+    # distance on open ground, so no other view is planned: a one-view plan's passes.
+    one = Planner(FunctionPredictor(spy), PlanOptions(mode="windows", window=12)).plan(
+        grid, [(0, 0)], (29, 29)
+    )
+    best = Planner(FunctionPredictor(spy), PlanOptions(symmetries=4, mode="windows", window=12))
+    chosen = best.plan(grid, [(0, 0)], (29, 29))
+    assert chosen.paths[0].view == 0 and chosen.passes == one.passes and chosen.views == "best"
 
 
 @pytest.mark.parametrize(

@@ -128,10 +128,10 @@ def test_batches_of_several_views_hold_as_many_maps_as_one_view_would():
 
 @pytest.mark.parametrize("symmetry", range(8))
 def test_a_cell_carried_into_a_turned_view_and_back_is_the_same_cell(symmetry):
-    from repro.bench.views import point_maps
+    from repro.core.views import cell_maps
 
     grid = np.arange(12).reshape(3, 4)
-    forward, back = point_maps(grid.shape, symmetry)
+    forward, back = cell_maps(grid.shape, symmetry)
     turned = turn(grid, symmetry)
     for cell in np.ndindex(grid.shape):
         assert turned[forward(cell)] == grid[cell] and back(forward(cell)) == cell

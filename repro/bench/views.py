@@ -1,15 +1,17 @@
 """Symmetric views past the window (``make bench-views``; issue 54, not in the paper).
 
 Windows mode (``repro.core.windows``) on maps past the network's reach, plan's default model
-(the general model where shipped, else ``fcn_20``) under LiteRT, one thread, four readings side
+(the general model where shipped, else ``fcn_20``) under LiteRT, one thread, three readings side
 by side on the same tasks:
 
 - one view (the paper's);
-- 8 views averaged, every window's output the average of its eight views;
-- 8 views, chosen leg by leg: each window's leg walked on each view's output and on the average,
-  the shortest legal leg kept (``WindowRun.choose``, what ``--views best`` does in windows);
-- 8 views, chosen whole paths: the whole one-view plan on each of the map's eight turns and
-  mirrors, turned back, and the averaged plan, the shortest kept (nine plans a task).
+- 8 views averaged (``--views mean``), every window's output the average of its eight views;
+- 8 views chosen (``--views best``): the whole one-view plan on each of the map's eight turns
+  and mirrors, turned back, then the averaged plan, the shortest path kept
+  (``repro.core.choose.chosen_plans``: up to nine plans a task).
+
+Choosing leg by leg instead (each window's leg walked on each view's output and the average)
+was measured at commit c1dd709 and dropped: no shorter than one view (REPRODUCTION.md).
 
 Maps: the families' target one (density 0.2-0.3, opposite corners) at 64 x 64, and the MovingAI
 city map ``Boston_0_256.map`` (no scenario file: far-apart tasks, at least half the map apart,
@@ -30,7 +32,6 @@ from repro.core.astar import astar, path_length, reachable
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Counted
 from repro.core.runtime import LiteRTPredictor
-from repro.core.views import turn
 from repro.data import worlds
 from repro.data.grids import sample_pair
 from repro.data.mapio import read_map
@@ -39,7 +40,7 @@ from repro.files import InputError
 BOSTON = Path("../shared/benchmarks/movingai/Boston_0_256.map")
 SEED = 54  # the tasks: the family's draws and Boston's pairs
 VIEWS = 8
-READINGS = ("1 view", "8 views averaged", "8 views, chosen leg by leg", "8 views, chosen whole paths")
+READINGS = ("1 view", "8 views averaged", "8 views chosen")
 
 
 def largest_region(grid: np.ndarray, movement: str) -> np.ndarray:
@@ -71,54 +72,7 @@ def map_tasks(grid: np.ndarray, count: int, rng: np.random.Generator, movement: 
     return out
 
 
-def point_maps(shape, symmetry: int):
-    """(to the turned map, back to the map's frame): each a function of a cell."""
-    index = turn(np.arange(shape[0] * shape[1]).reshape(shape), symmetry)
-    where = np.argsort(index.ravel())
-
-    def forward(cell):
-        return tuple(int(v) for v in divmod(int(where[cell[0] * shape[1] + cell[1]]), index.shape[1]))
-
-    def back(cell):
-        return tuple(int(v) for v in divmod(int(index[cell]), shape[1]))
-
-    return forward, back
-
-
-class WholePaths:
-    """The chosen reading over whole plans: the one-view plan on each of the map's ``VIEWS``
-    turns and mirrors, turned back, then the averaged plan; the shortest path is kept (ties: the
-    lower view). Quacks as a ``Planner`` for ``repro.bench.scale.score``."""
-
-    def __init__(self, predictor: Counted, movement: str):
-        self.predictor = predictor
-        self.one = Planner(predictor, PlanOptions(mode="windows", movement=movement))
-        self.mean = Planner(
-            predictor, PlanOptions(mode="windows", movement=movement, symmetries=VIEWS, views="mean")
-        )
-
-    def plan(self, grid, starts, goal):
-        best, passes = None, 0
-        for symmetry in range(VIEWS + 1):
-            if symmetry == VIEWS:
-                result = self.mean.plan(grid, starts, goal)
-            else:
-                forward, back = point_maps(grid.shape, symmetry)
-                result = self.one.plan(turn(grid, symmetry), [forward(s) for s in starts], forward(goal))
-                for path in result.paths:
-                    path.path = path.path and [back(cell) for cell in path.path]
-            passes += result.passes
-            found = result.paths[0]
-            if found.found and (best is None or found.length < best.paths[0].length - 1e-9):
-                best = result
-        best = best or result
-        best.passes = passes
-        return best
-
-
-def planner_of(predictor: Counted, reading: str, movement: str):
-    if reading == READINGS[3]:
-        return WholePaths(predictor, movement)
+def planner_of(predictor: Counted, reading: str, movement: str) -> Planner:
     symmetries, views = {
         READINGS[0]: (1, "best"),
         READINGS[1]: (VIEWS, "mean"),

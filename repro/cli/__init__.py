@@ -112,7 +112,8 @@ def reconstruction_options(p: argparse.ArgumentParser) -> None:
         choices=VIEW_READINGS,
         default="best",
         help="how several views are read: best, the shortest legal path of each view's own walk and "
-        "the average's (--json names the winner); mean, the averaged output walked once",
+        "the average's (in windows mode: of each view's whole plan and the averaged plan; --json "
+        "names the winner); mean, the averaged output walked once",
     )
 
 

@@ -8,6 +8,13 @@ draws the turned map's own tie-break path, another of the map's shortest paths; 
 spreads its mass over several of them and the walk wanders between them. Each view alone holds
 one path whole, and a legal path can be checked and measured for free.
 
+In windows mode (maps past the network's reach) the candidates are whole plans: the one-view
+plan of each view of the map (``chosen_plans``), turned back, then the plan on the averaged
+outputs. Choosing leg by leg (each window's leg walked on each view's output) was measured
+against it and gave no better path than one view (REPRODUCTION.md, ``make bench-views``): the
+windows' finishing straightens each leg anyway, where whole plans in other views take other
+routes.
+
 Candidates are tried in a fixed order, view 0 (the map as it is) to the last, then the average;
 a candidate wins only by being shorter, so ties go to the lowest view and a plan is reproducible.
 A candidate as long as the octile distance cannot be beaten: the rest are not walked. Every
@@ -22,6 +29,7 @@ import math
 from repro.config import OURS, VIEW_READINGS
 from repro.core.astar import path_length
 from repro.core.reconstruct import reconstruct_path
+from repro.core.views import cell_maps, turn
 from repro.files import InputError
 
 MEAN = "mean"  # the label of the averaged output's candidate
@@ -67,3 +75,37 @@ def shortest_walk(candidates, walk, start, goal):
             if length <= bound:
                 break
     return best, winner
+
+
+def chosen_plans(plan, grid, ends, target, count: int, mean_plan):
+    """Windows mode's chosen reading: ``plan(grid, ends, target)`` (one view; it returns a
+    ``WindowPlan``) on each of ``count`` views of the map, its paths turned back, then
+    ``mean_plan`` (the averaged views); each end keeps its shortest legal path. Returns the
+    first view's plan (the map as it is) with the chosen paths, and each end's winner (view
+    index, ``MEAN`` or None)."""
+    best = [None] * len(ends)
+    lengths, winners, searched = [math.inf] * len(ends), [None] * len(ends), [False] * len(ends)
+    bounds = [octile(end, target) + OURS.length_tolerance for end in ends]
+
+    def keep(label, planned, back):
+        for i, path in enumerate(planned.paths):
+            length = math.inf if path is None else path_length(path)
+            if length < lengths[i] - OURS.length_tolerance:
+                best[i] = [back(cell) for cell in path]
+                lengths[i], winners[i], searched[i] = length, label, planned.searched[i]
+        return planned
+
+    as_it_is = None
+    for symmetry in [*range(count), MEAN]:
+        if all(length <= bound for length, bound in zip(lengths, bounds, strict=True)):
+            break  # every end at its octile distance: no candidate can beat it
+        if symmetry == MEAN:
+            keep(MEAN, mean_plan(grid, ends, target), tuple)
+            continue
+        forward, back = cell_maps(grid.shape, symmetry)
+        planned = keep(
+            symmetry, plan(turn(grid, symmetry), [forward(e) for e in ends], forward(target)), back
+        )
+        as_it_is = as_it_is or planned
+    as_it_is.paths, as_it_is.searched = best, searched
+    return as_it_is, winners

@@ -20,7 +20,7 @@ import numpy as np
 from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.budget import CANCELLED, DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
-from repro.core.choose import check_reading, chosen_path
+from repro.core.choose import check_reading, chosen_path, chosen_plans
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.grid3d import is_grid3d
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
@@ -100,6 +100,7 @@ class Planner:
             )
         # a fixed-size file plans smaller maps padded with obstacles, in one pass as in windows
         self.views = Views(Budgeted(Padded(self.predictor)), self.options.symmetries)
+        self.one_view = Views(Budgeted(Padded(self.predictor)), 1)  # windows' chosen reading
         self.cancel = None  # a threading.Event another thread may set: the plan ends at its next pass
 
     def window_for(self, shape) -> int:
@@ -193,7 +194,7 @@ class Planner:
         )
 
     def reading(self) -> str | None:
-        """How this plan reads its views: "best" or "mean" (windows choose leg by leg); None for one view."""
+        """How this plan reads its views: "best" or "mean" (windows choose whole plans); None for one view."""
         if self.options.symmetries == 1:
             return None
         return self.options.views
@@ -205,25 +206,7 @@ class Planner:
         starts = list(dict.fromkeys(t[0] for t in tasks))
         goals = list(dict.fromkeys(t[1] for t in tasks))
         if mode == "windows":
-            # The windows pose their own one-goal tasks: several goals are planned from each
-            # goal to the start and turned round (a step is legal both ways, so is the path).
-            reverse = len(goals) > 1
-            ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
-            planned = plan_windows(
-                grid,
-                ends,
-                target,
-                counted,
-                window=self.window_for(grid.shape),
-                config=options.windows,
-                cleanup=options.cleanup,
-                movement=options.movement,
-                choose=options.symmetries if self.reading() == "best" else 1,
-            )
-            paths = [p[::-1] if p and reverse else p for p in planned.paths]
-            keys = [(target, e) if reverse else (e, target) for e in ends]
-            searched = {key for key, flag in zip(keys, planned.searched, strict=True) if flag}
-            return planned.output, dict(zip(keys, paths, strict=True)), searched, {}
+            return self._windows(grid, starts, goals, counted)
         x = encode(grid, starts, goals)[None]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
         if self.reading() == "best":
@@ -243,6 +226,41 @@ class Planner:
             (s, g): reconstruct_path(prediction, grid, s, g, predictor=counted, **kwargs) for s, g in tasks
         }
         return prediction, paths, set(), {}
+
+    def _windows(self, grid, starts, goals, counted) -> tuple[np.ndarray, dict, set, dict]:
+        """``_walk`` in windows mode (``repro.core.windows``); the chosen reading of views there
+        chooses among whole plans (``repro.core.choose.chosen_plans``)."""
+        options = self.options
+        # The windows pose their own one-goal tasks: several goals are planned from each
+        # goal to the start and turned round (a step is legal both ways, so is the path).
+        reverse = len(goals) > 1
+        ends, target = (goals, starts[0]) if reverse else (starts, goals[0])
+
+        def windows(predictor):
+            return lambda grid, ends, target: plan_windows(
+                grid,
+                ends,
+                target,
+                predictor,
+                window=self.window_for(grid.shape),
+                config=options.windows,
+                cleanup=options.cleanup,
+                movement=options.movement,
+            )
+
+        winners = [None] * len(ends)
+        if self.reading() == "best":  # whole plans in each view, then the averaged one
+            one = Counted(self.one_view)
+            planned, winners = chosen_plans(
+                windows(one), grid, ends, target, options.symmetries, windows(counted)
+            )
+            counted.add(one)
+        else:
+            planned = windows(counted)(grid, ends, target)
+        paths = [p[::-1] if p and reverse else p for p in planned.paths]
+        keys = [(target, e) if reverse else (e, target) for e in ends]
+        searched = {key for key, flag in zip(keys, planned.searched, strict=True) if flag}
+        return planned.output, dict(zip(keys, paths, strict=True)), searched, dict(zip(keys, winners))
 
     def _result(self, grid, task, found, cut_off, by_goal, cancelled=False) -> PathResult:
         """One task's ``PathResult``: its path, and A*'s optimum where compared or for a fallback."""

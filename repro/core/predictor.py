@@ -154,6 +154,14 @@ class Counted(Predictor):
         """The inner ``repro.core.views.Views``' outputs view by view, counted as one pass."""
         return self._counted(self.inner.each_view, x)
 
+    def add(self, other: Counted) -> None:
+        """Count what ``other`` counted too (the windows' one-view plans of the chosen reading)."""
+        self.maps, self.calls, self.seconds = (
+            self.maps + other.maps,
+            self.calls + other.calls,
+            self.seconds + other.seconds,
+        )
+
     def _counted(self, function, x: np.ndarray) -> np.ndarray:
         clock = time.perf_counter()
         y = function(x)

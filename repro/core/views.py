@@ -30,6 +30,21 @@ def turn(x: np.ndarray, symmetry: int, inverse: bool = False, axes=(0, 1)) -> np
     return np.swapaxes(x, *axes) if mirrored else x
 
 
+def cell_maps(shape, symmetry: int):
+    """(into view ``symmetry`` of a map of ``shape``, back into the map's frame): each a function
+    of one (row, col) cell, as ``turn`` moves the cells."""
+    index = turn(np.arange(shape[0] * shape[1]).reshape(shape), symmetry)
+    where = np.argsort(index.ravel())
+
+    def forward(cell):
+        return tuple(int(v) for v in divmod(int(where[cell[0] * shape[1] + cell[1]]), index.shape[1]))
+
+    def back(cell):
+        return tuple(int(v) for v in divmod(int(index[cell]), shape[1]))
+
+    return forward, back
+
+
 class Views(Predictor):
     """``inner``'s output averaged over ``count`` symmetric views of each map.
 

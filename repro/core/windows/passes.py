@@ -4,10 +4,6 @@ map, the window's goal, and section 2.4's walk read from it. numpy only.
 ``WindowRun`` holds one call's passes (the predictor, the window, the settings, the counts and
 outputs); ``walk_in_views`` is the one "each view in turn, then the rounded walk" of every
 step; ``window_paths`` runs a batch of windows through it, one predictor call per view.
-
-With ``choose`` views (the chosen reading of symmetric views, issue 54; not in the paper) a pass gives
-each view's output and their average as a stack, and each leg's walk keeps the shortest legal
-path walked on any of them (``repro.core.choose.shortest_walk``): choosing leg by leg.
 """
 
 from __future__ import annotations
@@ -18,7 +14,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from repro.core.astar import reachable
-from repro.core.choose import shortest_walk
 from repro.core.grid import Movement, Point, encode
 from repro.core.reconstruct import reconstruct_path, rounded_corners, validate_path
 from repro.core.views import turn
@@ -40,9 +35,6 @@ class WindowRun:
     calls: int = 0  # predictor calls: a batch of windows is one
     outputs: list = field(default_factory=list)
     searched: set = field(default_factory=set)  # the starts whose path the exit search found
-    # > 1: the predictor is a repro.core.views.Views of this many views, each view's output
-    # walked apart (the chosen reading); 1: its output, averaged or not, walked once
-    choose: int = 1
 
     def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
         """One pass on a map of at most window x window (``predict_many`` of one)."""
@@ -58,36 +50,11 @@ class WindowRun:
             batch.append(turn(encode(padded, starts, goal), symmetry))
         self.passes += len(batch)
         self.calls += 1
-        if self.choose == 1:
-            outputs = self.predictor(np.stack(batch))
-        else:  # (views + 1, n, m) a task: each view's output, the average last
-            views = self.predictor.each_view(np.stack(batch))
-            mean = np.mean(views, axis=0, dtype=np.float64).astype(np.float32)
-            outputs = np.concatenate([views, mean[None]]).swapaxes(0, 1)
-        axes = (0, 1) if self.choose == 1 else (1, 2)
+        outputs = self.predictor(np.stack(batch))
         return [
-            turn(y, symmetry, inverse=True, axes=axes)[..., : grid.shape[0], : grid.shape[1]]
+            turn(y, symmetry, inverse=True)[: grid.shape[0], : grid.shape[1]]
             for y, (grid, _, _) in zip(outputs, tasks, strict=True)
         ]
-
-    def fallback_symmetries(self) -> tuple:
-        """The fallback views of ``config.symmetries`` that show the network something new: with
-        the chosen reading of 8 views a pass holds every view already, of 4 (quarter turns) the
-        mirrored ones are new once."""
-        if self.choose == 1:
-            return self.config.symmetries
-        seen, kept = set(), []
-        for symmetry in self.config.symmetries:
-            kind = 0 if self.choose == 8 else symmetry >= 4
-            if kind not in seen:
-                seen.add(kind)
-                kept.append(symmetry)
-        return tuple(kept)
-
-
-def drawn(prediction: np.ndarray) -> np.ndarray:
-    """The output a pass draws on the map: the average where a pass gives each view's too."""
-    return prediction[-1] if prediction.ndim == 3 else prediction
 
 
 def box(grid_shape, here: Point, target, window: int) -> tuple[int, int]:
@@ -118,12 +85,7 @@ def window_walk(prediction, view, start: Point, goal: Point, movement: Movement,
     """Section 2.4's walk on one window's prediction. ``rounded`` (with no corner cutting,
     ``Movement.NONE``): the walk by the paper's rule, the one the network learnt, its corners
     rounded (``rounded_corners``), for a window whose every view sticks: a sharp output has no
-    second way past a corner it cuts (``WindowsConfig.round_corners``). A stack of predictions
-    (``WindowRun.choose``): the shortest legal walk on any of them."""
-    if prediction.ndim == 3:
-        return shortest_walk(
-            prediction, lambda p: window_walk(p, view, start, goal, movement, rounded, config), start, goal
-        )[0]
+    second way past a corner it cuts (``WindowsConfig.round_corners``)."""
     if not rounded:
         return reconstruct_path(prediction, view, start, goal, movement=movement)
     if movement is not Movement.NONE or not (config or WindowsConfig()).round_corners:
@@ -141,7 +103,7 @@ def walk_in_views(run: WindowRun, count: int, predict, walk) -> list:
     order of every step."""
     found = [None] * count
     seen = [[] for _ in range(count)]  # each task's predictions, for the rounded walk
-    for symmetry in run.fallback_symmetries():
+    for symmetry in run.config.symmetries:
         missing = [i for i, path in enumerate(found) if path is None]
         if not missing:
             break
@@ -186,5 +148,5 @@ def _walked(run: WindowRun, corner, local, prediction, level: Level, rounded=Fal
         return None
     r0, c0 = corner
     if level is Level.TOP:  # coarse levels' windows are in their own coordinates
-        run.outputs.append(((r0, c0), drawn(prediction)))
+        run.outputs.append(((r0, c0), prediction))
     return [(r + r0, c + c0) for r, c in path]

@@ -98,16 +98,13 @@ def plan_windows(
     config: WindowsConfig | None = None,
     cleanup: Cleanup = Cleanup.NONE,
     movement: Movement = Movement.PAPER,
-    choose: int = 1,
 ) -> WindowPlan:
     """Paths from each start to ``goal`` on a map of any size, every pass within ``window``.
 
     ``config``: the settings of every step (``WindowsConfig``). ``cleanup``: ``Cleanup.PATH``
     adds the authors' loop and zig-zag removal on top; ``Cleanup.JOIN`` is the single pass's (a
     windowed path has one join per pass): the planner refuses it (``Planner.mode_for``).
-    ``cleanup`` and ``movement`` come parsed (``repro.core.planner.PlanOptions``). ``choose`` > 1:
-    ``predictor`` is a ``repro.core.views.Views`` of that many views, and each leg keeps the
-    shortest legal walk on any view's output or their average (``WindowRun.choose``)."""
+    ``cleanup`` and ``movement`` come parsed (``repro.core.planner.PlanOptions``)."""
     config = config or WindowsConfig()
     grid = np.asarray(grid, dtype=np.uint8)
     # With no corner cutting the windows plan by the paper's rule, the one the network learnt,
@@ -115,7 +112,7 @@ def plan_windows(
     # walked by a rule it never learnt, a sharp output sticks at each corner it cuts, and the
     # windows then go round the other side of a block.
     learnt = Movement.PAPER if movement is Movement.NONE and config.learnt_rule else movement
-    run = WindowRun(predictor, int(window), learnt, config, choose=choose)
+    run = WindowRun(predictor, int(window), learnt, config)
     starts = [tuple(int(v) for v in s) for s in starts]
     goal = tuple(int(v) for v in goal)
     paths = plan_level(run, grid, starts, goal, Level.TOP)

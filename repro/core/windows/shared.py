@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from repro.core.windows.config import Level
 from repro.core.windows.finishing import finish
-from repro.core.windows.passes import WindowRun, drawn, walk_in_views, window_walk
+from repro.core.windows.passes import WindowRun, walk_in_views, window_walk
 
 
 def shared_pass(run: WindowRun, grid, starts, goal, level: Level) -> list:
@@ -17,7 +17,7 @@ def shared_pass(run: WindowRun, grid, starts, goal, level: Level) -> list:
     def predict(missing, symmetry):  # one pass holds every start not yet walked
         prediction = run.predict(grid, [starts[i] for i in missing], goal, symmetry)
         if level is Level.TOP:
-            run.outputs.append(((0, 0), drawn(prediction)))
+            run.outputs.append(((0, 0), prediction))
         return [prediction] * len(missing)
 
     def walk(i, prediction, rounded):
