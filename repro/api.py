@@ -215,7 +215,8 @@ def plan(
     the shortest legal path of each view's walk and the average's, in windows mode of each view's
     whole plan and the averaged plan; ``"mean"``: the average's walk alone; ``repro.core.choose``).
     ``predictor`` reuses a model opened by ``open_predictor``; else ``model`` (a file) or the
-    shipped default is opened, on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at ``precision`` (OpenVINO's).
+    shipped default is opened, on ``runtime`` (``"auto"``, ``"litert"``, ``"openvino"``) at
+    ``precision`` (OpenVINO's).
     ``goal`` may be a list of goals with one start (one path to each, shortest first).
     A map with a ``geometry`` (a ``repro.core.world.MapGeometry``: ``read_map`` of a ROS YAML map
     gives one, or pass it) puts each path in metres too (``path_world`` in the JSON); with
