@@ -65,6 +65,25 @@ def test_evaluate_limits_a_split_of_a_dataset_file(tiny_file, blind_model, capsy
 
 
 @pytest.mark.parametrize(
+    "argv, reading",
+    [([], "mean"), (["--symmetries", "8"], "best"), (["--symmetries", "8", "--views", "mean"], "mean")],
+)
+def test_evaluate_reads_the_views_as_asked(tiny_file, blind_model, capsys, monkeypatch, argv, reading):
+    from repro.paper import evaluate as scoring
+
+    seen = []
+    real = scoring.evaluate_single
+
+    def spy(*args, **kwargs):
+        seen.append(kwargs["reading"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(scoring, "evaluate_single", spy)
+    code, _ = evaluate(capsys, "--model", str(blind_model), "--data", str(tiny_file), "--limit", "2", *argv)
+    assert code == 0 and seen == [reading]
+
+
+@pytest.mark.parametrize(
     "args, message",
     [
         (["--data", "no_such.npz"], "no_such.npz"),

@@ -174,3 +174,28 @@ def test_make_parity_rows_a_shipped_3d_model_against_keras(exported3d):
     float32 = rows[1]
     assert float32["max_abs_error"] < 1e-4 and rows[0]["model"] == f"fcn3d_{N}"
     assert f"| fcn3d_{N} | test (6) | LiteRT float16 |" in parity_table(rows)
+
+
+def test_evaluate_scores_a_3d_model_on_a_3d_set_and_refuses_a_2d_model_or_views_in_one_line(
+    exported3d, tmp_path, capsys
+):
+    from repro.__main__ import main
+    from repro.data import dataset
+
+    folder, _ = exported3d
+    data = tmp_path / "single3d_6.npz"
+    dataset.save(dataset.build(N, 12, seed=5, workers=1, dims=3), data)
+    model = str(folder / f"fcn3d_{N}.keras")
+    assert main(["evaluate", "--model", model, "--data", str(data)]) == 0
+    scored = json.loads(capsys.readouterr().out)
+    assert scored["timed_maps"] == 12 and 0.0 <= scored["sr"] <= 100.0 and "within_10" in scored
+    assert main(["evaluate", "--model", model, "--data", str(data), "--symmetries", "8"]) == 2
+    assert "a 3D map takes no --symmetries" in capsys.readouterr().err
+    two_d = tmp_path / "fcn_6.keras"
+    from repro.config import PaperConfig
+    from repro.nn.model import build_model
+
+    build_model(PaperConfig(conv_layers=2, filters=4)).save(two_d)
+    assert main(["evaluate", "--model", str(two_d), "--data", str(data)]) == 2
+    err = capsys.readouterr().err
+    assert "does not take this set's 3D maps" in err and len(err.strip().splitlines()) == 1

@@ -38,15 +38,43 @@ def _evaluate(args) -> int:
 
     cleanup = check_reconstruction(cleanup_option(args), args.repredict)  # before any pass
     # .keras, or .tflite through LiteRT or OpenVINO
-    predict = Views(open_predictor(args.model, **runtime_options(args)), args.symmetries)
+    predictor = open_predictor(args.model, **runtime_options(args))
+    check_dims(predictor, data, args.model)
+    if data.maps.ndim == 4:  # a 3D set (issue 56): its one pass and 3D walk, the journal's share
+        from repro.core.planner import PlanOptions
+        from repro.core.planner3d import check_options_3d
+        from repro.paper.three_d import evaluate_size
+
+        check_options_3d(PlanOptions(cleanup=cleanup, repredict=args.repredict, symmetries=args.symmetries))
+        print(json_text(evaluate_size(predictor, data)))
+        return 0
+    predict = Views(predictor, args.symmetries)
+    reading = args.views if args.symmetries > 1 else "mean"
     if data.starts.shape[1] > 1:
-        result = evaluate.evaluate_multi(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = evaluate.evaluate_multi(
+            predict, data, cleanup=cleanup, repredict=args.repredict, reading=reading
+        )
         result = result["rows"]
     else:
-        result = evaluate.evaluate_single(predict, data, cleanup=cleanup, repredict=args.repredict)
+        result = evaluate.evaluate_single(
+            predict, data, cleanup=cleanup, repredict=args.repredict, reading=reading
+        )
         result = result["summary"]
     print(json_text(result))
     return 0
+
+
+def check_dims(predictor, data, model) -> None:
+    """A 2D model on a 3D set, or the other way round, refused in one line before scoring."""
+    from repro.core.grid import encode_batch
+
+    try:
+        predictor(encode_batch(data.maps[:1], data.starts[:1, :1], data.goals[:1]))
+    except (ValueError, RuntimeError, TypeError):
+        dims = data.maps.ndim - 1
+        raise InputError(
+            f"{model} does not take this set's {dims}D maps (a {dims}D set needs a {dims}D model)"
+        ) from None
 
 
 def _paper(args) -> int:
