@@ -54,6 +54,9 @@ class PaperConfig:
 @dataclass(frozen=True)
 class Choices:
     max_epochs: int = 200  # a cap that early stopping normally beats
+    # A run backs up its weights and optimizer state this often within an epoch (partial.keras),
+    # so a killed process loses at most this much of an epoch: a 10^3 3D epoch outlasts a session.
+    backup_seconds: float = 600.0
     multi_seed: int = 150  # seed of the generated multi-path set
     released_seed_offset: int = 1000  # released-style sets use seed n + 1000
     mixed_seed: int = 315  # the 1-3 start training set (section 4's proposal)

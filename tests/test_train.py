@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -324,3 +325,37 @@ def test_a_shipped_best_of_one_becomes_run_0_of_the_best_of_more(tiny_data, tmp_
     assert summary["finished"] and summary["best_run"] == 0 and summary["best_of"] == 2
     shipped, final = load_model(export / "fcn_10.keras"), load_model(out / "fcn_10.keras")
     assert all(np.array_equal(a, b) for a, b in zip(shipped.get_weights(), final.get_weights(), strict=True))
+
+
+@pytest.mark.parametrize("killed_in", [2])  # 1 works too (the backup alone, no checkpoint): 12 s more
+def test_a_run_killed_within_an_epoch_starts_that_epoch_again_from_its_backup(
+    tiny_data, tmp_path, capsys, killed_in, monkeypatch
+):
+    from repro.nn import resumable
+    from repro.nn.train import TrainOptions, train
+
+    real = resumable.ResumableEarlyStopping.on_train_batch_end
+
+    def killed(self, batch, logs=None):
+        real(self, batch, logs)
+        if self.state["epoch"] + 1 == killed_in and batch == 0:
+            raise KeyboardInterrupt  # a kill after the backup of the epoch's first batch
+
+    monkeypatch.setattr(resumable.ResumableEarlyStopping, "on_train_batch_end", killed)
+    options = TrainOptions(runs=1, epochs=2, verbose=0, backup_seconds=0.0)  # a backup every batch
+    with pytest.raises(KeyboardInterrupt):
+        train(tiny_data, tmp_path, options, TINY)
+    run_dir = tmp_path / "run_0"
+    state = json.loads((run_dir / "state.json").read_text())
+    assert state["epoch"] == killed_in - 1 and (run_dir / "partial.keras").is_file()
+    assert state["partial"]["epoch"] == killed_in and state["partial"]["batches"] == 1
+    monkeypatch.setattr(resumable.ResumableEarlyStopping, "on_train_batch_end", real)
+    capsys.readouterr()
+    train(tiny_data, tmp_path, dataclasses.replace(options, resume=True), TINY)
+    assert f"epoch {killed_in} again from its backup after batch 1" in capsys.readouterr().out
+    state = json.loads((run_dir / "state.json").read_text())
+    assert state["finished"] and state["epoch"] == 2 and "partial" not in state
+    assert [row.get("resumed_after_batches") for row in state["history"]] == [
+        1 if epoch == killed_in else None for epoch in (1, 2)
+    ]
+    assert not (run_dir / "partial.keras").exists()

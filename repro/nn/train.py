@@ -9,6 +9,7 @@ validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
 Layout of ``out/``::
 
     run_{r}/checkpoint.keras   last finished epoch, with optimizer state (removed when done)
+    run_{r}/partial.keras      within the next epoch, every OURS.backup_seconds (repro.nn.resumable)
     run_{r}/state.json         the commit point: epoch, early stopping, history, precision
     run_{r}/best.weights.npz   layer weights of the best epoch so far, no optimizer state
     summary.json               every run, and which one is best
@@ -33,7 +34,6 @@ from repro.core.grid import encode_batch
 from repro.data.dataset import Dataset, load, tie_break_of
 from repro.files import (
     InputError,
-    atomic_path,
     atomic_write_json,
     check_output_folder,
     read_json,
@@ -41,6 +41,7 @@ from repro.files import (
 )
 from repro.nn.model import build_model, compile_model, dims_of, load_model, network_of, strip_optimizer
 from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
+from repro.nn.resumable import PARTIAL, ResumableEarlyStopping, atomic_save_model
 from repro.registry import model_name, model_name_3d
 
 
@@ -54,64 +55,6 @@ def arrays(dataset: Dataset) -> tuple[np.ndarray, np.ndarray]:
     x = encode_batch(dataset.maps, dataset.starts, dataset.goals)
     y = dataset.paths.max(axis=1)[..., None].astype(np.float32)
     return x, y
-
-
-def atomic_save_model(model: keras.Model, path: Path) -> None:
-    with atomic_path(path) as tmp:
-        model.save(tmp)
-
-
-class ResumableEarlyStopping(keras.callbacks.Callback):
-    """Early stopping on validation accuracy whose state survives a killed process.
-
-    Keras' EarlyStopping forgets its best value and patience counter on restart, so a resumed
-    run would stop late; here both live in ``state.json``, written after each epoch's checkpoint.
-    """
-
-    def __init__(self, run_dir: Path, patience: int, state: dict, pause_at: float | None = None):
-        super().__init__()
-        self.run_dir, self.patience, self.state = run_dir, patience, state
-        self.clock = time.perf_counter()
-        # pause_at: a time.perf_counter() instant, the same for every run of one train() call
-        self.pause_at, self.paused = pause_at, False
-        # An epoch's seconds mean little without the machine: a run spanning sessions changes CPUs.
-        self.cpu = describe()
-
-    def on_train_begin(self, logs=None):
-        self.clock = time.perf_counter()
-
-    def on_epoch_end(self, epoch, logs=None):
-        logs = logs or {}
-        # Epoch to epoch: each epoch's seconds include the previous epoch's checkpoint.
-        now = time.perf_counter()
-        seconds, self.clock = now - self.clock, now
-        accuracy = float(logs["val_accuracy"])
-        state = self.state
-        row = {"epoch": epoch + 1, "seconds": round(seconds, 2), "cpu": self.cpu}
-        row.update({k: float(v) for k, v in logs.items()})
-        state["history"].append(row)
-        if accuracy > state["best_val_accuracy"]:
-            state.update(best_val_accuracy=accuracy, best_epoch=epoch + 1, wait=0)
-            save_best_weights(self.model, self.run_dir / BEST_WEIGHTS)
-        else:
-            state["wait"] += 1
-        state["epoch"] = epoch + 1
-        state["seconds"] = state["seconds"] + seconds
-        atomic_save_model(self.model, self.run_dir / "checkpoint.keras")
-        # The commit point: a kill before this line replays the epoch from the last state.json.
-        atomic_write_json(self.run_dir / "state.json", state)
-        print(
-            f"run {state['run']} epoch {epoch + 1}: val_accuracy {accuracy:.5f} "
-            f"(best {state['best_val_accuracy']:.5f} at {state['best_epoch']}, wait {state['wait']}) "
-            f"{seconds:.1f}s",
-            flush=True,
-        )
-        if state["wait"] >= self.patience:
-            self.model.stop_training = True
-        elif self.pause_at is not None and now >= self.pause_at and state["best_epoch"] == state["epoch"]:
-            # The checkpoint is now the best epoch, so it alone (with state.json) carries the run.
-            self.model.stop_training, self.paused = True, True
-            print(f"run {state['run']}: paused after epoch {epoch + 1}, its best so far", flush=True)
 
 
 @dataclass(frozen=True)
@@ -146,6 +89,9 @@ class TrainOptions:
     # 10 x 10 one, and where the plain MSE's network settles on no path anywhere. Recorded in
     # state.json; a resumed run keeps its own; validation stays unweighted.
     path_weight: float | None = None
+    # Back up weights and optimizer state within an epoch this often (repro.nn.resumable;
+    # None: never). Not in the paper: our choice.
+    backup_seconds: float | None = OURS.backup_seconds
 
 
 def distribution_strategy() -> tf.distribute.Strategy:
@@ -178,6 +124,11 @@ def path_weights(y: np.ndarray, weight: float | None) -> np.ndarray | None:
     if weight is None:
         return None
     return (1.0 + (weight - 1.0) * y[..., 0]).astype(np.float32)
+
+
+def resumed_model(run_dir: Path, state: dict) -> keras.Model:
+    """The last checkpoint (the partial backup alone where the first epoch never finished)."""
+    return keras.saving.load_model(run_dir / ("checkpoint.keras" if state["epoch"] > 0 else PARTIAL))
 
 
 def start_from(model: keras.Model, path: Path, state: dict) -> None:
@@ -248,14 +199,20 @@ def train_run(
             return state
         if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
             raise InputError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
+        if state.get("partial") and not (run_dir / PARTIAL).is_file():
+            if state["epoch"] == 0:
+                raise InputError(
+                    f"{run_dir}: state.json names a backup within epoch 1 but {PARTIAL} is absent"
+                )
+            state.pop("partial")  # carried without its backup: the epoch starts from its checkpoint
     set_seed((state or {}).get("seed", options.seed + run) + (state or {}).get("epoch", 0))
     (x_train, y_train), (x_val, y_val) = data
     network = (state or {}).get("network") or options.network or "fcn"
     with distribution_strategy().scope():
-        if state is not None and state["epoch"] > 0:
-            model = keras.saving.load_model(run_dir / "checkpoint.keras")
+        if state is not None and (state["epoch"] > 0 or state.get("partial")):
+            model = resumed_model(run_dir, state)
             print(f"run {run}: resuming after epoch {state['epoch']} on {describe()}", flush=True)
-            if not (run_dir / BEST_WEIGHTS).is_file():
+            if state["epoch"] > 0 and not (run_dir / BEST_WEIGHTS).is_file():
                 # A run carried as its checkpoint alone: its best epoch must be the last one.
                 if state["best_epoch"] != state["epoch"]:
                     raise InputError(
@@ -263,6 +220,15 @@ def train_run(
                         f"is not the checkpointed epoch {state['epoch']}"
                     )
                 save_best_weights(model, run_dir / BEST_WEIGHTS)
+            if state.get("partial"):  # after the best weights: those are the checkpoint's
+                if state["epoch"] > 0:
+                    model = keras.saving.load_model(run_dir / PARTIAL)
+                partial = state["partial"]
+                print(
+                    f"run {run}: epoch {partial['epoch']} again from its backup after batch "
+                    f"{partial['batches']}",
+                    flush=True,
+                )
             if options.precision not in (None, state["precision"][-1][1]):
                 model = switch_precision(model, options.precision, config, network)
                 state["precision"].append([state["epoch"] + 1, options.precision])
@@ -290,7 +256,7 @@ def train_run(
         x_train, y_train = x_train[:keep], y_train[:keep]
         keep = len(x_val) - len(x_val) % replicas
         x_val, y_val = x_val[:keep], y_val[:keep]
-    stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at)
+    stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at, options.backup_seconds)
     if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
             x_train,
