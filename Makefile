@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d bench-data bench bench-scale bench-views bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d bench-data bench bench-scale bench-views bench-int8 bench-train parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -108,6 +108,10 @@ bench-scale: $(STAMP)
 # chosen whole paths on 64 x 64 maps and the MovingAI Boston_0_256 city map; about 15 minutes.
 bench-views: $(STAMP)
 	$(PY) -m repro bench views --out results/views.md
+
+# int8 judged by OP with 8 chosen views against float32, on make parity's maps (issue 54).
+bench-int8: $(STAMP)
+	$(PY) -m repro bench int8 --samples 2000 --out results/int8.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

@@ -15,6 +15,7 @@ BENCHMARKS = {
     "parity": "repro.bench.parity",  # the TFLite files against Keras (make parity)
     "scale": "repro.bench.scale",  # maps of any size (make bench-scale)
     "views": "repro.bench.views",  # symmetric views through windows (make bench-views)
+    "int8": "repro.bench.int8",  # int8 against float32 by OP, one view and 8 chosen (make bench-int8)
 }
 
 

@@ -46,7 +46,9 @@ def add(sub) -> None:
     p = stage(sub, "bench", "benchmarks that print figures", "Example: repro bench latency --repeats 200")
     p.add_argument("what", choices=BENCHMARKS, help="which benchmark")
     p.add_argument("--size", type=int, default=10, help="training: map side n")
-    p.add_argument("--samples", type=int, default=4096, help="training: samples; parity: test maps per model")
+    p.add_argument(
+        "--samples", type=int, default=4096, help="training: samples; parity and int8: test maps per model"
+    )
     p.add_argument("--repeats", type=int, default=200, help="latency: maps timed per size")
     p.add_argument(
         "--maps",
