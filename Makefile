@@ -160,7 +160,7 @@ train-general: data/general_20.npz
 
 # 3D (issue 56): the release's n^3 maps of columns (26,000 / 2,000 / 2,000 as in 2D) and the
 # text's network with 3x3x3 kernels, one run (our choice: an epoch of 10^3 takes over an hour on 2
-# cores). A run carried between sessions: cp -r carry/fcn3d_10 runs/ first, then make train-3d.
+# cores). A stage carried between sessions: cp -r carry/fcn3d_* runs/ first, then make train-3d.
 data/single3d_%.npz: | $(STAMP)
 	$(PY) -m repro data --dims 3 --size $* --samples $(SAMPLES) --tie-break authors --out $@
 
