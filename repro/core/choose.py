@@ -50,28 +50,15 @@ def octile(a, b) -> float:
 def chosen_path(outputs, mean, grid, start, goal, **walk_options):
     """The shortest legal path walked on each of ``outputs`` (the views, in the map's frame) and
     on ``mean``: (path or None, the winner: its view's index or ``MEAN``, or None)."""
-    path, index = shortest_walk(
-        [*outputs, mean],
-        lambda output: reconstruct_path(output, grid, start, goal, **walk_options),
-        start,
-        goal,
-    )
-    return path, (None if index is None else MEAN if index == len(outputs) else index)
-
-
-def shortest_walk(candidates, walk, start, goal):
-    """The shortest of ``walk(candidate)`` (a legal path or None) over ``candidates`` in order:
-    (path or None, its candidate's index or None). Ties go to the earlier candidate; one as
-    short as the octile distance ends the search (none can beat it)."""
     best, best_length, winner = None, math.inf, None
     bound = octile(start, goal) + OURS.length_tolerance
-    for index, candidate in enumerate(candidates):
-        path = walk(candidate)
+    for label, output in [*enumerate(outputs), (MEAN, mean)]:
+        path = reconstruct_path(output, grid, start, goal, **walk_options)
         if path is None:
             continue
         length = path_length(path)
         if length < best_length - OURS.length_tolerance:
-            best, best_length, winner = path, length, index
+            best, best_length, winner = path, length, label
             if length <= bound:
                 break
     return best, winner
