@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import platform
 import sys
-import time
 from pathlib import Path
 
 from repro.config import OURS, PAPER
@@ -24,6 +23,7 @@ from repro.files import json_ready as clean
 from repro.nn.train import hardware
 from repro.paper import beyond, evaluate, joins, plots, symmetric, three_d
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
+from repro.paper.cells import CELLS
 from repro.paper.goals import one_to_many
 from repro.paper.report import tables_markdown, update_readme, update_reproduction
 from repro.paper.scoring import Scorer
@@ -53,7 +53,6 @@ def run_paper(
     ``"beyond"`` the tables beyond it (symmetric views, one start to several goals, the
     released-style comparison, multi-path training and re-prediction, the walk's joins). Each
     part replaces its own keys of ``out_dir/results.json`` and keeps the other's."""
-    clock = time.perf_counter()
     models_dir, out_dir = Path(models_dir), Path(out_dir)
     if limit is not None and limit < 1:
         raise InputError(f"--limit must be at least 1, got {limit}")
@@ -65,7 +64,7 @@ def run_paper(
         raise InputError(
             f"no shipped model fcn_{{10,15,20}}.keras in {models_dir}/: train one with `make train`"
         )
-    scorer = Scorer()
+    scorer = Scorer(out_dir / CELLS)
     tests = {n: test_split(n, limit=limit) for n in PAPER.sizes}
     multi_size = min(found, key=lambda n: abs(n - PAPER.multi_size))
     released = authors.multi_set(authors_dir)
@@ -95,14 +94,17 @@ def run_paper(
             _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit, authors_dir)
         )
     timing = dict(results.get("timing") or {})
-    minutes = round((time.perf_counter() - clock) / 60, 1)
+    minutes = round(scorer.cells.seconds / 60, 1)  # with the minutes of a run it resumed
     for part in parts:  # what each make target cost, on which CPU (README quotes it)
         timing[part] = {"minutes": minutes if len(parts) == 1 else None, "cpu": describe(), "limit": limit}
+        if scorer.cells.read_back:
+            timing[part]["resumed_cells"] = scorer.cells.read_back
     results["timing"] = timing
     results["evaluations"] = scorer.evaluations
     results["runs"] = scored_runs(out_dir)
     atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
     write_tables(out_dir, reproduction, models_dir, readme, refuse_stale=False)
+    scorer.finish()
     return results
 
 

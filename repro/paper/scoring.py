@@ -8,7 +8,8 @@ The paper's tables (section 3) and the tables beyond it ask for overlapping cell
 the multi-path sets appears in the paper's multi-path table, in the released-style comparison
 and in the re-prediction table. The scorer loads each model once and keeps each outcome keyed
 by (model, set name, kind, clean-up, re-prediction rounds, symmetric views), so a cell is
-computed once.
+computed once. The costly cells (several views, re-prediction) are also kept on disk while the
+job runs (``repro.paper.cells``): a job run again after an interruption reads them back.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 from repro.core.views import Views
 from repro.data.dataset import Dataset
 from repro.paper import evaluate
+from repro.paper.cells import CellStore, Remembered
 
 THREADS = 2  # LiteRT threads for the batches of make paper (the machines here have 2 cores)
 
@@ -25,10 +27,13 @@ THREADS = 2  # LiteRT threads for the batches of make paper (the machines here h
 class Scorer:
     """Scores shipped ``.keras`` models on named test sets, each combination once."""
 
-    def __init__(self):
+    def __init__(self, cells: Path | None = None):
+        """``cells``: the folder that keeps the costly cells until ``finish`` (None: memory only)."""
         self._predictors: dict[Path, evaluate.Predictor] = {}
+        self._remembered: dict[tuple, Remembered] = {}
         self._outcomes: dict[tuple, dict] = {}
         self._sets: dict[tuple, Dataset] = {}
+        self.cells = CellStore(cells)
 
     def predictor(self, model_path, symmetries: int = 1) -> evaluate.Predictor:
         """The model (opened once), its output averaged over ``symmetries`` views (1: the paper's):
@@ -89,20 +94,40 @@ class Scorer:
     ) -> dict:
         reading = reading if symmetries > 1 else "mean"  # one view: one reading
         key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries, reading)
-        if key not in self._outcomes:
+        if key in self._outcomes:
+            return self._outcomes[key]
+        costly = symmetries > 1 or repredict > 0  # kept on disk; the walk study never reads them
+        variant = (kind, cleanup, repredict, symmetries, reading)
+        outcome = self.cells.get(key[0], data, variant) if costly else None
+        if outcome is None:
             evaluate_set = getattr(evaluate, f"evaluate_{kind}")  # single, multi or goals
             desc = f"{Path(model_path).stem} on {set_name}" + (f", K={repredict}" if repredict else "")
             desc += f", {symmetries} views ({reading})" if symmetries > 1 else ""
-            self._outcomes[key] = evaluate_set(
-                self.predictor(model_path, symmetries),
+            outcome = evaluate_set(
+                self._views(model_path, symmetries),
                 data,
                 cleanup=cleanup,
                 repredict=repredict,
                 desc=desc,
                 reading=reading,
             )
-            self._sets[key] = data
-        return self._outcomes[key]
+            if costly:
+                self.cells.put(key[0], data, variant, outcome)
+        self._outcomes[key], self._sets[key] = outcome, data
+        return outcome
+
+    def _views(self, model_path, symmetries: int):
+        """``predictor``, its views remembered: both readings of a set predict once."""
+        if symmetries == 1:
+            return self.predictor(model_path)
+        key = (Path(model_path).resolve(), symmetries)
+        if key not in self._remembered:  # the tables ask for one model's readings in a row
+            self._remembered = {key: Remembered(self.predictor(model_path, symmetries))}
+        return self._remembered[key]
+
+    def finish(self) -> None:
+        """The job is done: the cells kept for a resume go (``repro.paper.cells.CellStore``)."""
+        self.cells.finish()
 
     def walked(self):
         """(label, set, predictions, k) of every cell scored with the paper's walk alone (no
