@@ -76,7 +76,8 @@ def goals_tables(table: dict) -> list[str]:
             )
         lines += [
             f"One start to 1-3 goals, the {set_name} multi-path set read in reverse (the start in the "
-            "centre, the goals in the corners, in the order of the many-to-one tables):",
+            'centre, the goals in the corners, in the order of the many-to-one tables; "8 views" '
+            'averaged, "8 views chosen" each goal\'s shortest legal walk kept):',
             "",
             markdown_table(header, cells),
             "",

@@ -10,7 +10,7 @@ from repro.config import PAPER
 from repro.files import InputError, atomic_write_bytes
 from repro.paper import numbers as paper_numbers
 from repro.paper.decision import compare, comparison_text
-from repro.paper.faithful import faithful_table, headline_table
+from repro.paper.faithful import CHOSEN_ROW, faithful_table, headline_table
 from repro.paper.maptable import statistics_table
 from repro.paper.runs import runs_table, spread
 from repro.paper.tables import (
@@ -71,8 +71,9 @@ def tables_markdown(results: dict) -> str:
         parts += [
             f"Beside the paper's walk, not in the paper: each map seen in the {views['views']} symmetries of "
             "the square, the outputs turned back and averaged before the walk (`--symmetries "
-            f"{views['views']}`); time per map: the float32 TFLite file on LiteRT, one map a call, "
-            "median of the first "
+            f'{views["views"]} --views mean`); the column "the shortest walk kept" walks each view '
+            "and the average and keeps the shortest legal path (`--views best`, issue 54); time per "
+            "map: the float32 TFLite file on LiteRT, one map a call, median of the first "
             f"{views['timed_maps']} maps.",
             "",
             views_single_table(views["single"], views["views"]),
@@ -88,7 +89,8 @@ def tables_markdown(results: dict) -> str:
     if views:
         parts += [
             f"Multiple paths, one view and {views['views']} views (`--symmetries {views['views']}`, "
-            "not in the paper), the paper's model and the released-style ones:",
+            "not in the paper), averaged and chosen (each start's shortest legal walk kept), the "
+            "paper's model and the released-style ones:",
             "",
             views_multi_table(views["multi"]),
             "",
@@ -137,12 +139,14 @@ def tables_markdown(results: dict) -> str:
             "## The authors' 10x10 test maps (1000 of their 2000, read back from their figures)",
             "",
             "Every model walked by the same code on the same maps, scored against our A* optimum; "
-            '"+ clean-up" adds the authors\' loop and zig-zag removal.',
+            '"+ clean-up" adds the authors\' loop and zig-zag removal; "8 views" walks the average of '
+            'the 8 symmetric views, "8 views chosen" the shortest legal walk of each view and the '
+            "average (issue 54).",
             "",
             authors_table(
                 {
                     **results["authors_10"],
-                    "rows": {**results["authors_10"]["rows"], **results.get("authors_views", {})},
+                    "rows": _authors_rows(results["authors_10"]["rows"], results.get("authors_views")),
                 }
             ),
             "",
@@ -268,3 +272,11 @@ def update_readme(path, results: dict) -> None:
 def _write_block(path: Path, text: str, begin: str, end: str, content: str) -> None:
     head, rest = text.split(begin, 1)
     atomic_write_bytes(path, (head + "\n".join([begin, content, end]) + rest.split(end, 1)[1]).encode())
+
+
+def _authors_rows(rows: dict, views: dict | None) -> dict:
+    """make paper's rows on the authors' 10x10 maps and make beyond's views; the headline's chosen
+    row of make paper goes where make beyond has every model's chosen row (the same cell)."""
+    if not views:
+        return rows
+    return {**{name: s for name, s in rows.items() if name != CHOSEN_ROW}, **views}
