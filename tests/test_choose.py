@@ -119,6 +119,22 @@ def test_the_planner_chooses_and_the_mean_reading_does_not_and_the_json_names_th
     assert plan_with(outputs, [START], GOAL).paths[0].path == STRAIGHT  # the same plan twice
 
 
+def test_a_plan_whose_view_0_walk_cannot_be_beaten_predicts_no_other_view():
+    from repro.core.grid import encode
+
+    shown = []
+    predictor, prepare = views_predictor({0: drawn(STRAIGHT, 0.9), 2: drawn(STRAIGHT, 1.0)}, 8)
+    inner = predictor.function
+    predictor.function = lambda x: shown.append(len(x)) or inner(x)
+    prepare(encode(OPEN, [START], GOAL))
+    planner = Planner(predictor, PlanOptions(symmetries=8, mode="single"))
+    result = planner.plan(OPEN, [START], GOAL)
+    assert result.paths[0].path == STRAIGHT and result.paths[0].view == 0  # as the full choice: view 0
+    assert shown == [1] and result.passes == 1  # at the octile distance: views 1-7 never ran
+    far = plan_with({0: drawn(DETOUR, 1.0), 5: drawn(STRAIGHT, 0.6)}, [START], GOAL, count=8)
+    assert far.paths[0].path == STRAIGHT and far.paths[0].view == 5 and far.passes == 2  # the rest, one batch
+
+
 def test_several_starts_choose_each_on_its_own():
     a, b, goal = (0, 0), (4, 0), (2, 4)
     a_best = [(0, 0), (1, 1), (2, 2), (2, 3), (2, 4)]  # 2 sqrt 2 + 2, the octile distance

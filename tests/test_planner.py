@@ -112,10 +112,14 @@ def test_views_are_counted_once_and_averaged_in_every_mode_and_chosen_windows_st
         seen.append(len(x))
         return Oracle()(x)
 
-    single = Planner(FunctionPredictor(spy), PlanOptions(symmetries=8)).plan(
+    single = Planner(FunctionPredictor(spy), PlanOptions(symmetries=8, views="mean")).plan(
         grid[:12, :12], [(0, 0)], (11, 11)
     )
     assert single.passes == 1 and seen == [8] and single.symmetries == 8
+    seen.clear()  # chosen, the map as it is walks the diagonal: the octile distance, no other view
+    assert Planner(FunctionPredictor(spy), PlanOptions(symmetries=8)).plan(
+        grid[:12, :12], [(0, 0)], (11, 11)
+    ).paths[0].view == 0 and seen == [1]
     windows = Planner(
         FunctionPredictor(spy), PlanOptions(symmetries=4, mode="windows", window=12, views="mean")
     )

@@ -13,9 +13,11 @@ by side on the same tasks:
 Choosing leg by leg instead (each window's leg walked on each view's output and the average)
 was measured at commit c1dd709 and dropped: no shorter than one view (REPRODUCTION.md).
 
-Maps: the families' target one (density 0.2-0.3, opposite corners) at 64 x 64, and the MovingAI
-city map ``Boston_0_256.map`` (no scenario file: far-apart tasks, at least half the map apart,
-drawn in its largest region, judged against pure-Python A*, its rule: no corner cutting).
+Maps: the paper's 20x20 test maps in one pass (``fcn_20``, 200 maps: what choosing costs
+where it stops at view 0, whose walk at the octile distance no view can beat), the families'
+target one (density 0.2-0.3, opposite corners) at 64 x 64, and the MovingAI city map
+``Boston_0_256.map`` (no scenario file: far-apart tasks, at least half the map apart, drawn in
+its largest region, judged against pure-Python A*, its rule: no corner cutting).
 Columns as ``make bench-scale``'s. A benchmark: it prints figures and asserts nothing.
 """
 
@@ -33,9 +35,11 @@ from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Counted
 from repro.core.runtime import LiteRTPredictor
 from repro.data import worlds
+from repro.data.dataset import test_split
 from repro.data.grids import sample_pair
 from repro.data.mapio import read_map
 from repro.files import InputError
+from repro.registry import find
 
 BOSTON = Path("../shared/benchmarks/movingai/Boston_0_256.map")
 SEED = 54  # the tasks: the family's draws and Boston's pairs
@@ -72,15 +76,42 @@ def map_tasks(grid: np.ndarray, count: int, rng: np.random.Generator, movement: 
     return out
 
 
-def planner_of(predictor: Counted, reading: str, movement: str) -> Planner:
+def planner_of(predictor: Counted, reading: str, movement: str, mode: str = "windows") -> Planner:
     symmetries, views = {
         READINGS[0]: (1, "best"),
         READINGS[1]: (VIEWS, "mean"),
         READINGS[2]: (VIEWS, "best"),
     }[reading]
-    return Planner(
-        predictor, PlanOptions(mode="windows", movement=movement, symmetries=symmetries, views=views)
-    )
+    return Planner(predictor, PlanOptions(mode=mode, movement=movement, symmetries=symmetries, views=views))
+
+
+def paper_map_tasks(n: int, count: int) -> list:
+    """The first ``count`` of the paper's n x n test maps as tasks, each timed by pure-Python A*."""
+    data = test_split(n, limit=count)
+    out = []
+    for grid, starts, goal, lengths in zip(data.maps, data.starts, data.goals, data.lengths):
+        clock = time.perf_counter()
+        astar(grid, tuple(starts[0]), tuple(goal))
+        out.append((grid, tuple(starts[0]), tuple(goal), float(lengths[0]), time.perf_counter() - clock))
+    return out
+
+
+def one_pass_rows(models_dir, n: int = 20, count: int = 200) -> list:
+    """The single pass at the paper's largest size (fcn_{n}'s own test maps, its resizable file):
+    the readings' quality and cost where choosing stops at view 0 when its walk cannot be beaten."""
+    model = find(models_dir, n)
+    if model is None or not model.tflite("float32_resizable").is_file():
+        return []
+    predictor, tasks = Counted(LiteRTPredictor(model.tflite("float32_resizable"))), paper_map_tasks(n, count)
+    return [
+        {
+            "size": n,
+            "family": f"the paper's {n}x{n} test maps, one pass",
+            "planner": f"{model.name}_float32_resizable, {reading}",
+            **score(planner_of(predictor, reading, "paper", "single"), tasks, f"{n} one pass: {reading}"),
+        }
+        for reading in READINGS
+    ]
 
 
 def views_rows(models_dir="export", boston=BOSTON, family_maps: int = 20, boston_tasks: int = 6) -> list:
@@ -109,7 +140,7 @@ def views_rows(models_dir="export", boston=BOSTON, family_maps: int = 20, boston
                 lambda: map_tasks(read_map(boston), boston_tasks, np.random.default_rng(SEED), "none"),
             )
         )
-    rows = []
+    rows = one_pass_rows(Path(models_dir))
     for family, n, movement, draw in sets:
         tasks = draw()
         for reading in READINGS:

@@ -17,7 +17,9 @@ routes.
 
 Candidates are tried in a fixed order, view 0 (the map as it is) to the last, then the average;
 a candidate wins only by being shorter, so ties go to the lowest view and a plan is reproducible.
-A candidate as long as the octile distance cannot be beaten: the rest are not walked. Every
+A candidate as long as the octile distance cannot be beaten: the rest are not walked, and in
+one pass the planner predicts view 0 alone first, the other views only where some task's walk
+on it is longer (``unbeatable``; ``make bench-views`` measures what it saves). Every
 candidate goes through ``reconstruct_path`` (its clean-up and validation), so an illegal one
 never wins; where none is found the planner's fallback applies as with one view. numpy only.
 """
@@ -45,6 +47,12 @@ def octile(a, b) -> float:
     """The shortest path's length on an open 8-connected grid: a lower bound on every map."""
     dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
     return max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
+
+
+def unbeatable(path, start, goal) -> bool:
+    """Whether ``path`` is as short as any path from ``start`` to ``goal`` can be (the octile
+    distance): no other candidate can win against it."""
+    return path is not None and path_length(path) <= octile(start, goal) + OURS.length_tolerance
 
 
 def chosen_path(outputs, mean, grid, start, goal, **walk_options):

@@ -20,7 +20,7 @@ import numpy as np
 from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.budget import CANCELLED, DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
-from repro.core.choose import check_reading, chosen_path, chosen_plans
+from repro.core.choose import check_reading, chosen_path, chosen_plans, unbeatable
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.grid3d import is_grid3d
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
@@ -210,7 +210,14 @@ class Planner:
         x = encode(grid, starts, goals)[None]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
         if self.reading() == "best":
-            outputs = counted.each_view(x)[:, 0]
+            # view 0 first: where its walk of every task is at the octile distance, no view can
+            # beat it and it wins the tie, so the other views are never predicted (exact)
+            first = counted.each_view(x, [0])[:, 0]
+            walked = {t: reconstruct_path(first[0], grid, *t, predictor=counted, **kwargs) for t in tasks}
+            if all(unbeatable(path, *t) for t, path in walked.items()):
+                return first[0], walked, set(), dict.fromkeys(tasks, 0)
+            rest = counted.each_view(x, range(1, options.symmetries))[:, 0]
+            outputs = np.concatenate([first, rest])
             prediction = np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)
             chosen = {
                 t: chosen_path(outputs, prediction, grid, *t, predictor=counted, **kwargs) for t in tasks

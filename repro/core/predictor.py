@@ -150,9 +150,10 @@ class Counted(Predictor):
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self._counted(self.inner, x)
 
-    def each_view(self, x: np.ndarray) -> np.ndarray:
-        """The inner ``repro.core.views.Views``' outputs view by view, counted as one pass."""
-        return self._counted(self.inner.each_view, x)
+    def each_view(self, x: np.ndarray, symmetries=None) -> np.ndarray:
+        """The inner ``repro.core.views.Views``' outputs view by view (``symmetries``: some of
+        them), counted as one pass."""
+        return self._counted(lambda x: self.inner.each_view(x, symmetries), x)
 
     def add(self, other: Counted) -> None:
         """Count what ``other`` counted too (the windows' one-view plans of the chosen reading)."""

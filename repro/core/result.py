@@ -58,7 +58,7 @@ class PlanResult:
     model_sha256: str | None = None
     seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
     mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
-    passes: int = 1  # network passes over a map, re-prediction and windows included; views count once
+    passes: int = 1  # network passes, re-prediction and windows included; a batch of views counts once
     symmetries: int = 1  # views of the map in each pass
     views: str | None = None  # how they were read: "best" or "mean" (repro.core.choose); None: one view
     goals: list = field(default_factory=list)  # every goal, as given

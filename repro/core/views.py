@@ -75,18 +75,20 @@ class Views(Predictor):
         maps, views = (len(x), self.count) if self.batches else (1, 1)
         check_memory(x.shape[1:3], self.backend, maps=maps, views=views)
 
-    def each_view(self, x: np.ndarray) -> np.ndarray:
-        """(count, B, n, m): each view's output turned back into the map's frame, view 0 the map
-        as it is (the chosen reading of ``repro.core.choose`` walks each one)."""
+    def each_view(self, x: np.ndarray, symmetries=None) -> np.ndarray:
+        """(views, B, n, m): each view's output turned back into the map's frame, view 0 the map
+        as it is (the chosen reading of ``repro.core.choose`` walks each one); ``symmetries``
+        picks some of the views (all ``count`` by default), in that order."""
         self._check(x)
-        if self.count == 1:
+        wanted = list(range(self.count) if symmetries is None else symmetries)
+        if wanted == [0]:
             return self.inner(x)[None]
         x = np.asarray(x, dtype=np.float32)
-        views = [np.ascontiguousarray(turn(x, s, axes=(1, 2))) for s in range(self.count)]
-        outputs: list = [None] * self.count
-        for shape in {v.shape for v in views}:
-            chosen = [s for s in range(self.count) if views[s].shape == shape]
+        views = {s: np.ascontiguousarray(turn(x, s, axes=(1, 2))) for s in wanted}
+        outputs: dict = {}
+        for shape in {v.shape for v in views.values()}:
+            chosen = [s for s in wanted if views[s].shape == shape]
             y = self.inner(np.concatenate([views[s] for s in chosen]))
             for k, s in enumerate(chosen):
                 outputs[s] = turn(y[k * len(x) : (k + 1) * len(x)], s, inverse=True, axes=(1, 2))
-        return np.stack(outputs)
+        return np.stack([outputs[s] for s in wanted])
