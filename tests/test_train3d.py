@@ -121,7 +121,8 @@ if devices > 1:
     cpu = tf.config.list_physical_devices("CPU")[0]
     tf.config.set_logical_device_configuration(cpu, [tf.config.LogicalDeviceConfiguration()] * devices)
 from repro.config import PaperConfig
-from repro.nn.train import TrainOptions, distribution_strategy, train
+from repro.nn.backend import distribution_strategy
+from repro.nn.train import TrainOptions, train
 strategy = distribution_strategy()
 tiny = PaperConfig(conv_layers={TINY_LAYERS}, filters={TINY_FILTERS})
 train(sys.argv[1], sys.argv[3], TrainOptions(runs=1, epochs={EPOCHS}, verbose=0), tiny)

@@ -226,6 +226,12 @@ def _needed(args) -> list[tuple[str, str]]:
         modules = ("scipy", "tqdm", *(("tensorflow", "keras") if keras_model else ()))
         return [(m, what) for m in modules]
     needs = [(m, what) for m in EXTRAS["pipeline"]]
+    if keras_backend() != "tensorflow":  # repro.nn.backend: training alone runs on another one
+        if args.stage != "train":
+            raise InputError(
+                f"KERAS_BACKEND={keras_backend()} serves repro train alone; {what} runs on TensorFlow"
+            )
+        needs = [(keras_backend() if m == "tensorflow" else m, why) for m, why in needs]
     if args.stage == "bench" and args.what == "parity":
         needs.append(("tflite_micro", "bench parity"))
     if args.stage == "bench" and args.what == "latency":
@@ -242,6 +248,11 @@ def check_extras(args) -> None:
                 (name for name, modules in EXTRAS.items() if module in modules), key=lambda n: len(EXTRAS[n])
             )
             raise InputError(f'{what} needs {module}, which is not installed: pip install "repro[{extra}]"')
+
+
+def keras_backend() -> str:
+    """The Keras backend ``KERAS_BACKEND`` names (TensorFlow's by default), read before Keras loads."""
+    return os.environ.get("KERAS_BACKEND", "tensorflow")
 
 
 def _quiet_tensorflow_start() -> None:
@@ -280,7 +291,8 @@ def main(argv=None) -> int:
     try:
         check_extras(args)
         keras_model = args.stage in ("plan", "evaluate") and str(args.model).endswith(".keras")
-        if args.stage in TENSORFLOW_STAGES or keras_model:  # the default model is TFLite
+        tensorflow = keras_backend() == "tensorflow"
+        if (args.stage in TENSORFLOW_STAGES or keras_model) and tensorflow:  # the default is TFLite
             _quiet_tensorflow_start()
         code = args.handler(args)
         sys.stdout.flush()  # a full disk or a closed pipe shows here, not at interpreter exit

@@ -16,7 +16,7 @@ from repro.files import InputError, atomic_write_bytes, check_output_path
 def _bench(args) -> int:
     from repro import bench
     from repro.core.cpu import heading, read_cpu
-    from repro.nn.train import hardware
+    from repro.nn.backend import hardware
 
     if args.out:
         check_output_path(args.out, (".md",), "--out")

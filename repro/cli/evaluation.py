@@ -78,7 +78,7 @@ def check_dims(predictor, data, model) -> None:
 
 
 def _paper(args) -> int:
-    from repro.nn.train import hardware
+    from repro.nn.backend import hardware
     from repro.paper.job import run_paper
 
     if args.tables_only:

@@ -18,6 +18,7 @@ from repro.data.dataset import load
 from repro.files import InputError, atomic_write_bytes, atomic_write_json, read_json
 
 BEST_WEIGHTS = "best.weights.npz"
+PARTIAL = "partial.keras"  # weights and optimizer state within the epoch after the last checkpoint
 
 
 def new_state(run: int, seed: int, precision: str, dataset_sha256: str | None) -> dict:

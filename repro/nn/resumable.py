@@ -17,11 +17,9 @@ from pathlib import Path
 
 import keras
 
-from repro.core.cpu import describe
 from repro.files import atomic_path, atomic_write_json
-from repro.nn.record import BEST_WEIGHTS, save_best_weights
-
-PARTIAL = "partial.keras"  # weights and optimizer state within the epoch after the last checkpoint
+from repro.nn.backend import device
+from repro.nn.record import BEST_WEIGHTS, PARTIAL, save_best_weights
 
 
 def atomic_save_model(model: keras.Model, path: Path) -> None:
@@ -49,7 +47,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         # A resumed partial epoch: its batches before the kill and the seconds they took.
         self.resumed = dict(state.get("partial") or {})
         # An epoch's seconds mean little without the machine: a run spanning sessions changes CPUs.
-        self.cpu = describe()
+        self.cpu = device()
 
     def on_train_begin(self, logs=None):
         self.clock = self.backed_up = time.perf_counter()

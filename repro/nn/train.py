@@ -19,17 +19,14 @@ Layout of ``out/``::
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import keras
 import numpy as np
-import tensorflow as tf
 
 from repro.config import OURS, PAPER, PRECISIONS, PaperConfig
-from repro.core.cpu import describe
 from repro.core.grid import encode_batch
 from repro.data.dataset import Dataset, load, tie_break_of
 from repro.files import (
@@ -39,6 +36,7 @@ from repro.files import (
     read_json,
     sha256_file,
 )
+from repro.nn.backend import device, distribution_strategy, hardware
 from repro.nn.model import build_model, compile_model, dims_of, load_model, network_of, strip_optimizer
 from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
 from repro.nn.resumable import PARTIAL, ResumableEarlyStopping, atomic_save_model
@@ -92,19 +90,6 @@ class TrainOptions:
     # Back up weights and optimizer state within an epoch this often (repro.nn.resumable;
     # None: never). Not in the paper: our choice.
     backup_seconds: float | None = OURS.backup_seconds
-
-
-def distribution_strategy() -> tf.distribute.Strategy:
-    """The strategy training runs under, found by itself: every GPU where there are several,
-    every logical CPU device where a caller split the CPU into several (the distributed test),
-    else the default one-device strategy (one CPU or one GPU)."""
-    gpus = tf.config.list_logical_devices("GPU")
-    if len(gpus) > 1:
-        return tf.distribute.MirroredStrategy([d.name for d in gpus])
-    cpus = tf.config.list_logical_devices("CPU")
-    if not gpus and len(cpus) > 1:
-        return tf.distribute.MirroredStrategy([d.name for d in cpus])
-    return tf.distribute.get_strategy()
 
 
 def switch_precision(
@@ -211,7 +196,7 @@ def train_run(
     with distribution_strategy().scope():
         if state is not None and (state["epoch"] > 0 or state.get("partial")):
             model = resumed_model(run_dir, state)
-            print(f"run {run}: resuming after epoch {state['epoch']} on {describe()}", flush=True)
+            print(f"run {run}: resuming after epoch {state['epoch']} on {device()}", flush=True)
             if state["epoch"] > 0 and not (run_dir / BEST_WEIGHTS).is_file():
                 # A run carried as its checkpoint alone: its best epoch must be the last one.
                 if state["best_epoch"] != state["epoch"]:
@@ -240,7 +225,7 @@ def train_run(
             if options.path_weight is not None:
                 state["path_weight"] = float(options.path_weight)
             print(
-                f"run {run}: {network}, seed {state['seed']}, {state['precision'][0][1]}, on {describe()}",
+                f"run {run}: {network}, seed {state['seed']}, {state['precision'][0][1]}, on {device()}",
                 flush=True,
             )
             model = compile_model(
@@ -342,9 +327,3 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     }
     atomic_write_json(out_dir / "summary.json", summary)
     return summary
-
-
-def hardware() -> str:
-    """What a run or a timing ran on, for the manifest and the run-time table."""
-    gpus = tf.config.list_physical_devices("GPU")
-    return f"{len(gpus)} GPU" if gpus else f"CPU, {os.cpu_count()} cores"

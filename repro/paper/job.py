@@ -20,7 +20,7 @@ from repro.data.dataset import multi_set, test_split
 from repro.data.mapstats import map_statistics
 from repro.files import InputError, atomic_write_bytes, read_json
 from repro.files import json_ready as clean
-from repro.nn.train import hardware
+from repro.nn.backend import hardware
 from repro.paper import beyond, evaluate, joins, plots, symmetric, three_d
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.cells import CELLS
