@@ -345,7 +345,7 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     for key in (
         "OpenVINO f32 infer, 2 threads",
         *(["OpenVINO bf16 infer, 2 threads"] if cpu_has_bf16() else []),
-        f"Planner.plan 8 views, OpenVINO {best} resizable (one batch), 1 thread",
+        f"Planner.plan 8 views chosen, OpenVINO {best} resizable, 1 thread",
     ):
         assert math.isfinite(row[key]), key
     assert row["multiply-adds per forward pass (millions)"] == fcn_flops(10) / 2e6 == 70.272

@@ -12,8 +12,9 @@ timed side by side in one interleaved loop:
 - one prediction for 3 starts against 3 ``astar()`` calls;
 - batch throughput (maps/s);
 - OpenVINO (where installed; not in the paper): each precision the CPU runs natively, 1 and 2
-  threads, the whole plan with ``--runtime auto`` and on OpenVINO, 8 views as one batch, batch
-  throughput;
+  threads, the whole plan with ``--runtime auto`` and on OpenVINO, 1 view against 8 views
+  averaged and 8 chosen (view 0 alone first, the other seven as one batch where still needed),
+  batch throughput;
 - the share of two peaks that each forward pass reaches (1 thread): LiteRT's own speed on one
   large matrix product, and the core's hardware peak from its units and clock
   (``repro.core.cpu``).
@@ -201,7 +202,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
 
 def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     """OpenVINO beside LiteRT (where installed): each precision this CPU runs natively, 1 and 2
-    threads; the whole plan with ``--runtime auto`` and on OpenVINO; 8 views as one batch."""
+    threads; the whole plan with ``--runtime auto`` and on OpenVINO; 1 view, 8 averaged, 8 chosen."""
     from repro.api import choose_runtime, open_predictor
     from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
 
@@ -225,12 +226,12 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     planners["Planner.plan 8 views averaged (--views mean), LiteRT float32 resizable, 1 thread"] = Planner(
         resizable, PlanOptions(symmetries=8, views="mean")
     )
-    planners["Planner.plan 8 views, LiteRT float32 resizable (one batch), 1 thread"] = Planner(
+    planners["Planner.plan 8 views chosen (--views best), LiteRT float32 resizable, 1 thread"] = Planner(
         resizable, views
     )
     if measurable_precisions():
         best = "bf16" if "bf16" in measurable_precisions() else "f32"
-        planners[f"Planner.plan 8 views, OpenVINO {best} resizable (one batch), 1 thread"] = Planner(
+        planners[f"Planner.plan 8 views chosen, OpenVINO {best} resizable, 1 thread"] = Planner(
             OpenVINOPredictor(files["float32_resizable"], precision=best), views
         )
     for name, planner in planners.items():
