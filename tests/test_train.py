@@ -359,3 +359,37 @@ def test_a_run_killed_within_an_epoch_starts_that_epoch_again_from_its_backup(
         1 if epoch == killed_in else None for epoch in (1, 2)
     ]
     assert not (run_dir / "partial.keras").exists()
+
+
+def test_a_run_carried_as_its_backup_and_best_weights_goes_on_within_its_epoch(
+    tiny_data, tmp_path, capsys, monkeypatch
+):
+    from repro.files import InputError
+    from repro.nn import resumable
+    from repro.nn.train import TrainOptions, train
+
+    real = resumable.ResumableEarlyStopping.on_train_batch_end
+
+    def killed(self, batch, logs=None):
+        real(self, batch, logs)
+        if self.state["epoch"] == 1 and batch == 0:
+            raise KeyboardInterrupt  # within epoch 2, after its first batch's backup
+
+    monkeypatch.setattr(resumable.ResumableEarlyStopping, "on_train_batch_end", killed)
+    options = TrainOptions(runs=1, epochs=2, verbose=0, backup_seconds=0.0)
+    with pytest.raises(KeyboardInterrupt):
+        train(tiny_data, tmp_path, options, TINY)
+    monkeypatch.setattr(resumable.ResumableEarlyStopping, "on_train_batch_end", real)
+    run_dir = tmp_path / "run_0"
+    (run_dir / "checkpoint.keras").unlink()  # the session carried the backup, not the checkpoint
+    best = (run_dir / "best.weights.npz").read_bytes()
+    (run_dir / "best.weights.npz").unlink()
+    resumed = dataclasses.replace(options, resume=True)
+    with pytest.raises(InputError, match="no checkpoint.keras .nor a backup within the next epoch"):
+        train(tiny_data, tmp_path, resumed, TINY)  # without epoch 1's best weights: refused
+    (run_dir / "best.weights.npz").write_bytes(best)
+    capsys.readouterr()
+    train(tiny_data, tmp_path, resumed, TINY)
+    assert "epoch 2 again from its backup after batch 1" in capsys.readouterr().out
+    state = json.loads((run_dir / "state.json").read_text())
+    assert state["finished"] and state["epoch"] == 2 and state["history"][1]["resumed_after_batches"] == 1

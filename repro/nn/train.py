@@ -9,7 +9,8 @@ validation-accuracy epoch; the best run becomes ``fcn_{n}.keras``.
 Layout of ``out/``::
 
     run_{r}/checkpoint.keras   last finished epoch, with optimizer state (removed when done)
-    run_{r}/partial.keras      within the next epoch, every OURS.backup_seconds (repro.nn.resumable)
+    run_{r}/partial.keras      within the next epoch, every OURS.backup_seconds (repro.nn.resumable);
+                               with best.weights.npz it carries a run without its checkpoint
     run_{r}/state.json         the commit point: epoch, early stopping, history, precision
     run_{r}/best.weights.npz   layer weights of the best epoch so far, no optimizer state
     summary.json               every run, and which one is best
@@ -112,8 +113,20 @@ def path_weights(y: np.ndarray, weight: float | None) -> np.ndarray | None:
 
 
 def resumed_model(run_dir: Path, state: dict) -> keras.Model:
-    """The last checkpoint (the partial backup alone where the first epoch never finished)."""
-    return keras.saving.load_model(run_dir / ("checkpoint.keras" if state["epoch"] > 0 else PARTIAL))
+    """The last checkpoint, else the backup within the next epoch: where the first epoch never
+    finished, or a run carried as its backup (``carried_as_backup``)."""
+    checkpoint = run_dir / "checkpoint.keras"
+    return keras.saving.load_model(
+        checkpoint if state["epoch"] > 0 and checkpoint.is_file() else run_dir / PARTIAL
+    )
+
+
+def carried_as_backup(run_dir: Path, state: dict) -> bool:
+    """Whether a run comes without its checkpoint but with its backup within the next epoch and
+    its best weights: a session's partial epoch carried over as one model file (the backup holds
+    the optimizer state too; the checkpoint would only repeat it an epoch earlier)."""
+    files = [run_dir / PARTIAL, run_dir / BEST_WEIGHTS]
+    return bool(state.get("partial")) and all(f.is_file() for f in files)
 
 
 def start_from(model: keras.Model, path: Path, state: dict) -> None:
@@ -183,7 +196,11 @@ def train_run(
             print(f"run {run} already finished at epoch {state['epoch']}; skipped", flush=True)
             return state
         if state["epoch"] > 0 and not (run_dir / "checkpoint.keras").is_file():
-            raise InputError(f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras")
+            if not carried_as_backup(run_dir, state):
+                raise InputError(
+                    f"{run_dir} has {state['epoch']} epochs in state.json but no checkpoint.keras "
+                    f"(nor a backup within the next epoch, {PARTIAL}, with {BEST_WEIGHTS})"
+                )
         if state.get("partial") and not (run_dir / PARTIAL).is_file():
             if state["epoch"] == 0:
                 raise InputError(
@@ -206,7 +223,7 @@ def train_run(
                     )
                 save_best_weights(model, run_dir / BEST_WEIGHTS)
             if state.get("partial"):  # after the best weights: those are the checkpoint's
-                if state["epoch"] > 0:
+                if state["epoch"] > 0 and (run_dir / "checkpoint.keras").is_file():
                     model = keras.saving.load_model(run_dir / PARTIAL)
                 partial = state["partial"]
                 print(
