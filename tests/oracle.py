@@ -1,7 +1,8 @@
 """Independent oracles for the tests: scipy's Dijkstra on the grid graph, and a path checker.
 
 Neither uses the package's own movement rule or validation, so a bug there cannot hide itself.
-``Oracle`` is a perfect network (A*'s paths as its output), to test what reads a network's output.
+``Oracle`` is a perfect network (A*'s paths as its output), to test what reads a network's output;
+``oracle3d`` one for 3D maps, which answers each view as it is shown.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from repro.core.astar import astar
+from repro.core.astar3d import astar3d
 from repro.core.grid import path_map
 
 
@@ -103,3 +105,16 @@ def windows_plan(grid, starts, goal, predictor, *, window=None, movement="paper"
         cleanup=Cleanup.parse(cleanup),
         movement=Movement.parse(movement),
     )
+
+
+def oracle3d(x, when=lambda start, goal: True):
+    """A 3D network that draws the A* path of each map as it is shown, where ``when`` holds of that
+    view's start and goal cells, and nothing elsewhere."""
+    out = np.zeros(x.shape[:-1], np.float32)
+    for i, shown in enumerate(x):
+        grid = shown[..., 0].astype(np.uint8)
+        start = tuple(int(v) for v in np.argwhere(shown[..., 1] > 0)[0])
+        goal = tuple(int(v) for v in np.argwhere(shown[..., 2] > 0)[0])
+        if when(start, goal):
+            out[i] = path_map(grid.shape, astar3d(grid, start, goal))
+    return out

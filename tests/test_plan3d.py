@@ -110,8 +110,8 @@ def test_3d_options_without_a_meaning_are_refused(exported3d):
     folder, _ = exported3d
     grid = np.zeros((N, N, N), np.uint8)
     model = folder / f"fcn3d_{N}_float32.tflite"
-    with pytest.raises(InputError, match="symmetries"):
-        plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, symmetries=8)
+    with pytest.raises(InputError, match="windows"):
+        plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, mode="windows")
     with pytest.raises(InputError, match="triple"):
         plan(grid, [(0, 0)], (5, 5, 5), model=model)
 
@@ -176,7 +176,7 @@ def test_make_parity_rows_a_shipped_3d_model_against_keras(exported3d):
     assert f"| fcn3d_{N} | test (6) | LiteRT float16 |" in parity_table(rows)
 
 
-def test_evaluate_scores_a_3d_model_on_a_3d_set_and_refuses_a_2d_model_or_views_in_one_line(
+def test_evaluate_scores_a_3d_model_on_a_3d_set_with_its_views_and_refuses_a_2d_model_in_one_line(
     exported3d, tmp_path, capsys
 ):
     from repro.__main__ import main
@@ -189,8 +189,12 @@ def test_evaluate_scores_a_3d_model_on_a_3d_set_and_refuses_a_2d_model_or_views_
     assert main(["evaluate", "--model", model, "--data", str(data)]) == 0
     scored = json.loads(capsys.readouterr().out)
     assert scored["timed_maps"] == 12 and 0.0 <= scored["sr"] <= 100.0 and "within_10" in scored
-    assert main(["evaluate", "--model", model, "--data", str(data), "--symmetries", "8"]) == 2
-    assert "a 3D map takes no --symmetries" in capsys.readouterr().err
+    assert main(["evaluate", "--model", model, "--data", str(data), "--symmetries", "4"]) == 0
+    chosen = json.loads(capsys.readouterr().out)["views"]
+    assert chosen["paths"] == 12 and chosen["symmetries"] == 4 and chosen["reading"] == "best"
+    assert chosen["sr"] >= scored["sr"]  # view 0 is a candidate
+    assert main(["evaluate", "--model", model, "--data", str(data), "--repredict", "2"]) == 2
+    assert "a 3D map takes no --repredict" in capsys.readouterr().err
     two_d = tmp_path / "fcn_6.keras"
     from repro.config import PaperConfig
     from repro.nn.model import build_model

@@ -8,6 +8,7 @@ from repro.core.predictor import FunctionPredictor
 from repro.data import dataset
 from repro.paper.report import merged_3d
 from repro.paper.three_d import evaluate_3d, evaluate_size, table_3d
+from tests.oracle import oracle3d
 
 
 def test_an_oracle_scores_100_and_a_blank_output_scores_nothing():
@@ -19,9 +20,34 @@ def test_an_oracle_scores_100_and_a_blank_output_scores_nothing():
 
     summary = evaluate_size(FunctionPredictor(perfect), data)
     assert summary["paths"] == 12 and summary["sr"] == 100.0 and summary["op"] == 100.0
+    assert "views" not in summary  # no maps asked of the chosen reading
     assert summary["within_10"] == 100.0 and summary["astar_ms"] > 0
     blank = evaluate_size(FunctionPredictor(lambda x: np.zeros(x.shape[:-1], np.float32)), data)
     assert blank["found"] == 0 and blank["sr"] == 0.0
+
+
+def test_the_chosen_reading_scores_what_view_0_alone_misses_on_the_first_maps_and_shares_its_pass():
+    data = dataset.build(6, 12, seed=7, workers=1, dims=3)
+    calls = []
+
+    def blind(x):  # answers only where its view's start lies right of its goal
+        calls.append(len(x))
+        return oracle3d(x, when=lambda s, g: s[2] > g[2])
+
+    summary = evaluate_size(FunctionPredictor(blind), data, chosen_maps=8)
+    right = data.starts[:, 0, 2] > data.goals[:, 2]
+    assert summary["found"] == right.sum()  # one view: the maps it can see
+    chosen = summary["views"]
+    assert chosen["paths"] == 8 and chosen["symmetries"] == 8 and chosen["reading"] == "best"
+    assert chosen["sr"] == 100.0 and chosen["op"] == 100.0 and chosen["within_10"] == 100.0
+    # view 0 of each chosen plan is the one-view pass: 12 maps + 8 batches of the other views
+    assert calls.count(1) == 12 and set(calls) <= {1, 7}  # not 12 + 8 single passes
+    assert 1.0 <= chosen["passes"] <= 2.0 and chosen["fcn_ms"] > 0
+    table = table_3d({"model": "m", "columns": {"6": summary}})
+    assert (
+        "| 8 views chosen: SR % | 100.0 |" in table
+        and "| 8 views chosen: maps (the first of the above) | 8 |" in table
+    )
 
 
 def test_without_a_shipped_3d_model_the_table_says_so(tmp_path):

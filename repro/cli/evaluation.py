@@ -45,8 +45,11 @@ def _evaluate(args) -> int:
         from repro.core.planner3d import check_options_3d
         from repro.paper.three_d import evaluate_size
 
-        check_options_3d(PlanOptions(cleanup=cleanup, repredict=args.repredict, symmetries=args.symmetries))
-        print(json_text(evaluate_size(predictor, data)))
+        check_options_3d(PlanOptions(cleanup=cleanup, repredict=args.repredict))
+        # one view on every map, and with --symmetries the views read by --views on every map too
+        views = len(data) if args.symmetries > 1 else 0
+        scored = evaluate_size(predictor, data, views, symmetries=args.symmetries, views=args.views)
+        print(json_text(scored))
         return 0
     predict = Views(predictor, args.symmetries)
     reading = args.views if args.symmetries > 1 else "mean"

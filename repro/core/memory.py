@@ -7,6 +7,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
+
 from repro.config import OURS
 from repro.files import InputError
 
@@ -31,24 +33,30 @@ def available_memory() -> int | None:
 def check_memory(shape, backend: str, available: int | None = None, maps: int = 1, views: int = 1) -> None:
     """Refuse a pass whose batch (``maps`` maps of ``shape``, each seen in ``views`` views, all in
     one batch) would not fit: in memory, or in LiteRT's tensor sizes. A backend without a
-    measured budget is not checked. The message names the batch where it is more than one map."""
+    measured budget is not checked. The message names the batch where it is more than one map.
+    A 3D ``shape`` (z, rows, cols) is checked against LiteRT's sizes only (its unfolded 3x3x3
+    input); the memory budgets were measured on the 2D network."""
     budget = dict(OURS.bytes_per_cell).get(backend)
     if budget is None:
         return
-    rows, cols = int(shape[0]), int(shape[1])
+    sides = [int(v) for v in shape]
     count = int(maps) * int(views)
-    cells = rows * cols * count
+    cells = int(np.prod(sides)) * count
+    taps = 3 ** len(sides)
     need = cells * budget
-    what = f"a {rows}x{cols} map"
+    size = "x".join(map(str, sides))
+    what = f"a {size} map"
     if count > 1:
         parts = [f"{maps} maps" if maps > 1 else "", f"{views} views" if views > 1 else ""]
-        what = f"{' x '.join(p for p in parts if p)} of {rows}x{cols} in one batch"
+        what = f"{' x '.join(p for p in parts if p)} of {size} in one batch"
     hint = "; use fewer --symmetries" if views > 1 else ""
-    if backend == "litert" and cells * 9 * 64 * 4 > LITERT_TENSOR_BYTES:
+    if backend == "litert" and cells * taps * 64 * 4 > LITERT_TENSOR_BYTES:
         raise InputError(
             f"{what} is too large for LiteRT: its largest tensor would pass 2 GiB "
-            f"(at most {LITERT_TENSOR_BYTES // (9 * 64 * 4):,} cells a batch, this is {cells:,}){hint}"
+            f"(at most {LITERT_TENSOR_BYTES // (taps * 64 * 4):,} cells a batch, this is {cells:,}){hint}"
         )
+    if len(sides) != 2:
+        return
     if available is None and need < OURS.memory_check_floor:
         return  # reading the free memory costs more than a small map's pass risks
     available = available_memory() if available is None else available

@@ -3,9 +3,12 @@ one forward pass for every start, section 2.4's walk in 26-neighbourhoods, valid
 compare with or fall back to. ``repro.core.planner.Planner.plan`` hands it every (z, row, col)
 map, so ``repro.api.plan`` and ``repro plan`` take 3D maps as they take 2D ones. numpy only.
 
-What 3D does not have (refused in one line): windows (a 3D model plans a map in one pass, a
-resizable file at any size), symmetric views, re-prediction, the join clean-up, several goals,
-and movement rules other than ``repro.core.grid3d``'s.
+Symmetric views (not in the paper, as in 2D) turn each map in its (row, col) plane
+(``repro.core.views``), read as in 2D: averaged, or chosen (each view walked, the shortest legal
+path kept; view 0 alone first, the others only where some start's walk on it is longer than the
+open grid's distance). What 3D does not have (refused in one line): windows (a 3D model plans a
+map in one pass, a resizable file at any size), re-prediction, the join clean-up, several
+goals, and movement rules other than ``repro.core.grid3d``'s.
 """
 
 from __future__ import annotations
@@ -16,11 +19,13 @@ import time
 import numpy as np
 
 from repro.core.astar3d import astar3d, reachable3
+from repro.core.choose import chosen_path, unbeatable
 from repro.core.grid import Movement
 from repro.core.grid3d import check_grid3, check_point3, encode3, path_length3
 from repro.core.predictor import Counted
 from repro.core.reconstruct import Cleanup
 from repro.core.result import PathResult, PlanResult
+from repro.core.views import Views
 from repro.core.walk3d import reconstruct_path3
 from repro.files import InputError
 
@@ -31,7 +36,6 @@ def check_options_3d(options) -> None:
     """Refuse, in one line, what a 3D plan cannot do."""
     refused = [
         (options.mode == "windows", "--mode windows (a 3D map is planned in one pass)"),
-        (options.symmetries != 1, "--symmetries (views are 2D's)"),
         (options.repredict, "--repredict"),
         (options.cleanup is Cleanup.JOIN, "--join-cleanup"),
         (options.movement is not Movement.PAPER, "--movement none (3D has one rule: repro.core.grid3d)"),
@@ -54,14 +58,12 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
     starts = [check_point3(grid, s, "start") for s in starts]
     goal = check_point3(grid, goal, "goal")
     walked = list(dict.fromkeys(s for s in starts if s != goal))
-    counted = Counted(predictor)
+    reading = options.views if options.symmetries > 1 else None
+    counted = Counted(Views(predictor, options.symmetries))
     clock = time.perf_counter()
-    prediction, found = np.zeros(grid.shape, np.float32), {}
+    prediction, found, winners = np.zeros(grid.shape, np.float32), {}, {}
     if walked:
-        prediction = counted(encode3(grid, walked, goal)[None])[0]
-        found = {
-            s: reconstruct_path3(prediction, grid, s, goal, cleanup=bool(options.cleanup)) for s in walked
-        }
+        prediction, found, winners = _walk(counted, grid, walked, goal, options, reading)
     total = time.perf_counter() - clock
     cut_off = set()
     if any(p is None for p in found.values()) and not options.compare:
@@ -74,6 +76,7 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
         path = found[start]
         result = PathResult(start, path, "fcn" if path else None, goal=goal)
         result.unreachable = start in cut_off
+        result.view = winners.get(start) if path else None
         if options.compare or (options.fallback and path is None):
             optimum = astar3d(grid, start, goal)
             result.astar_length = path_length3(optimum) if optimum else math.inf
@@ -91,7 +94,30 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
         seconds={"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total},
         mode="single",
         passes=counted.maps,
+        symmetries=options.symmetries,
+        views=reading,
         goals=[goal],
         runtime=predictor.backend,
         precision=predictor.precision,
     )
+
+
+def _walk(counted, grid, walked, goal, options, reading):
+    """The output, each start's walked path (or None) and, read chosen, each start's winning view."""
+    x = encode3(grid, walked, goal)[None]
+    cleanup = bool(options.cleanup)
+    if reading != "best":  # one view, or the views averaged (``Views``)
+        prediction = counted(x)[0]
+        return (
+            prediction,
+            {s: reconstruct_path3(prediction, grid, s, goal, cleanup=cleanup) for s in walked},
+            {},
+        )
+    first = counted.each_view(x, [0])[:, 0]
+    found = {s: reconstruct_path3(first[0], grid, s, goal, cleanup=cleanup) for s in walked}
+    if all(unbeatable(path, s, goal) for s, path in found.items()):
+        return first[0], found, dict.fromkeys(walked, 0)
+    outputs = np.concatenate([first, counted.each_view(x, range(1, options.symmetries))[:, 0]])
+    prediction = np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)
+    chosen = {s: chosen_path(outputs, prediction, grid, s, goal, cleanup=cleanup) for s in walked}
+    return prediction, {s: c[0] for s, c in chosen.items()}, {s: c[1] for s, c in chosen.items()}

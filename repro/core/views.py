@@ -6,7 +6,12 @@ invariance, errs differently in each view. ``Views`` shows it the map in 1, 4 (q
 or 8 (turns and mirrors) views, undoes each transform on the output and averages, so a cell that
 one view leaves weak is held up by the others; the walk of section 2.4 then reads the average
 in the map's own frame, unchanged (``--views mean``). ``each_view`` gives every view's output
-apart, for the chosen reading (``--views best``, ``repro.core.choose``). numpy only.
+apart, for the chosen reading (``--views best``, ``repro.core.choose``).
+
+A 3D map (z, row, col; issue 56) turns in its (row, col) plane, every floor alike: the 26 moves,
+their costs and the axis-by-axis rule of ``repro.core.grid3d`` are the same in each view, and a
+map of columns standing on the floor stays one (turning z would stand them on the ceiling, maps
+the network never saw). numpy only.
 """
 
 from __future__ import annotations
@@ -60,7 +65,7 @@ class Views(Predictor):
         self.inner, self.count = inner, count
         self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
         self.batches, self.precision = inner.batches, inner.precision
-        if count > 1 and inner.map_shape is not None and inner.map_shape[0] != inner.map_shape[1]:
+        if count > 1 and inner.map_shape is not None and inner.map_shape[-2] != inner.map_shape[-1]:
             raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -73,22 +78,24 @@ class Views(Predictor):
         # every pass, single or in windows, is checked before it runs (a fixed-size file runs its
         # batch map by map, so one map is what it holds at once)
         maps, views = (len(x), self.count) if self.batches else (1, 1)
-        check_memory(x.shape[1:3], self.backend, maps=maps, views=views)
+        check_memory(x.shape[1:-1], self.backend, maps=maps, views=views)
 
     def each_view(self, x: np.ndarray, symmetries=None) -> np.ndarray:
-        """(views, B, n, m): each view's output turned back into the map's frame, view 0 the map
-        as it is (the chosen reading of ``repro.core.choose`` walks each one); ``symmetries``
-        picks some of the views (all ``count`` by default), in that order."""
+        """(views, B, n, m), or (views, B, z, n, m) for 3D maps: each view's output turned back
+        into the map's frame, view 0 the map as it is (the chosen reading of
+        ``repro.core.choose`` walks each one); ``symmetries`` picks some of the views (all
+        ``count`` by default), in that order."""
         self._check(x)
         wanted = list(range(self.count) if symmetries is None else symmetries)
         if wanted == [0]:
             return self.inner(x)[None]
         x = np.asarray(x, dtype=np.float32)
-        views = {s: np.ascontiguousarray(turn(x, s, axes=(1, 2))) for s in wanted}
+        planes = (x.ndim - 3, x.ndim - 2)  # (row, col): a 3D map's every floor turns alike
+        views = {s: np.ascontiguousarray(turn(x, s, axes=planes)) for s in wanted}
         outputs: dict = {}
         for shape in {v.shape for v in views.values()}:
             chosen = [s for s in wanted if views[s].shape == shape]
             y = self.inner(np.concatenate([views[s] for s in chosen]))
             for k, s in enumerate(chosen):
-                outputs[s] = turn(y[k * len(x) : (k + 1) * len(x)], s, inverse=True, axes=(1, 2))
+                outputs[s] = turn(y[k * len(x) : (k + 1) * len(x)], s, inverse=True, axes=planes)
         return np.stack([outputs[s] for s in wanted])

@@ -26,7 +26,7 @@ from repro.paper.tables import (
     views_multi_table,
     views_single_table,
 )
-from repro.paper.three_d import TIMED_MAPS, table_3d
+from repro.paper.three_d import THREADS, TIMED_MAPS, VIEWS, table_3d
 
 
 def tables_markdown(results: dict) -> str:
@@ -225,7 +225,11 @@ def three_d_words() -> str:
         "3D maps (a column on each (row, col) with probability 0.5, height uniform in 1..n; start and "
         "goal at least n/2 apart); 26 moves, scored against our 3D A*. The journal's claim: optimal or "
         "within 10% of the optimum on more than 99.5% of the maps. A* ms: the search alone, mean of the "
-        f"first {TIMED_MAPS} maps; FCN ms: one map a call with its walk, median."
+        f"first {TIMED_MAPS} maps; FCN ms: one map a call with its walk, median, LiteRT on {THREADS} "
+        f"threads. {VIEWS} views chosen (not in the paper): the map turned and mirrored in its (row, "
+        "col) plane, each view's walk and the averaged output's, the shortest legal path kept, on "
+        "each size's first maps (view 0 alone first: where its walk is at the open grid's distance, "
+        "no other view is predicted)."
     )
 
 

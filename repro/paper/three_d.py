@@ -6,7 +6,9 @@ Each size's test maps are the test split (positions 28000-29999 of 30000) of the
 ``repro data --dims 3 --size n`` would draw (sample i depends on (seed, i) alone). Measures:
 section 2.5's SR, OP and LR, and the journal's claim, the share of found paths within 10% of the
 optimum. Time a map: A* (pure Python, the search alone) on the first ``TIMED_MAPS`` maps, and the
-network (the float32 resizable TFLite file on LiteRT, one map a call) with its walk.
+network (the float32 resizable TFLite file on LiteRT, ``THREADS`` threads, one map a call) with
+its walk. Beside the paper's one view, the chosen reading of 8 symmetric views (not in the paper:
+issue 54's reading, the planner's 3D branch) on each size's first ``CHOSEN_MAPS`` maps.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from repro.core.astar3d import astar3d_search
 from repro.core.grid import encode_batch
 from repro.core.grid3d import path_length3
 from repro.core.metrics import summarize
+from repro.core.planner import Planner, PlanOptions
+from repro.core.predictor import Predictor
 from repro.core.walk3d import reconstruct_path3
 from repro.data.dataset import build, default_seed, split_bounds
 from repro.registry import model_name_3d
@@ -30,6 +34,11 @@ from repro.registry import model_name_3d
 SIZES_PAPER, SIZES_BEYOND = (10,), (15, 20)  # make paper's column, make beyond's
 TIMED_MAPS = 200
 WITHIN = 1.10  # the journal's abstract: "in most cases under 10% longer"
+VIEWS = 8  # the chosen reading's views (issue 54's reading; not in the paper)
+# Maps the chosen reading scores, per size: its first maps of the 2000, as the time allows
+# (a 20^3 pass takes about 0.6 s on 2 cores, and a plan takes up to 8; not in the paper: our choice).
+CHOSEN_MAPS = {10: 500, 15: 500, 20: 200}
+THREADS = 2  # LiteRT's threads: the project's reference machine has 2 cores (our choice)
 
 
 def test_split_3d(size: int, limit: int | None = None):
@@ -44,23 +53,64 @@ def shipped_3d(models_dir) -> Path | None:
     return path if path.is_file() else None
 
 
-def evaluate_size(predictor, data) -> dict:
-    """The model's paths on one set of 3D maps against its A* optima."""
+class LastOutput(Predictor):
+    """``inner`` that keeps its last call's output: the chosen reading's view 0 is the map as it
+    is, the pass the one-view reading has just made, so it is not made twice."""
+
+    def __init__(self, inner: Predictor):
+        self.inner, self.path, self.backend, self.map_shape = (
+            inner,
+            inner.path,
+            inner.backend,
+            inner.map_shape,
+        )
+        self.batches, self.precision, self._last = inner.batches, inner.precision, (None, None)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        key = (x.shape, np.ascontiguousarray(x, dtype=np.float32).tobytes())
+        if self._last[0] != key:
+            self._last = (key, self.inner(x))
+        return self._last[1]
+
+
+def scored(lengths, best) -> dict:
+    """section 2.5's SR / OP / LR and the share of found paths within 10% of the optimum."""
+    summary = summarize(lengths, best)
+    found = np.isfinite(lengths)
+    summary["within_10"] = (
+        100.0 * float((lengths[found] <= WITHIN * best[found] + 1e-9).mean()) if found.any() else math.nan
+    )
+    return summary
+
+
+def evaluate_size(
+    predictor, data, chosen_maps: int = 0, symmetries: int = VIEWS, views: str = "best"
+) -> dict:
+    """The model's paths on one set of 3D maps against its A* optima: one view on every map, and
+    ``symmetries`` views read by ``views`` (the planner's 3D branch) on the first ``chosen_maps``."""
     x = encode_batch(data.maps, data.starts, data.goals)
+    shared = LastOutput(predictor)
+    planner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None))
+    many = min(chosen_maps, len(data))
     fcn, seconds = np.full(len(data), math.inf), []
+    read, read_seconds, passes = np.full(many, math.inf), [], []
     for i in tqdm(range(len(data)), desc=f"3D {data.maps.shape[1]}^3", unit="map", mininterval=2.0):
+        start, goal = tuple(data.starts[i, 0]), tuple(data.goals[i])
         clock = time.perf_counter()
-        output = predictor(x[i : i + 1])[0]
-        path = reconstruct_path3(output, data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i]))
+        output = shared(x[i : i + 1])[0]
+        predicted = time.perf_counter() - clock
+        path = reconstruct_path3(output, data.maps[i], start, goal)
         seconds.append(time.perf_counter() - clock)
         if path is not None:
             fcn[i] = path_length3(path)
+        if i < many:  # view 0 comes from the pass above: its seconds count here too
+            planned = planner.plan(data.maps[i], [start], goal)
+            read_seconds.append(predicted + planned.seconds["total"])
+            passes.append(planned.passes)  # view 0 alone, then the rest as one batch
+            if planned.paths[0].path is not None:
+                read[i] = path_length3(planned.paths[0].path)
     best = data.lengths[:, 0]
-    summary = summarize(fcn, best)
-    found = np.isfinite(fcn)
-    summary["within_10"] = (
-        100.0 * float((fcn[found] <= WITHIN * best[found] + 1e-9).mean()) if found.any() else math.nan
-    )
+    summary = scored(fcn, best)
     timed = min(TIMED_MAPS, len(data))
     astar = [
         astar3d_search(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])).search_seconds
@@ -69,6 +119,14 @@ def evaluate_size(predictor, data) -> dict:
     summary["astar_ms"] = 1000 * float(np.mean(astar))
     summary["fcn_ms"] = 1000 * float(np.median(seconds))
     summary["timed_maps"] = timed
+    if many:
+        summary["views"] = {
+            **scored(read, best[:many]),
+            "symmetries": symmetries,
+            "reading": views,
+            "fcn_ms": 1000 * float(np.median(read_seconds)),
+            "passes": float(np.mean(passes)),
+        }
     return summary
 
 
@@ -80,8 +138,11 @@ def evaluate_3d(models_dir, sizes, limit: int | None = None) -> dict:
         return {"missing": f"{name} is not shipped yet (REPRODUCTION.md: its training run)"}
     from repro.core.runtime import LiteRTPredictor
 
-    predictor = LiteRTPredictor(path)
-    columns = {str(n): evaluate_size(predictor, test_split_3d(n, limit)) for n in sizes}
+    predictor = LiteRTPredictor(path, num_threads=THREADS)
+    columns = {
+        str(n): evaluate_size(predictor, test_split_3d(n, limit), chosen_maps=CHOSEN_MAPS.get(n, 0))
+        for n in sizes
+    }
     return {"model": path.name, "columns": columns}
 
 
@@ -102,4 +163,23 @@ def table_3d(results: dict) -> str:
         ["A* ms a map", *[f"{columns[n]['astar_ms']:.1f}" for n in sizes]],
         ["FCN ms a map (LiteRT, walk included)", *[f"{columns[n]['fcn_ms']:.1f}" for n in sizes]],
     ]
+    chosen = {n: columns[n]["views"] for n in sizes if "views" in columns[n]}
+    if chosen:
+        label = f"{VIEWS} views chosen"
+
+        def row(name, field, form):
+            return [
+                f"{label}: {name}",
+                *[format(chosen[n][field], form) if n in chosen else "-" for n in sizes],
+            ]
+
+        rows += [
+            row("maps (the first of the above)", "paths", "d"),
+            row("SR %", "sr", ".1f"),
+            row("OP %", "op", ".1f"),
+            row("LR (non-optimal)", "lr", ".3f"),
+            row("within 10% of the optimum, % of found", "within_10", ".1f"),
+            row("FCN ms a map", "fcn_ms", ".1f"),
+            row("passes a map", "passes", ".2f"),
+        ]
     return markdown_table(["", *[f"{n}x{n}x{n}" for n in sizes]], rows)
