@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from repro.core.predictor import FunctionPredictor
@@ -84,3 +86,25 @@ def test_the_table_modules_load_without_tensorflow():
     code = "import sys, repro.paper.scoring, repro.paper.report; print('tensorflow' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.stdout.strip() == "False", done.stderr[-500:]
+
+
+def test_an_interrupted_job_reads_its_scored_3d_columns_back(tmp_path, monkeypatch):
+    from repro.core import runtime
+    from repro.paper import three_d
+    from repro.paper.cells import CellStore
+
+    shipped = tmp_path / "fcn3d_10_float32_resizable.tflite"
+    shipped.write_bytes(b"a model")
+    calls = []
+
+    def opened(path, num_threads):
+        return FunctionPredictor(lambda x: calls.append(len(x)) or oracle3d(x))
+
+    monkeypatch.setattr(runtime, "LiteRTPredictor", opened)
+    first = three_d.evaluate_3d(tmp_path, (10,), limit=3, cells=CellStore(tmp_path / "cells"))
+    scored = len(calls)
+    assert scored >= 3 and first["columns"]["10"]["sr"] == 100.0
+    again = CellStore(tmp_path / "cells")
+    read = three_d.evaluate_3d(tmp_path, (10,), limit=3, cells=again)
+    assert json.dumps(read, default=float) == json.dumps(first, default=float)  # NaN LR: all optimal
+    assert len(calls) == scored and again.read_back == 1  # nothing predicted twice

@@ -5,7 +5,8 @@ A cell is one model scored on one set in one variant. The costly ones (several v
 section 4's re-prediction) keep their tables' part (a single set's ``summary``, a multi-path or
 goals set's ``rows``) in ``<out>/.cells/``, named by a digest of everything the score depends
 on: the model files' sha256, the set's arrays, the variant and the source of the code that
-scores (``repro/core``, ``repro/data``, ``repro/paper/evaluate.py``). An interrupted job run
+scores (``repro/core``, ``repro/data``, ``repro/paper/evaluate.py`` and ``three_d.py``, whose 3D
+columns are cells too). An interrupted job run
 again reads them back, and counts the minutes the interrupted one had spent up to its last
 kept cell; a finished one removes the folder, so a later job scores afresh. The cells the walk
 study and the figures read (one view, the paper's walk) keep their paths and are always
@@ -28,7 +29,7 @@ from repro.core.predictor import Predictor
 from repro.files import atomic_write_bytes, atomic_write_json, sha256_file
 
 CELLS = ".cells"
-SCORED_BY = ("core", "data", "paper/evaluate.py")  # the code whose change changes a score
+SCORED_BY = ("core", "data", "paper/evaluate.py", "paper/three_d.py")  # the code whose change changes a score
 KEPT = ("summary", "rows")  # what the tables read of a cell kept on disk
 
 

@@ -149,7 +149,7 @@ def _paper_part(
     device = f"{hardware()} ({platform.machine()}), Keras single-map call"
     results["runtime"] = evaluate.runtime_study(astar_timing, fcn_seconds, device)
     write_figures(out_dir, tests, details, multi_details, results, astar_timing, fcn_seconds)
-    results["three_d"] = three_d.evaluate_3d(models_dir, three_d.SIZES_PAPER, limit)
+    results["three_d"] = three_d.evaluate_3d(models_dir, three_d.SIZES_PAPER, limit, scorer.cells)
     return results
 
 
@@ -180,7 +180,7 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
     for name, data in multi_sets.items():
         scorer.multi(found[multi_size], f"multi {name}", data)
     authors_ten(scorer, models_dir, limit, authors_dir)
-    results["three_d_beyond"] = three_d.evaluate_3d(models_dir, three_d.SIZES_BEYOND, limit)
+    results["three_d_beyond"] = three_d.evaluate_3d(models_dir, three_d.SIZES_BEYOND, limit, scorer.cells)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),

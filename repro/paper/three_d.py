@@ -130,8 +130,10 @@ def evaluate_size(
     return summary
 
 
-def evaluate_3d(models_dir, sizes, limit: int | None = None) -> dict:
-    """The 3D table's columns for ``sizes``, or why there are none (no shipped 3D model)."""
+def evaluate_3d(models_dir, sizes, limit: int | None = None, cells=None) -> dict:
+    """The 3D table's columns for ``sizes``, or why there are none (no shipped 3D model). Each
+    column is a cell of ``cells`` (a ``repro.paper.cells.CellStore``): an interrupted job
+    resumes at the size it was scoring."""
     path = shipped_3d(models_dir)
     if path is None:
         name = model_name_3d(PAPER.size_3d)
@@ -139,10 +141,15 @@ def evaluate_3d(models_dir, sizes, limit: int | None = None) -> dict:
     from repro.core.runtime import LiteRTPredictor
 
     predictor = LiteRTPredictor(path, num_threads=THREADS)
-    columns = {
-        str(n): evaluate_size(predictor, test_split_3d(n, limit), chosen_maps=CHOSEN_MAPS.get(n, 0))
-        for n in sizes
-    }
+    columns = {}
+    for n in sizes:
+        data, variant = test_split_3d(n, limit), ("3d", CHOSEN_MAPS.get(n, 0), VIEWS)
+        kept = cells.get(path, data, variant) if cells is not None else None
+        if kept is None:
+            kept = {"summary": evaluate_size(predictor, data, chosen_maps=variant[1])}
+            if cells is not None:
+                cells.put(path, data, variant, kept)
+        columns[str(n)] = kept["summary"]
     return {"model": path.name, "columns": columns}
 
 
