@@ -108,3 +108,17 @@ def test_an_interrupted_job_reads_its_scored_3d_columns_back(tmp_path, monkeypat
     read = three_d.evaluate_3d(tmp_path, (10,), limit=3, cells=again)
     assert json.dumps(read, default=float) == json.dumps(first, default=float)  # NaN LR: all optimal
     assert len(calls) == scored and again.read_back == 1  # nothing predicted twice
+
+
+def test_the_headline_block_gains_the_3d_rows_once_a_3d_model_is_scored():
+    from repro.paper.faithful import rows_3d
+
+    assert rows_3d({"three_d": {"missing": "not shipped"}}) == []
+    column = {"paths": 2000, "sr": 100.0, "op": 60.0, "within_10": 81.0}
+    column["views"] = {"paths": 500, "sr": 100.0, "op": 83.0, "within_10": 99.6}
+    rows = rows_3d({"three_d": {"model": "fcn3d_10_float32_resizable.tflite", "columns": {"10": column}}})
+    assert [r[1] for r in rows] == [2000, 500] and [r[4] for r in rows] == ["60.0", "83.0"]
+    assert rows[0][0].startswith(
+        "fcn3d_10, its own 10x10x10 test maps, one view; within 10% of the optimum: 81.0%"
+    )
+    assert "99.6%" in rows[1][0] and "8 views" in rows[1][0] and rows[1][3] == "-"

@@ -77,5 +77,31 @@ def headline_table(results: dict) -> str:
                 _num(paper_op),
             ]
         )
+    rows += rows_3d(results)
     header = ["model and maps", "maps", "SR % ours", "SR % paper", "OP % ours", "OP % paper"]
     return markdown_table(header, rows)
+
+
+def rows_3d(results: dict) -> list[list]:
+    """The shipped 3D model on its own 10^3 test maps (make paper's 3D column), one view and 8
+    views chosen; the journal prints no SR or OP for 3D, only its claim of more than 99.5% within
+    10% of the optimum, so each row says its own share beside it."""
+    column = ((results.get("three_d") or {}).get("columns") or {}).get("10")
+    if column is None:
+        return []
+    name = (results["three_d"].get("model") or "fcn3d_10").split("_float")[0]
+    readings = [("one view", column)]
+    if "views" in column:
+        readings.append(("8 views, the shortest walk kept (not in the paper)", column["views"]))
+    return [
+        [
+            f"{name}, its own 10x10x10 test maps, {reading}; within 10% of the optimum: "
+            f"{_num(s['within_10'])}% (the journal: more than 99.5%)",
+            s["paths"],
+            _num(s["sr"]),
+            "-",
+            _num(s["op"]),
+            "-",
+        ]
+        for reading, s in readings
+    ]
