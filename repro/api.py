@@ -131,8 +131,8 @@ def usable_cpus() -> int:
 
 def choose_runtime(runtime: str, model_path) -> str:
     """``litert`` or ``openvino`` for a ``.tflite`` file; ``auto`` by README's rule: OpenVINO in
-    bfloat16 for a float file where OpenVINO is installed and the CPU has bfloat16 units (AMX or
-    AVX-512 BF16), else LiteRT (the int8 file, every other CPU)."""
+    bfloat16 for a float 2D file where OpenVINO is installed and the CPU has bfloat16 units (AMX or
+    AVX-512 BF16), else LiteRT (the int8 file, a 3D file, every other CPU)."""
     if runtime not in RUNTIMES:
         raise InputError(f"--runtime must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
     if runtime != "auto":
@@ -141,7 +141,9 @@ def choose_runtime(runtime: str, model_path) -> str:
     from repro.core.runtime import LiteRTPredictor
 
     if OURS.openvino_bf16_default and openvino_runtime.installed() and openvino_runtime.cpu_has_bf16():
-        if LiteRTPredictor(model_path).precision == "f32":  # int8 runs faster on LiteRT (README)
+        facts = LiteRTPredictor(model_path)
+        # int8 runs faster on LiteRT (README); OpenVINO reads no 3D file (no CONV_3D_TRANSPOSE)
+        if facts.precision == "f32" and len(facts.input["shape"]) == 4:
             return "openvino"
     return "litert"
 

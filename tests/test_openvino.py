@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +65,7 @@ def test_the_int8_file_runs_as_it_is_and_near_litert():
         (True, True, "fcn_10_float32.tflite", "openvino"),
         (True, True, "fcn_10_float32_resizable.tflite", "openvino"),
         (True, True, "fcn_10_int8.tflite", "litert"),  # int8 stays on LiteRT
+        (True, True, "fcn3d_10_float32_resizable.tflite", "litert"),  # OpenVINO reads no 3D file
         (True, False, "fcn_10_float32.tflite", "litert"),  # no bfloat16 units
         (False, True, "fcn_10_float32.tflite", "litert"),  # OpenVINO not installed
     ],
@@ -160,3 +162,19 @@ def test_auto_keeps_bf16_only_as_long_as_the_parity_rows_meet_the_defaults_bar(m
     monkeypatch.setattr(openvino_runtime, "OURS", missed)
     assert choose_runtime("auto", EXPORT / "fcn_10_float32.tflite") == "litert"
     assert openvino_runtime.choose_precision("auto", int8_file=False) == "f32"
+
+
+def test_a_3d_file_openvino_cannot_read_is_one_line_exit_2(capsys):
+    # OpenVINO's TFLite frontend has no CONV_3D_TRANSPOSE, the 3D network's head
+    from repro.__main__ import main
+
+    pytest.importorskip("openvino")
+    model = EXPORT / "fcn3d_10_float32_resizable.tflite"
+    args = ["plan", "--map", "x", "--start", "0,0,0", "--goal", "1,1,1", "--runtime", "openvino"]
+    grid = np.zeros((4, 4, 4), np.uint8)
+    with tempfile.TemporaryDirectory() as folder:
+        np.save(Path(folder) / "cube.npy", grid)
+        args[2] = str(Path(folder) / "cube.npy")
+        assert main([*args, "--model", str(model)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "OpenVINO cannot read" in err and "--runtime litert" in err

@@ -13,7 +13,9 @@ from tests.conftest import ROOT
 def test_every_manifest_entry_is_a_shipped_model_with_its_size_and_family():
     manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())["models"]
     models = shipped(ROOT / "export")
-    assert set(models) == set(manifest)
+    three_d = shipped(ROOT / "export", dims=3)
+    assert set(models) | set(three_d) == set(manifest) and not set(models) & set(three_d)
+    assert all(model.family == "_3d" for model in three_d.values())
     for name, model in models.items():
         assert model.size == manifest[name]["size"] and model.keras.is_file() and model.has_tflite()
     assert models["fcn_15_released"].family == "_released" and models["fcn_20"].family == ""

@@ -93,11 +93,13 @@ def test_every_shipped_sidecar_says_how_to_plan_with_its_model():
     manifest = json.loads((ROOT / "export" / "MANIFEST.json").read_text())
     for name, entry in manifest["models"].items():
         sidecars = [f for f in entry["files"] if f.endswith(".json")]
-        assert len(sidecars) == 4, name
+        three_d = name.startswith("fcn3d")
+        assert len(sidecars) == (3 if three_d else 4), name  # 3D: no int8 file (CONV_3D is float only)
         for file in sidecars:
             planning = json.loads((ROOT / "export" / file).read_text())["planning"]
             general = name.startswith("fcn_20_general")
-            assert planning["family"] == (name[len(f"fcn_{entry['size']}") :] or "paper"), file
+            family = "_3d" if three_d else name[len(f"fcn_{entry['size']}") :] or "paper"
+            assert planning["family"] == family, file
             assert planning["trained_size"] == entry["size"] and planning["window"] >= entry["size"]
             assert planning["default_mode"] == ("windows" if general else "auto"), file
     general = LiteRTPredictor(ROOT / "export" / "fcn_20_general_float32_resizable.tflite")

@@ -47,12 +47,16 @@ def test_shipped_model_loads_and_its_float32_tflite_matches(name):
 
     record = json.loads(MANIFEST.read_text())["models"][name]
     model = load_model(EXPORT / f"{name}.keras")
-    assert model.count_params() == 709_125
+    three_d = name.startswith("fcn3d")
+    parameters = 2_114_565 if three_d else 709_125  # the text's network, 3x3x3 kernels in 3D
+    assert model.count_params() == parameters
     with zipfile.ZipFile(EXPORT / f"{name}.keras") as archive:  # shipped without optimizer state
         assert not json.loads(archive.read("config.json")).get("compile_config")
         weights = archive.read("model.weights.h5")
-    assert len(weights) < 1.1 * 4 * 709_125  # float32 weights alone; Adam's state would triple it
-    data = dataset.build(record["size"], 20, seed=99, workers=1)
+    assert len(weights) < 1.1 * 4 * parameters  # float32 weights alone; Adam's state would triple it
+    data = dataset.build(
+        record["size"], 20 if not three_d else 4, seed=99, workers=1, dims=3 if three_d else 2
+    )
     x = encode_batch(data.maps, data.starts, data.goals)
     keras_out = keras_predictor(model)(x)
     lite_out = LiteRTPredictor(EXPORT / f"{name}_float32.tflite")(x)

@@ -86,7 +86,17 @@ class OpenVINOPredictor(Predictor):
         self.precision = choose_precision(precision, self.input["dtype"] != np.float32)
         openvino = _openvino()
         self.core = openvino.Core()
-        self.model = self.core.read_model(str(self.path))
+        try:
+            self.model = self.core.read_model(str(self.path))
+        except RuntimeError as error:  # its TFLite frontend lacks an op (the 3D head: CONV_3D_TRANSPOSE)
+            reason = (
+                str(error).strip().splitlines()[-1].rstrip(".")
+                if str(error).strip()
+                else type(error).__name__
+            )
+            raise InputError(
+                f"OpenVINO cannot read {self.path.name}: {reason}; use --runtime litert"
+            ) from None
         self.config = {
             "INFERENCE_NUM_THREADS": int(num_threads),
             "PERFORMANCE_HINT": "LATENCY",  # one map a call, as a robot calls it

@@ -25,7 +25,7 @@ from repro.paper import beyond, evaluate, joins, plots, symmetric, three_d
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.cells import CELLS
 from repro.paper.goals import one_to_many
-from repro.paper.report import tables_markdown, update_readme, update_reproduction
+from repro.paper.report import merged_columns, tables_markdown, update_readme, update_reproduction
 from repro.paper.scoring import Scorer
 from repro.registry import GENERAL, family_of_file, find
 
@@ -180,7 +180,14 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
     for name, data in multi_sets.items():
         scorer.multi(found[multi_size], f"multi {name}", data)
     authors_ten(scorer, models_dir, limit, authors_dir)
-    results["three_d_beyond"] = three_d.evaluate_3d(models_dir, three_d.SIZES_BEYOND, limit, scorer.cells)
+    # 20^3 on the first MAPS_20 of its 2000 test maps (our choice: a pass takes about 0.6 s on 2
+    # cores, so its 2000 would add 20 minutes to make beyond); 15^3 on all 2000
+    caps = {15: PAPER.samples, 20: MAPS_20}
+    parts_3d = [
+        three_d.evaluate_3d(models_dir, (n,), min(limit or caps[n], caps[n]), scorer.cells)
+        for n in three_d.SIZES_BEYOND
+    ]
+    results["three_d_beyond"] = merged_columns(parts_3d)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
@@ -188,6 +195,9 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
         ]
     )
     return results
+
+
+MAPS_20 = 500
 
 
 def scored_runs(out_dir: Path) -> dict:

@@ -211,8 +211,12 @@ def tables_markdown(results: dict) -> str:
 def merged_3d(results: dict) -> dict | None:
     """make paper's 3D column (10^3) and make beyond's (15^3, 20^3) as one table's record."""
     parts = [results[k] for k in ("three_d", "three_d_beyond") if results.get(k)]
-    if not parts:
-        return None
+    return merged_columns(parts) if parts else None
+
+
+def merged_columns(parts: list[dict]) -> dict:
+    """Several ``three_d.evaluate_3d`` records as one table's (the first one's reason where
+    none was scored)."""
     scored = [p for p in parts if "columns" in p]
     if not scored:
         return parts[0]
@@ -221,7 +225,8 @@ def merged_3d(results: dict) -> dict | None:
 
 def three_d_words() -> str:
     return (
-        "The shipped 3D model on 2000 test maps of each size, drawn as the authors' release draws its "
+        "The shipped 3D model on 2000 test maps of each size (20x20x20: the first 500, for make beyond's "
+        "time), drawn as the authors' release draws its "
         "3D maps (a column on each (row, col) with probability 0.5, height uniform in 1..n; start and "
         "goal at least n/2 apart); 26 moves, scored against our 3D A*. The journal's claim: optimal or "
         "within 10% of the optimum on more than 99.5% of the maps. A* ms: the search alone, mean of the "

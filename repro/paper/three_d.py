@@ -1,6 +1,6 @@
 """The 3D table (issue 56; the journal version's 3D mazes, section 4's "straightforward"
-extension): the shipped ``fcn3d_10`` on 2,000 test maps each of 10^3, 15^3 and 20^3, as the 2D
-figures test across sizes.
+extension): the shipped ``fcn3d_10`` on 2,000 test maps each of 10^3 and 15^3 and the first 500 of
+20^3's (``repro.paper.job.MAPS_20``), as the 2D figures test across sizes.
 
 Each size's test maps are the test split (positions 28000-29999 of 30000) of the set
 ``repro data --dims 3 --size n`` would draw (sample i depends on (seed, i) alone). Measures:
