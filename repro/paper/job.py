@@ -182,9 +182,9 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
     authors_ten(scorer, models_dir, limit, authors_dir)
     # 20^3 on the first MAPS_20 of its 2000 test maps (our choice: a pass takes about 0.6 s on 2
     # cores, so its 2000 would add 20 minutes to make beyond); 15^3 on all 2000
-    caps = {15: PAPER.samples, 20: MAPS_20}
+    caps = {20: MAPS_20}  # the other sizes: every test map (limit None) or the tests' limit
     parts_3d = [
-        three_d.evaluate_3d(models_dir, (n,), min(limit or caps[n], caps[n]), scorer.cells)
+        three_d.evaluate_3d(models_dir, (n,), _capped(limit, caps.get(n)), scorer.cells)
         for n in three_d.SIZES_BEYOND
     ]
     results["three_d_beyond"] = merged_columns(parts_3d)
@@ -198,6 +198,12 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
 
 
 MAPS_20 = 500
+
+
+def _capped(limit: int | None, cap: int | None) -> int | None:
+    """The first ``limit`` maps of a test split, at most ``cap`` (None: no bound)."""
+    bounds = [v for v in (limit, cap) if v is not None]
+    return min(bounds) if bounds else None
 
 
 def scored_runs(out_dir: Path) -> dict:
