@@ -122,3 +122,24 @@ def test_the_headline_block_gains_the_3d_rows_once_a_3d_model_is_scored():
         "fcn3d_10, its own 10x10x10 test maps, one view; within 10% of the optimum: 81.0%"
     )
     assert "99.6%" in rows[1][0] and "8 views" in rows[1][0] and rows[1][3] == "-"
+
+
+def test_a_part_that_scores_no_3d_size_is_not_stale_when_a_3d_model_ships(tmp_path, monkeypatch):
+    from repro.paper import job, three_d
+
+    (tmp_path / "MANIFEST.json").write_text(
+        json.dumps(
+            {
+                "models": {
+                    "fcn_10": {"files": {"fcn_10.keras": "a"}},
+                    "fcn3d_10": {"files": {"fcn3d_10.keras": "b"}},
+                }
+            }
+        )
+    )
+    before = {"fcn_10": {"fcn_10.keras": "a"}}
+    saved = {"scored_files": {"paper": before, "beyond": before}}
+    monkeypatch.setattr(three_d, "SIZES_BEYOND", ())
+    assert job.stale_parts(saved, tmp_path)[1] == {"paper": ["fcn3d_10"]}  # make paper scores 10^3
+    monkeypatch.setattr(three_d, "SIZES_BEYOND", (15, 20))
+    assert job.stale_parts(saved, tmp_path)[1] == {"paper": ["fcn3d_10"], "beyond": ["fcn3d_10"]}

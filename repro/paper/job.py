@@ -27,7 +27,7 @@ from repro.paper.cells import CELLS
 from repro.paper.goals import one_to_many
 from repro.paper.report import merged_columns, tables_markdown, update_readme, update_reproduction
 from repro.paper.scoring import Scorer
-from repro.registry import GENERAL, family_of_file, find
+from repro.registry import FAMILIES_3D, GENERAL, family_of_file, find
 
 
 def shipped_models(models_dir: Path) -> dict[int, Path]:
@@ -187,7 +187,8 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
         three_d.evaluate_3d(models_dir, (n,), _capped(limit, caps.get(n)), scorer.cells)
         for n in three_d.SIZES_BEYOND
     ]
-    results["three_d_beyond"] = merged_columns(parts_3d)
+    if parts_3d:
+        results["three_d_beyond"] = merged_columns(parts_3d)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
@@ -299,9 +300,16 @@ def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
     stale = {}
     for part, files in recorded.items():
         changed = sorted(n for n in set(files) | set(now) if files.get(n) != now.get(n))
-        if changed := [name for name in changed if family_of_file(name) not in UNSCORED]:
+        ignored = (*UNSCORED, *unscored_3d(part))
+        if changed := [name for name in changed if family_of_file(name) not in ignored]:
             stale[part] = changed
     return recorded, stale
+
+
+def unscored_3d(part: str) -> tuple[str, ...]:
+    """The 3D families where ``part`` scores no 3D size (``repro.paper.three_d``'s sizes)."""
+    sizes = three_d.SIZES_PAPER if part == "paper" else three_d.SIZES_BEYOND
+    return () if sizes else tuple(FAMILIES_3D.values())
 
 
 def _model_files(models: dict) -> dict:
