@@ -143,3 +143,15 @@ def test_a_part_that_scores_no_3d_size_is_not_stale_when_a_3d_model_ships(tmp_pa
     assert job.stale_parts(saved, tmp_path)[1] == {"paper": ["fcn3d_10"]}  # make paper scores 10^3
     monkeypatch.setattr(three_d, "SIZES_BEYOND", (15, 20))
     assert job.stale_parts(saved, tmp_path)[1] == {"paper": ["fcn3d_10"], "beyond": ["fcn3d_10"]}
+
+
+def test_a_size_scores_at_most_its_cap_of_test_maps(tmp_path, monkeypatch):
+    from repro.core import runtime
+    from repro.paper import three_d
+
+    (tmp_path / "fcn3d_10_float32_resizable.tflite").write_bytes(b"a model")
+    monkeypatch.setattr(runtime, "LiteRTPredictor", lambda path, num_threads: FunctionPredictor(oracle3d))
+    monkeypatch.setattr(three_d, "MAPS", {10: 2})
+    monkeypatch.setattr(three_d, "CHOSEN_MAPS", {})
+    assert three_d.evaluate_3d(tmp_path, (10,), limit=3)["columns"]["10"]["paths"] == 2
+    assert three_d.evaluate_3d(tmp_path, (10,), limit=1)["columns"]["10"]["paths"] == 1

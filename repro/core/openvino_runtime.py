@@ -89,11 +89,7 @@ class OpenVINOPredictor(Predictor):
         try:
             self.model = self.core.read_model(str(self.path))
         except RuntimeError as error:  # its TFLite frontend lacks an op (the 3D head: CONV_3D_TRANSPOSE)
-            reason = (
-                str(error).strip().splitlines()[-1].rstrip(".")
-                if str(error).strip()
-                else type(error).__name__
-            )
+            reason = (str(error).strip().splitlines() or [type(error).__name__])[-1].rstrip(".")
             raise InputError(
                 f"OpenVINO cannot read {self.path.name}: {reason}; use --runtime litert"
             ) from None

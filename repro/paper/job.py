@@ -25,7 +25,7 @@ from repro.paper import beyond, evaluate, joins, plots, symmetric, three_d
 from repro.paper.authors10 import AUTHORS_NETWORK, authors_ten, figure_maps
 from repro.paper.cells import CELLS
 from repro.paper.goals import one_to_many
-from repro.paper.report import merged_columns, tables_markdown, update_readme, update_reproduction
+from repro.paper.report import tables_markdown, update_readme, update_reproduction
 from repro.paper.scoring import Scorer
 from repro.registry import FAMILIES_3D, GENERAL, family_of_file, find
 
@@ -180,15 +180,8 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
     for name, data in multi_sets.items():
         scorer.multi(found[multi_size], f"multi {name}", data)
     authors_ten(scorer, models_dir, limit, authors_dir)
-    # 20^3 on the first MAPS_20 of its 2000 test maps (our choice: a pass takes about 0.6 s on 2
-    # cores, so its 2000 would add 20 minutes to make beyond); 15^3 on all 2000
-    caps = {20: MAPS_20}  # the other sizes: every test map (limit None) or the tests' limit
-    parts_3d = [
-        three_d.evaluate_3d(models_dir, (n,), _capped(limit, caps.get(n)), scorer.cells)
-        for n in three_d.SIZES_BEYOND
-    ]
-    if parts_3d:
-        results["three_d_beyond"] = merged_columns(parts_3d)
+    if three_d.SIZES_BEYOND:
+        results["three_d_beyond"] = three_d.evaluate_3d(models_dir, three_d.SIZES_BEYOND, limit, scorer.cells)
     results["joins"] = joins.join_study(
         [
             (f"{AUTHORS_NETWORK} on the authors' 10x10 figure maps", figures_data, network_output, 1),
@@ -196,15 +189,6 @@ def _beyond_part(scorer, found, tests, multi_size, multi_sets, models_dir, limit
         ]
     )
     return results
-
-
-MAPS_20 = 500
-
-
-def _capped(limit: int | None, cap: int | None) -> int | None:
-    """The first ``limit`` maps of a test split, at most ``cap`` (None: no bound)."""
-    bounds = [v for v in (limit, cap) if v is not None]
-    return min(bounds) if bounds else None
 
 
 def scored_runs(out_dir: Path) -> dict:

@@ -211,12 +211,8 @@ def tables_markdown(results: dict) -> str:
 def merged_3d(results: dict) -> dict | None:
     """make paper's 3D column (10^3) and make beyond's (15^3, 20^3) as one table's record."""
     parts = [results[k] for k in ("three_d", "three_d_beyond") if results.get(k)]
-    return merged_columns(parts) if parts else None
-
-
-def merged_columns(parts: list[dict]) -> dict:
-    """Several ``three_d.evaluate_3d`` records as one table's (the first one's reason where
-    none was scored)."""
+    if not parts:
+        return None
     scored = [p for p in parts if "columns" in p]
     if not scored:
         return parts[0]

@@ -1,6 +1,6 @@
 """The 3D table (issue 56; the journal version's 3D mazes, section 4's "straightforward"
 extension): the shipped ``fcn3d_10`` on 2,000 test maps each of 10^3 and 15^3 and the first 500 of
-20^3's (``repro.paper.job.MAPS_20``), as the 2D figures test across sizes.
+20^3's (``MAPS``), as the 2D figures test across sizes.
 
 Each size's test maps are the test split (positions 28000-29999 of 30000) of the set
 ``repro data --dims 3 --size n`` would draw (sample i depends on (seed, i) alone). Measures:
@@ -40,6 +40,9 @@ VIEWS = 8  # the chosen reading's views (issue 54's reading; not in the paper)
 # Maps the chosen reading scores, per size: its first maps of the 2000, as the time allows
 # (a 20^3 pass takes about 0.6 s on 2 cores, and a plan takes up to 8; not in the paper: our choice).
 CHOSEN_MAPS = {10: 500, 15: 500, 20: 200}
+# Test maps a size scores at most (the others: all 2000): a 20^3 pass takes about 0.6 s on 2
+# cores, so its 2000 would add 20 minutes to make beyond (not in the paper: our choice).
+MAPS = {20: 500}
 THREADS = 2  # LiteRT's threads: the project's reference machine has 2 cores (our choice)
 
 
@@ -60,13 +63,9 @@ class LastOutput(Predictor):
     is, the pass the one-view reading has just made, so it is not made twice."""
 
     def __init__(self, inner: Predictor):
-        self.inner, self.path, self.backend, self.map_shape = (
-            inner,
-            inner.path,
-            inner.backend,
-            inner.map_shape,
-        )
-        self.batches, self.precision, self._last = inner.batches, inner.precision, (None, None)
+        self.inner, self.path, self.backend = inner, inner.path, inner.backend
+        self.map_shape, self.batches, self.precision = inner.map_shape, inner.batches, inner.precision
+        self._last = (None, None)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         key = (x.shape, np.ascontiguousarray(x, dtype=np.float32).tobytes())
@@ -145,7 +144,9 @@ def evaluate_3d(models_dir, sizes, limit: int | None = None, cells=None) -> dict
     predictor = LiteRTPredictor(path, num_threads=THREADS)
     columns = {}
     for n in sizes:
-        data, variant = test_split_3d(n, limit), ("3d", CHOSEN_MAPS.get(n, 0), VIEWS)
+        bounds = [v for v in (limit, MAPS.get(n)) if v is not None]
+        maps = min(bounds) if bounds else None  # None: every test map
+        data, variant = test_split_3d(n, maps), ("3d", CHOSEN_MAPS.get(n, 0), VIEWS)
         kept = cells.get(path, data, variant) if cells is not None else None
         if kept is None:
             kept = {"summary": evaluate_size(predictor, data, chosen_maps=variant[1])}
