@@ -31,9 +31,9 @@ from repro.core.walk3d import reconstruct_path3
 from repro.data.dataset import build, default_seed, split_bounds
 from repro.registry import model_name_3d
 
-# make paper's column, make beyond's: 15^3 and 20^3 wait for a make beyond after fcn3d_10's
-# ship (issue 56; (15, 20) again then: its cost did not fit the session that shipped it)
-SIZES_PAPER, SIZES_BEYOND = (10,), ()
+# make paper's column (10^3), make beyond's (15^3 and 20^3: together they would take make
+# paper past 15 minutes on 2 cores; issue 56)
+SIZES_PAPER, SIZES_BEYOND = (10,), (15, 20)
 TIMED_MAPS = 200
 WITHIN = 1.10  # the journal's abstract: "in most cases under 10% longer"
 VIEWS = 8  # the chosen reading's views (issue 54's reading; not in the paper)
