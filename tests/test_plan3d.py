@@ -193,6 +193,9 @@ def test_evaluate_scores_a_3d_model_on_a_3d_set_with_its_views_and_refuses_a_2d_
     chosen = json.loads(capsys.readouterr().out)["views"]
     assert chosen["paths"] == 12 and chosen["symmetries"] == 4 and chosen["reading"] == "best"
     assert chosen["sr"] >= scored["sr"]  # view 0 is a candidate
+    assert scored["cleanup"] == "none"
+    assert main(["evaluate", "--model", model, "--data", str(data), "--cleanup"]) == 0
+    assert json.loads(capsys.readouterr().out)["cleanup"] == "path"  # the walk's clean-up, not ignored
     assert main(["evaluate", "--model", model, "--data", str(data), "--repredict", "2"]) == 2
     assert "a 3D map takes no --repredict" in capsys.readouterr().err
     two_d = tmp_path / "fcn_6.keras"

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 
+from repro.core.grid import encode_batch
 from repro.core.predictor import FunctionPredictor
 from repro.data import dataset
 from repro.paper.report import merged_3d
@@ -50,6 +51,33 @@ def test_the_chosen_reading_scores_what_view_0_alone_misses_on_the_first_maps_an
         "| 8 views chosen: SR % | 100.0 |" in table
         and "| 8 views chosen: maps (the first of the above) | 8 |" in table
     )
+
+
+def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
+    from repro.core.grid3d import path_length3
+    from repro.core.walk3d import reconstruct_path3
+
+    data = dataset.build(6, 12, seed=7, workers=1, dims=3)
+
+    def noisy(x):  # each view's path faint under noise (fixed by the view): the walk loops, zig-zags
+        noise = [np.random.default_rng(list(v.astype(np.uint8).tobytes())).random(v.shape[:-1]) for v in x]
+        return (0.3 * oracle3d(x) + np.stack(noise)).astype(np.float32)
+
+    def within_10(cleanup):  # independently: the walk itself on each map as it is
+        lengths = []
+        for grid, start, goal, best in zip(data.maps, data.starts, data.goals, data.lengths[:, 0]):
+            output = noisy(encode_batch(grid[None], start[None], goal[None]))[0]
+            path = reconstruct_path3(output, grid, tuple(start[0]), tuple(goal), cleanup=cleanup)
+            lengths.append(path_length3(path) <= 1.1 * best + 1e-9)
+        return 100.0 * np.mean(lengths)
+
+    # the planner's branch on one view (8 averaged would wash the noise out): the same walks
+    plain = evaluate_size(FunctionPredictor(noisy), data, chosen_maps=12, symmetries=1)
+    cleaned = evaluate_size(FunctionPredictor(noisy), data, chosen_maps=12, symmetries=1, cleanup="path")
+    assert plain["sr"] == cleaned["sr"] == 100.0 and cleaned["cleanup"] == "path"
+    assert plain["within_10"] == within_10(False) < cleaned["within_10"] == within_10(True)
+    assert plain["views"]["within_10"] == plain["within_10"]
+    assert cleaned["views"]["within_10"] == cleaned["within_10"]
 
 
 def test_without_a_shipped_3d_model_the_table_says_so(tmp_path):

@@ -48,7 +48,9 @@ def _evaluate(args) -> int:
         check_options_3d(PlanOptions(cleanup=cleanup, repredict=args.repredict))
         # one view on every map, and with --symmetries the views read by --views on every map too
         views = len(data) if args.symmetries > 1 else 0
-        scored = evaluate_size(predictor, data, views, symmetries=args.symmetries, views=args.views)
+        scored = evaluate_size(
+            predictor, data, views, symmetries=args.symmetries, views=args.views, cleanup=cleanup
+        )
         print(json_text(scored))
         return 0
     predict = Views(predictor, args.symmetries)

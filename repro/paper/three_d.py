@@ -27,6 +27,7 @@ from repro.core.grid3d import path_length3
 from repro.core.metrics import summarize
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
+from repro.core.reconstruct import Cleanup
 from repro.core.walk3d import reconstruct_path3
 from repro.data.dataset import build, default_seed, split_bounds
 from repro.registry import model_name_3d
@@ -85,13 +86,21 @@ def scored(lengths, best) -> dict:
 
 
 def evaluate_size(
-    predictor, data, chosen_maps: int = 0, symmetries: int = VIEWS, views: str = "best"
+    predictor,
+    data,
+    chosen_maps: int = 0,
+    symmetries: int = VIEWS,
+    views: str = "best",
+    cleanup: Cleanup = Cleanup.NONE,
 ) -> dict:
     """The model's paths on one set of 3D maps against its A* optima: one view on every map, and
-    ``symmetries`` views read by ``views`` (the planner's 3D branch) on the first ``chosen_maps``."""
+    ``symmetries`` views read by ``views`` (the planner's 3D branch) on the first ``chosen_maps``;
+    ``cleanup`` (the authors' loop and zig-zag removal) after every walk of both."""
+    cleanup = Cleanup.parse(cleanup)
     x = encode_batch(data.maps, data.starts, data.goals)
     shared = LastOutput(predictor)
-    planner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None))
+    options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=cleanup)
+    planner = Planner(shared, options)
     many = min(chosen_maps, len(data))
     fcn, seconds = np.full(len(data), math.inf), []
     read, read_seconds, passes = np.full(many, math.inf), [], []
@@ -100,7 +109,7 @@ def evaluate_size(
         clock = time.perf_counter()
         output = shared(x[i : i + 1])[0]
         predicted = time.perf_counter() - clock
-        path = reconstruct_path3(output, data.maps[i], start, goal)
+        path = reconstruct_path3(output, data.maps[i], start, goal, cleanup=bool(cleanup))
         seconds.append(time.perf_counter() - clock)
         if path is not None:
             fcn[i] = path_length3(path)
@@ -120,6 +129,7 @@ def evaluate_size(
     summary["astar_ms"] = 1000 * float(np.mean(astar))
     summary["fcn_ms"] = 1000 * float(np.median(seconds))
     summary["timed_maps"] = timed
+    summary["cleanup"] = cleanup.value
     if many:
         summary["views"] = {
             **scored(read, best[:many]),
