@@ -37,14 +37,16 @@ def test_the_chosen_reading_scores_what_view_0_alone_misses_on_the_first_maps_an
         calls.append(len(x))
         return oracle3d(x, when=lambda s, g: s[2] > g[2])
 
-    summary = evaluate_size(FunctionPredictor(blind), data, chosen_maps=8)
+    summary = evaluate_size(FunctionPredictor(blind), data, chosen_maps=8, also_cleaned=True)
     right = data.starts[:, 0, 2] > data.goals[:, 2]
     assert summary["found"] == right.sum()  # one view: the maps it can see
     chosen = summary["views"]
     assert chosen["paths"] == 8 and chosen["symmetries"] == 8 and chosen["reading"] == "best"
     assert chosen["sr"] == 100.0 and chosen["op"] == 100.0 and chosen["within_10"] == 100.0
-    # view 0 of each chosen plan is the one-view pass: 12 maps + 8 batches of the other views
-    assert calls.count(1) == 12 and set(calls) <= {1, 7}  # not 12 + 8 single passes
+    # view 0 of each chosen plan is the one-view pass: 12 maps + 8 batches of the other views,
+    # and the cleaned readings make none of their own
+    assert calls.count(1) == 12 and set(calls) <= {1, 7} and len(calls) <= 12 + 8
+    assert summary["cleaned"]["views"]["within_10"] == 100.0
     assert 1.0 <= chosen["passes"] <= 2.0 and chosen["fcn_ms"] > 0
     table = table_3d({"model": "m", "columns": {"6": summary}})
     assert (
@@ -78,6 +80,12 @@ def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
     assert plain["within_10"] == within_10(False) < cleaned["within_10"] == within_10(True)
     assert plain["views"]["within_10"] == plain["within_10"]
     assert cleaned["views"]["within_10"] == cleaned["within_10"]
+    # the table's cleaned rows: both readings again, from the same passes
+    both = evaluate_size(FunctionPredictor(noisy), data, chosen_maps=12, symmetries=1, also_cleaned=True)
+    assert both["within_10"] == plain["within_10"] and both["cleaned"]["within_10"] == cleaned["within_10"]
+    assert both["cleaned"]["views"]["op"] == cleaned["views"]["op"]
+    table = table_3d({"model": "m", "columns": {"6": both, "8": plain}})
+    assert f"| the authors' clean-up, one view: OP % | {cleaned['op']:.1f} | - |" in table
 
 
 def test_without_a_shipped_3d_model_the_table_says_so(tmp_path):

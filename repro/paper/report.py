@@ -230,7 +230,9 @@ def three_d_words() -> str:
         f"threads. {VIEWS} views chosen (not in the paper): the map turned and mirrored in its (row, "
         "col) plane, each view's walk and the averaged output's, the shortest legal path kept, on "
         "each size's first maps (view 0 alone first: where its walk is at the open grid's distance, "
-        "no other view is predicted)."
+        "no other view is predicted). The authors' clean-up (their release's 2D prediction script "
+        "removes loops and zig-zags after every walk; the paper's text does not): both readings "
+        "again from the same passes, each walk so cleaned."
     )
 
 

@@ -8,7 +8,9 @@ section 2.5's SR, OP and LR, and the journal's claim, the share of found paths w
 optimum. Time a map: A* (pure Python, the search alone) on the first ``TIMED_MAPS`` maps, and the
 network (the float32 resizable TFLite file on LiteRT, ``THREADS`` threads, one map a call) with
 its walk. Beside the paper's one view, the chosen reading of 8 symmetric views (not in the paper:
-issue 54's reading, the planner's 3D branch) on each size's first ``CHOSEN_MAPS`` maps.
+issue 54's reading, the planner's 3D branch) on each size's first ``CHOSEN_MAPS`` maps; both
+readings again with the authors' loop and zig-zag removal after each walk (their release's 2D
+prediction script always applies it; issue 47 reads the paper's 97.5 both ways).
 """
 
 from __future__ import annotations
@@ -60,19 +62,21 @@ def shipped_3d(models_dir) -> Path | None:
 
 
 class LastOutput(Predictor):
-    """``inner`` that keeps its last call's output: the chosen reading's view 0 is the map as it
-    is, the pass the one-view reading has just made, so it is not made twice."""
+    """``inner`` that keeps its last two calls' outputs: the chosen reading's view 0 is the map as
+    it is, the pass the one-view reading has just made, and the cleaned chosen reading asks for
+    the same two passes (view 0, the other views' batch) again, so none is made twice."""
 
     def __init__(self, inner: Predictor):
         self.inner, self.path, self.backend = inner, inner.path, inner.backend
         self.map_shape, self.batches, self.precision = inner.map_shape, inner.batches, inner.precision
-        self._last = (None, None)
+        self._kept: dict = {}
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         key = (x.shape, np.ascontiguousarray(x, dtype=np.float32).tobytes())
-        if self._last[0] != key:
-            self._last = (key, self.inner(x))
-        return self._last[1]
+        if key not in self._kept:
+            self._kept = {k: v for k, v in list(self._kept.items())[-1:]}  # the newest stays
+            self._kept[key] = self.inner(x)
+        return self._kept[key]
 
 
 def scored(lengths, best) -> dict:
@@ -92,18 +96,22 @@ def evaluate_size(
     symmetries: int = VIEWS,
     views: str = "best",
     cleanup: Cleanup = Cleanup.NONE,
+    also_cleaned: bool = False,
 ) -> dict:
     """The model's paths on one set of 3D maps against its A* optima: one view on every map, and
     ``symmetries`` views read by ``views`` (the planner's 3D branch) on the first ``chosen_maps``;
-    ``cleanup`` (the authors' loop and zig-zag removal) after every walk of both."""
+    ``cleanup`` (the authors' loop and zig-zag removal) after every walk of both. ``also_cleaned``:
+    both readings once more with the clean-up, from the same passes (``"cleaned"``)."""
     cleanup = Cleanup.parse(cleanup)
     x = encode_batch(data.maps, data.starts, data.goals)
     shared = LastOutput(predictor)
     options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=cleanup)
     planner = Planner(shared, options)
+    cleaner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup="path"))
     many = min(chosen_maps, len(data))
     fcn, seconds = np.full(len(data), math.inf), []
     read, read_seconds, passes = np.full(many, math.inf), [], []
+    fcn_cleaned, read_cleaned = np.full(len(data), math.inf), np.full(many, math.inf)
     for i in tqdm(range(len(data)), desc=f"3D {data.maps.shape[1]}^3", unit="map", mininterval=2.0):
         start, goal = tuple(data.starts[i, 0]), tuple(data.goals[i])
         clock = time.perf_counter()
@@ -111,14 +119,16 @@ def evaluate_size(
         predicted = time.perf_counter() - clock
         path = reconstruct_path3(output, data.maps[i], start, goal, cleanup=bool(cleanup))
         seconds.append(time.perf_counter() - clock)
-        if path is not None:
-            fcn[i] = path_length3(path)
+        fcn[i] = length_of(path)
+        if also_cleaned:
+            fcn_cleaned[i] = length_of(reconstruct_path3(output, data.maps[i], start, goal, cleanup=True))
         if i < many:  # view 0 comes from the pass above: its seconds count here too
             planned = planner.plan(data.maps[i], [start], goal)
             read_seconds.append(predicted + planned.seconds["total"])
             passes.append(planned.passes)  # view 0 alone, then the rest as one batch
-            if planned.paths[0].path is not None:
-                read[i] = path_length3(planned.paths[0].path)
+            read[i] = length_of(planned.paths[0].path)
+            if also_cleaned:
+                read_cleaned[i] = length_of(cleaner.plan(data.maps[i], [start], goal).paths[0].path)
     best = data.lengths[:, 0]
     summary = scored(fcn, best)
     timed = min(TIMED_MAPS, len(data))
@@ -138,7 +148,15 @@ def evaluate_size(
             "fcn_ms": 1000 * float(np.median(read_seconds)),
             "passes": float(np.mean(passes)),
         }
+    if also_cleaned:
+        summary["cleaned"] = scored(fcn_cleaned, best)
+        if many:
+            summary["cleaned"]["views"] = scored(read_cleaned, best[:many])
     return summary
+
+
+def length_of(path) -> float:
+    return math.inf if path is None else path_length3(path)
 
 
 def evaluate_3d(models_dir, sizes, limit: int | None = None, cells=None) -> dict:
@@ -156,10 +174,10 @@ def evaluate_3d(models_dir, sizes, limit: int | None = None, cells=None) -> dict
     for n in sizes:
         bounds = [v for v in (limit, MAPS.get(n)) if v is not None]
         maps = min(bounds) if bounds else None  # None: every test map
-        data, variant = test_split_3d(n, maps), ("3d", CHOSEN_MAPS.get(n, 0), VIEWS)
+        data, variant = test_split_3d(n, maps), ("3d", CHOSEN_MAPS.get(n, 0), VIEWS, "cleaned")
         kept = cells.get(path, data, variant) if cells is not None else None
         if kept is None:
-            kept = {"summary": evaluate_size(predictor, data, chosen_maps=variant[1])}
+            kept = {"summary": evaluate_size(predictor, data, chosen_maps=variant[1], also_cleaned=True)}
             if cells is not None:
                 cells.put(path, data, variant, kept)
         columns[str(n)] = kept["summary"]
@@ -202,4 +220,28 @@ def table_3d(results: dict) -> str:
             row("FCN ms a map", "fcn_ms", ".1f"),
             row("passes a map", "passes", ".2f"),
         ]
+    rows += cleaned_rows(columns, sizes)
     return markdown_table(["", *[f"{n}x{n}x{n}" for n in sizes]], rows)
+
+
+def cleaned_rows(columns: dict, sizes) -> list[list[str]]:
+    """Both readings again with the authors' loop and zig-zag removal after each walk, where a
+    column was scored with it ("-" where not)."""
+
+    def row(name, reading, field, form):
+        cells = []
+        for n in sizes:
+            s = columns[n].get("cleaned") or {}
+            s = s.get("views") if reading == "chosen" else s
+            cells.append(format(s[field], form) if s else "-")
+        return [name, *cells]
+
+    if not any("cleaned" in columns[n] for n in sizes):
+        return []
+    one, chosen = "the authors' clean-up, one view", f"the authors' clean-up, {VIEWS} views chosen"
+    return [
+        row(f"{one}: OP %", "one", "op", ".1f"),
+        row(f"{one}: within 10% of the optimum, % of found", "one", "within_10", ".1f"),
+        row(f"{chosen}: OP %", "chosen", "op", ".1f"),
+        row(f"{chosen}: within 10% of the optimum, % of found", "chosen", "within_10", ".1f"),
+    ]
