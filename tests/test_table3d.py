@@ -158,6 +158,13 @@ def test_the_headline_block_gains_the_3d_rows_once_a_3d_model_is_scored():
         "fcn3d_10, its own 10x10x10 test maps, one view; within 10% of the optimum: 81.0%"
     )
     assert "99.6%" in rows[1][0] and "8 views" in rows[1][0] and rows[1][3] == "-"
+    column["cleaned"] = {
+        "op": 70.0,
+        "within_10": 91.0,
+        "views": {"paths": 500, "sr": 100.0, "op": 94.0, "within_10": 99.8},
+    }
+    rows = rows_3d({"three_d": {"model": "fcn3d_10.keras", "columns": {"10": column}}})
+    assert len(rows) == 3 and rows[2][4] == "94.0" and "clean-up" in rows[2][0] and "99.8%" in rows[2][0]
 
 
 def test_a_part_that_scores_no_3d_size_is_not_stale_when_a_3d_model_ships(tmp_path, monkeypatch):

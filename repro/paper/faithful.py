@@ -84,7 +84,7 @@ def headline_table(results: dict) -> str:
 
 def rows_3d(results: dict) -> list[list]:
     """The shipped 3D model on its own 10^3 test maps (make paper's 3D column), one view and 8
-    views chosen; the journal prints no SR or OP for 3D, only its claim of more than 99.5% within
+    views chosen, without and with the authors' clean-up; the journal prints no SR or OP for 3D, only its claim of more than 99.5% within
     10% of the optimum, so each row says its own share beside it."""
     column = ((results.get("three_d") or {}).get("columns") or {}).get("10")
     if column is None:
@@ -93,6 +93,9 @@ def rows_3d(results: dict) -> list[list]:
     readings = [("one view", column)]
     if "views" in column:
         readings.append(("8 views, the shortest walk kept (not in the paper)", column["views"]))
+    cleaned = (column.get("cleaned") or {}).get("views")
+    if cleaned:
+        readings.append(("8 views chosen, each walk with the authors' clean-up", cleaned))
     return [
         [
             f"{name}, its own 10x10x10 test maps, {reading}; within 10% of the optimum: "
