@@ -84,8 +84,9 @@ def headline_table(results: dict) -> str:
 
 def rows_3d(results: dict) -> list[list]:
     """The shipped 3D model on its own 10^3 test maps (make paper's 3D column), one view and 8
-    views chosen, without and with the authors' clean-up; the journal prints no SR or OP for 3D, only its claim of more than 99.5% within
-    10% of the optimum, so each row says its own share beside it."""
+    views chosen, without and with the authors' clean-up; the journal prints no SR or OP for 3D,
+    only its claim of more than 99.5% within 10% of the optimum, so each row says its own share
+    beside it."""
     column = ((results.get("three_d") or {}).get("columns") or {}).get("10")
     if column is None:
         return []
