@@ -107,7 +107,7 @@ def evaluate_size(
     shared = LastOutput(predictor)
     options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=cleanup)
     planner = Planner(shared, options)
-    cleaner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup="path"))
+    cleaner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=Cleanup.PATH))
     many = min(chosen_maps, len(data))
     fcn, seconds = np.full(len(data), math.inf), []
     read, read_seconds, passes = np.full(many, math.inf), [], []
