@@ -107,7 +107,8 @@ def evaluate_size(
     shared = LastOutput(predictor)
     options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=cleanup)
     planner = Planner(shared, options)
-    cleaner = Planner(shared, PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=Cleanup.PATH))
+    cleaned_options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=Cleanup.PATH)
+    cleaner = Planner(shared, cleaned_options)
     many = min(chosen_maps, len(data))
     fcn, seconds = np.full(len(data), math.inf), []
     read, read_seconds, passes = np.full(many, math.inf), [], []
