@@ -23,6 +23,7 @@ from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.result import PlanResult
+from repro.core.windows.abstract import GraphCache
 from repro.files import InputError
 from repro.registry import GENERAL, Model, model_name, model_name_3d, parse_name
 
@@ -45,6 +46,9 @@ EXPORT_DIRS = (
     Path(sys.prefix) / "share" / "repro" / "export",
 )
 EXPORT_DIR = next((d for d in EXPORT_DIRS if d.is_dir()), EXPORT_DIRS[0])
+# The windows' route graphs of the maps ``plan`` saw last, by their content (issue 64): a map's
+# graph is built once, and each later plan on the same map reuses it. Bounded: the newest few.
+ROUTE_GRAPHS = GraphCache()
 
 
 def _relative(path: Path) -> Path:
@@ -231,7 +235,7 @@ def plan(
     if predictor is None:
         shape = np.shape(grid) if is_grid3d(grid) else check_grid(grid).shape
         predictor = open_model(model, shape, threads, runtime, precision)
-    result = Planner(predictor, planner_options).plan(grid, starts, goal)
+    result = Planner(predictor, planner_options, graphs=ROUTE_GRAPHS).plan(grid, starts, goal)
     if geometry is not None:
         unknown = getattr(grid, "unknown", None)
         result.geometry = geometry
@@ -265,6 +269,7 @@ def plan_scenarios(
         raise InputError("the scenario file lists no task")
     options = PlanOptions(**options)
     planner = Planner(open_model(model, check_grid(grid).shape, threads, runtime, precision), options)
+    graph = planner.prepare(grid)  # the map's route graph, once for every task (None: not needed)
     tasks = []
     for scenario in scenarios:
         result = planner.plan(grid, [scenario.start], scenario.goal)
@@ -301,6 +306,8 @@ def plan_scenarios(
         else None,
         "mean_passes": float(np.mean([t["passes"] for t in tasks])),
         "movement": planner.options.movement.value,
+        # the windows' route graph of the map, built once before the first task (issue 64)
+        "graph_seconds": graph.seconds if graph is not None else None,
         "fallback": planner.options.fallback,
         "paths": tasks,
     }
@@ -319,6 +326,10 @@ def scenario_summary(summary: dict) -> str:
         lines.append(f"found in all (with the {summary['fallback']} fallback): {summary['found']}")
     mode = summary["paths"][0]["mode"]
     lines.append(f"network passes per task: {summary['mean_passes']:.1f} on average (mode {mode})")
+    if summary.get("graph_seconds") is not None:
+        lines.append(
+            f"route graph of the map: built once, in {summary['graph_seconds']:.2f} s, for every task"
+        )
     if network:
         lines.append(
             f"optimal against the listed length: {summary['optimal_of_network_paths']} of {network} "

@@ -11,6 +11,7 @@ import pytest
 from repro.core.astar import astar, path_length
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import FunctionPredictor
+from repro.core.windows import WindowsConfig
 from repro.files import InputError
 from tests.conftest import ROOT
 from tests.oracle import Oracle
@@ -29,10 +30,13 @@ def slow(seconds: float):
 GRID = np.zeros((60, 60), np.uint8)
 GRID[10:50, 30] = 1
 START, GOAL = (0, 0), (59, 59)
+# The network's route on the pooled map: a plan of many passes here, so that the budget and the
+# cancel fall between two of them (the graph route's plan is one batch: issue 64)
+POOLED = WindowsConfig(route="pooled")
 
 
 def test_past_its_budget_a_plan_answers_with_the_fallback_and_says_why():
-    options = PlanOptions(mode="windows", budget=0.5, fallback="astar")
+    options = PlanOptions(mode="windows", budget=0.5, fallback="astar", windows=POOLED)
     clock = time.monotonic()
     result = Planner(slow(0.3), options).plan(GRID, [START], GOAL)
     assert time.monotonic() - clock < 5
@@ -43,7 +47,9 @@ def test_past_its_budget_a_plan_answers_with_the_fallback_and_says_why():
 
 
 def test_without_a_fallback_it_gives_no_path_and_the_reason():
-    result = Planner(slow(0.3), PlanOptions(mode="windows", budget=0.5)).plan(GRID, [START], GOAL)
+    result = Planner(slow(0.3), PlanOptions(mode="windows", budget=0.5, windows=POOLED)).plan(
+        GRID, [START], GOAL
+    )
     assert not result.paths[0].found and "time budget" in result.paths[0].reason
     from repro.drawing import draw
 
@@ -51,7 +57,7 @@ def test_without_a_fallback_it_gives_no_path_and_the_reason():
 
 
 def test_a_cancelled_plan_ends_at_its_next_pass():
-    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None))
+    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None, windows=POOLED))
     planner.cancel = threading.Event()
     threading.Timer(0.3, planner.cancel.set).start()
     clock = time.monotonic()
@@ -64,7 +70,7 @@ def test_a_cancelled_plan_runs_no_fallback_and_the_search_labelling_checks_the_b
     from repro.core.budget import Budget, OverBudget, running
     from repro.core.windows.tiles import component_labels
 
-    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None, fallback="astar"))
+    planner = Planner(slow(0.2), PlanOptions(mode="windows", budget=None, fallback="astar", windows=POOLED))
     planner.cancel = threading.Event()
     threading.Timer(0.3, planner.cancel.set).start()
     monkeypatch.setattr(planner_module, "astar", lambda *a, **k: pytest.fail("A* after a cancel"))
@@ -74,6 +80,11 @@ def test_a_cancelled_plan_runs_no_fallback_and_the_search_labelling_checks_the_b
     stop.set()
     with running(Budget(None, stop)), pytest.raises(OverBudget, match="cancelled"):
         component_labels(GRID, 6, "paper")
+    from repro.core.grid import Movement
+    from repro.core.windows.abstract import RouteGraph
+
+    with running(Budget(None, stop)), pytest.raises(OverBudget, match="cancelled"):
+        RouteGraph.build(GRID, 10, Movement.PAPER)  # the route graph's build checks it too
 
 
 def test_within_its_budget_a_plan_is_the_networks_and_a_bad_budget_is_one_line():

@@ -63,7 +63,7 @@ def test_plan_the_cli_and_the_device_runtime_give_the_same_paths_and_fields(
     for record in (on_device, cli):
         assert record["mode"] == api["mode"] == mode and record["passes"] == api["passes"]
         assert record["complete"] == api["complete"] and record["model_sha256"] == api["model_sha256"]
-        assert set(record["seconds"]) == set(api["seconds"]) == {"predict", "reconstruct", "total"}
+        assert set(record["seconds"]) == set(api["seconds"]) == {"predict", "reconstruct", "graph", "total"}
         for mine, theirs in zip(record["paths"], api["paths"], strict=True):
             assert {k: mine[k] for k in FIELDS} == {k: theirs[k] for k in FIELDS}
     assert api["passes"] == 1 if mode == "single" else api["passes"] > 2

@@ -289,7 +289,9 @@ def test_sigterm_during_a_long_plan_ends_the_node_within_a_second_cleanly(sessio
     waited = time.monotonic() - clock
     client_node.destroy_publisher(publisher)
     text = log.read_text()
-    assert "the plan stopped, cancelled" in text  # cut at its next pass, no A* after it
+    # cut at its next pass, no A* after it; or, where the request waits behind it, the map's
+    # route graph is cut in its building (issue 64: the node builds it when the map arrives)
+    assert "the plan stopped, cancelled" in text or "route graph: not built, cancelled" in text
     assert waited < 1.0, f"the node took {waited:.1f} s to stop"
     print(log.read_text())  # the node's own log of the requests above (pytest -s shows it)
     assert "Traceback" not in log.read_text()

@@ -124,12 +124,16 @@ def test_a_one_wide_maze_the_coarse_route_loses_is_planned_on_its_only_route():
     grid = serpentine(32)
     start, goal = (0, 0), (31, 0)
     optimum = dijkstra_costs(grid, start)[goal]
-    without = windows_plan(grid, [start], goal, Oracle(), search=False)
+    without = windows_plan(grid, [start], goal, Oracle(), route="pooled", search=False)
     assert without.paths == [None]  # the pooled map opens the walls: the route leads into them
-    planned = windows_plan(grid, [start], goal, Oracle())
+    planned = windows_plan(grid, [start], goal, Oracle(), route="pooled")
     path = planned.paths[0]
     assert planned.searched == [True] and is_legal_path(grid, path, start, goal)
     assert path_length(path) == pytest.approx(optimum)  # a maze has one route
+    # The route by true distances follows the maze itself: no search needed.
+    by_graph = windows_plan(grid, [start], goal, Oracle(), search=False)
+    assert by_graph.routes == ["graph"] and is_legal_path(grid, by_graph.paths[0], start, goal)
+    assert path_length(by_graph.paths[0]) == pytest.approx(optimum)
 
 
 @pytest.mark.parametrize("family", [f for f in worlds.FAMILIES if f.startswith(("mazes", "text generator"))])

@@ -245,7 +245,7 @@ def test_the_pause_clock_runs_from_the_command_start_over_all_its_runs(tiny_data
 
     handed = []
 
-    def one_run(run_dir, run, data, options, digest, config, pause_at=None):
+    def one_run(run_dir, run, data, options, digest, config, pause_at=None, score=None):
         handed.append(pause_at)
         return {"finished": run == 0}  # run 0 finishes, run 1 pauses
 

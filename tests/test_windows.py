@@ -384,9 +384,14 @@ def test_each_step_is_switched_by_its_setting_alone():
     # share calls: test_batched_windows_of_a_perfect_network_take_fewer_calls_and_passes...).
     receding = windows_plan(grid, [start], goal, Oracle(), batched=False)
     assert receding.paths[0] is not None and receding.passes == receding.calls
-    # No finishing: the joined walks as they are, never shorter than the finished path.
-    raw = windows_plan(grid, [start], goal, Oracle(), tighten=False, straighten=False)
-    assert path_length(raw.paths[0]) >= path_length(base.paths[0]) - 1e-9 and raw.passes < base.passes
+    # No finishing: the joined walks as they are, never shorter than the finished path (on the
+    # network's pooled route, whose paths get the second sweep; on a graph route it is
+    # graph_tighten's, off by default).
+    pooled = windows_plan(grid, [start], goal, Oracle(), route="pooled")
+    raw = windows_plan(grid, [start], goal, Oracle(), route="pooled", tighten=False, straighten=False)
+    assert path_length(raw.paths[0]) >= path_length(pooled.paths[0]) - 1e-9 and raw.passes < pooled.passes
+    swept = windows_plan(grid, [start], goal, Oracle(), graph_tighten=True)
+    assert swept.passes > base.passes and base.routes == swept.routes == ["graph"]
     # Fewer views: a network that finds nothing is tried in fewer views before giving up.
     assert (
         windows_plan(grid, [start], goal, blind, symmetries=(0,), search=False).passes

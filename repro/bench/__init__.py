@@ -11,6 +11,7 @@ import importlib
 
 BENCHMARKS = {
     "training": "repro.bench.training",  # samples/s of repro train against a bare model.fit
+    "steps": "repro.bench.steps",  # s a training batch: float32, mixed bfloat16, XLA (make bench-steps)
     "latency": "repro.bench.latency",  # ms per map of every runtime beside A* (make bench)
     "parity": "repro.bench.parity",  # the TFLite files against Keras (make parity)
     "scale": "repro.bench.scale",  # maps of any size (make bench-scale)

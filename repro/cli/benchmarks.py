@@ -35,7 +35,7 @@ def _bench(args) -> int:
 
 def check_counts(args) -> None:
     """Each count option as the user gave it, refused in its own name where it is out of range."""
-    lowest = {"samples": 1, "repeats": 1, "maps": 1, "size": 5, "micro_maps": 0}
+    lowest = {"samples": 1, "repeats": 1, "maps": 1, "size": 5, "micro_maps": 0, "batches": 1}
     for name, low in lowest.items():
         value = getattr(args, name)
         if value is not None and value < low:
@@ -45,7 +45,9 @@ def check_counts(args) -> None:
 def add(sub) -> None:
     p = stage(sub, "bench", "benchmarks that print figures", "Example: repro bench latency --repeats 200")
     p.add_argument("what", choices=BENCHMARKS, help="which benchmark")
-    p.add_argument("--size", type=int, default=10, help="training: map side n")
+    p.add_argument("--size", type=int, default=10, help="training, steps: map side n")
+    p.add_argument("--dims", type=int, choices=(2, 3), default=3, help="steps: 2D or 3D maps and network")
+    p.add_argument("--batches", type=int, default=30, help="steps: timed batches per variant")
     p.add_argument(
         "--samples", type=int, default=4096, help="training: samples; parity and int8: test maps per model"
     )

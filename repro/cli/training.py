@@ -35,12 +35,13 @@ def _train(args) -> int:
         seed=args.seed,
         resume=args.resume,
         verbose=args.verbose,
-        precision=args.precision,
+        precision=train.auto_precision() if args.precision == "auto" else args.precision,
         only_run=args.only_run,
         network=args.network,
         init=args.init,
         path_weight=args.path_weight,
         pause_after=None if args.pause_after is None else 60 * args.pause_after,
+        score_maps=args.score_maps,
     )
     summary = train.train(args.data, args.out, options)
     if not summary["finished"]:
@@ -137,6 +138,15 @@ def add(sub) -> None:
         help="weight of each path cell in the MSE, 1 elsewhere (default: the paper's plain MSE); "
         "not in the paper: our choice for 3D maps, whose path cells are under 2.5%% of a map",
     )
+    p.add_argument(
+        "--score-maps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="after each epoch, SR, OP and the share within 10%% of the optimum on the set's first N "
+        "test maps, one view with and without the authors' clean-up, in the log and state.json "
+        "(not in the paper: our choice)",
+    )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(
         "--only-run",
@@ -167,10 +177,12 @@ def add(sub) -> None:
     )
     p.add_argument(
         "--precision",
-        choices=PRECISIONS,
+        choices=(*PRECISIONS, "auto"),
         default=None,
         help="arithmetic of the hidden layers (default: float32 for a new run, a resumed run keeps its own); "
-        "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json",
+        "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json; "
+        "auto: mixed_bfloat16 where this CPU has them (AVX-512 BF16 or AMX), else float32 "
+        "(make bench-steps measures both)",
     )
     p.set_defaults(handler=_train)
     p = stage(

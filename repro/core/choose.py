@@ -94,6 +94,7 @@ def chosen_plans(plan, grid, ends, target, count: int, mean_plan):
     index, ``MEAN`` or None)."""
     best = [None] * len(ends)
     lengths, winners, searched = [math.inf] * len(ends), [None] * len(ends), [False] * len(ends)
+    routes = [None] * len(ends)
     bounds = [octile(end, target) + OURS.length_tolerance for end in ends]
 
     def keep(label, planned, back):
@@ -102,6 +103,7 @@ def chosen_plans(plan, grid, ends, target, count: int, mean_plan):
             if length < lengths[i] - OURS.length_tolerance:
                 best[i] = [back(cell) for cell in path]
                 lengths[i], winners[i], searched[i] = length, label, planned.searched[i]
+                routes[i] = planned.routes[i] if planned.routes else None
         return planned
 
     as_it_is = None
@@ -116,5 +118,5 @@ def chosen_plans(plan, grid, ends, target, count: int, mean_plan):
             symmetry, plan(turn(grid, symmetry), [forward(e) for e in ends], forward(target)), back
         )
         as_it_is = as_it_is or planned
-    as_it_is.paths, as_it_is.searched = best, searched
+    as_it_is.paths, as_it_is.searched, as_it_is.routes = best, searched, routes
     return as_it_is, winners

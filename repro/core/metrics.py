@@ -85,6 +85,21 @@ def summarize(fcn_lengths, astar_lengths) -> dict:
     }
 
 
+WITHIN = 1.10  # the journal's abstract: "in most cases under 10% longer"
+
+
+def scored(lengths, best, within: float = WITHIN) -> dict:
+    """``summarize`` and the share of found paths within ``within`` of the optimum (``within_10``
+    for the journal's 10%), in percent of the found ones."""
+    lengths, best = np.asarray(lengths, float), np.asarray(best, float)
+    summary = summarize(lengths, best)
+    found = np.isfinite(lengths)
+    summary["within_10"] = (
+        100.0 * float((lengths[found] <= within * best[found] + 1e-9).mean()) if found.any() else math.nan
+    )
+    return summary
+
+
 def at_least_found(found_matrix, k: int) -> float:
     """Percentage of maps with at least ``k`` of their searched paths found (multi-path)."""
     found_matrix = np.asarray(found_matrix, bool)

@@ -28,6 +28,7 @@ from repro.core.reconstruct import Cleanup, check_reconstruction, reconstruct_pa
 from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
 from repro.core.windows import WindowsConfig, choose_mode, plan_windows
+from repro.core.windows.abstract import GraphCache, RouteGraph, cluster_side
 from repro.files import InputError
 
 TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length path, no network needed
@@ -73,6 +74,16 @@ class PlanOptions:
             raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
 
 
+@dataclass
+class Routed:
+    """What windows mode says of its routes, beside the paths: each task's route source, the ends
+    the route graph found cut off (None where no graph was asked), the graph's build seconds."""
+
+    routes: dict = field(default_factory=dict)
+    cut_off: set | None = None
+    graph_seconds: float = 0.0
+
+
 def as_goals(grid: np.ndarray, goal) -> list:
     """``goal`` (one ``(row, col)`` or a list of them) as a checked list of points."""
     many = np.ndim(goal) == 2 or (
@@ -89,9 +100,13 @@ def as_goals(grid: np.ndarray, goal) -> list:
 class Planner:
     """Paths on any map with one predictor and one set of options."""
 
-    def __init__(self, predictor: Predictor, options: PlanOptions | None = None):
+    def __init__(
+        self, predictor: Predictor, options: PlanOptions | None = None, graphs: GraphCache | None = None
+    ):
         self.predictor = as_predictor(predictor)
         self.options = options or PlanOptions()
+        # the route graphs of recent maps (windows' graph route), built once a map, reused after
+        self.graphs = graphs if graphs is not None else GraphCache()
         self.window = self.options.windows.window or self.predictor.window
         if self.predictor.map_shape is not None and self.window > self.predictor.window:
             raise InputError(
@@ -102,6 +117,18 @@ class Planner:
         self.views = Views(Budgeted(Padded(self.predictor)), self.options.symmetries)
         self.one_view = Views(Budgeted(Padded(self.predictor)), 1)  # windows' chosen reading
         self.cancel = None  # a threading.Event another thread may set: the plan ends at its next pass
+
+    def prepare(self, grid) -> RouteGraph | None:
+        """The map's route graph (``repro.core.windows.abstract``), built now and kept in
+        ``graphs`` where this planner's plans on the map will use one (windows mode, a map past
+        the window, the graph route); None where they will not. For a map that has just arrived
+        (the ROS node), or before many plans on one map: every later plan on it reuses the graph."""
+        grid = check_grid(grid)
+        config = self.options.windows
+        window = self.window_for(grid.shape)
+        if self.mode_for(grid.shape) != "windows" or config.route != "graph" or max(grid.shape) <= window:
+            return None
+        return self.graphs.get(grid, config.cluster or cluster_side(window), self.options.movement)[0]
 
     def window_for(self, shape) -> int:
         """The window side on a map of ``shape``: the one asked for, but no larger than the map's
@@ -153,17 +180,25 @@ class Planner:
         counted = Counted(self.views)
         clock = time.perf_counter()
         prediction, found, searched, winners = np.zeros(grid.shape, np.float32), {}, set(), {}
-        stopped = None
+        stopped, routed = None, Routed()
         if walked:
             try:
                 with running(Budget(options.budget, self.cancel)):
-                    prediction, found, searched, winners = self._walk(grid, walked, counted, mode)
+                    prediction, found, searched, winners = self._walk(grid, walked, counted, mode, routed)
             except OverBudget as error:  # every path of the plan is the fallback's, or none
                 stopped, found = str(error), dict.fromkeys(walked)
         total = time.perf_counter() - clock
-        seconds = {"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total}
+        # "graph": the windows' route graph built by this call (0: none needed, or kept from before)
+        seconds = {
+            "predict": counted.seconds,
+            "reconstruct": total - counted.seconds - routed.graph_seconds,
+            "graph": routed.graph_seconds,
+            "total": total,
+        }
         cut_off = set()
-        if any(path is None for path in found.values()) and not options.compare and stopped is None:
+        if routed.cut_off is not None:  # the route graph knows the map's components: no flood
+            cut_off = routed.cut_off
+        elif any(path is None for path in found.values()) and not options.compare and stopped is None:
             # Whether a missed end could reach the other at all: one flood from the shared end.
             shared = goals[0] if len(goals) == 1 else starts[0]
             ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
@@ -174,6 +209,7 @@ class Planner:
             result.searched = task in searched
             result.reason = stopped if task in found else None
             result.view = winners.get(task) if result.source == "fcn" else None
+            result.route = routed.routes.get(task) if result.source == "fcn" else None
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
             results.sort(key=lambda r: math.inf if r.length is None else r.length)
         return PlanResult(
@@ -199,14 +235,14 @@ class Planner:
             return None
         return self.options.views
 
-    def _walk(self, grid, tasks, counted, mode) -> tuple[np.ndarray, dict, set, dict]:
+    def _walk(self, grid, tasks, counted, mode, routed) -> tuple[np.ndarray, dict, set, dict]:
         """The output, the walked path (or None) of each (start, goal) task, the tasks whose
         stations came from the windows' exit search, and each task's winning view (chosen reading)."""
         options = self.options
         starts = list(dict.fromkeys(t[0] for t in tasks))
         goals = list(dict.fromkeys(t[1] for t in tasks))
         if mode == "windows":
-            return self._windows(grid, starts, goals, counted)
+            return self._windows(grid, starts, goals, counted, routed)
         x = encode(grid, starts, goals)[None]
         kwargs = {"cleanup": options.cleanup, "repredict": options.repredict, "movement": options.movement}
         if self.reading() == "best":
@@ -234,7 +270,7 @@ class Planner:
         }
         return prediction, paths, set(), {}
 
-    def _windows(self, grid, starts, goals, counted) -> tuple[np.ndarray, dict, set, dict]:
+    def _windows(self, grid, starts, goals, counted, routed) -> tuple[np.ndarray, dict, set, dict]:
         """``_walk`` in windows mode (``repro.core.windows``); the chosen reading of views there
         chooses among whole plans (``repro.core.choose.chosen_plans``)."""
         options = self.options
@@ -253,6 +289,7 @@ class Planner:
                 config=options.windows,
                 cleanup=options.cleanup,
                 movement=options.movement,
+                graphs=self.graphs,
             )
 
         winners = [None] * len(ends)
@@ -266,6 +303,10 @@ class Planner:
             planned = windows(counted)(grid, ends, target)
         paths = [p[::-1] if p and reverse else p for p in planned.paths]
         keys = [(target, e) if reverse else (e, target) for e in ends]
+        routed.routes = dict(zip(keys, planned.routes or [None] * len(keys), strict=True))
+        routed.graph_seconds = planned.graph_seconds
+        if planned.unreachable:  # the graph was asked: it knows the map's components
+            routed.cut_off = {key[1] if reverse else key[0] for key, u in zip(keys, planned.unreachable) if u}
         searched = {key for key, flag in zip(keys, planned.searched, strict=True) if flag}
         return planned.output, dict(zip(keys, paths, strict=True)), searched, dict(zip(keys, winners))
 

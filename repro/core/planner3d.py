@@ -91,7 +91,12 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
         prediction=prediction,
         model=predictor.name,
         model_sha256=predictor.sha256,
-        seconds={"predict": counted.seconds, "reconstruct": total - counted.seconds, "total": total},
+        seconds={
+            "predict": counted.seconds,
+            "reconstruct": total - counted.seconds,
+            "graph": 0.0,
+            "total": total,
+        },
         mode="single",
         passes=counted.maps,
         symmetries=options.symmetries,

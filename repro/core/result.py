@@ -25,6 +25,10 @@ class PathResult:
     searched: bool = False  # windows: the network's walks between stations of the exit search
     reason: str | None = None  # why the network gave no path: past the time budget, or cancelled
     view: int | str | None = None  # the chosen reading's winner: a view's index or "mean" (repro.core.choose)
+    # windows: where the path's route came from, "graph" (the map's true distances), "pooled"
+    # (the network's plan on the pooled map), "search" (the exit search) or "window" (the map
+    # within one window); None in the single pass and where no path was found
+    route: str | None = None
 
     @property
     def found(self) -> bool:
@@ -56,7 +60,9 @@ class PlanResult:
     prediction: np.ndarray
     model: str
     model_sha256: str | None = None
-    seconds: dict = field(default_factory=dict)  # "predict" (network), "reconstruct" (the rest), "total"
+    # "predict" (network), "graph" (the windows' route graph built by this call), "reconstruct"
+    # (the rest), "total"
+    seconds: dict = field(default_factory=dict)
     mode: str = "single"  # "single" (section 2.4's one pass) or "windows"
     passes: int = 1  # network passes, re-prediction and windows included; a batch of views counts once
     symmetries: int = 1  # views of the map in each pass
@@ -120,6 +126,7 @@ class PlanResult:
                     "optimal": p.optimal,
                     "unreachable": p.unreachable,
                     "searched": p.searched,
+                    "route": p.route,
                     "view": p.view,
                     "reason": p.reason,
                     "path": [list(c) for c in p.path] if p.path else None,

@@ -37,6 +37,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         state: dict,
         pause_at: float | None = None,
         backup_seconds: float | None = None,
+        score=None,
     ):
         super().__init__()
         self.run_dir, self.patience, self.state = run_dir, patience, state
@@ -48,6 +49,8 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         self.resumed = dict(state.get("partial") or {})
         # An epoch's seconds mean little without the machine: a run spanning sessions changes CPUs.
         self.cpu = device()
+        # score(model) -> dict after each epoch, kept in its history row (repro.nn.epoch_score)
+        self.score = score
 
     def on_train_begin(self, logs=None):
         self.clock = self.backed_up = time.perf_counter()
@@ -76,6 +79,13 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         row.update({k: float(v) for k, v in logs.items()})
         if self.resumed:
             row["resumed_after_batches"] = self.resumed["batches"]
+        if self.score is not None:
+            from repro.nn.epoch_score import line
+
+            row["test"] = self.score(self.model)
+            row["test"]["seconds"] = round(time.perf_counter() - now, 2)
+            self.clock = time.perf_counter()  # the next epoch's seconds leave the scoring out
+            print(f"run {state['run']} epoch {epoch + 1}: {line(row['test'])}", flush=True)
         self.resumed = {}
         state["history"].append(row)
         if accuracy > state["best_val_accuracy"]:

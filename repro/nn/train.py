@@ -91,6 +91,23 @@ class TrainOptions:
     # Back up weights and optimizer state within an epoch this often (repro.nn.resumable;
     # None: never). Not in the paper: our choice.
     backup_seconds: float | None = OURS.backup_seconds
+    # After each epoch, SR, OP and the share within 10% on this many of the set's first test maps,
+    # one view with and without the authors' clean-up, in the epoch's history row and the log
+    # (repro.nn.epoch_score; None: not scored). Not in the paper: our choice (issue 68).
+    score_maps: int | None = None
+
+
+def auto_precision() -> str:
+    """``--precision auto``: mixed bfloat16 on a CPU with bfloat16 units (AVX-512 BF16 or AMX),
+    float32 elsewhere; a GPU trains float32. By measurement (``make bench-steps``, the 3D step):
+    1.45x on AMD Zen 5, about 1.1x on Zen 4 and 2.7x on AMX, while without the units it
+    crawls. Not in the paper: our choice."""
+    from repro.core.cpu import read_cpu
+    from repro.nn.backend import gpu_names
+
+    if gpu_names():
+        return "float32"
+    return "mixed_bfloat16" if read_cpu().bfloat16_units else "float32"
 
 
 def switch_precision(
@@ -170,6 +187,7 @@ def train_run(
     dataset_sha256: str | None,
     config: PaperConfig,
     pause_at: float | None = None,
+    score=None,
 ) -> dict:
     """Train (or resume) one run to early stopping, or to a pause after ``pause_at``; return its state."""
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -258,7 +276,9 @@ def train_run(
         x_train, y_train = x_train[:keep], y_train[:keep]
         keep = len(x_val) - len(x_val) % replicas
         x_val, y_val = x_val[:keep], y_val[:keep]
-    stopper = ResumableEarlyStopping(run_dir, config.patience, state, pause_at, options.backup_seconds)
+    stopper = ResumableEarlyStopping(
+        run_dir, config.patience, state, pause_at, options.backup_seconds, score=score
+    )
     if state["wait"] < config.patience and state["epoch"] < options.epochs:
         model.fit(
             x_train,
@@ -313,9 +333,20 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     digest = dataset.manifest.get("sha256")
     if options.only_run is not None and not 0 <= options.only_run < options.runs:
         raise InputError(f"--only-run must be in 0..{options.runs - 1}, got {options.only_run}")
+    if options.score_maps is not None and options.score_maps < 1:
+        raise InputError(f"--score-maps must be at least 1, got {options.score_maps}")
+    score = None
+    if options.score_maps:
+        from repro.nn.epoch_score import EpochScore
+
+        test = dataset.split("test")
+        if len(test) == 0:
+            raise InputError(f"{data_path} has no test maps for --score-maps")
+        score = EpochScore(test, options.score_maps)
     chosen = range(options.runs) if options.only_run is None else [options.only_run]
     for r in chosen:
-        if not train_run(out_dir / f"run_{r}", r, data, options, digest, config, pause_at)["finished"]:
+        run_dir = out_dir / f"run_{r}"
+        if not train_run(run_dir, r, data, options, digest, config, pause_at, score)["finished"]:
             break  # paused: the later runs wait for the next --resume
     states = [finished_state(out_dir / f"run_{r}", digest) for r in range(options.runs)]
     if any(s is None for s in states):

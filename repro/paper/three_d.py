@@ -26,7 +26,7 @@ from repro.config import PAPER
 from repro.core.astar3d import astar3d_search
 from repro.core.grid import encode_batch
 from repro.core.grid3d import path_length3
-from repro.core.metrics import summarize
+from repro.core.metrics import scored
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.reconstruct import Cleanup
@@ -38,7 +38,6 @@ from repro.registry import model_name_3d
 # paper past 15 minutes on 2 cores; issue 56)
 SIZES_PAPER, SIZES_BEYOND = (10,), (15, 20)
 TIMED_MAPS = 200
-WITHIN = 1.10  # the journal's abstract: "in most cases under 10% longer"
 VIEWS = 8  # the chosen reading's views (issue 54's reading; not in the paper)
 # Maps the chosen reading scores, per size: its first maps of the 2000, as the time allows
 # (a 20^3 pass takes about 0.6 s on 2 cores, and a plan takes up to 8; not in the paper: our choice).
@@ -77,16 +76,6 @@ class LastOutput(Predictor):
             self._kept = {k: v for k, v in list(self._kept.items())[-1:]}  # the newest stays
             self._kept[key] = self.inner(x)
         return self._kept[key]
-
-
-def scored(lengths, best) -> dict:
-    """section 2.5's SR / OP / LR and the share of found paths within 10% of the optimum."""
-    summary = summarize(lengths, best)
-    found = np.isfinite(lengths)
-    summary["within_10"] = (
-        100.0 * float((lengths[found] <= WITHIN * best[found] + 1e-9).mean()) if found.any() else math.nan
-    )
-    return summary
 
 
 def evaluate_size(

@@ -157,15 +157,33 @@ class PlannerNode(Node):
             )
         except (InputError, ValueError) as error:
             self.get_logger().error(f"map refused: {error}")
-            # the previous map is forgotten: planning on it would cross the new map's walls
+            # the previous map is forgotten, and its route graph with it: planning on it would
+            # cross the new map's walls
             self.grid, self.refused = None, str(error)
+            self.planner.graphs.clear()
             return
+        self.planner.graphs.clear()  # one map at a time: the last map's graph goes with it
         self.grid, self.geometry, self.frame = grid, geometry, message.header.frame_id or "map"
         self.refused = None
         self.get_logger().info(
             f"map {grid.shape[1]}x{grid.shape[0]} cells of {info.resolution:g} m in frame {self.frame}, "
             f"{int(unknown_cells.sum())} unknown (planned as {unknown})"
         )
+        # the map's costly structure once, now, so that each request after is cheap (nav2's
+        # planner server does the same): the windows' route graph, where its plans use one
+        from repro.core.budget import Budget, OverBudget, running
+
+        try:
+            with running(Budget(None, self.planner.cancel)):  # a stopping node stops building
+                graph = self.planner.prepare(grid)
+        except OverBudget as error:
+            self.get_logger().warning(f"route graph: not built, {error}")
+            return
+        if graph is not None:
+            self.get_logger().info(
+                f"route graph: {len(graph.cells)} entrance cells in clusters of {graph.cluster}, "
+                f"built in {graph.seconds:.2f} s"
+            )
 
     def plan(self, start_pose, goal_pose) -> Path:
         """The path between two poses of the map frame; empty, with a log line, where there is none."""

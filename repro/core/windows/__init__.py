@@ -12,14 +12,22 @@ from one ``WindowsConfig`` (``config``) passed down:
    cutting, each stuck view's walk by the paper's rule with its corners rounded
    (``round_corners``). On the caller's map the finishing's lines follow (and, with several
    starts, its second sweep: the network learnt one start a map).
-1. **Coarse route** (``route``, ``coarse``). The map pooled by a factor (a coarse cell is
-   blocked where ``coarse_blocked_share`` of its cells is, unless a passage crosses it:
-   ``coarse_keeps_corridors``) is planned by these same steps at the coarse level (``Level``),
-   recursively. It says which way round the large obstacles to go.
+1. **Route** (``route``). It says which way round the large obstacles to go. By default
+   (``route="graph"``) from the map's true distances (``abstract``, ``graph_search``: HPA*'s
+   abstract graph, the map cut into clusters of ``cluster`` cells with entrances on their
+   borders and exact distances between them, built once a map and kept, ``GraphCache``); the
+   search on it, refined inside the clusters and pulled straight, is the route cell by cell. A
+   start the graph finds cut off from the goal is answered at once, no pass spent. Else
+   (``route="pooled"``, or where the graph finds none) the **coarse route** (``coarse``): the
+   map pooled by a factor (a coarse cell is blocked where ``coarse_blocked_share`` of its cells
+   is, unless a passage crosses it: ``coarse_keeps_corridors``), planned by these same steps at
+   the coarse level (``Level``), recursively.
 2. **Stations** (``stations``, where ``batched``). Window goals fixed in advance along the
-   route, ``station_spacing`` cells apart, each the cell nearest its point of the route that the
-   window joins to the one before; the windows round each pair are walked as one batch per view,
-   and the walks joined. From a leg no view walks, the receding window takes over.
+   route, each the cell nearest its point of the route that the window joins to the one before
+   (``station_spacing`` cells apart on the coarse route; on the graph route as far along it as
+   one window holds the stretch, ``graph_station_spacing``); the windows round each pair are
+   walked as one batch per view, and the walks joined. From a leg no view walks, the receding
+   window takes over.
 3. **Receding window** (``receding``). From where the path is now, the pass's goal is the free
    cell nearest the point ``reach`` cells on along the route (the window less its ``margin``);
    the walk's first ``commit`` steps are kept. A failed walk tries the next ``tries`` nearest
@@ -33,7 +41,8 @@ from one ``WindowsConfig`` (``config``) passed down:
    walks each leg in its window, and a leg no view walks is searched again inside its window
    with tiles half the size (``search_levels``).
 5. **Finishing** (``finishing``, ``geometry``). Each joined path's loops are cut; a second sweep
-   of windows along it keeps each new walk that is shorter (``tighten``); stretches become
+   of windows along it keeps each new walk that is shorter (``tighten``; on the graph route
+   ``graph_tighten``, off: its stations lie on a route by true distances); stretches become
    straight lines where legal and shorter (``straighten``); the path is validated. With no
    corner cutting the steps above plan by the paper's rule, the one the network learnt, and the
    path's corner-cutting diagonals are rounded after (``learnt_rule``).

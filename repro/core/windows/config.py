@@ -45,6 +45,16 @@ class WindowsConfig:
     round_corners: bool = True
     # with no corner cutting, the windows plan by the paper's rule and round the corners after
     learnt_rule: bool = True
+    # the route: "graph", by the map's true distances (repro.core.windows.abstract, HPA*'s
+    # abstract graph, built once a map); "pooled", the network's own route on the pooled map
+    route: str = "graph"
+    cluster: int | None = None  # graph route: the clusters' side; None: abstract.cluster_side(window)
+    # graph route: cells between stations (None: a pass's reach) and the finishing's second
+    # sweep. Its stations lie on a route by true distances, so fewer, longer legs do as well and
+    # the sweep finds nothing shorter (Boston_0_256, 20 far-apart tasks: mean ratio 1.0016 with
+    # spacing 9 and the sweep, 40 passes; 1.0018 with the reach and no sweep, 15 passes)
+    graph_station_spacing: int | None = None
+    graph_tighten: bool = False
     coarse_factor_max: int = 4  # coarse route: cells a side pooled into one coarse cell, per level
     coarse_blocked_share: float = 0.5  # coarse route: a coarse cell is blocked where this share is
     # coarse route: ... unless a passage of free cells crosses it, where the share alone cuts the route
@@ -60,6 +70,12 @@ class WindowsConfig:
             raise InputError("windows: margin >= 0, commit >= 1, tries >= 1 and replans >= 0")
         if not self.symmetries:
             raise InputError("windows: at least one view of a window (symmetries)")
+        if self.route not in ("graph", "pooled"):  # repro.core.windows.abstract.ROUTES
+            raise InputError(f"windows: route must be 'graph' or 'pooled', got {self.route!r}")
+        if self.cluster is not None and not (isinstance(self.cluster, int) and self.cluster >= 2):
+            raise InputError(
+                f"windows: the cluster side must be a whole number of at least 2, got {self.cluster!r}"
+            )
 
     @property
     def min_window(self) -> int:
@@ -71,8 +87,11 @@ class WindowsConfig:
         (the receding window's lookahead and the second sweep's stretches)."""
         return window - 1 - self.margin
 
-    def spacing(self, window: int) -> int:
-        """The cells between stations: ``station_spacing``, within the reach of one window."""
+    def spacing(self, window: int, by_graph: bool = False) -> int:
+        """The cells between stations: ``station_spacing`` (on a graph route
+        ``graph_station_spacing``, else the reach), within the reach of one window."""
+        if by_graph:
+            return min(self.graph_station_spacing or self.reach(window), self.reach(window))
         return min(self.station_spacing, self.reach(window))
 
     def search_tile(self, window: int) -> int:

@@ -35,6 +35,8 @@ class WindowRun:
     calls: int = 0  # predictor calls: a batch of windows is one
     outputs: list = field(default_factory=list)
     searched: set = field(default_factory=set)  # the starts whose path the exit search found
+    graph: object = None  # the map's RouteGraph (repro.core.windows.abstract) for the graph route
+    routes: dict = field(default_factory=dict)  # start -> where its route came from (WindowPlan.routes)
 
     def predict(self, grid: np.ndarray, starts, goal, symmetry: int = 0) -> np.ndarray:
         """One pass on a map of at most window x window (``predict_many`` of one)."""

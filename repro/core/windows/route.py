@@ -1,11 +1,12 @@
-"""Step 1 of the windows (``repro.core.windows``): the coarse route that says which way round the
-large obstacles to go. numpy only."""
+"""Step 1 of the windows (``repro.core.windows``): the route that says which way round the large
+obstacles to go, by the map's true distances (``graph_routes``) or the network's own plan on
+the pooled map (``coarse_route``). numpy only."""
 
 from __future__ import annotations
 
 from repro.core.windows.coarse import coarse_factor, coarse_grid
 from repro.core.windows.config import Level
-from repro.core.windows.geometry import pulled
+from repro.core.windows.geometry import line, pulled
 from repro.core.windows.passes import WindowRun
 from repro.core.windows.tiles import component_labels
 
@@ -54,4 +55,23 @@ def coarse_route(run: WindowRun, grid, starts, goal, plan, blocked=()) -> list:
             for r, c in cells
         ]
         routes.append([start, *centres[1:-1], goal])
+    return routes
+
+
+def graph_routes(run: WindowRun, grid, starts, goal) -> list:
+    """Each start's route by the map's true distances (``run.graph``, HPA*'s abstract graph of
+    ``repro.core.windows.abstract``): the refined route cut to its turning points (string
+    pulling) and drawn again as straight lines between them, cell by cell from start to goal
+    (``route_stations`` walks it); None where the graph joins no route."""
+    routes = []
+    for start in starts:
+        found = run.graph.route(start, goal)
+        if found is None:
+            routes.append(None)
+            continue
+        corners = pulled(run.graph.refined(found[0]), grid)
+        cells = [corners[0]]
+        for a, b in zip(corners, corners[1:]):
+            cells += line(a, b)[1:]
+        routes.append(cells)
     return routes

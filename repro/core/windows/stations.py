@@ -52,16 +52,70 @@ def stations(grid, route: list, start: Point, goal: Point, window: int, reach: i
     return [*chain, goal] if chain[-1] != goal else chain
 
 
-def batched_stations(run: WindowRun, grid, start: Point, goal: Point, route: list, level: Level, receding):
+def route_stations(grid, cells: list, start: Point, goal: Point, window: int, reach: int, movement):
+    """``stations`` along a route given cell by cell (``graph_routes``), with each leg's window:
+    from ``start``, the route's cells on while they fit one box of ``reach`` + 1 cells a side
+    with the station they start from; the leg's window holds that box, and its goal is the
+    joined free cell nearest the last of them; and so on to ``goal``. The route is followed by
+    its order and its window holds the stretch, so a hairpin (a wall's far end) is walked round,
+    not jumped. Returns (stations, the corner of each leg's window), or None where the stations
+    stop moving on."""
+    chain, corners, at = [start], [], 0
+    while True:
+        here, ahead_at = chain[-1], at
+        low, high = list(here), list(here)
+        while ahead_at + 1 < len(cells):
+            cell = cells[ahead_at + 1]
+            lo, hi = [min(a, b) for a, b in zip(low, cell)], [max(a, b) for a, b in zip(high, cell)]
+            if max(h - lo_ for lo_, h in zip(lo, hi)) > reach:
+                break
+            low, high, ahead_at = lo, hi, ahead_at + 1
+        corner = _holding(grid.shape, low, high, window)
+        if ahead_at == len(cells) - 1:  # the goal's leg
+            corners.append(corner)
+            return [*chain, goal], corners
+        if ahead_at == at:
+            return None
+        target = cells[ahead_at]
+        found = candidates(grid, corner, window, here, target, 1, movement)
+        if not found or found[0] in chain:
+            return None
+        chain.append(found[0])
+        corners.append(corner)
+        at = ahead_at
+
+
+def _holding(shape, low, high, window: int) -> tuple[int, int]:
+    """The corner of the window centred on the box ``low``..``high`` (which it holds), in the map."""
+    corner = []
+    for axis in range(2):
+        size = min(window, shape[axis])
+        centred = int(round((low[axis] + high[axis]) / 2 - (size - 1) / 2))
+        corner.append(min(max(centred, high[axis] - size + 1, 0), low[axis], shape[axis] - size))
+    return corner[0], corner[1]
+
+
+def batched_stations(
+    run: WindowRun, grid, start: Point, goal: Point, route: list, level: Level, receding, by_graph=False
+):
     """The windows between stations fixed along ``route`` (``stations``), walked as one batch and
-    joined; from the first leg no view walks, ``receding`` (step 3) takes over from there."""
-    chain = stations(grid, route, start, goal, run.window, run.config.spacing(run.window), run.movement)
+    joined; from the first leg no view walks, ``receding`` (step 3) takes over from there.
+    ``by_graph``: the route is by the map's true distances (``WindowsConfig.graph_tighten``)."""
+    spacing = run.config.spacing(run.window, by_graph)
+    if by_graph:
+        chain, corners = route_stations(grid, route, start, goal, run.window, spacing, run.movement) or (
+            None,
+            None,
+        )
+    else:
+        chain = stations(grid, route, start, goal, run.window, spacing, run.movement)
+        corners = chain and [box(grid.shape, a, b, run.window) for a, b in zip(chain, chain[1:])]
     if chain is None:
         return receding(run, grid, start, goal, route, level)
-    legs = [(box(grid.shape, a, b, run.window), a, b) for a, b in zip(chain, chain[1:])]
+    legs = [(corner, a, b) for corner, a, b in zip(corners, chain, chain[1:])]
     path = [start]
     for leg in window_paths(run, grid, legs, level):
         if leg is None:
             return receding(run, grid, start, goal, route, level, path)
         path += leg[1:]
-    return finish(run, grid, path, start, goal, level)
+    return finish(run, grid, path, start, goal, level, sweep=not by_graph or run.config.graph_tighten)

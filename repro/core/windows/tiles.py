@@ -12,7 +12,6 @@ Not in the paper: our choice, for maps past the window.
 
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +19,7 @@ import numpy as np
 from repro.core.budget import check
 from repro.core.grid import MOVES, Movement, Point
 from repro.core.windows.geometry import octile
+from repro.core.windows.graph_search import graph_search, walked_back
 
 BLOCKED = np.iinfo(np.int64).max  # a blocked cell's label: larger than any cell's index
 
@@ -141,31 +141,17 @@ def search_chain(grid, start: Point, goal: Point, tile: int, movement) -> list |
     graph = tile_graph(grid, tile, movement)
     first, last = int(graph.labels[start]), int(graph.labels[goal])
     goal_centre = graph.centres[last]
-    parent = {first: None}
-    cost = {first: 0.0}
-    heap = [(octile(graph.centres[first], goal_centre), 0.0, first)]
-    done = set()
-    while heap:
-        check()
-        _, so_far, here = heapq.heappop(heap)
-        if here in done:
-            continue
-        if here == last:
-            break
-        done.add(here)
+
+    def edges(here):
         centre = graph.centres[here]
         for following, entered in graph.crossings.of(here):
-            step = so_far + octile(centre, graph.centres[following])
-            if step < cost.get(following, np.inf):
-                cost[following], parent[following] = step, (here, entered)
-                heapq.heappush(heap, (step + octile(graph.centres[following], goal_centre), step, following))
-    if last not in parent:
+            yield following, octile(centre, graph.centres[following]), entered
+
+    reached = graph_search(first, last, edges, lambda c: octile(graph.centres[c], goal_centre))
+    if reached is None:
         return None
-    entries, node = [], last
-    while parent[node] is not None:
-        node, entered = parent[node]
-        entries.append(graph.crossings.cell(entered))
-    stations = [start, *entries[::-1]]
+    entries = [graph.crossings.cell(entered) for _, entered in walked_back(reached, last)[1:]]
+    stations = [start, *entries]
     return stations + ([goal] if stations[-1] != goal else [])
 
 
