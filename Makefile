@@ -99,7 +99,9 @@ parity: $(STAMP)
 
 # Maps of 10 to 256 cells and the MovingAI arena: the paper's one pass, the windows mode and
 # pure-Python A* side by side (beyond the paper). 20 to 45 minutes on 2 cores; it resumes.
-# PART=robot: a robot's maps at full size alone (results/scale_robot.md); PART=families the rest
+# PART=robot: a robot's maps at full size alone (results/scale_robot.md); PART=families the rest;
+# PART=street: the route by true distances on street maps (issue 64: Boston_0_256, our city blocks,
+# random 64 x 64, the long wall and the rooms; results/scale_street.md, about 10 minutes)
 PART ?= all
 bench-scale: $(STAMP)
 	$(PY) -m repro bench scale --part $(PART) --out results/scale$(if $(filter all,$(PART)),,_$(PART)).md

@@ -76,7 +76,8 @@ ROBOT_ROWS = (
     ("one long wall, its gap at one end", 600, 1),
     ("rooms, pairs >= n/2 apart", 2000, 2),
 )
-PARTS = ("all", "families", "robot")  # --part: the families at each size, the robot's maps, or both
+# --part: the families at each size, the robot's maps, both, or the street maps (repro.bench.street)
+PARTS = ("all", "families", "robot", "street")
 
 
 def parse_sizes(text: str) -> list[int]:
@@ -283,6 +284,13 @@ def _partial(args) -> Path | None:
 
 
 def run(args) -> str:
+    if args.part == "street":
+        from repro.bench.street import street, street_table
+
+        text = street_table(street(args.models, _partial(args)))
+        if not (Path("../shared/benchmarks/movingai/Boston_0_256.map")).is_file():
+            text += "\n\n../shared/benchmarks/movingai/Boston_0_256.map is absent here: no MovingAI rows."
+        return text
     sizes = parse_sizes(args.sizes) if args.sizes else SIZES
     if args.maps is not None and args.maps < 1:
         raise InputError(f"--maps must be at least 1, got {args.maps}")

@@ -63,9 +63,11 @@ def add(sub) -> None:
     )
     p.add_argument(
         "--part",
-        choices=("all", "families", "robot"),
+        choices=("all", "families", "robot", "street"),
         default="all",
-        help="scale: the map families at each size, a robot's maps at full size (600, 2000), or both",
+        help="scale: the map families at each size, a robot's maps at full size (600, 2000), both, or "
+        "the street maps with the route by true distances (issue 64: Boston_0_256, city blocks, beside "
+        "random 64 x 64 and the robot's maps)",
     )
     p.add_argument("--models", default="export", help="the folder of shipped models (parity, latency)")
     p.add_argument(
