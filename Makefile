@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: clone-weight setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -272,6 +272,13 @@ MODELS ?= export
 EVALUATE_OUT = $(if $(filter export,$(MODELS)),results,results-$(subst /,-,$(MODELS)))
 evaluate: $(STAMP)
 	$(PY) -m repro paper --models $(MODELS) --out $(EVALUATE_OUT)
+
+# What a clone weighs with its history and without it (the README says; issue 68): a full clone
+# of this repository and a shallow one (git clone --depth 1), made in a scratch folder.
+clone-weight:
+	@d=$$(mktemp -d); git clone -q --no-local . $$d/full && git clone -q --depth 1 "file://$(CURDIR)" $$d/shallow && \
+	  echo "git clone: $$(du -sm $$d/full | cut -f1) MB ($$(du -sm $$d/full/.git | cut -f1) MB of it history); git clone --depth 1: $$(du -sm $$d/shallow | cut -f1) MB ($$(du -sm $$d/shallow/.git | cut -f1) MB history)"; \
+	  rm -rf $$d
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

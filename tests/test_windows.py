@@ -386,11 +386,11 @@ def test_each_step_is_switched_by_its_setting_alone():
     assert receding.paths[0] is not None and receding.passes == receding.calls
     # No finishing: the joined walks as they are, never shorter than the finished path (on the
     # network's pooled route, whose paths get the second sweep; on a graph route it is
-    # graph_tighten's, off by default).
+    # graph_tighten's: only where the joined walks are longer than the route by that share).
     pooled = windows_plan(grid, [start], goal, Oracle(), route="pooled")
     raw = windows_plan(grid, [start], goal, Oracle(), route="pooled", tighten=False, straighten=False)
     assert path_length(raw.paths[0]) >= path_length(pooled.paths[0]) - 1e-9 and raw.passes < pooled.passes
-    swept = windows_plan(grid, [start], goal, Oracle(), graph_tighten=True)
+    swept = windows_plan(grid, [start], goal, Oracle(), graph_tighten=0.0)
     assert swept.passes > base.passes and base.routes == swept.routes == ["graph"]
     # Fewer views: a network that finds nothing is tried in fewer views before giving up.
     assert (

@@ -11,8 +11,10 @@ Rows: ``plan``'s default (the general model's windows, the graph route) and the 
 pooled route it replaced (street maps and random maps only). Columns: found %, by the network %,
 mean and worst length ratio, share within 2%, the graph's build ms (mean over maps), plan ms
 after the build (median over tasks), pure-Python A* ms (median, the whole ``astar()`` call).
-LiteRT on one thread. A benchmark: it prints figures and asserts nothing; finished rows are
-kept beside ``--out`` so an interrupted run resumes.
+``plan``'s default runtime (``--runtime auto``: OpenVINO where it is installed and the CPU
+suits it, else LiteRT) on one thread, named in the table's heading. A benchmark: it prints
+figures and asserts nothing; finished rows are kept beside ``--out`` so an interrupted run
+resumes.
 """
 
 from __future__ import annotations
@@ -169,7 +171,12 @@ def street(models_dir="export", partial: Path | None = None) -> list:
             key = f"{family}|{name}"
             if key not in done:
                 maps = maps or maps_of(family)
-                done[key] = {"family": family, "planner": name, **row(predictor, PLANNERS[name], maps, key)}
+                done[key] = {
+                    "family": family,
+                    "planner": name,
+                    "runtime": f"{predictor.backend} {predictor.precision}",
+                    **row(predictor, PLANNERS[name], maps, key),
+                }
                 if partial:
                     atomic_write_json(partial, {"key": key, "rows": done})
             rows.append(done[key])
@@ -181,6 +188,13 @@ def _cell(value, form=".1f") -> str:
 
 
 def street_table(rows: list) -> str:
+    """The rows as Markdown, after a line naming the runtime they ran on."""
+    runtimes = sorted({r.get("runtime", "?") for r in rows})
+    said = f"fcn_20_general on {', '.join(runtimes)}, one thread.\n\n"
+    return said + _table(rows)
+
+
+def _table(rows: list) -> str:
     header = [
         "map",
         "planner",

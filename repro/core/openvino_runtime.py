@@ -75,7 +75,10 @@ def choose_precision(precision: str, int8_file: bool) -> str:
 
 
 class OpenVINOPredictor(Predictor):
-    """A ``.tflite`` FCN on OpenVINO's CPU plug-in, compiled once per batch and map shape."""
+    """A ``.tflite`` FCN on OpenVINO's CPU plug-in, compiled once per map shape: a file that
+    takes batches gets a dynamic batch dimension, so the windows' batches of any length share
+    one compilation (each new length used to cost a compile of 0.1-0.2 s, on every plan's first
+    batch of that length; issue 64)."""
 
     backend = "openvino"
 
@@ -103,16 +106,17 @@ class OpenVINOPredictor(Predictor):
         self._lock = threading.Lock()
 
     def _request(self, shape: tuple[int, ...]):
-        if shape not in self._compiled:
+        key = (-1, *shape[1:]) if self.batches else shape  # -1: any batch length
+        if key not in self._compiled:
             if not self.resizable and tuple(shape[1:3]) != self.map_shape:
                 raise fixed_shape_error(self, shape[1:3])
             model = self.model
             if self.resizable or self.batches:
                 model = self.model.clone()
-                model.reshape({model.inputs[0]: list(shape)})
+                model.reshape({model.inputs[0]: list(key)})
             compiled = self.core.compile_model(model, "CPU", self.config)
-            self._compiled[shape] = compiled.create_infer_request()
-        return self._compiled[shape]
+            self._compiled[key] = compiled.create_infer_request()
+        return self._compiled[key]
 
     def _run(self, x: np.ndarray) -> np.ndarray:
         """Encoded maps (B, n, m, 3) float32 to output maps (B, n, m), dequantized; one inference.

@@ -42,7 +42,7 @@ from one ``WindowsConfig`` (``config``) passed down:
    with tiles half the size (``search_levels``).
 5. **Finishing** (``finishing``, ``geometry``). Each joined path's loops are cut; a second sweep
    of windows along it keeps each new walk that is shorter (``tighten``; on the graph route
-   ``graph_tighten``, off: its stations lie on a route by true distances); stretches become
+   only where the walks are longer than the route by ``graph_tighten``); stretches become
    straight lines where legal and shorter (``straighten``); the path is validated. With no
    corner cutting the steps above plan by the paper's rule, the one the network learnt, and the
    path's corner-cutting diagonals are rounded after (``learnt_rule``).

@@ -49,12 +49,14 @@ class WindowsConfig:
     # abstract graph, built once a map); "pooled", the network's own route on the pooled map
     route: str = "graph"
     cluster: int | None = None  # graph route: the clusters' side; None: abstract.cluster_side(window)
-    # graph route: cells between stations (None: a pass's reach) and the finishing's second
-    # sweep. Its stations lie on a route by true distances, so fewer, longer legs do as well and
-    # the sweep finds nothing shorter (Boston_0_256, 20 far-apart tasks: mean ratio 1.0016 with
-    # spacing 9 and the sweep, 40 passes; 1.0018 with the reach and no sweep, 15 passes)
+    # graph route: cells between stations (None: a pass's reach), and the finishing's second sweep
+    # only where the joined walks are longer than the route itself by more than this share (0:
+    # always; inf: never). Its stations lie on a route by true distances, so fewer, longer legs
+    # do as well, and where the walks follow it the sweep finds nothing shorter (Boston_0_256,
+    # 20 far-apart tasks: mean ratio 1.0016 with spacing 9 and the sweep, 40 passes; 1.0018
+    # with the reach and no sweep, 15 passes)
     graph_station_spacing: int | None = None
-    graph_tighten: bool = False
+    graph_tighten: float = 0.01
     coarse_factor_max: int = 4  # coarse route: cells a side pooled into one coarse cell, per level
     coarse_blocked_share: float = 0.5  # coarse route: a coarse cell is blocked where this share is
     # coarse route: ... unless a passage of free cells crosses it, where the share alone cuts the route

@@ -6,11 +6,12 @@ route, and to finish a joined path (the square's symmetries are in ``repro.core.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
-from repro.core.astar import EPSILON, path_length
+from repro.core.astar import EPSILON
 from repro.core.grid import Movement, Point
 from repro.core.reconstruct import remove_loops, validate_path
 from repro.core.windows.config import DEFAULT_WINDOW
@@ -46,9 +47,16 @@ def octile(a: Point, b: Point) -> float:
 def line(a: Point, b: Point) -> list:
     """Bresenham's 8-connected line between two cells: max(|dr|, |dc|) steps, the diagonal ones
     spread evenly, so as short as any 8-connected path between them on open ground."""
-    rows, cols = b[0] - a[0], b[1] - a[1]
+    r0, c0 = a
+    return [(r0 + dr, c0 + dc) for dr, dc in _offsets(b[0] - a[0], b[1] - a[1])]
+
+
+@functools.lru_cache(maxsize=4096)
+def _offsets(rows: int, cols: int) -> tuple:
+    """``line``'s cells from (0, 0) to (rows, cols): the same for every pair so far apart (the
+    finishing draws thousands of lines a plan, most of a few lengths)."""
     steps = max(abs(rows), abs(cols))
-    return [(a[0] + round(rows * k / steps), a[1] + round(cols * k / steps)) for k in range(steps + 1)]
+    return tuple((round(rows * k / steps), round(cols * k / steps)) for k in range(steps + 1))
 
 
 def lines(a: Point, b: Point) -> list:
@@ -86,10 +94,11 @@ def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int 
 def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -> tuple[list, bool]:
     """One sweep of ``straighten``: the path, and whether any stretch was replaced."""
     i, changed = 0, False
+    along = _along(path)  # the length from the start to each cell: a stretch's is a difference
     while i < len(path) - 2:
         best, best_saving = None, EPSILON
         for j in range(i + 2, min(len(path), i + span + 1)):
-            saving = path_length(path[i : j + 1]) - octile(path[i], path[j])
+            saving = along[j] - along[i] - octile(path[i], path[j])
             if saving <= best_saving:
                 continue
             for shortcut in lines(path[i], path[j]):
@@ -99,5 +108,15 @@ def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -
         if best is not None:
             j, shortcut = best
             path, changed = remove_loops(path[:i] + shortcut + path[j + 1 :]), True
+            along = _along(path)
         i += 1
     return path, changed
+
+
+def _along(path: list) -> list:
+    """The length of ``path`` from its first cell to each of its cells."""
+    out, total = [0.0], 0.0
+    for a, b in zip(path, path[1:]):
+        total += math.dist(a, b)
+        out.append(total)
+    return out

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from repro.core.astar import path_length
 from repro.core.grid import Point
 from repro.core.windows.config import Level
 from repro.core.windows.finishing import finish
@@ -100,7 +101,8 @@ def batched_stations(
 ):
     """The windows between stations fixed along ``route`` (``stations``), walked as one batch and
     joined; from the first leg no view walks, ``receding`` (step 3) takes over from there.
-    ``by_graph``: the route is by the map's true distances (``WindowsConfig.graph_tighten``)."""
+    ``by_graph``: ``route`` is by the map's true distances, cell by cell (``graph_routes``); the
+    joined walks are swept again only where they are longer than it (``graph_tighten``)."""
     spacing = run.config.spacing(run.window, by_graph)
     if by_graph:
         chain, corners = route_stations(grid, route, start, goal, run.window, spacing, run.movement) or (
@@ -118,4 +120,6 @@ def batched_stations(
         if leg is None:
             return receding(run, grid, start, goal, route, level, path)
         path += leg[1:]
-    return finish(run, grid, path, start, goal, level, sweep=not by_graph or run.config.graph_tighten)
+    share = run.config.graph_tighten
+    sweep = not by_graph or share <= 0 or path_length(path) > (1 + share) * path_length(route)
+    return finish(run, grid, path, start, goal, level, sweep=sweep)
