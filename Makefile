@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: clone-weight setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: clone-weight setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -195,10 +195,18 @@ train-3d: data/single3d_10.npz | runs/fcn3d_6/fcn3d_6.keras
 # the first 500 test maps in the log and state.json. Rerun to resume; make ship-3d RUN_3D=... ships it.
 EPOCHS_3D_ON ?= 20
 RUN_3D_ON := runs/fcn3d_10_on
+CARRY_3D_ON := carry/fcn3d_10_on
 train-3d-on: data/single3d_10.npz
+	@if [ -f $(CARRY_3D_ON)/carry.npz ] && [ ! -f $(RUN_3D_ON)/run_0/state.json ]; then \
+	  $(PY) -m repro.nn.compact unpack $(CARRY_3D_ON) $(RUN_3D_ON); fi
 	$(PY) -m repro train --data $< --out $(RUN_3D_ON) --network fcn3d --runs 1 --resume \
 	  $(if $(wildcard $(RUN_3D_ON)/run_0/state.json),,--init export/fcn3d_10.keras) \
 	  --epochs $(EPOCHS_3D_ON) --score-maps 500 --precision $(or $(PRECISION),auto)
+
+# What carries the run to the next session (repro.nn.compact: half precision, about 12 MB),
+# committed once at a session's end; make train-3d-on unpacks it into a fresh clone's runs/.
+carry-3d: $(STAMP)
+	$(PY) -m repro.nn.compact pack $(RUN_3D_ON) $(CARRY_3D_ON)
 
 # The finished 3D run into export/ (its float TFLite files; CONV_3D has no int8 kernel).
 RUN_3D ?= runs/fcn3d_10

@@ -1,0 +1,64 @@
+"""A run's compact carry between sessions (``repro.nn.compact``, issue 68): half the bytes, and a
+run resumed from it trains on as one resumed from its float32 checkpoint does."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from repro.config import PaperConfig
+from repro.data import dataset
+from repro.files import InputError
+from repro.nn.compact import CARRY, pack, unpack
+from repro.nn.train import TrainOptions, train
+
+TINY = PaperConfig(conv_layers=3, filters=8)
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    path = tmp_path_factory.mktemp("compact") / "tiny_10.npz"
+    dataset.save(dataset.build(10, 120, seed=5, workers=1), path)
+    return path
+
+
+def losses(run_dir):
+    return [row["loss"] for row in json.loads((run_dir / "run_0" / "state.json").read_text())["history"]]
+
+
+def test_a_run_resumed_from_its_compact_carry_trains_on_as_from_its_checkpoint(tiny_data, tmp_path):
+    # paused after its first epoch (the first best one past the instant 0), unfinished
+    options = TrainOptions(runs=1, epochs=4, verbose=0, backup_seconds=None, pause_after=0.0)
+    train(tiny_data, tmp_path / "whole", TrainOptions(runs=1, epochs=4, verbose=0, backup_seconds=None), TINY)
+    train(tiny_data, tmp_path / "float32", options, TINY)
+    shutil.copytree(tmp_path / "float32", tmp_path / "source")
+    pack(tmp_path / "source", tmp_path / "carry")
+    unpack(tmp_path / "carry", tmp_path / "compact", config=TINY)
+    checkpoint = (tmp_path / "float32" / "run_0" / "checkpoint.keras").stat().st_size
+    assert (tmp_path / "carry" / CARRY).stat().st_size < 0.6 * checkpoint
+    more = TrainOptions(runs=1, epochs=4, resume=True, verbose=0, backup_seconds=None)
+    train(tiny_data, tmp_path / "float32", more, TINY)
+    train(tiny_data, tmp_path / "compact", more, TINY)
+    whole, exact, compact = (
+        losses(tmp_path / "whole"),
+        losses(tmp_path / "float32"),
+        losses(tmp_path / "compact"),
+    )
+    assert len(compact) == len(exact) == len(whole) == 4 and compact[:1] == exact[:1]  # history carried
+    # epochs 2 to 4: the carry's rounding moves the loss far less than a resume itself does
+    # (another shuffle from the resumed epoch on) against the run that never stopped
+    gap = np.abs(np.subtract(compact[1:], exact[1:])).max()
+    print(f"losses: never stopped {whole}, float32 checkpoint {exact}, compact carry {compact}")
+    assert gap <= 0.01 * max(exact[1:]), (compact, exact, whole)
+    assert gap <= np.abs(np.subtract(exact[1:], whole[1:])).max() + 1e-6, (compact, exact, whole)
+
+
+def test_a_finished_run_is_not_carried_and_a_folder_without_a_carry_is_refused(tiny_data, tmp_path):
+    train(tiny_data, tmp_path / "done", TrainOptions(runs=1, epochs=1, verbose=0), TINY)
+    with pytest.raises(InputError, match="has finished"):
+        pack(tmp_path / "done", tmp_path / "carry")
+    with pytest.raises(InputError, match="holds no carry.npz"):
+        unpack(tmp_path / "nothing", tmp_path / "run", config=TINY)
