@@ -9,6 +9,16 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def tiny_config():
+    """The paper's network shape at a tiny depth and width, where a test checks the training's
+    bookkeeping, not a model's quality (the real one is 20 x 64 wide)."""
+    from repro.config import PaperConfig
+
+    return PaperConfig(conv_layers=3, filters=8)
+
+
 SHARED = Path(os.environ.get("REPRO_SHARED", ROOT.parent / "shared"))
 
 

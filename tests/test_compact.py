@@ -9,13 +9,13 @@ import shutil
 import numpy as np
 import pytest
 
-from repro.config import PaperConfig
 from repro.data import dataset
 from repro.files import InputError
 from repro.nn.compact import CARRY, pack, unpack
 from repro.nn.train import TrainOptions, train
+from tests.conftest import tiny_config
 
-TINY = PaperConfig(conv_layers=3, filters=8)
+TINY = tiny_config()
 
 
 @pytest.fixture(scope="module")

@@ -12,13 +12,10 @@ import time
 
 import pytest
 
-from repro.config import PaperConfig
 from repro.data import dataset
-from tests.conftest import ROOT
+from tests.conftest import ROOT, tiny_config
 
-# The paper's network shape at a tiny depth and width, where a test checks the training's
-# bookkeeping, not a model's quality (the real one is 20 x 64 wide).
-TINY = PaperConfig(conv_layers=3, filters=8)
+TINY = tiny_config()
 
 
 @pytest.fixture(scope="module")

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from repro.files import InputError, atomic_path, atomic_write_bytes, read_json
 from repro.config import PAPER, PaperConfig
+from repro.files import InputError, atomic_path, atomic_write_bytes, read_json
 from repro.nn.record import BEST_WEIGHTS, PARTIAL, save_best_weights
 
 CARRY, STATE, CHECKPOINT = "carry.npz", "state.json", "checkpoint.keras"
