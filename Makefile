@@ -192,7 +192,9 @@ train-3d: data/single3d_10.npz | runs/fcn3d_6/fcn3d_6.keras
 # Issue 68: the shipped fcn3d_10 trained on (its weights, Adam afresh) with the paper's early
 # stopping (patience 10) or at most EPOCHS_3D_ON more epochs, the arithmetic this CPU runs fastest
 # (--precision auto: make bench-steps), and after each epoch SR, OP and the share within 10% on
-# the first 500 test maps in the log and state.json. Rerun to resume; make ship-3d RUN_3D=... ships it.
+# the first 500 test maps in the log and state.json; it stops where two successive epochs gain
+# less than 0.3 points of that share with the clean-up (--plateau, issue 68's rule). Rerun to
+# resume; make ship-3d RUN_3D=runs/fcn3d_10_on ships it.
 EPOCHS_3D_ON ?= 20
 RUN_3D_ON := runs/fcn3d_10_on
 CARRY_3D_ON := carry/fcn3d_10_on
@@ -201,7 +203,7 @@ train-3d-on: data/single3d_10.npz
 	  $(PY) -m repro.nn.compact unpack $(CARRY_3D_ON) $(RUN_3D_ON); fi
 	$(PY) -m repro train --data $< --out $(RUN_3D_ON) --network fcn3d --runs 1 --resume \
 	  $(if $(wildcard $(RUN_3D_ON)/run_0/state.json),,--init export/fcn3d_10.keras) \
-	  --epochs $(EPOCHS_3D_ON) --score-maps 500 --precision $(or $(PRECISION),auto)
+	  --epochs $(EPOCHS_3D_ON) --score-maps 500 --plateau 0.3 --precision $(or $(PRECISION),auto)
 
 # What carries the run to the next session (repro.nn.compact: half precision, about 12 MB),
 # committed once at a session's end; make train-3d-on unpacks it into a fresh clone's runs/.

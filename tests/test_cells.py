@@ -69,9 +69,8 @@ def test_a_resumed_job_counts_the_minutes_of_the_run_it_resumes(tmp_path):
 
 
 def test_both_readings_of_a_batch_predict_its_views_once_and_average_as_views_do():
-    from repro.core.predictor import FunctionPredictor
+    from repro.core.predictor import FunctionPredictor, Kept
     from repro.core.views import Views
-    from repro.paper.cells import Remembered
 
     calls = []
     weights = np.arange(3, dtype=np.float32)
@@ -84,7 +83,7 @@ def test_both_readings_of_a_batch_predict_its_views_once_and_average_as_views_do
     views = Views(FunctionPredictor(network), 8)
     expected_mean, expected_each = views(x), views.each_view(x)
     calls.clear()
-    remembered = Remembered(views)
+    remembered = Kept(views)
     assert np.array_equal(remembered.each_view(x), expected_each)
     assert np.array_equal(remembered(x), expected_mean)  # the average of the kept views, bit for bit
     assert calls == [16] and remembered.hits == 1

@@ -62,3 +62,48 @@ def test_a_finished_run_is_not_carried_and_a_folder_without_a_carry_is_refused(t
         pack(tmp_path / "done", tmp_path / "carry")
     with pytest.raises(InputError, match="holds no carry.npz"):
         unpack(tmp_path / "nothing", tmp_path / "run", config=TINY)
+
+
+def test_the_plateau_rule_stops_after_two_small_gains_and_only_then():
+    from repro.nn.record import plateaued
+
+    def rows(*shares):
+        return [{"epoch": i + 1, "test": {"cleaned": {"within_10": s}}} for i, s in enumerate(shares)]
+
+    assert plateaued(rows(95.2, 95.0, 94.8), 0.3)  # two epochs each gained less than 0.3
+    assert plateaued(rows(90.0, 95.0, 95.2, 95.4), 0.3)  # the last two count
+    assert not plateaued(rows(95.0, 95.5, 95.6), 0.3)  # the first of the two gained 0.5
+    assert not plateaued(rows(95.0, 95.1), 0.3) and not plateaued(rows(95.2, 95.0, 94.8), None)
+
+
+def test_a_run_with_a_plateau_rule_stops_there_and_says_so(tiny_data, tmp_path):
+    options = TrainOptions(runs=1, epochs=10, verbose=0, score_maps=5, plateau=1000.0)
+    summary = train(tiny_data, tmp_path / "run", options, TINY)
+    run = summary["runs"][0]
+    assert run["stopped_by"] == "plateau" and run["epoch"] == 3  # the first three scored epochs
+    assert all("within_10" in row["test"]["cleaned"] for row in run["history"])
+
+
+def test_a_model_trained_on_from_its_shipped_self_keeps_every_stage():
+    from repro.nn.ship import continued_stages
+
+    shipped = {
+        "files": {"m.keras": "abc"},
+        "epochs": {"0": 2},
+        "wall_seconds": 10.0,
+        "trained_on": {"0": [[1, "Zen 3"]]},
+    }
+    entry = {
+        "files": {"m.keras": "def"},
+        "epochs": {"0": 3},
+        "wall_seconds": 5.0,
+        "trained_on": {"0": [[1, "Zen 5"]]},
+    }
+    stages = continued_stages(shipped, entry, {"init": {"sha256": "abc"}}, "m")
+    assert [s["epochs"] for s in stages] == [{"0": 2}, {"0": 3}]
+    assert [s["trained_on"]["0"][0][1] for s in stages] == ["Zen 3", "Zen 5"]
+    again = continued_stages(
+        {**entry, "stages": stages}, {**entry, "epochs": {"0": 4}}, {"init": {"sha256": "def"}}, "m"
+    )
+    assert len(again) == 3  # a third stage after the two
+    assert continued_stages(shipped, entry, {"init": {"sha256": "other"}}, "m") is None

@@ -308,6 +308,7 @@ def test_sigterm_during_a_long_plan_ends_the_node_within_a_second_cleanly(sessio
         ("occupied_thresh:=150", "got 150"),
         ("symmetries:=3", "parameter symmetries must be one of 1, 4, 8"),
         ("model:=", "Couldn't parse parameter override rule: '-p model:='"),
+        ("model:=fcn3d_10", "plans 3D maps, and the node plans on 2D occupancy grids"),
         ("--params-file", "Couldn't parse params file"),
     ],
 )

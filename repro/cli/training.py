@@ -42,6 +42,7 @@ def _train(args) -> int:
         path_weight=args.path_weight,
         pause_after=None if args.pause_after is None else 60 * args.pause_after,
         score_maps=args.score_maps,
+        plateau=args.plateau,
     )
     summary = train.train(args.data, args.out, options)
     if not summary["finished"]:
@@ -146,6 +147,14 @@ def add(sub) -> None:
         help="after each epoch, SR, OP and the share within 10%% of the optimum on the set's first N "
         "test maps, one view with and without the authors' clean-up, in the log and state.json "
         "(not in the paper: our choice)",
+    )
+    p.add_argument(
+        "--plateau",
+        type=float,
+        default=None,
+        metavar="POINTS",
+        help="with --score-maps: stop once two successive epochs each gained less than POINTS of "
+        "the share within 10%% with the clean-up (not in the paper: issue 68's rule for the 3D run)",
     )
     p.add_argument("--resume", action="store_true", help="continue killed runs, skip finished ones")
     p.add_argument(

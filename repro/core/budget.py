@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from repro.core.predictor import Predictor
+from repro.core.predictor import Layer
 
 # Not in the paper: our choice (issue 55). Seconds a plan may take by default (the API, repro plan
 # and the ROS node); past them the planner answers with its fallback (A*) or no path, and says why.
@@ -64,13 +64,8 @@ def check() -> None:
         budget.check()
 
 
-class Budgeted(Predictor):
+class Budgeted(Layer):
     """Another predictor whose every call first checks the current budget."""
-
-    def __init__(self, inner: Predictor):
-        self.inner = inner
-        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches, self.precision = inner.batches, inner.precision
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         check()

@@ -71,6 +71,7 @@ class MicroPredictor(Predictor):
         if self.input["dtype"] != np.int8 or self.output["dtype"] != np.int8:
             raise InputError(f"{model_path.name} is not a fully integer model (int8 input and output)")
         self.map_shape = tuple(int(v) for v in self.input["shape"][1:3])
+        self.dims = len(self.input["shape"]) - 2
 
     def infer_raw(self, x: np.ndarray) -> np.ndarray:
         """One encoded map (n, m, 3) float32 to the int8 output map (n, m), not dequantized."""

@@ -85,6 +85,7 @@ class OpenVINOPredictor(Predictor):
     def __init__(self, model_path, num_threads: int = 1, precision: str = "auto"):
         facts = LiteRTPredictor(model_path)  # the file's shape, batching and quantization
         self.path, self.map_shape, self.batches = facts.path, facts.map_shape, facts.batches
+        self.dims = facts.dims
         self.input, self.output = facts.input, facts.output
         self.precision = choose_precision(precision, self.input["dtype"] != np.float32)
         openvino = _openvino()

@@ -84,6 +84,20 @@ class Routed:
     graph_seconds: float = 0.0
 
 
+def check_dimension(predictor: Predictor, grid) -> None:
+    """A model of the other dimension is one line, before any pass: the model's dimension
+    (``Predictor.dims``, read when its file opened) and the map's, and what would plan it."""
+    dims = 3 if is_grid3d(grid) else 2
+    if predictor.dims is None or predictor.dims == dims:
+        return
+    layouts = {2: "(row, col)", 3: "(z, row, col)"}
+    other = "a 3D model such as fcn3d_10" if dims == 3 else "a 2D model such as fcn_20_general"
+    raise InputError(
+        f"{predictor.name} plans {predictor.dims}D maps {layouts[predictor.dims]}, and this map is "
+        f"{dims}D {tuple(np.shape(grid))}: plan it with {other}"
+    )
+
+
 def as_goals(grid: np.ndarray, goal) -> list:
     """``goal`` (one ``(row, col)`` or a list of them) as a checked list of points."""
     many = np.ndim(goal) == 2 or (
@@ -162,6 +176,7 @@ class Planner:
         ``goal`` may be several goals with one start (the journal's other direction, not in this
         paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
+        check_dimension(self.predictor, grid)
         if is_grid3d(grid):  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
             from repro.core.planner3d import plan_3d
 

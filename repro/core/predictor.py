@@ -10,6 +10,7 @@ subclass it; ``FunctionPredictor`` wraps a plain function (an oracle in tests). 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 from functools import cached_property
@@ -32,6 +33,7 @@ class Predictor:
     precision: str | None = None  # the arithmetic: "f32", "bf16" or "int8"; None where unknown
     map_shape: tuple[int, int] | None = None  # the shape a fixed-size file takes; None: any
     batches: bool = True  # whether a batch of maps runs in one call
+    dims: int | None = None  # the maps it plans: 2 (row, col) or 3 (z, row, col); None: unknown
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError
@@ -112,14 +114,76 @@ def fixed_shape_error(predictor: Predictor, shape) -> InputError:
     )
 
 
-class Padded(Predictor):
-    """A fixed-size file on smaller maps: each map padded with obstacles to the file's shape (as
-    the windows pad theirs), its output cut back. Maps of the file's shape pass as they are."""
+def _inner(name: str):
+    return property(lambda self: getattr(self.inner, name), doc=f"the inner predictor's {name}")
+
+
+class Layer(Predictor):
+    """A predictor around another, ``inner``: every fact of the model (its file, runtime, shape,
+    batching, arithmetic, dimension, sidecar) is the inner one's, and ``each_view`` passes its
+    views on. Each cross-cutting layer (``Padded``, ``Counted``, ``repro.core.budget.Budgeted``,
+    ``repro.core.views.Views``, ``Kept``) is the few lines it adds on top."""
+
+    path, backend, map_shape = _inner("path"), _inner("backend"), _inner("map_shape")
+    batches, precision, dims = _inner("batches"), _inner("precision"), _inner("dims")
+    planning, sha256 = _inner("planning"), _inner("sha256")
 
     def __init__(self, inner: Predictor):
         self.inner = inner
-        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches, self.precision = inner.batches, inner.precision
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.inner(x)
+
+    def each_view(self, x: np.ndarray, symmetries=None) -> np.ndarray:
+        return self.inner.each_view(x, symmetries)
+
+
+class Kept(Layer):
+    """``inner`` whose outputs are kept and given again for the same maps (``__call__``, and
+    ``each_view`` with the same views): the newest ``entries`` of them, within ``budget_bytes``.
+    The one cache of the predictor's layers: ``make paper``'s averaged and chosen readings of the
+    same maps, and the 3D table's readings of the same passes, predict once. Over a ``Views`` of
+    several views, ``__call__`` averages the kept ``each_view`` as ``Views`` does (float64, then
+    float32), so a reading scores the same whichever came first."""
+
+    count = property(lambda self: getattr(self.inner, "count", 1), doc="the inner views' count")
+
+    def __init__(self, inner: Predictor, budget_bytes: int = 1 << 30, entries: int | None = None):
+        super().__init__(inner)
+        self.budget, self.entries, self.hits = budget_bytes, entries, 0
+        self._kept: dict = {}
+
+    def _get(self, key, compute) -> np.ndarray:
+        if key in self._kept:
+            self.hits += 1
+            self._kept[key] = self._kept.pop(key)  # the newest last
+            return self._kept[key]
+        out = self._kept[key] = compute()
+        while len(self._kept) > 1 and (
+            (self.entries is not None and len(self._kept) > self.entries)
+            or sum(v.nbytes for v in self._kept.values()) > self.budget
+        ):
+            self._kept.pop(next(iter(self._kept)))
+        return out
+
+    @staticmethod
+    def _key(kind: str, x: np.ndarray, symmetries=None) -> tuple:
+        x = np.ascontiguousarray(x, dtype=np.float32)
+        views = None if symmetries is None else tuple(symmetries)
+        return kind, views, x.shape, hashlib.sha256(x.tobytes()).digest()
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        if self.count > 1:
+            return np.mean(self.each_view(x), axis=0, dtype=np.float64).astype(np.float32)
+        return self._get(self._key("call", x), lambda: self.inner(x))
+
+    def each_view(self, x: np.ndarray, symmetries=None) -> np.ndarray:
+        return self._get(self._key("views", x, symmetries), lambda: self.inner.each_view(x, symmetries))
+
+
+class Padded(Layer):
+    """A fixed-size file on smaller maps: each map padded with obstacles to the file's shape (as
+    the windows pad theirs), its output cut back. Maps of the file's shape pass as they are."""
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         rows, cols = x.shape[1:3]
@@ -138,14 +202,12 @@ def as_predictor(predictor) -> Predictor:
     return predictor if isinstance(predictor, Predictor) else FunctionPredictor(predictor)
 
 
-class Counted(Predictor):
+class Counted(Layer):
     """Another predictor, with the maps it predicted, its calls and the seconds it spent counted."""
 
     def __init__(self, inner: Predictor):
-        self.inner = inner
-        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches, self.maps, self.calls, self.seconds = inner.batches, 0, 0, 0.0
-        self.precision = inner.precision
+        super().__init__(inner)
+        self.maps, self.calls, self.seconds = 0, 0, 0.0
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self._counted(self.inner, x)

@@ -20,7 +20,7 @@ import numpy as np
 
 from repro.config import SYMMETRY_COUNTS
 from repro.core.memory import check_memory
-from repro.core.predictor import Predictor
+from repro.core.predictor import Layer, Predictor
 from repro.files import InputError
 
 
@@ -50,7 +50,7 @@ def cell_maps(shape, symmetry: int):
     return forward, back
 
 
-class Views(Predictor):
+class Views(Layer):
     """``inner``'s output averaged over ``count`` symmetric views of each map.
 
     The views of a batch go through ``inner`` as one batch per view shape (a square map: one
@@ -62,9 +62,8 @@ class Views(Predictor):
             raise InputError(
                 f"--symmetries must be one of {', '.join(map(str, SYMMETRY_COUNTS))}, got {count}"
             )
-        self.inner, self.count = inner, count
-        self.path, self.backend, self.map_shape = inner.path, inner.backend, inner.map_shape
-        self.batches, self.precision = inner.batches, inner.precision
+        super().__init__(inner)
+        self.count = count
         if count > 1 and inner.map_shape is not None and inner.map_shape[-2] != inner.map_shape[-1]:
             raise InputError(f"{inner.name} takes {inner.map_shape} maps only: its turned views do not fit")
 

@@ -28,6 +28,7 @@ class KerasPredictor(Predictor):
         self.path = Path(path) if path is not None else None
 
         rank = len(model.input_shape)  # 4: 2D maps, 5: 3D maps (issue 56)
+        self.dims = rank - 2
 
         @tf.function(
             input_signature=[tf.TensorSpec([None] * (rank - 1) + [3], tf.float32)], reduce_retracing=True

@@ -49,6 +49,17 @@ def cpu_segments(state: dict) -> list:
     return segments
 
 
+def plateaued(history: list, points: float | None) -> bool:
+    """Whether the last two epochs each gained less than ``points`` of the share within 10% with
+    the clean-up on the scored test maps (``--score-maps``); False before three scored epochs."""
+    if points is None:
+        return False
+    shares = [row["test"]["cleaned"]["within_10"] for row in history if "test" in row]
+    if len(shares) < 3:
+        return False
+    return all(later - earlier < points for earlier, later in zip(shares[-3:], shares[-2:]))
+
+
 def save_best_weights(model, path: Path) -> None:
     """Layer weights only (2.8 MB): Keras' ``save_weights`` would add 5.7 MB of Adam state."""
     buffer = io.BytesIO()

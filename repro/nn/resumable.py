@@ -19,7 +19,7 @@ import keras
 
 from repro.files import atomic_path, atomic_write_json
 from repro.nn.backend import device
-from repro.nn.record import BEST_WEIGHTS, PARTIAL, save_best_weights
+from repro.nn.record import BEST_WEIGHTS, PARTIAL, plateaued, save_best_weights
 
 
 def atomic_save_model(model: keras.Model, path: Path) -> None:
@@ -38,6 +38,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         pause_at: float | None = None,
         backup_seconds: float | None = None,
         score=None,
+        plateau: float | None = None,
     ):
         super().__init__()
         self.run_dir, self.patience, self.state = run_dir, patience, state
@@ -49,8 +50,9 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         self.resumed = dict(state.get("partial") or {})
         # An epoch's seconds mean little without the machine: a run spanning sessions changes CPUs.
         self.cpu = device()
-        # score(model) -> dict after each epoch, kept in its history row (repro.nn.epoch_score)
-        self.score = score
+        # score(model) -> dict after each epoch, kept in its history row (repro.nn.epoch_score);
+        # plateau: stop where its figure gained less than that two epochs running (train.plateaued)
+        self.score, self.plateau = score, plateau
 
     def on_train_begin(self, logs=None):
         self.clock = self.backed_up = time.perf_counter()
@@ -107,7 +109,7 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
             f"{seconds:.1f}s",
             flush=True,
         )
-        if state["wait"] >= self.patience:
+        if state["wait"] >= self.patience or plateaued(state["history"], self.plateau):
             self.model.stop_training = True
         elif self.pause_at is not None and now >= self.pause_at and state["best_epoch"] == state["epoch"]:
             # The checkpoint is now the best epoch, so it alone (with state.json) carries the run.

@@ -89,11 +89,59 @@ def ship(
         "hardware": summary.get("hardware"),
         # [first epoch, CPU] segments, null where a run's epochs predate the record (cpu_segments)
         "trained_on": {str(r["run"]): cpu_segments(r) for r in summary["runs"]},
+        **scored_epochs(summary),
         **kept,
     }
+    stages = continued_stages(shipped, manifest["models"][name], summary, name)
+    if stages:
+        manifest["models"][name]["stages"] = stages
     manifest["bytes_note"] = BYTES_NOTE
     atomic_write_json(manifest_file, manifest)
     return manifest["models"][name]
+
+
+# What a stage of training records: its set, epochs, stop, start, arithmetic, time and CPU.
+STAGE_FIELDS = (
+    "dataset",
+    "dataset_sha256",
+    "best_val_accuracy",
+    "epochs",
+    "best_epochs",
+    "stopped_by",
+    "init",
+    "precision",
+    "wall_seconds",
+    "hardware",
+    "trained_on",
+    "scored_epochs",
+)
+
+
+def scored_epochs(summary: dict) -> dict:
+    """Each epoch's figure on the test maps where the run scored its epochs (``--score-maps``):
+    ``{"scored_epochs": {run: [{epoch, seconds, val_accuracy, test}, ...]}}``, else nothing."""
+    scored = {
+        str(r["run"]): [
+            {k: row[k] for k in ("epoch", "seconds", "val_accuracy", "test") if k in row}
+            for row in r["history"]
+            if "test" in row
+        ]
+        for r in summary["runs"]
+    }
+    return {"scored_epochs": scored} if any(scored.values()) else {}
+
+
+def continued_stages(shipped: dict | None, entry: dict, summary: dict, name: str) -> list | None:
+    """A run that started from the shipped model of the same name (``--init`` with its file)
+    trained it on: the model's stages, the shipped entry's own (its ``stages``, or the entry
+    itself as the first) and then this run's; None for a model trained from anything else."""
+    if shipped is None:
+        return None
+    started = (summary.get("init") or {}).get("sha256")
+    if started is None or started != shipped.get("files", {}).get(f"{name}.keras"):
+        return None
+    earlier = shipped.get("stages") or [{k: shipped[k] for k in STAGE_FIELDS if k in shipped}]
+    return [*earlier, {k: entry[k] for k in STAGE_FIELDS if k in entry}]
 
 
 def shipped_tie_break(summary: dict) -> str:

@@ -39,7 +39,14 @@ from repro.files import (
 )
 from repro.nn.backend import device, distribution_strategy, hardware
 from repro.nn.model import build_model, compile_model, dims_of, load_model, network_of, strip_optimizer
-from repro.nn.record import BEST_WEIGHTS, finished_state, load_best_weights, new_state, save_best_weights
+from repro.nn.record import (
+    BEST_WEIGHTS,
+    finished_state,
+    load_best_weights,
+    new_state,
+    plateaued,
+    save_best_weights,
+)
 from repro.nn.resumable import PARTIAL, ResumableEarlyStopping, atomic_save_model
 from repro.registry import model_name, model_name_3d
 
@@ -95,6 +102,10 @@ class TrainOptions:
     # one view with and without the authors' clean-up, in the epoch's history row and the log
     # (repro.nn.epoch_score; None: not scored). Not in the paper: our choice (issue 68).
     score_maps: int | None = None
+    # Stop once two successive epochs each gained less than this many points of that figure's
+    # share within 10% with the clean-up (None: no such stop). Not in the paper: issue 68's rule
+    # for the 3D run, whose epochs are hours on a CPU while early stopping waits ten of them.
+    plateau: float | None = None
 
 
 def auto_precision() -> str:
@@ -277,9 +288,16 @@ def train_run(
         keep = len(x_val) - len(x_val) % replicas
         x_val, y_val = x_val[:keep], y_val[:keep]
     stopper = ResumableEarlyStopping(
-        run_dir, config.patience, state, pause_at, options.backup_seconds, score=score
+        run_dir,
+        config.patience,
+        state,
+        pause_at,
+        options.backup_seconds,
+        score=score,
+        plateau=options.plateau,
     )
-    if state["wait"] < config.patience and state["epoch"] < options.epochs:
+    flat = plateaued(state["history"], options.plateau)
+    if state["wait"] < config.patience and state["epoch"] < options.epochs and not flat:
         model.fit(
             x_train,
             y_train,
@@ -295,7 +313,13 @@ def train_run(
     if stopper.paused:
         return state  # unfinished: --resume continues from its checkpoint
     state["finished"] = True
-    state["stopped_by"] = "early stopping" if state["wait"] >= config.patience else "epoch cap"
+    state["stopped_by"] = (
+        "early stopping"
+        if state["wait"] >= config.patience
+        else "plateau"
+        if plateaued(state["history"], options.plateau)
+        else "epoch cap"
+    )
     atomic_write_json(state_file, state)
     (run_dir / "checkpoint.keras").unlink(missing_ok=True)
     return state

@@ -20,12 +20,10 @@ import json
 import pickle
 import shutil
 import time
-from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
 
-from repro.core.predictor import Predictor
 from repro.files import atomic_write_bytes, atomic_write_json, sha256_file
 
 CELLS = ".cells"
@@ -103,34 +101,3 @@ class CellStore:
         """The job is done: its cells served their one purpose, resuming it."""
         if self.folder is not None:
             shutil.rmtree(self.folder, ignore_errors=True)
-
-
-class Remembered(Predictor):
-    """A ``repro.core.views.Views`` whose ``each_view`` outputs are kept for the last
-    ``budget_bytes``: the averaged reading and the chosen one of the same maps predict once.
-
-    ``__call__`` averages ``each_view`` as ``Views`` does (float64, then float32), so a reading
-    scores the same whichever came first."""
-
-    def __init__(self, views, budget_bytes: int = 1 << 30):
-        self.views, self.count, self.budget = views, views.count, budget_bytes
-        self.path, self.backend, self.map_shape = views.path, views.backend, views.map_shape
-        self.batches, self.precision = views.batches, views.precision
-        self._kept: OrderedDict[bytes, np.ndarray] = OrderedDict()
-        self.hits = 0
-
-    def each_view(self, x: np.ndarray) -> np.ndarray:
-        x = np.ascontiguousarray(x, dtype=np.float32)
-        key = hashlib.sha256(repr(x.shape).encode() + x.tobytes()).digest()
-        if key in self._kept:
-            self.hits += 1
-            self._kept.move_to_end(key)
-            return self._kept[key]
-        out = self.views.each_view(x)
-        self._kept[key] = out
-        while sum(v.nbytes for v in self._kept.values()) > self.budget and len(self._kept) > 1:
-            self._kept.popitem(last=False)
-        return out
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return np.mean(self.each_view(x), axis=0, dtype=np.float64).astype(np.float32)

@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from repro.core.predictor import Kept
 from repro.core.views import Views
 from repro.data.dataset import Dataset
 from repro.paper import evaluate
-from repro.paper.cells import CellStore, Remembered
+from repro.paper.cells import CellStore
 
 THREADS = 2  # LiteRT threads for the batches of make paper (the machines here have 2 cores)
 
@@ -30,7 +31,7 @@ class Scorer:
     def __init__(self, cells: Path | None = None):
         """``cells``: the folder that keeps the costly cells until ``finish`` (None: memory only)."""
         self._predictors: dict[Path, evaluate.Predictor] = {}
-        self._remembered: dict[tuple, Remembered] = {}
+        self._remembered: dict[tuple, Kept] = {}
         self._outcomes: dict[tuple, dict] = {}
         self._sets: dict[tuple, Dataset] = {}
         self.cells = CellStore(cells)
@@ -122,7 +123,7 @@ class Scorer:
             return self.predictor(model_path)
         key = (Path(model_path).resolve(), symmetries)
         if key not in self._remembered:  # the tables ask for one model's readings in a row
-            self._remembered = {key: Remembered(self.predictor(model_path, symmetries))}
+            self._remembered = {key: Kept(self.predictor(model_path, symmetries))}
         return self._remembered[key]
 
     def finish(self) -> None:

@@ -28,7 +28,7 @@ from repro.core.grid import encode_batch
 from repro.core.grid3d import path_length3
 from repro.core.metrics import scored
 from repro.core.planner import Planner, PlanOptions
-from repro.core.predictor import Predictor
+from repro.core.predictor import Kept
 from repro.core.reconstruct import Cleanup
 from repro.core.walk3d import reconstruct_path3
 from repro.data.dataset import build, default_seed, split_bounds
@@ -60,24 +60,6 @@ def shipped_3d(models_dir) -> Path | None:
     return path if path.is_file() else None
 
 
-class LastOutput(Predictor):
-    """``inner`` that keeps its last two calls' outputs: the chosen reading's view 0 is the map as
-    it is, the pass the one-view reading has just made, and the cleaned chosen reading asks for
-    the same two passes (view 0, the other views' batch) again, so none is made twice."""
-
-    def __init__(self, inner: Predictor):
-        self.inner, self.path, self.backend = inner, inner.path, inner.backend
-        self.map_shape, self.batches, self.precision = inner.map_shape, inner.batches, inner.precision
-        self._kept: dict = {}
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        key = (x.shape, np.ascontiguousarray(x, dtype=np.float32).tobytes())
-        if key not in self._kept:
-            self._kept = {k: v for k, v in list(self._kept.items())[-1:]}  # the newest stays
-            self._kept[key] = self.inner(x)
-        return self._kept[key]
-
-
 def evaluate_size(
     predictor,
     data,
@@ -93,7 +75,9 @@ def evaluate_size(
     both readings once more with the clean-up, from the same passes (``"cleaned"``)."""
     cleanup = Cleanup.parse(cleanup)
     x = encode_batch(data.maps, data.starts, data.goals)
-    shared = LastOutput(predictor)
+    # the chosen reading's view 0 is the map as it is, the pass the one-view reading has just
+    # made, and the cleaned reading asks for the same two passes again: each is made once
+    shared = Kept(predictor, entries=2)
     options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=cleanup)
     planner = Planner(shared, options)
     cleaned_options = PlanOptions(symmetries=symmetries, views=views, fallback=None, cleanup=Cleanup.PATH)

@@ -141,7 +141,13 @@ class PlannerNode(Node):
             budget=float(s["budget"]) or None,
         )
         # no shape: a name picks its resizable file, and the default is the general model's
-        return Planner(open_model(s["model"] or None, (0, 0), int(s["threads"]), s["runtime"]), options)
+        predictor = open_model(s["model"] or None, (0, 0), int(s["threads"]), s["runtime"])
+        if predictor.dims == 3:  # refused at start, not on the first request (issue 66)
+            raise InputError(
+                f"parameter model: {predictor.name} plans 3D maps, and the node plans on 2D "
+                "occupancy grids: give a 2D model (the default is fcn_20_general)"
+            )
+        return Planner(predictor, options)
 
     def on_map(self, message: OccupancyGrid) -> None:
         info = message.info
