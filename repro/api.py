@@ -110,7 +110,7 @@ def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
             return found
     if path.name and (export_dir / path.name).is_file() and path.suffix in (".tflite", ".keras"):
         return _relative(export_dir / path.name)
-    shipped = sorted({p.name.split("_float32")[0] for p in export_dir.glob("fcn_*_float32*.tflite")})
+    shipped = sorted({p.name.split("_float32")[0] for p in export_dir.glob("fcn*_float32*.tflite")})
     names = f": {', '.join(shipped)} (give one by name)" if shipped else ""
     raise InputError(f"model file {model} does not exist; the shipped models are in {export_dir}{names}")
 

@@ -103,3 +103,26 @@ def test_the_cli_takes_seconds_or_none(tmp_path, capsys):
     assert run(capsys, *argv, "--budget", "none")[0] == 0
     code, _, err = run(capsys, *argv, "--budget", "0")
     assert code == 2 and "positive number of seconds or none" in err
+
+
+def test_a_3d_plan_keeps_its_budget_and_its_cancel_between_passes():
+    from tests.oracle import oracle3d
+
+    calls = []
+
+    def slow3d(x):
+        calls.append(len(x))
+        time.sleep(0.3)
+        return oracle3d(x, when=lambda start, goal: False)  # nothing drawn: every view is asked
+
+    grid = np.zeros((6, 6, 6), np.uint8)
+    options = PlanOptions(symmetries=8, budget=0.1, fallback="astar")
+    result = Planner(FunctionPredictor(slow3d), options).plan(grid, [(0, 0, 0)], (5, 5, 5))
+    path = result.paths[0]
+    # view 0 alone, then the budget is past: no second pass, A*'s path and the reason
+    assert len(calls) == 1 and path.source == "astar" and path.reason == "past the time budget of 0.1 s"
+    planner = Planner(FunctionPredictor(slow3d), PlanOptions(symmetries=8, budget=None, fallback="astar"))
+    planner.cancel = threading.Event()
+    planner.cancel.set()
+    cancelled = planner.plan(grid, [(0, 0, 0)], (5, 5, 5)).paths[0]
+    assert cancelled.path is None and cancelled.reason == "cancelled"  # no A* after a cancel

@@ -210,6 +210,7 @@ def test_a_shipped_model_is_named_from_any_folder(tmp_path):
         assert json.loads(done.stdout)["model"].endswith("fcn_10_float32.tflite")
     done = subprocess.run([*argv, "--goal", "9,9", "--model", "fcn_99"], capture_output=True, text=True)
     assert done.returncode == 2 and "the shipped models are in" in done.stderr and "fcn_10" in done.stderr
+    assert "fcn3d_10" in done.stderr  # the 3D model is listed too (issue 66)
 
 
 def test_the_api_takes_integer_points_and_arrays_and_refuses_the_rest():

@@ -24,6 +24,10 @@ def test_the_base_install_is_numpy_and_litert_and_installs_the_default_models():
 
     for shape in ((10, 10), (15, 15), (20, 20), (12, 17)):  # every file the default can pick is installed
         assert f"export/{default_model(shape).name}" in files
+    from repro.api import model_3d
+
+    for shape in ((10, 10, 10), (6, 7, 8)):  # and the 3D model's, for a (z, row, col) map (issue 66)
+        assert f"export/{model_3d(shape).name}" in files
 
 
 def run_blocked(*argv: str, cwd=None) -> subprocess.CompletedProcess:

@@ -204,9 +204,29 @@ def test_the_node_plans_on_a_published_map_in_metres_and_keeps_serving(session):
         rclpy.spin_once(client_node, timeout_sec=0.2)
     assert not request(client_node, client, START, GOAL, geometry).poses
     assert "no map: the last one was refused" in log.read_text()
+    # a NaN in the origin passes every comparison: refused by name (issue 66)
+    nan = occupancy(FIRST)
+    nan.info.origin.orientation.w = float("nan")
+    publish_map(client_node, nan)
+    end = time.monotonic() + 30
+    while log.read_text().count("map refused") < 2 and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    assert "the map's orientation w is nan, not a finite number" in log.read_text()
+    assert not request(client_node, client, START, GOAL, geometry).poses
     publish_map(client_node, SECOND)
     wait_for_map(client_node, client, geometry, log, 3)
     assert request(client_node, client, START, GOAL, geometry).poses
+    # a map past the window: its route graph is built when it arrives (issue 64), and used
+    wide = [row * 3 for row in SECOND]  # 48 x 8 cells
+    publish_map(client_node, wide)
+    end = time.monotonic() + 30
+    while "route graph:" not in log.read_text() and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    assert "map 48x8 cells" in log.read_text() and "clusters of 10, built in" in log.read_text()
+    far = MapGeometry(RESOLUTION, *ORIGIN, 8, 48)
+    cells = cells_of(request(client_node, client, (1, 2), (6, 44), far), far)
+    assert is_legal_path(known(wide), cells, (1, 2), (6, 44))
+    assert "plan (1, 2) -> (6, 44):" in log.read_text() and "(fcn, route graph)" in log.read_text()
     del first
 
 

@@ -103,6 +103,8 @@ def test_colour_is_the_mean_of_the_channels(tmp_path):
         ({"resolution": "true"}, "resolution must be a number, got True"),
         ({"occupied_thresh": "high"}, "occupied_thresh must be a number"),
         ({"origin": "[0.0, 0.0]"}, r"origin is \[x, y, yaw\]"),
+        ({"resolution": ".nan"}, "resolution must be a finite number"),
+        ({"resolution": "1e"}, "resolution must be a number, got '1e'"),
     ],
 )
 def test_a_yaml_map_it_cannot_read_faithfully_is_one_line(tmp_path, meta, message):
@@ -180,3 +182,26 @@ def test_trinary_mode_averages_alpha_into_the_colour_as_map_server_does(tmp_path
     assert read_yaml(write_map(tmp_path, rgba, "RGBA")).values.tolist() == [[-1, 0, 100]]
     grey_alpha = np.array([[[255, 0], [255, 255]]], np.uint8)
     assert read_yaml(write_map(tmp_path, grey_alpha, "LA")).values.tolist() == [[-1, 0]]
+    # by hand, map_io's (R + G + B + A) / 4 of a grey pixel, (3 grey + alpha) / 4 (issue 66):
+    # (0, 255) an opaque black wall: 63.75, p = 0.75, occupied; (255, 100): 216.25, p = 0.152,
+    # free (the half-and-half rule read both as unknown, p = 0.5 and 0.304)
+    walls = np.array([[[0, 255], [255, 100]]], np.uint8)
+    assert read_yaml(write_map(tmp_path, walls, "LA")).values.tolist() == [[100, 0]]
+    # a palette picture with a transparent colour: that colour's alpha is 0
+    from PIL import Image
+
+    palette = Image.new("P", (2, 1))
+    palette.putpalette([0, 0, 0, 255, 255, 255] + [0] * 762)
+    palette.putdata([0, 1])
+    palette.info["transparency"] = 1  # white is transparent: (765 + 0) / 4 = 191.25, unknown
+    palette.save(tmp_path / "p.png", transparency=1)
+    (tmp_path / "p.yaml").write_text("image: p.png\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    assert read_yaml(str(tmp_path / "p.yaml")).values.tolist() == [[100, -1]]
+
+
+@pytest.mark.parametrize(
+    "written, read", [("5e-2", 0.05), ("1E3", 1000.0), (".5", 0.5), ("+2", 2.0), ("2.", 2.0)]
+)
+def test_yaml_numbers_are_read_as_map_servers_yaml_cpp_reads_them(tmp_path, written, read):
+    # PyYAML (YAML 1.1) takes "5e-2" and "+2" for strings; yaml-cpp, map_server's, for numbers
+    assert read_yaml(write_map(tmp_path, GREYS, resolution=written)).geometry.resolution == read

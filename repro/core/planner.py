@@ -180,7 +180,7 @@ class Planner:
         if is_grid3d(grid):  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
             from repro.core.planner3d import plan_3d
 
-            return plan_3d(self.predictor, options, grid, starts, goal)
+            return plan_3d(self.predictor, options, grid, starts, goal, self.cancel)
         grid = check_grid(grid)
         starts = check_points(grid, starts, "start")
         goals = as_goals(grid, goal)

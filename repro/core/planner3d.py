@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from repro.core.astar3d import astar3d, reachable3
+from repro.core.budget import CANCELLED, Budget, Budgeted, OverBudget, running
 from repro.core.choose import chosen_path, unbeatable
 from repro.core.grid import Movement
 from repro.core.grid3d import check_grid3, check_point3, encode3, path_length3
@@ -45,8 +46,11 @@ def check_options_3d(options) -> None:
             raise InputError(f"a 3D map takes no {what}")
 
 
-def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
-    """Paths from each start to ``goal`` on a (z, rows, cols) ``grid`` (1 = obstacle)."""
+def plan_3d(predictor, options, grid, starts, goal, cancel=None) -> PlanResult:
+    """Paths from each start to ``goal`` on a (z, rows, cols) ``grid`` (1 = obstacle), within
+    ``options.budget`` seconds and until ``cancel`` (a ``threading.Event``) is set, checked before
+    every network pass as in 2D (``repro.core.budget``): past it the fallback's path or none,
+    with the reason."""
     check_options_3d(options)
     grid = check_grid3(grid)
     if isinstance(starts, np.ndarray):
@@ -59,14 +63,18 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
     goal = check_point3(grid, goal, "goal")
     walked = list(dict.fromkeys(s for s in starts if s != goal))
     reading = options.views if options.symmetries > 1 else None
-    counted = Counted(Views(predictor, options.symmetries))
+    counted = Counted(Views(Budgeted(predictor), options.symmetries))
     clock = time.perf_counter()
-    prediction, found, winners = np.zeros(grid.shape, np.float32), {}, {}
+    prediction, found, winners, stopped = np.zeros(grid.shape, np.float32), {}, {}, None
     if walked:
-        prediction, found, winners = _walk(counted, grid, walked, goal, options, reading)
+        try:
+            with running(Budget(options.budget, cancel)):
+                prediction, found, winners = _walk(counted, grid, walked, goal, options, reading)
+        except OverBudget as error:  # every path of the plan is the fallback's, or none
+            stopped, found = str(error), dict.fromkeys(walked)
     total = time.perf_counter() - clock
     cut_off = set()
-    if any(p is None for p in found.values()) and not options.compare:
+    if any(p is None for p in found.values()) and not options.compare and stopped is None:
         cut_off = set(walked) - reachable3(grid, goal)
     results = []
     for start in starts:
@@ -77,7 +85,8 @@ def plan_3d(predictor, options, grid, starts, goal) -> PlanResult:
         result = PathResult(start, path, "fcn" if path else None, goal=goal)
         result.unreachable = start in cut_off
         result.view = winners.get(start) if path else None
-        if options.compare or (options.fallback and path is None):
+        result.reason = stopped
+        if stopped != CANCELLED and (options.compare or (options.fallback and path is None)):
             optimum = astar3d(grid, start, goal)
             result.astar_length = path_length3(optimum) if optimum else math.inf
             result.unreachable = optimum is None

@@ -18,6 +18,8 @@ map (non-zero yaw) is refused. PyYAML parses the YAML (the ``maps`` extra).
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,25 +67,25 @@ def read_yaml(path, unknown: str = "obstacle") -> RosMap:
         raise InputError(f"{path}: its image {image_path} is not a regular file (a pipe or a device)")
     if not image_path.is_file():
         raise InputError(f"{path}: its image {image_path} does not exist")
-    grey, alpha, colours = _pixels(image_path)
-    values = occupancy_values(grey, alpha, meta, colours)
+    grey, alpha = _pixels(image_path)
+    values = occupancy_values(grey, alpha, meta)
     grid, unknown_cells = occupancy_grid(values, unknown=unknown)
     origin = meta["origin"]
     geometry = MapGeometry(meta["resolution"], origin[0], origin[1], *grid.shape)
     return RosMap(values, grid, unknown_cells, unknown, geometry)
 
 
-def occupancy_values(grey: np.ndarray, alpha: np.ndarray | None, meta: dict, colours: int = 3) -> np.ndarray:
-    """map_server's occupancy value of each pixel (grey and alpha 0-255; ``colours``: the
-    picture's colour channels, 1 grey or 3)."""
+def occupancy_values(grey: np.ndarray, alpha: np.ndarray | None, meta: dict) -> np.ndarray:
+    """map_server's occupancy value of each pixel (grey, the mean of its colour, and alpha, 0-255)."""
     if meta["mode"] == "raw":
         values = grey.round().astype(np.int16)
         values[values > 100] = -1
         return values
     if meta["mode"] == "trinary" and alpha is not None:
-        # map_server averages every channel, alpha too, in trinary mode (its image_loader:
-        # avg_channels is all of them there), so a transparent white pixel reads as grey
-        grey = (grey * colours + alpha) / (colours + 1)
+        # map_server averages every channel, alpha too, in trinary mode (nav2's map_io and ROS
+        # 1's image_loader read each pixel as R, G, B and alpha, a grey picture's grey thrice), so
+        # a transparent white pixel reads as grey and an opaque black one as a wall (issue 66)
+        grey = (3 * grey + alpha) / 4
     p = grey / 255.0 if meta["negate"] else (255.0 - grey) / 255.0
     occupied, free = meta["occupied_thresh"], meta["free_thresh"]
     values = np.full(grey.shape, -1, np.int16)
@@ -131,16 +133,26 @@ def _metadata(path: Path) -> dict:
     return meta
 
 
+# A number as map_server's yaml-cpp reads one (a C++ stream's double): PyYAML reads YAML 1.1,
+# where "5e-2" (no dot) and "+2" are strings, yaml-cpp reads them as numbers (issue 66).
+CPP_DOUBLE = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+
+
 def _number(path: Path, key: str, value) -> float:
-    """A YAML number (YAML's true and false are no numbers here), or one line naming the key."""
+    """A YAML number as map_server reads it (YAML's true and false are no numbers here, nor is
+    anything not finite), or one line naming the key."""
+    if isinstance(value, str) and CPP_DOUBLE.fullmatch(value.strip()):
+        value = float(value.strip())
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise InputError(f"{path}: {key} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise InputError(f"{path}: {key} must be a finite number, got {value!r}")
     return float(value)
 
 
-def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
-    """Grey (the mean of the colour channels, 0-255), alpha (0-255, None where the picture has
-    none) and the count of colour channels (1 for grey, 3 for colour)."""
+def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Grey (the mean of the colour channels, 0-255) and alpha (0-255, None where the picture
+    has none: an alpha band, or a palette's or a grey picture's transparent colour)."""
     from PIL import Image, UnidentifiedImageError
 
     try:
@@ -150,9 +162,8 @@ def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
                 # 16-bit grey: Pillow holds a PNG's or a PGM's levels on 0-65535 (a PGM's maxval
                 # scaled to it); convert() would clip them to 0-255, so every dark wall turned
                 # white. Scaled by the white level instead, Netpbm's rule.
-                return np.asarray(image, dtype=np.float64) * 255.0 / 65535.0, None, 1
+                return np.asarray(image, dtype=np.float64) * 255.0 / 65535.0, None
             has_alpha = "A" in image.getbands() or "transparency" in image.info
-            colours = 1 if image.mode in ("L", "LA", "1") else 3
             mode = "RGBA" if has_alpha else "RGB"
             pixels = np.asarray(image.convert(mode), dtype=np.float64)
     except Image.DecompressionBombError:
@@ -161,4 +172,4 @@ def _pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None, int]:
     except (UnidentifiedImageError, OSError, SyntaxError):
         raise InputError(f"map image {path} is not a readable picture") from None
     grey = pixels[..., :3].mean(axis=2)
-    return grey, (pixels[..., 3] if has_alpha else None), colours
+    return grey, (pixels[..., 3] if has_alpha else None)

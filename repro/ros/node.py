@@ -152,7 +152,12 @@ class PlannerNode(Node):
     def on_map(self, message: OccupancyGrid) -> None:
         info = message.info
         try:
-            q = info.origin.orientation
+            q, p = info.origin.orientation, info.origin.position
+            fields = {"resolution": info.resolution, "origin x": p.x, "origin y": p.y, "origin z": p.z}
+            fields.update({f"orientation {k}": getattr(q, k) for k in "xyzw"})
+            for name, value in fields.items():  # a NaN passes every comparison below (issue 66)
+                if not math.isfinite(value):
+                    raise InputError(f"the map's {name} is {value}, not a finite number")
             if abs(yaw_of(q.x, q.y, q.z, q.w)) > 1e-9:
                 raise InputError("a map rotated in its frame (non-zero yaw) is not read")
             values = np.asarray(message.data, np.int16).reshape(info.height, info.width)[::-1]
@@ -226,7 +231,8 @@ class PlannerNode(Node):
         path.poses[-1].pose.orientation = goal_pose.pose.orientation
         self.get_logger().info(
             f"plan {start} -> {goal}: {len(found.path) - 1} steps, "
-            f"{found.length * self.geometry.resolution:.3f} m ({found.source})"
+            f"{found.length * self.geometry.resolution:.3f} m ({found.source}"
+            + (f", route {found.route})" if found.route else ")")
         )
         return path
 
