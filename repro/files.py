@@ -127,7 +127,10 @@ def atomic_write_bytes(path, data: bytes) -> None:
 
 
 def atomic_write_json(path, obj) -> None:
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+    """``obj`` as strict JSON (``json_ready``: a NaN or an infinity is null, never the ``NaN``
+    that JSON parsers refuse), written atomically."""
+    text = json.dumps(json_ready(obj), indent=2, sort_keys=True, allow_nan=False)
+    atomic_write_bytes(path, (text + "\n").encode())
 
 
 def read_json(path, what: str) -> dict:

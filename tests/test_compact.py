@@ -107,3 +107,27 @@ def test_a_model_trained_on_from_its_shipped_self_keeps_every_stage():
     )
     assert len(again) == 3  # a third stage after the two
     assert continued_stages(shipped, entry, {"init": {"sha256": "other"}}, "m") is None
+
+
+def test_non_finite_numbers_are_refused_and_a_loss_gone_non_finite_stops_the_run(tiny_data, tmp_path):
+    import math
+
+    with pytest.raises(InputError, match="--path-weight must be a positive finite number, got inf"):
+        train(tiny_data, tmp_path / "a", TrainOptions(runs=1, epochs=1, path_weight=math.inf), TINY)
+    with pytest.raises(InputError, match="--plateau must be a finite number"):
+        train(tiny_data, tmp_path / "b", TrainOptions(runs=1, epochs=1, plateau=math.nan), TINY)
+    # a weight so large that the first batch's loss overflows float32: stopped, nothing kept of it
+    with pytest.raises(InputError, match="the loss became non-finite in epoch 1, before any good epoch"):
+        train(tiny_data, tmp_path / "c", TrainOptions(runs=1, epochs=2, verbose=0, path_weight=1e38), TINY)
+    state = json.loads((tmp_path / "c" / "run_0" / "state.json").read_text())  # strict JSON
+    assert (
+        state["epoch"] == 0 and state["history"] == [] and state["stopped_by"] == "non-finite loss in epoch 1"
+    )
+
+
+def test_the_cli_refuses_inf_and_nan_for_its_number_options(capsys):
+    from repro.__main__ import main
+
+    for value in ("inf", "nan"):
+        code = main(["train", "--data", "x.npz", "--out", "y", "--path-weight", value])
+        assert code == 2 and "expected a finite number" in capsys.readouterr().err

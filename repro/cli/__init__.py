@@ -14,6 +14,7 @@ import argparse
 import errno
 import importlib
 import importlib.util
+import math
 import os
 import re
 import sys
@@ -56,6 +57,18 @@ def cell_points(points, option: str) -> list:
             shown = ",".join(f"{v:g}" for v in p)
             raise InputError(f"{option} {shown}: a cell is ROW,COL in digits; metres X,Y need --world")
     return points
+
+
+def finite(text: str) -> float:
+    """A number option: finite, never ``inf`` or ``nan`` (``float()`` takes both; a weight of
+    ``inf`` trained NaN weights, issue 66)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
 
 
 def nonempty(text: str) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 
-from repro.cli import stage
+from repro.cli import finite, stage
 from repro.config import NETWORKS_3D, OURS, PAPER, PRECISIONS
 from repro.files import InputError
 
@@ -133,7 +133,7 @@ def add(sub) -> None:
     )
     p.add_argument(
         "--path-weight",
-        type=float,
+        type=finite,
         default=None,
         metavar="W",
         help="weight of each path cell in the MSE, 1 elsewhere (default: the paper's plain MSE); "
@@ -150,7 +150,7 @@ def add(sub) -> None:
     )
     p.add_argument(
         "--plateau",
-        type=float,
+        type=finite,
         default=None,
         metavar="POINTS",
         help="with --score-maps: stop once two successive epochs each gained less than POINTS of "
@@ -171,7 +171,7 @@ def add(sub) -> None:
     )
     p.add_argument(
         "--pause-after",
-        type=float,
+        type=finite,
         default=None,
         metavar="MINUTES",
         help="after this many minutes of this command (all its runs together), stop at the first "

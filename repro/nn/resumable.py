@@ -12,6 +12,7 @@ loses at most ``backup_seconds`` of training (the epoch's history row then says
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 
@@ -53,11 +54,21 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         # score(model) -> dict after each epoch, kept in its history row (repro.nn.epoch_score);
         # plateau: stop where its figure gained less than that two epochs running (train.plateaued)
         self.score, self.plateau = score, plateau
+        self.nonfinite = None  # the epoch whose loss became NaN or infinite: it stops, uncommitted
 
     def on_train_begin(self, logs=None):
         self.clock = self.backed_up = time.perf_counter()
 
     def on_train_batch_end(self, batch, logs=None):
+        loss = (logs or {}).get("loss")
+        if loss is not None and not math.isfinite(float(loss)):
+            # Keras' TerminateOnNaN stops too, but would let this epoch be committed
+            self.nonfinite, self.model.stop_training = self.state["epoch"] + 1, True
+            print(
+                f"run {self.state['run']}: the loss became {float(loss)} in epoch {self.nonfinite}; stopped",
+                flush=True,
+            )
+            return
         now = time.perf_counter()
         if self.backup_seconds is None or now - self.backed_up < self.backup_seconds:
             return
@@ -71,6 +82,8 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         atomic_write_json(self.run_dir / "state.json", self.state)
 
     def on_epoch_end(self, epoch, logs=None):
+        if self.nonfinite is not None:
+            return  # nothing of this epoch is kept: state.json and the checkpoint stay the last good ones
         logs = logs or {}
         # Epoch to epoch: each epoch's seconds include the previous epoch's checkpoint.
         now = time.perf_counter()

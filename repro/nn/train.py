@@ -20,6 +20,7 @@ Layout of ``out/``::
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -312,13 +313,25 @@ def train_run(
         )
     if stopper.paused:
         return state  # unfinished: --resume continues from its checkpoint
+    if stopper.nonfinite is not None:  # the epoch it happened in is dropped; the last good one stays
+        state["stopped_by"] = f"non-finite loss in epoch {stopper.nonfinite}"
+        if state["epoch"] == 0 or not (run_dir / BEST_WEIGHTS).is_file():
+            state["finished"] = False
+            atomic_write_json(state_file, state)
+            raise InputError(
+                f"{run_dir}: the loss became non-finite in epoch {stopper.nonfinite}, before any good epoch"
+            )
     state["finished"] = True
     state["stopped_by"] = (
-        "early stopping"
-        if state["wait"] >= config.patience
-        else "plateau"
-        if plateaued(state["history"], options.plateau)
-        else "epoch cap"
+        state.get("stopped_by")
+        if stopper.nonfinite is not None
+        else (
+            "early stopping"
+            if state["wait"] >= config.patience
+            else "plateau"
+            if plateaued(state["history"], options.plateau)
+            else "epoch cap"
+        )
     )
     atomic_write_json(state_file, state)
     (run_dir / "checkpoint.keras").unlink(missing_ok=True)
@@ -330,8 +343,11 @@ def train(data_path, out_dir, options: TrainOptions = TrainOptions(), config: Pa
     pause_at = None if options.pause_after is None else time.perf_counter() + options.pause_after
     if options.runs < 1 or options.epochs < 1:
         raise InputError("runs and epochs must be positive")
-    if options.path_weight is not None and not options.path_weight > 0:
-        raise InputError(f"--path-weight must be a positive number, got {options.path_weight}")
+    if options.path_weight is not None and not 0 < options.path_weight < math.inf:
+        raise InputError(f"--path-weight must be a positive finite number, got {options.path_weight}")
+    for name, value in (("--pause-after", options.pause_after), ("--plateau", options.plateau)):
+        if value is not None and not math.isfinite(value):
+            raise InputError(f"{name} must be a finite number, got {value}")
     if options.precision not in (None, *PRECISIONS):
         raise InputError(f"precision must be one of {', '.join(PRECISIONS)}, not {options.precision!r}")
     out_dir = Path(out_dir)
