@@ -227,6 +227,18 @@ def test_the_node_plans_on_a_published_map_in_metres_and_keeps_serving(session):
     cells = cells_of(request(client_node, client, (1, 2), (6, 44), far), far)
     assert is_legal_path(known(wide), cells, (1, 2), (6, 44))
     assert "plan (1, 2) -> (6, 44):" in log.read_text() and "(fcn, route graph)" in log.read_text()
+    # a refused map drops the graph with its map: the same wide map again builds it again
+    broken = occupancy(wide)
+    broken.info.resolution = 0.0
+    publish_map(client_node, broken)
+    end = time.monotonic() + 30
+    while log.read_text().count("map refused") < 3 and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    publish_map(client_node, wide)
+    end = time.monotonic() + 30
+    while log.read_text().count("route graph:") < 2 and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.2)
+    assert log.read_text().count("clusters of 10, built in") == 2 and ", kept" not in log.read_text()
     del first
 
 

@@ -184,16 +184,17 @@ class PlannerNode(Node):
         # planner server does the same): the windows' route graph, where its plans use one
         from repro.core.budget import Budget, OverBudget, running
 
+        builds = self.planner.graphs.builds
         try:
             with running(Budget(None, self.planner.cancel)):  # a stopping node stops building
                 graph = self.planner.prepare(grid)
         except OverBudget as error:
             self.get_logger().warning(f"route graph: not built, {error}")
             return
-        if graph is not None:
+        if graph is not None:  # built now: the map before, and its graph, were dropped above
+            how = f"built in {graph.seconds:.2f} s" if self.planner.graphs.builds > builds else "kept"
             self.get_logger().info(
-                f"route graph: {len(graph.cells)} entrance cells in clusters of {graph.cluster}, "
-                f"built in {graph.seconds:.2f} s"
+                f"route graph: {len(graph.cells)} entrance cells in clusters of {graph.cluster}, {how}"
             )
 
     def plan(self, start_pose, goal_pose) -> Path:
