@@ -131,3 +131,25 @@ def test_the_cli_refuses_inf_and_nan_for_its_number_options(capsys):
     for value in ("inf", "nan"):
         code = main(["train", "--data", "x.npz", "--out", "y", "--path-weight", value])
         assert code == 2 and "expected a finite number" in capsys.readouterr().err
+
+
+def test_the_models_table_gives_each_stage_of_a_model_its_row():
+    from repro.paper.tables import models_table
+
+    stage = {
+        "best_of_runs": 1,
+        "best_run": 0,
+        "best_epochs": {"0": 2},
+        "epochs": {"0": 2},
+        "best_val_accuracy": 0.9,
+    }
+    stage.update(
+        wall_seconds=3600.0,
+        hardware="CPU",
+        precision={"0": [[1, "float32"]]},
+        trained_on={"0": [[1, "Zen 3"]]},
+    )
+    later = {**stage, "epochs": {"0": 3}, "best_epochs": {"0": 3}, "trained_on": {"0": [[1, "Zen 5"]]}}
+    table = models_table({"m": {**later, "stages": [stage, later]}, "n": stage}).splitlines()
+    assert [row.split(" | ")[0] for row in table[2:]] == ["| m, stage 1 of 2", "| m, stage 2 of 2", "| n"]
+    assert "Zen 3" in table[2] and "Zen 5" in table[3] and "| 3 | 3 |" in table[3]

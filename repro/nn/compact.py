@@ -121,8 +121,20 @@ def main(argv=None) -> int:
     except InputError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
-    print(f"{args[0]}: {written}")
+    if args[0] == "pack":
+        run_dir = Path(args[1]) / "run_0"
+        carried = max((run_dir / n for n in (PARTIAL, CHECKPOINT) if (run_dir / n).is_file()), key=_mtime)
+        print(
+            f"pack: {written} ({written.stat().st_size / 1e6:.1f} MB; the {carried.name} it carries: "
+            f"{carried.stat().st_size / 1e6:.1f} MB)"
+        )
+    else:
+        print(f"unpack: {written}")
     return 0
+
+
+def _mtime(path: Path) -> float:
+    return path.stat().st_mtime
 
 
 if __name__ == "__main__":

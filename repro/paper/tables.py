@@ -64,27 +64,35 @@ def per_run(texts: list[str]) -> str:
 
 
 def models_table(manifest: dict) -> str:
+    """One row per shipped model; a model trained on in stages (``repro.nn.ship.continued_stages``:
+    a run that started from the shipped model) one row per stage, the last the shipped one."""
     rows = []
-    for name, m in sorted(manifest.items()):
-        epochs = ", ".join(str(v) for v in m["epochs"].values())
-        arithmetic = per_run([segments_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"]])
-        trained_on = m.get("trained_on", {})  # absent from entries shipped before it was recorded
-        cpus = per_run([segments_text(trained_on.get(run, []), m["epochs"][run]) for run in m["epochs"]])
-        rows.append(
-            [
-                name,
-                m["best_of_runs"],
-                epochs,
-                m["best_epochs"][str(m["best_run"])],
-                f"{m['best_val_accuracy']:.5f}",
-                f"{m['wall_seconds'] / 3600:.2f}",
-                m["hardware"],
-                cpus,
-                arithmetic,
-            ]
-        )
+    for model, entry in sorted(manifest.items()):
+        stages = entry.get("stages") or [entry]
+        for k, stage in enumerate(stages, start=1):
+            name = model if len(stages) == 1 else f"{model}, stage {k} of {len(stages)}"
+            rows.append(_model_row(name, {**entry, **stage}))
     header = ["model", "best of runs", "epochs per run", "best epoch", "best val. accuracy", "hours"]
     return markdown_table(header + ["hardware", "CPU by epoch", "arithmetic"], rows)
+
+
+def _model_row(name: str, m: dict) -> list:
+    """A models table row of one training record (a manifest entry, or one of its stages)."""
+    epochs = ", ".join(str(v) for v in m["epochs"].values())
+    arithmetic = per_run([segments_text(m["precision"][run], m["epochs"][run]) for run in m["epochs"]])
+    trained_on = m.get("trained_on", {})  # absent from entries shipped before it was recorded
+    cpus = per_run([segments_text(trained_on.get(run, []), m["epochs"][run]) for run in m["epochs"]])
+    return [
+        name,
+        m["best_of_runs"],
+        epochs,
+        m["best_epochs"][str(m["best_run"])],
+        f"{m['best_val_accuracy']:.5f}",
+        f"{m['wall_seconds'] / 3600:.2f}",
+        m["hardware"],
+        cpus,
+        arithmetic,
+    ]
 
 
 def single_table(single: dict) -> str:
