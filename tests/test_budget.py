@@ -126,3 +126,10 @@ def test_a_3d_plan_keeps_its_budget_and_its_cancel_between_passes():
     planner.cancel.set()
     cancelled = planner.plan(grid, [(0, 0, 0)], (5, 5, 5)).paths[0]
     assert cancelled.path is None and cancelled.reason == "cancelled"  # no A* after a cancel
+
+
+def test_a_windows_plan_of_chosen_views_stopped_by_its_budget_counts_the_passes_it_made():
+    options = PlanOptions(mode="windows", budget=0.5, symmetries=8, windows=POOLED)
+    result = Planner(slow(0.3), options).plan(GRID, [START], GOAL)
+    assert result.paths[0].reason == "past the time budget of 0.5 s"
+    assert result.passes > 0 and result.seconds["predict"] >= 0.3  # 2 or more calls of 0.3 s were made

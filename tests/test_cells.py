@@ -89,3 +89,19 @@ def test_both_readings_of_a_batch_predict_its_views_once_and_average_as_views_do
     assert calls == [16] and remembered.hits == 1
     remembered(x[:1])  # another batch is predicted
     assert calls == [16, 8]
+
+
+def test_the_cells_digest_changes_with_the_config_and_the_scoring_code(tmp_path):
+    import shutil
+
+    from repro.paper.cells import code_digest
+    from tests.conftest import ROOT
+
+    shutil.copytree(ROOT / "repro", tmp_path / "repro", ignore=shutil.ignore_patterns("__pycache__"))
+    before = code_digest(tmp_path / "repro")
+    assert before == code_digest(ROOT / "repro")
+    for name in ("config.py", "paper/scoring.py", "paper/cells.py"):
+        path = tmp_path / "repro" / name
+        path.write_text(path.read_text() + "\n# changed\n")
+        assert code_digest(tmp_path / "repro") != before, name
+        before = code_digest(tmp_path / "repro")

@@ -310,10 +310,12 @@ class Planner:
         winners = [None] * len(ends)
         if self.reading() == "best":  # whole plans in each view, then the averaged one
             one = Counted(self.one_view)
-            planned, winners = chosen_plans(
-                windows(one), grid, ends, target, options.symmetries, windows(counted)
-            )
-            counted.add(one)
+            try:
+                planned, winners = chosen_plans(
+                    windows(one), grid, ends, target, options.symmetries, windows(counted)
+                )
+            finally:  # a plan stopped by its budget still says the passes it made (issue 66)
+                counted.add(one)
         else:
             planned = windows(counted)(grid, ends, target)
         paths = [p[::-1] if p and reverse else p for p in planned.paths]

@@ -27,13 +27,23 @@ import numpy as np
 from repro.files import atomic_write_bytes, atomic_write_json, sha256_file
 
 CELLS = ".cells"
-SCORED_BY = ("core", "data", "paper/evaluate.py", "paper/three_d.py")  # the code whose change changes a score
+# the code whose change changes a score: a threshold in config.py, a reading in scoring.py too (issue 66)
+SCORED_BY = (
+    "core",
+    "data",
+    "config.py",
+    "paper/evaluate.py",
+    "paper/three_d.py",
+    "paper/scoring.py",
+    "paper/cells.py",
+)
 KEPT = ("summary", "rows")  # what the tables read of a cell kept on disk
 
 
-def code_digest() -> str:
-    """sha256 over the source that scores a cell (``SCORED_BY``, under the ``repro`` package)."""
-    root = Path(__file__).resolve().parents[1]
+def code_digest(root: Path | None = None) -> str:
+    """sha256 over the source that scores a cell (``SCORED_BY``, under the ``repro`` package or
+    ``root``)."""
+    root = root or Path(__file__).resolve().parents[1]
     digest = hashlib.sha256()
     for part in SCORED_BY:
         files = [root / part] if part.endswith(".py") else sorted((root / part).rglob("*.py"))
