@@ -164,3 +164,19 @@ def test_a_scenario_file_plans_by_movingais_rule_and_names_it(tmp_path, capsys):
     assert code == 0 and "corner rule none (as MovingAI's listed optima)" in out and "fallback" not in out
     code, out, _ = run(capsys, *argv, "--corner-rule", "paper", "--fallback", "astar")
     assert "corner rule paper (MovingAI's optima assume none)" in out and "with the astar fallback" in out
+
+
+def test_text_layers_are_a_3d_map_for_2d_points_too_and_come_on_standard_input(tmp_path, capsys):
+    import io
+
+    from repro.data.mapio import read_map
+    from tests.plan_cli import run
+
+    layers = "..\n..\n\n#.\n..\n"
+    (tmp_path / "l.txt").write_text(layers)
+    assert read_map(tmp_path / "l.txt").shape == (2, 2, 2)  # not one tall 4 x 2 map (issue 66)
+    code, _, err = run(capsys, "--map", str(tmp_path / "l.txt"), "--start", "0,0", "--goal", "1,1")
+    assert code == 2 and "is a 3-D map: give --start and --goal as Z,ROW,COL" in err
+    grid = read_map("-", stdin=io.StringIO(layers), dims=3)  # 3D text layers on standard input
+    assert grid.shape == (2, 2, 2) and grid[1, 0, 0] == 1
+    assert read_map("-", stdin=io.StringIO("..\n\n..\n")).shape == (2, 1, 2)

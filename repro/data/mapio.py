@@ -47,17 +47,9 @@ def read_map(path, stdin=None, unknown: str = "obstacle", dims: int = 2) -> np.n
     ``dims=3``: a 3D map, a (z, row, col) ``.npy`` array or a text file of layers separated by
     blank lines, the floor first (``parse_text_layers``)."""
     if dims == 3:
-        return read_map_3d(path)
+        return read_map_3d(path, stdin)
     if str(path) == "-":
-        stream = stdin or sys.stdin
-        if stream is None:  # started with <&-
-            raise InputError("--map - reads standard input, which is closed")
-        text = stream.read().lstrip("\ufeff")
-        return (
-            parse_movingai(text, "standard input")
-            if text.startswith("type ")
-            else parse_text_grid(text, "standard input")
-        )
+        return text_map(_stdin_text(stdin), "standard input")
     path = Path(path)
     check_regular_file(path, "map file")
     suffix = path.suffix.lower()
@@ -75,24 +67,47 @@ def read_map(path, stdin=None, unknown: str = "obstacle", dims: int = 2) -> np.n
         grid = read_image(path)
     else:
         text = _read_text(path, "map file")
-        grid = parse_movingai(text, path) if suffix == ".map" or text.startswith("type ") else None
-        grid = parse_text_grid(text, path) if grid is None else grid
+        grid = parse_movingai(text, path) if suffix == ".map" else text_map(text, path)
     if grid.size == 0:
         raise InputError(f"map file {path}: the map has no cells (shape {grid.shape[0]}x{grid.shape[1]})")
     return grid
 
 
-def read_map_3d(path) -> np.ndarray:
-    """A 3D map from a (z, row, col) ``.npy`` array or a text file of layers."""
-    path = Path(path)
-    check_regular_file(path, "map file")
-    if path.suffix.lower() == ".npy":
-        grid = read_npy(path)
+def read_map_3d(path, stdin=None) -> np.ndarray:
+    """A 3D map from a (z, row, col) ``.npy`` array or a text file of layers (``-``: text layers
+    on standard input)."""
+    if str(path) == "-":
+        grid = parse_text_layers(_stdin_text(stdin), "standard input")
     else:
-        grid = parse_text_layers(_read_text(path, "map file"), path)
+        path = Path(path)
+        check_regular_file(path, "map file")
+        if path.suffix.lower() == ".npy":
+            grid = read_npy(path)
+        else:
+            grid = parse_text_layers(_read_text(path, "map file"), path)
     if grid.ndim != 3:
         raise InputError(f"map file {path} holds a 2-D map; Z,ROW,COL points need a 3-D one")
     return grid
+
+
+def _stdin_text(stdin=None) -> str:
+    stream = stdin or sys.stdin
+    if stream is None:  # started with <&-
+        raise InputError("--map - reads standard input, which is closed")
+    return stream.read().lstrip("\ufeff")
+
+
+def text_map(text: str, origin) -> np.ndarray:
+    """A map in text: a MovingAI map (its ``type`` header), text layers separated by blank lines
+    (a 3D map, ``parse_text_layers``: so 2D points on it get the 3D map's one line, issue 66),
+    or one text grid."""
+    if text.startswith("type "):
+        return parse_movingai(text, origin)
+    lines = text_lines(text)
+    filled = [i for i, line in enumerate(lines) if line.strip(" \t")]
+    if filled and any(not lines[i].strip(" \t") for i in range(filled[0], filled[-1])):
+        return parse_text_layers(text, origin)  # a blank line between rows: layers
+    return parse_text_grid(text, origin)
 
 
 def parse_text_layers(text: str, origin="text") -> np.ndarray:
