@@ -153,3 +153,20 @@ def test_the_models_table_gives_each_stage_of_a_model_its_row():
     table = models_table({"m": {**later, "stages": [stage, later]}, "n": stage}).splitlines()
     assert [row.split(" | ")[0] for row in table[2:]] == ["| m, stage 1 of 2", "| m, stage 2 of 2", "| n"]
     assert "Zen 3" in table[2] and "Zen 5" in table[3] and "| 3 | 3 |" in table[3]
+
+
+def test_a_kill_after_the_commit_point_leaves_no_stale_best_weights(tiny_data, tmp_path):
+    import keras
+
+    from repro.nn.model import load_model
+    from repro.nn.record import BEST_WEIGHTS
+
+    paused = TrainOptions(runs=1, epochs=3, verbose=0, backup_seconds=None, pause_after=0.0)
+    train(tiny_data, tmp_path, paused, TINY)  # epoch 1, its best, committed and checkpointed
+    run_dir = tmp_path / "run_0"
+    weights = keras.saving.load_model(run_dir / "checkpoint.keras").get_weights()
+    stale = np.load(run_dir / BEST_WEIGHTS)
+    np.savez(run_dir / BEST_WEIGHTS, *[np.zeros_like(stale[k]) for k in stale.files])  # the kill's leftover
+    summary = train(tiny_data, tmp_path, TrainOptions(runs=1, epochs=1, resume=True, verbose=0), TINY)
+    final = load_model(tmp_path / summary["model"]).get_weights()
+    assert all(np.array_equal(a, b) for a, b in zip(final, weights))  # epoch 1's, not the leftover

@@ -14,7 +14,7 @@ from repro.core.grid import Movement
 from repro.core.windows import DEFAULT_WINDOW, WindowsConfig
 from repro.core.windows.passes import box
 from repro.core.windows.search import fewer_stations
-from repro.core.windows.tiles import leg_span, search_chain, tile_graph
+from repro.core.windows.tiles import search_chain, tile_graph
 from repro.data import worlds
 from tests.conftest import ROOT
 from tests.oracle import Oracle, blind, dijkstra_costs, is_legal_path, windows_plan
@@ -62,7 +62,7 @@ def test_the_search_finds_a_chain_wherever_a_path_joins_the_ends_and_none_elsewh
         assert chain[0] == start and chain[-1] == goal and len(set(chain)) == len(chain)
         for a, b in zip(chain, chain[1:]):
             # each station in the tile of the one before or one step past it, joined inside its window
-            assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= leg_span(TILE)
+            assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) <= TILE + 1  # its tile and the step out of it
             assert joined_in_window(grid, a, b)
     assert checked[True] >= 5 and checked[False] >= 5  # both answers were put to the test
 

@@ -111,10 +111,6 @@ def move_allowed3(grid: np.ndarray, a: Point3, b: Point3) -> bool:
     return kind == 1 or any(not any(grid[tuple(p + o for p, o in zip(a, off))] for off in r) for r in routes)
 
 
-def step_length(a, b) -> float:
-    return STEP_LENGTHS[sum(1 for p, q in zip(a, b) if p != q)]
-
-
 def path_length3(path) -> float:
     """Sum of step lengths along ``path`` (section 2.5's L, in 3D)."""
     return sum(math.dist(path[i], path[i + 1]) for i in range(len(path) - 1))

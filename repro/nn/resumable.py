@@ -103,9 +103,9 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
             print(f"run {state['run']} epoch {epoch + 1}: {line(row['test'])}", flush=True)
         self.resumed = {}
         state["history"].append(row)
-        if accuracy > state["best_val_accuracy"]:
+        best = accuracy > state["best_val_accuracy"]
+        if best:
             state.update(best_val_accuracy=accuracy, best_epoch=epoch + 1, wait=0)
-            save_best_weights(self.model, self.run_dir / BEST_WEIGHTS)
         else:
             state["wait"] += 1
         state["epoch"] = epoch + 1
@@ -114,6 +114,11 @@ class ResumableEarlyStopping(keras.callbacks.Callback):
         atomic_save_model(self.model, self.run_dir / "checkpoint.keras")
         # The commit point: a kill before this line replays the epoch from the last state.json.
         atomic_write_json(self.run_dir / "state.json", state)
+        # After the commit point (issue 65): a kill before it leaves the last committed epoch's
+        # best weights; a kill after it, before this, leaves a best epoch that is the
+        # checkpointed one, whose weights a resume writes again (repro.nn.train.train_run).
+        if best:
+            save_best_weights(self.model, self.run_dir / BEST_WEIGHTS)
         (self.run_dir / PARTIAL).unlink(missing_ok=True)
         self.backed_up = now
         print(

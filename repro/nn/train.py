@@ -244,7 +244,12 @@ def train_run(
         if state is not None and (state["epoch"] > 0 or state.get("partial")):
             model = resumed_model(run_dir, state)
             print(f"run {run}: resuming after epoch {state['epoch']} on {device()}", flush=True)
-            if state["epoch"] > 0 and not (run_dir / BEST_WEIGHTS).is_file():
+            checkpointed = state["epoch"] > 0 and (run_dir / "checkpoint.keras").is_file()
+            if checkpointed and state["best_epoch"] == state["epoch"]:
+                # The best epoch is the checkpointed one: its weights, whatever a kill after the
+                # commit point left in best.weights.npz (or a carry of the checkpoint alone).
+                save_best_weights(model, run_dir / BEST_WEIGHTS)
+            elif state["epoch"] > 0 and not (run_dir / BEST_WEIGHTS).is_file():
                 # A run carried as its checkpoint alone: its best epoch must be the last one.
                 if state["best_epoch"] != state["epoch"]:
                     raise InputError(

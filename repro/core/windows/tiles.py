@@ -136,7 +136,7 @@ def tile_graph(grid: np.ndarray, tile: int, movement: Movement) -> TileGraph:
 def search_chain(grid, start: Point, goal: Point, tile: int, movement) -> list | None:
     """Stations from ``start`` to ``goal``: after ``start``, the first cell of each component the
     graph's shortest walk enters, then ``goal``; None where no path joins them. Consecutive
-    stations are joined inside one tile and the step out of it (``leg_span``)."""
+    stations are joined inside one tile and the step out of it (a tile and one cell apart at most)."""
     movement = Movement.parse(movement) if movement.__class__ is not Movement else movement
     graph = tile_graph(grid, tile, movement)
     first, last = int(graph.labels[start]), int(graph.labels[goal])
@@ -153,8 +153,3 @@ def search_chain(grid, start: Point, goal: Point, tile: int, movement) -> list |
     entries = [graph.crossings.cell(entered) for _, entered in walked_back(reached, last)[1:]]
     stations = [start, *entries]
     return stations + ([goal] if stations[-1] != goal else [])
-
-
-def leg_span(tile: int) -> int:
-    """How far apart (rows or columns) the cells of one leg lie at most: its tile and one step."""
-    return tile + 1
