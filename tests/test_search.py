@@ -174,3 +174,33 @@ def test_the_shipped_model_walks_a_maze_past_its_window_through_the_search(tmp_p
     assert is_legal_path(grid, result["path"], (0, 0), (31, 0))
     assert main(["plan", "--map", str(text), "--start", "0,0", "--goal", "31,0"]) == 0
     assert "(FCN); its stations from the exit search" in capsys.readouterr().out
+
+
+def test_the_exit_search_retries_a_failed_leg_with_new_legs_only(monkeypatch):
+    from repro.core.grid import Movement
+    from repro.core.predictor import FunctionPredictor
+    from repro.core.windows import search
+    from repro.core.windows.passes import WindowRun
+
+    oracle, walked = Oracle(), []
+
+    def short_sighted(x):  # walks a leg only where its ends lie at most 4 cells apart
+        out = oracle(x)
+        for i, sample in enumerate(x):
+            start, goal = np.argwhere(sample[..., 1] > 0)[0], np.argwhere(sample[..., 2] > 0)[0]
+            if np.abs(start - goal).max() > 4:
+                out[i] = 0
+        return out
+
+    def recorded(run, grid, legs, level):
+        walked.extend((a, b) for _, a, b in legs)
+        return window_paths(run, grid, legs, level)
+
+    window_paths = search.window_paths
+    monkeypatch.setattr(search, "window_paths", recorded)
+    grid = np.zeros((40, 40), np.uint8)
+    grid[5:35, 20] = 1
+    run = WindowRun(FunctionPredictor(short_sighted), 20, Movement.PAPER, WindowsConfig(symmetries=(0,)))
+    path = search.searched_path(run, grid, (2, 2), (37, 37))
+    assert path is not None and is_legal_path(grid, path, (2, 2), (37, 37))
+    assert len(walked) > 2 and len(walked) == len(set(walked))  # no leg walked twice

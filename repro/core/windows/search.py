@@ -10,7 +10,8 @@ the ends it says so. Its stations are the cells where that walk enters each comp
 stations in a row lie in one tile and one step past it, and the window of each leg (centred
 between its ends) holds that tile and a path inside it the network can walk
 (``WindowsConfig.search_tile``). A leg that no view of the network walks is searched again
-inside its window with tiles half the size, ``WindowsConfig.search_levels`` times, never with
+inside its window with tiles half the size, its new legs merged no further than those tiles
+reach (so none is the failed leg again), ``WindowsConfig.search_levels`` times, never with
 tiles under two cells: a leg of one step needs no network, and the path would be the search's.
 """
 
@@ -96,8 +97,10 @@ def searched_path(run: WindowRun, grid, start: Point, goal: Point) -> list | Non
             return None  # a leg shorter than two steps would be the search's path, not the network's
         pending = []
         for a, b in failed:
-            finer = leg_chain(grid, a, b, run.window, tile, run.movement, run.config.reach(run.window))
-            if finer is None:  # cannot happen: a leg's ends are joined within its window
+            # merged no further than the finer tiles reach, so that its legs are new ones: merged
+            # as far as a window reaches, the finer chain was mostly the failed leg again (issue 65)
+            finer = leg_chain(grid, a, b, run.window, tile, run.movement, tile)
+            if finer is None or finer == [a, b]:  # no new leg to walk (a chain: always joined)
                 return None
             walked[(a, b)] = ("chain", finer)
             pending += list(zip(finer, finer[1:]))
