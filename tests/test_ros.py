@@ -301,18 +301,19 @@ def test_a_parameter_change_at_run_time_is_refused_in_words(session):
 
 def test_sigterm_during_a_long_plan_ends_the_node_within_a_second_cleanly(session):
     node, client_node, log = session
-    # 600 x 600 cells, one long wall with its gap at one end: seconds of windows and exit search
-    wall = ["." * 600] * 300 + ["#" * 598 + ".."] + ["." * 600] * 299
+    # 1200 x 1200 cells, one long wall with its gap at one end: seconds of building the map's
+    # route graph when it arrives (issue 64), then of the plan the request asks for
+    wall = ["." * 1200] * 600 + ["#" * 1198 + ".."] + ["." * 1200] * 599
     publisher = publish_map(client_node, wall)
-    end = time.monotonic() + 60
-    while "map 600x600 cells" not in log.read_text() and time.monotonic() < end:
-        rclpy.spin_once(client_node, timeout_sec=0.2)
-    geometry = MapGeometry(RESOLUTION, *ORIGIN, 600, 600)
+    geometry = MapGeometry(RESOLUTION, *ORIGIN, 1200, 1200)
     client = client_node.create_client(GetPlan, "make_plan")
     call = GetPlan.Request()
-    call.start, call.goal = pose((0, 0), geometry), pose((599, 0), geometry)
-    client.call_async(call)
-    end = time.monotonic() + 1.5  # the request reaches the node, and its plan is under way
+    call.start, call.goal = pose((0, 0), geometry), pose((1199, 0), geometry)
+    client.call_async(call)  # it waits behind the map's graph, or plans on it
+    end = time.monotonic() + 60
+    while "map 1200x1200 cells" not in log.read_text() and time.monotonic() < end:
+        rclpy.spin_once(client_node, timeout_sec=0.1)
+    end = time.monotonic() + 0.5  # the graph is under way
     while time.monotonic() < end:
         rclpy.spin_once(client_node, timeout_sec=0.1)
     clock = time.monotonic()

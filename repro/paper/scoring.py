@@ -16,13 +16,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from repro.config import OURS
 from repro.core.predictor import Kept
 from repro.core.views import Views
 from repro.data.dataset import Dataset
 from repro.paper import evaluate
 from repro.paper.cells import CellStore
 
-THREADS = 2  # LiteRT threads for the batches of make paper (the machines here have 2 cores)
+THREADS = OURS.paper_threads  # LiteRT threads for the batches of make paper (repro.config)
 
 
 class Scorer:
@@ -66,7 +67,7 @@ class Scorer:
         cleanup=False,
         repredict=0,
         symmetries=1,
-        reading="mean",
+        reading=OURS.reading,
     ) -> dict:
         """``evaluate.evaluate_single`` of one model on the set called ``set_name``; several views
         read by ``reading`` (``"mean"``: averaged, ``"best"``: chosen, ``repro.core.choose``)."""
@@ -81,17 +82,17 @@ class Scorer:
         cleanup=False,
         repredict=0,
         symmetries=1,
-        reading="mean",
+        reading=OURS.reading,
     ) -> dict:
         """``evaluate.evaluate_multi`` of one model on the multi-path set called ``set_name``."""
         return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries, reading)
 
-    def goals(self, model_path, set_name: str, data, *, symmetries=1, reading="mean") -> dict:
+    def goals(self, model_path, set_name: str, data, *, symmetries=1, reading=OURS.reading) -> dict:
         """``evaluate.evaluate_goals`` (one start, 1-3 goals) of one model on a ``GoalSet``."""
         return self._score("goals", model_path, set_name, data, False, 0, symmetries, reading)
 
     def _score(
-        self, kind, model_path, set_name, data, cleanup, repredict, symmetries, reading="mean"
+        self, kind, model_path, set_name, data, cleanup, repredict, symmetries, reading=OURS.reading
     ) -> dict:
         reading = reading if symmetries > 1 else "mean"  # one view: one reading
         key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries, reading)

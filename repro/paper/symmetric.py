@@ -37,7 +37,7 @@ def single_views(scorer: Scorer, models: dict[int, Path], tests: dict) -> dict:
     table = {}
     for trained, path in models.items():
         for tested, data in tests.items():
-            summary = scorer.single(path, f"text {tested}", data, symmetries=VIEWS)["summary"]
+            summary = scorer.single(path, f"text {tested}", data, symmetries=VIEWS, reading="mean")["summary"]
             chosen = scorer.single(path, f"text {tested}", data, symmetries=VIEWS, reading="best")["summary"]
             timed = data.subset(slice(0, TIMED_MAPS))
             times = {

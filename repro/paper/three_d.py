@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from repro.config import PAPER
+from repro.config import OURS, PAPER
 from repro.core.astar3d import astar3d_search
 from repro.core.grid import encode_batch
 from repro.core.grid3d import path_length3
@@ -45,7 +45,7 @@ CHOSEN_MAPS = {10: 500, 15: 500, 20: 200}
 # Test maps a size scores at most (the others: all 2000): a 20^3 pass takes about 0.6 s on 2
 # cores, so its 2000 would add 20 minutes to make beyond (not in the paper: our choice).
 MAPS = {20: 500}
-THREADS = 2  # LiteRT's threads: the project's reference machine has 2 cores (our choice)
+THREADS = OURS.paper_threads  # LiteRT's threads (repro.config)
 
 
 def test_split_3d(size: int, limit: int | None = None):
@@ -65,7 +65,7 @@ def evaluate_size(
     data,
     chosen_maps: int = 0,
     symmetries: int = VIEWS,
-    views: str = "best",
+    views: str = OURS.reading,
     cleanup: Cleanup = Cleanup.NONE,
     also_cleaned: bool = False,
 ) -> dict:
