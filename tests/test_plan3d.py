@@ -114,6 +114,16 @@ def test_3d_options_without_a_meaning_are_refused(exported3d):
         plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, mode="windows")
     with pytest.raises(InputError, match="triple"):
         plan(grid, [(0, 0)], (5, 5, 5), model=model)
+    with pytest.raises(InputError, match="a 3D map takes no --window"):  # issue 66: not ignored
+        plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, window=5)
+
+
+def test_a_2d_map_file_with_3d_points_is_one_line(tmp_path):
+    from repro.data.mapio import read_map
+
+    (tmp_path / "m.yaml").write_text("image: m.png\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    with pytest.raises(InputError, match=r"is a 2-D map \(.yaml\); Z,ROW,COL points need a 3-D one"):
+        read_map(tmp_path / "m.yaml", dims=3)  # not "unknown character 'i'" of a text grid
 
 
 LAYERS = """\

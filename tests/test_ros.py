@@ -342,6 +342,9 @@ def test_sigterm_during_a_long_plan_ends_the_node_within_a_second_cleanly(sessio
         ("symmetries:=3", "parameter symmetries must be one of 1, 4, 8"),
         ("model:=", "Couldn't parse parameter override rule: '-p model:='"),
         ("model:=fcn3d_10", "plans 3D maps, and the node plans on 2D occupancy grids"),
+        ("corner_rule:=any", "parameter corner_rule must be paper (the paper's rule) or none"),
+        ("mode:=fast", "parameter mode must be one of auto, single, windows, got 'fast'"),
+        ("budget:=.nan", "parameter budget must be a finite number"),
         ("--params-file", "Couldn't parse params file"),
     ],
 )

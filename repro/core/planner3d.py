@@ -37,6 +37,7 @@ def check_options_3d(options) -> None:
     """Refuse, in one line, what a 3D plan cannot do."""
     refused = [
         (options.mode == "windows", "--mode windows (a 3D map is planned in one pass)"),
+        (options.windows.window is not None, "--window (a 3D map is planned in one pass)"),
         (options.repredict, "--repredict"),
         (options.cleanup is Cleanup.JOIN, "--join-cleanup"),
         (options.movement is not Movement.PAPER, "--movement none (3D has one rule: repro.core.grid3d)"),

@@ -81,6 +81,12 @@ def read_map_3d(path, stdin=None) -> np.ndarray:
     else:
         path = Path(path)
         check_regular_file(path, "map file")
+        two_d = (*YAML_SUFFIXES, *IMAGE_SUFFIXES, ".map")
+        if path.suffix.lower() in two_d:  # read as text layers it would fail on its first letter
+            raise InputError(
+                f"map file {path} is a 2-D map ({path.suffix}); Z,ROW,COL points need a 3-D one "
+                "(a (z, row, col) .npy array or text layers)"
+            )
         if path.suffix.lower() == ".npy":
             grid = read_npy(path)
         else:

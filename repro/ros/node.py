@@ -63,8 +63,18 @@ OCCUPANCY_FORM = "an occupancy value 0-100 (map_server's occupied_thresh 0.65 is
 
 def check_settings(settings: dict) -> dict:
     """The parameters' values checked at start, each wrong one refused in one line."""
-    from repro.config import SYMMETRY_COUNTS, VIEW_READINGS
+    from repro.config import MODES, SYMMETRY_COUNTS, VIEW_READINGS
 
+    for name in ("occupied_thresh", "budget"):  # a NaN passes every comparison below
+        if not math.isfinite(settings[name]):
+            raise InputError(f"parameter {name} must be a finite number, got {settings[name]}")
+    if settings["corner_rule"] not in ("paper", "none"):  # the node's words, not the CLI's
+        raise InputError(
+            "parameter corner_rule must be paper (the paper's rule) or none (no corner cutting), "
+            f"got {settings['corner_rule']!r}"
+        )
+    if settings["mode"] not in MODES:
+        raise InputError(f"parameter mode must be one of {', '.join(MODES)}, got {settings['mode']!r}")
     threshold = settings["occupied_thresh"]
     if not 0 <= threshold <= 100:
         raise InputError(f"parameter occupied_thresh must be {OCCUPANCY_FORM}, got {threshold}")
@@ -235,6 +245,11 @@ class PlannerNode(Node):
             f"plan {start} -> {goal}: {len(found.path) - 1} steps, "
             f"{found.length * self.geometry.resolution:.3f} m ({found.source}"
             + (f", route {found.route})" if found.route else ")")
+            + (
+                f": the fallback, as {found.reason or 'the network missed it'}"
+                if found.source == "astar"
+                else ""
+            )
         )
         return path
 
