@@ -91,10 +91,6 @@ class Choices:
     # same paths as Keras on 99% of the maps, SR within 0.5, OP within 1): results/parity.md, on
     # an AMD EPYC Zen 4 (AVX-512 BF16), met on every shipped model. False: f32 on LiteRT there too.
     openvino_bf16_default: bool = True
-    # How several symmetric views are read where nothing says otherwise (repro.core.choose):
-    # "best", each view's walk and the average's, the shortest legal path kept (issue 54); the
-    # planner, the CLI, the ROS node and make paper's scoring read it here (issue 65)
-    reading: str = "best"
     # LiteRT's threads for make paper's batches and the 3D table: the project's reference
     # machine has 2 cores
     paper_threads: int = 2

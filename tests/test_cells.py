@@ -35,7 +35,7 @@ def test_an_interrupted_job_run_again_reads_its_view_cells_back(tmp_path, tiny_m
     again = Scorer(cells)  # the job started again after a kill
     assert again.single(tiny_model, "text 10", data, symmetries=8, reading="best")["summary"] == first
     assert calls == [] and again.cells.read_back == 1
-    again.single(tiny_model, "text 10", data, symmetries=8)  # the other reading was never kept
+    again.single(tiny_model, "text 10", data, symmetries=8, reading="mean")  # the other one: never kept
     again.single(tiny_model, "text 10", data)  # one view: the walk study reads its paths, scored always
     assert len(calls) == 2 and again.cells.read_back == 1
     again.finish()

@@ -19,7 +19,8 @@ import os
 import re
 import sys
 
-from repro.config import OPENVINO_PRECISIONS, OURS, RUNTIMES, SYMMETRY_COUNTS, VIEW_READINGS
+from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS, VIEW_READINGS
+from repro.core.choose import DEFAULT_READING
 from repro.files import InputError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
@@ -123,7 +124,7 @@ def reconstruction_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--views",
         choices=VIEW_READINGS,
-        default=OURS.reading,
+        default=DEFAULT_READING,
         help="how several views are read: best, the shortest legal path of each view's own walk and "
         "the average's (in windows mode: of each view's whole plan and the averaged plan; --json "
         "names the winner); mean, the averaged output walked once",

@@ -41,6 +41,12 @@ from repro.files import InputError
 MEAN = "mean"  # the label of the averaged output's candidate
 
 
+# How several symmetric views are read where nothing says otherwise: "best", each view's walk
+# and the average's, the shortest legal path kept (issue 54). Read here by the planner, the
+# CLI, the ROS node and make paper's scoring (issue 65: once).
+DEFAULT_READING = "best"
+
+
 def check_reading(reading: str) -> str:
     if reading not in VIEW_READINGS:
         raise InputError(f"--views must be one of {', '.join(VIEW_READINGS)}, got {reading!r}")

@@ -17,10 +17,10 @@ from dataclasses import InitVar, dataclass, field, replace
 
 import numpy as np
 
-from repro.config import OURS, SYMMETRY_COUNTS
+from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.budget import CANCELLED, DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
-from repro.core.choose import check_reading, chosen_path, chosen_plans, unbeatable
+from repro.core.choose import DEFAULT_READING, check_reading, chosen_path, chosen_plans, unbeatable
 from repro.core.grid import Movement, check_grid, check_point, check_points, encode
 from repro.core.grid3d import is_grid3d
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
@@ -50,7 +50,7 @@ class PlanOptions:
     symmetries: int = 1  # 1: the paper's one view; 4 or 8 views (not in the paper)
     # how the views are read (repro.core.choose): "best", the shortest legal path of each view's
     # walk and the average's; "mean", the average's walk alone. Windows read the average.
-    views: str = OURS.reading
+    views: str = DEFAULT_READING
     windows: WindowsConfig = field(default_factory=WindowsConfig)  # every setting of the windows
     # seconds a plan may take (None: no bound); past them its fallback answers (repro.core.budget)
     budget: float | None = DEFAULT_BUDGET

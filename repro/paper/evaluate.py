@@ -17,7 +17,7 @@ from tqdm import tqdm
 
 from repro.config import OURS
 from repro.core.astar import astar_search, path_length
-from repro.core.choose import chosen_path
+from repro.core.choose import DEFAULT_READING, chosen_path
 from repro.core.grid import encode_batch
 from repro.core.metrics import at_least_found, path_steps, summarize
 from repro.core.predictor import Predictor
@@ -90,7 +90,7 @@ def evaluate_single(
     cleanup: bool = False,
     desc: str = "",
     repredict: int = 0,
-    reading=OURS.reading,
+    reading=DEFAULT_READING,
 ) -> dict:
     """SR / OP / LR of one model on one single-path test set (``reading``: how views are read)."""
     x = encode_batch(data.maps, data.starts[:, :1], data.goals)
@@ -106,7 +106,7 @@ def evaluate_multi(
     cleanup: bool = False,
     desc: str = "",
     repredict: int = 0,
-    reading=OURS.reading,
+    reading=DEFAULT_READING,
 ) -> dict:
     """For 1, 2, 3 searched paths: >=1 / >=2 / 3 found, and OP / LR over every searched path."""
     rows, details = {}, {}
@@ -128,7 +128,7 @@ def evaluate_goals(
     cleanup: bool = False,
     desc: str = "",
     repredict: int = 0,
-    reading=OURS.reading,
+    reading=DEFAULT_READING,
 ) -> dict:
     """The journal's one-to-many direction: for 1, 2, 3 goals in one pass, >=j found, OP / LR
     over every searched path, the share of maps with every path optimal or near it (the

@@ -17,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from repro.config import OURS
+from repro.core.choose import DEFAULT_READING
 from repro.core.predictor import Kept
 from repro.core.views import Views
 from repro.data.dataset import Dataset
@@ -67,7 +68,7 @@ class Scorer:
         cleanup=False,
         repredict=0,
         symmetries=1,
-        reading=OURS.reading,
+        reading=DEFAULT_READING,
     ) -> dict:
         """``evaluate.evaluate_single`` of one model on the set called ``set_name``; several views
         read by ``reading`` (``"mean"``: averaged, ``"best"``: chosen, ``repro.core.choose``)."""
@@ -82,17 +83,17 @@ class Scorer:
         cleanup=False,
         repredict=0,
         symmetries=1,
-        reading=OURS.reading,
+        reading=DEFAULT_READING,
     ) -> dict:
         """``evaluate.evaluate_multi`` of one model on the multi-path set called ``set_name``."""
         return self._score("multi", model_path, set_name, data, cleanup, repredict, symmetries, reading)
 
-    def goals(self, model_path, set_name: str, data, *, symmetries=1, reading=OURS.reading) -> dict:
+    def goals(self, model_path, set_name: str, data, *, symmetries=1, reading=DEFAULT_READING) -> dict:
         """``evaluate.evaluate_goals`` (one start, 1-3 goals) of one model on a ``GoalSet``."""
         return self._score("goals", model_path, set_name, data, False, 0, symmetries, reading)
 
     def _score(
-        self, kind, model_path, set_name, data, cleanup, repredict, symmetries, reading=OURS.reading
+        self, kind, model_path, set_name, data, cleanup, repredict, symmetries, reading=DEFAULT_READING
     ) -> dict:
         reading = reading if symmetries > 1 else "mean"  # one view: one reading
         key = (Path(model_path).resolve(), set_name, kind, cleanup, repredict, symmetries, reading)

@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from repro.config import OURS, PAPER
 from repro.core.astar3d import astar3d_search
+from repro.core.choose import DEFAULT_READING
 from repro.core.grid import encode_batch
 from repro.core.grid3d import path_length3
 from repro.core.metrics import scored
@@ -65,7 +66,7 @@ def evaluate_size(
     data,
     chosen_maps: int = 0,
     symmetries: int = VIEWS,
-    views: str = OURS.reading,
+    views: str = DEFAULT_READING,
     cleanup: Cleanup = Cleanup.NONE,
     also_cleaned: bool = False,
 ) -> dict:

@@ -35,8 +35,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from repro.config import OURS
 from repro.core.budget import DEFAULT_BUDGET
+from repro.core.choose import DEFAULT_READING
 from repro.core.world import OCCUPIED_PERCENT, MapGeometry, headings, occupancy_grid, yaw_of
 from repro.files import InputError
 
@@ -46,7 +46,7 @@ PARAMETERS = {
     "model": "",  # a file or a shipped model's name; "": plan's default (the general model)
     "mode": "auto",
     "symmetries": 1,
-    "views": OURS.reading,  # how several views are read (repro.core.choose): "best" or "mean"
+    "views": DEFAULT_READING,  # how several views are read (repro.core.choose): "best" or "mean"
     "runtime": "auto",
     "threads": 1,
     "corner_rule": "paper",
