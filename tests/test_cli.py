@@ -210,3 +210,14 @@ def test_every_stage_answers_a_missing_input_with_one_line_and_exit_2(tmp_path, 
         err = capsys.readouterr().err.strip().splitlines()
         assert code == 2 and len(err) == 1 and err[0].startswith("error: "), (stage, err)
     assert not any(tmp_path.iterdir())  # nothing half-written
+
+
+def test_views_without_several_views_is_refused_not_ignored(tmp_path, capsys):
+    from repro.__main__ import main
+
+    (tmp_path / "m.txt").write_text("....\n....\n")
+    code = main(
+        ["plan", "--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "1,3", "--views", "mean"]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and err == ["error: --views mean reads several views: give --symmetries 4 or 8 with it"]

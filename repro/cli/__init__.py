@@ -124,11 +124,20 @@ def reconstruction_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--views",
         choices=VIEW_READINGS,
-        default=DEFAULT_READING,
-        help="how several views are read: best, the shortest legal path of each view's own walk and "
+        default=None,
+        help="how several views are read (with --symmetries 4 or 8; default "
+        f"{DEFAULT_READING}): best, the shortest legal path of each view's own walk and "
         "the average's (in windows mode: of each view's whole plan and the averaged plan; --json "
         "names the winner); mean, the averaged output walked once",
     )
+
+
+def views_option(args) -> str:
+    """``--views`` as given, else the default reading; given with one view it reads nothing, so
+    it is refused in one line, not ignored (issue 66)."""
+    if args.views is not None and args.symmetries == 1:
+        raise InputError(f"--views {args.views} reads several views: give --symmetries 4 or 8 with it")
+    return args.views or DEFAULT_READING
 
 
 def runtime_arguments(p: argparse.ArgumentParser) -> None:

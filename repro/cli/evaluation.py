@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import sys
 
-from repro.cli import cleanup_option, reconstruction_options, runtime_arguments, runtime_options, stage
+from repro.cli import (
+    cleanup_option,
+    reconstruction_options,
+    runtime_arguments,
+    runtime_options,
+    stage,
+    views_option,
+)
 from repro.config import SPLITS, TIE_BREAKS
 from repro.files import InputError, json_text, read_json
 
@@ -49,12 +56,12 @@ def _evaluate(args) -> int:
         # one view on every map, and with --symmetries the views read by --views on every map too
         views = len(data) if args.symmetries > 1 else 0
         scored = evaluate_size(
-            predictor, data, views, symmetries=args.symmetries, views=args.views, cleanup=cleanup
+            predictor, data, views, symmetries=args.symmetries, views=views_option(args), cleanup=cleanup
         )
         print(json_text(scored))
         return 0
     predict = Views(predictor, args.symmetries)
-    reading = args.views if args.symmetries > 1 else "mean"
+    reading = views_option(args) if args.symmetries > 1 else "mean"
     if data.starts.shape[1] > 1:
         result = evaluate.evaluate_multi(
             predict, data, cleanup=cleanup, repredict=args.repredict, reading=reading

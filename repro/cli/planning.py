@@ -17,6 +17,7 @@ from repro.cli import (
     runtime_arguments,
     runtime_options,
     stage,
+    views_option,
 )
 from repro.config import MODES, OURS
 from repro.core.budget import DEFAULT_BUDGET
@@ -40,7 +41,11 @@ def _plan_command(args) -> int:
     options = {"cleanup": cleanup_option(args), "repredict": args.repredict, "fallback": args.fallback}
     # MovingAI's listed optima assume no corner cutting: a scenario file plans by its own rule.
     movement = args.corner_rule or ("none" if args.scen else "paper")
-    options["movement"], options["symmetries"], options["views"] = movement, args.symmetries, args.views
+    options["movement"], options["symmetries"], options["views"] = (
+        movement,
+        args.symmetries,
+        views_option(args),
+    )
     options["mode"], options["window"], options["budget"] = args.mode, args.window, args.budget
     if args.scen:
         if args.start or args.goal or args.png:
