@@ -234,7 +234,8 @@ def test_a_point_on_the_command_line_is_digits_only(tmp_path, capsys):
     assert (
         code == 2
         and one_line(err)
-        and "expected ROW,COL in digits (Z,ROW,COL on a 3-D map), got '9_0,9'" in err
+        and "expected ROW,COL in digits (Z,ROW,COL on a 3-D map; X,Y in metres with --world), got '9_0,9'"
+        in err
     )
 
 

@@ -47,7 +47,9 @@ def point(text: str) -> tuple:
     metres with ``--world`` (decimals allowed; ``cell_points`` refuses them as cells)."""
     match = re.fullmatch(NUMBER + "," + NUMBER + f"(?:,{NUMBER})?", text)
     if match is None:
-        raise argparse.ArgumentTypeError(f"expected ROW,COL in digits (Z,ROW,COL on a 3-D map), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected ROW,COL in digits (Z,ROW,COL on a 3-D map; X,Y in metres with --world), got {text!r}"
+        )
     return tuple(float(v) if "." in v else int(v) for v in match.groups() if v is not None)
 
 
