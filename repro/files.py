@@ -18,6 +18,21 @@ class InputError(ValueError):
     """Bad user input: the CLI prints its one line and exits 2. Anything else is a bug."""
 
 
+class OptionError(InputError):
+    """A bad value of one option, said in the API's words (``budget must be ...``); the CLI says
+    it in its own (``--budget must be ...``, ``cli()``): the same check, each caller's names."""
+
+    FLAGS = {"movement": "--corner-rule"}  # where the CLI's flag is not the option's name
+
+    def __init__(self, option: str, text: str):
+        super().__init__(f"{option} {text}")
+        self.option, self.text = option, text
+
+    def cli(self) -> str:
+        flag = self.FLAGS.get(self.option, "--" + self.option.replace("_", "-"))
+        return f"{flag} {self.text}"
+
+
 def sha256_file(path) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as handle:

@@ -90,7 +90,7 @@ def test_a_cancelled_plan_runs_no_fallback_and_the_search_labelling_checks_the_b
 def test_within_its_budget_a_plan_is_the_networks_and_a_bad_budget_is_one_line():
     result = Planner(Oracle(), PlanOptions(mode="windows", budget=60)).plan(GRID, [START], GOAL)
     assert result.paths[0].source == "fcn" and result.paths[0].reason is None
-    with pytest.raises(InputError, match="--budget must be a positive number of seconds"):
+    with pytest.raises(InputError, match="^budget must be a positive number of seconds"):
         PlanOptions(budget=0)
 
 

@@ -160,7 +160,7 @@ def test_where_no_candidate_is_found_the_fallback_answers_as_with_one_view():
 def test_an_unknown_reading_is_one_line():
     from repro.files import InputError
 
-    with pytest.raises(InputError, match="--views must be one of best, mean"):
+    with pytest.raises(InputError, match="^views must be one of best, mean"):
         PlanOptions(views="median")
 
 

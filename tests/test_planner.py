@@ -140,12 +140,12 @@ def test_views_are_counted_once_and_averaged_in_every_mode_and_chosen_windows_st
 @pytest.mark.parametrize(
     "options, message",
     [
-        ({"mode": "tiles"}, "--mode must be one of"),
+        ({"mode": "tiles"}, "^mode must be one of"),
         ({"cleanup": "zigzag"}, "clean-up must be one of"),
         ({"cleanup": "join", "repredict": 1}, "not with --repredict"),
-        ({"symmetries": 3}, "--symmetries must be one of 1, 4, 8"),
+        ({"symmetries": 3}, "^symmetries must be one of 1, 4, 8"),
         ({"movement": "knight"}, "movement rule must be one of"),
-        ({"window": 1}, "--window must be at least 5"),
+        ({"window": 1}, "^window must be at least 5"),
         ({"repredict": -1}, "--repredict must be 0 or more"),
         ({"fallback": "dijkstra"}, "fallback must be 'astar'"),
     ],
@@ -180,3 +180,16 @@ def test_the_window_is_one_setting_and_the_predictor_needs_no_windows_to_know_it
     probe = "import sys, repro.core.predictor, repro.registry; print('repro.core.windows' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "False"
+
+
+def test_a_bad_option_is_said_in_the_apis_words_to_the_api_and_the_clis_to_the_cli(tmp_path, capsys):
+    from repro.__main__ import main
+
+    with pytest.raises(ValueError, match=r"^window must be at least 5 cells"):
+        plan(np.zeros((4, 4), np.uint8), [(0, 0)], (3, 3), window=2)
+    (tmp_path / "m.txt").write_text("....\n....\n")
+    assert (
+        main(["plan", "--map", str(tmp_path / "m.txt"), "--start", "0,0", "--goal", "1,3", "--window", "2"])
+        == 2
+    )
+    assert capsys.readouterr().err.startswith("error: --window must be at least 5 cells")

@@ -93,7 +93,7 @@ def test_the_batch_of_views_equals_the_views_one_by_one(count):
 def test_one_view_is_the_network_itself_and_a_bad_count_is_refused():
     x = np.random.default_rng(0).random((2, 6, 6, 3)).astype(np.float32)
     assert np.array_equal(Views(FunctionPredictor(lopsided), 1)(x), lopsided(x))
-    with pytest.raises(ValueError, match="--symmetries must be one of 1, 4, 8"):
+    with pytest.raises(ValueError, match="^symmetries must be one of 1, 4, 8"):
         Views(FunctionPredictor(lopsided), 2)
 
 

@@ -398,5 +398,5 @@ def test_each_step_is_switched_by_its_setting_alone():
         < windows_plan(grid, [start], goal, blind, search=False).passes
     )
     # A setting out of range is one line, before any pass.
-    with pytest.raises(ValueError, match="--window must be at least 7 cells"):
+    with pytest.raises(ValueError, match="^window must be at least 7 cells"):
         WindowsConfig(margin=3, window=6)

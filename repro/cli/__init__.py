@@ -21,7 +21,7 @@ import sys
 
 from repro.config import OPENVINO_PRECISIONS, RUNTIMES, SYMMETRY_COUNTS, VIEW_READINGS
 from repro.core.choose import DEFAULT_READING
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")  # TensorFlow's start-up chatter hides real output
 
@@ -331,7 +331,7 @@ def main(argv=None) -> int:
         print(f"error: cannot write: {error.strerror}", file=sys.stderr)
         return 2
     except InputError as error:  # the user's input is wrong; anything else is a bug: a traceback
-        print(f"error: {error}", file=sys.stderr)
+        print(f"error: {error.cli() if isinstance(error, OptionError) else error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         hint = "; rerun the same command with --resume to continue" if args and args.stage == "train" else ""

@@ -36,7 +36,7 @@ from repro.core.grid3d import octile3, path_length3
 from repro.core.reconstruct import reconstruct_path
 from repro.core.views import cell_maps, turn
 from repro.core.walk3d import reconstruct_path3
-from repro.files import InputError
+from repro.files import OptionError
 
 MEAN = "mean"  # the label of the averaged output's candidate
 
@@ -49,7 +49,7 @@ DEFAULT_READING = "best"
 
 def check_reading(reading: str) -> str:
     if reading not in VIEW_READINGS:
-        raise InputError(f"--views must be one of {', '.join(VIEW_READINGS)}, got {reading!r}")
+        raise OptionError("views", f"must be one of {', '.join(VIEW_READINGS)}, got {reading!r}")
     return reading
 
 

@@ -29,7 +29,7 @@ from repro.core.result import PathResult, PlanResult
 from repro.core.views import Views
 from repro.core.windows import WindowsConfig, choose_mode, plan_windows
 from repro.core.windows.abstract import GraphCache, RouteGraph, cluster_side
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 TRIVIAL = "trivial"  # the source of a start that is the goal: a zero-length path, no network needed
 
@@ -68,10 +68,10 @@ class PlanOptions:
             raise InputError(f"fallback must be 'astar', got {self.fallback!r}")
         check_reading(self.views)
         if self.budget is not None and not (isinstance(self.budget, int | float) and self.budget > 0):
-            raise InputError(f"--budget must be a positive number of seconds, got {self.budget!r}")
+            raise OptionError("budget", f"must be a positive number of seconds, got {self.budget!r}")
         if self.symmetries not in SYMMETRY_COUNTS:
             names = ", ".join(map(str, SYMMETRY_COUNTS))
-            raise InputError(f"--symmetries must be one of {names}, got {self.symmetries}")
+            raise OptionError("symmetries", f"must be one of {names}, got {self.symmetries}")
 
 
 @dataclass

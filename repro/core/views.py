@@ -21,7 +21,7 @@ import numpy as np
 from repro.config import SYMMETRY_COUNTS
 from repro.core.memory import check_memory
 from repro.core.predictor import Layer, Predictor
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 
 def turn(x: np.ndarray, symmetry: int, inverse: bool = False, axes=(0, 1)) -> np.ndarray:
@@ -59,8 +59,8 @@ class Views(Layer):
 
     def __init__(self, inner: Predictor, count: int):
         if count not in SYMMETRY_COUNTS:
-            raise InputError(
-                f"--symmetries must be one of {', '.join(map(str, SYMMETRY_COUNTS))}, got {count}"
+            raise OptionError(
+                "symmetries", f"must be one of {', '.join(map(str, SYMMETRY_COUNTS))}, got {count}"
             )
         super().__init__(inner)
         self.count = count

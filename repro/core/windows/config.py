@@ -11,7 +11,7 @@ from dataclasses import dataclass, fields
 from enum import Enum
 
 from repro.core.predictor import DEFAULT_WINDOW  # where a model's window is read; re-exported
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 __all__ = ["DEFAULT_WINDOW", "Level", "WindowsConfig"]
 
@@ -64,9 +64,10 @@ class WindowsConfig:
 
     def __post_init__(self):
         if self.window is not None and self.window < self.min_window:
-            raise InputError(
-                f"--window must be at least {self.min_window} cells (a pass's goal keeps "
-                f"{self.margin} cells to each edge), got {self.window}"
+            raise OptionError(
+                "window",
+                f"must be at least {self.min_window} cells (a pass's goal keeps "
+                f"{self.margin} cells to each edge), got {self.window}",
             )
         if self.margin < 0 or self.commit < 1 or self.tries < 1 or self.replans < 0:
             raise InputError("windows: margin >= 0, commit >= 1, tries >= 1 and replans >= 0")

@@ -23,7 +23,7 @@ from repro.core.windows.route import coarse_route, graph_routes
 from repro.core.windows.search import searched_path
 from repro.core.windows.shared import shared_pass
 from repro.core.windows.stations import batched_stations
-from repro.files import InputError
+from repro.files import OptionError
 
 if TYPE_CHECKING:  # the predictor module reads the windows' default window
     from repro.core.predictor import Predictor
@@ -50,7 +50,7 @@ def choose_mode(mode: str, shape, window: int, everywhere: bool = False) -> str:
     """``auto``: section 2.4's single pass on maps within the window, windows past it; windows
     at every size where ``everywhere`` (a model whose sidecar says so: the general model)."""
     if mode not in MODES:
-        raise InputError(f"--mode must be one of {', '.join(MODES)}, got {mode!r}")
+        raise OptionError("mode", f"must be one of {', '.join(MODES)}, got {mode!r}")
     if mode == "auto":
         return "windows" if everywhere or max(shape) > window else "single"
     return mode
