@@ -133,3 +133,21 @@ def test_a_windows_plan_of_chosen_views_stopped_by_its_budget_counts_the_passes_
     result = Planner(slow(0.3), options).plan(GRID, [START], GOAL)
     assert result.paths[0].reason == "past the time budget of 0.5 s"
     assert result.passes > 0 and result.seconds["predict"] >= 0.3  # 2 or more calls of 0.3 s were made
+
+
+def test_the_fallback_and_the_comparison_keep_the_budget_and_total_is_the_wall_time():
+    from tests.oracle import blind
+
+    grid = np.zeros((400, 400), np.uint8)
+    grid[200, :398] = 1  # one long wall, its gap at one end: pure-Python A* takes seconds here
+    start, goal = (0, 0), (399, 0)
+    for options in (
+        PlanOptions(mode="single", budget=0.3, fallback="astar"),
+        PlanOptions(mode="single", budget=0.3, compare=True),
+    ):
+        clock = time.monotonic()
+        result = Planner(FunctionPredictor(blind), options).plan(grid, [start], goal)
+        wall = time.monotonic() - clock
+        path = result.paths[0]
+        assert path.path is None and path.reason == "past the time budget of 0.3 s"  # A* cut too
+        assert wall < 1.5 and abs(result.seconds["total"] - wall) < 0.2  # the call's own time

@@ -22,8 +22,10 @@ def exported3d(tmp_path_factory):
     from repro.config import PaperConfig
     from repro.nn.export import export_model
     from repro.nn.model import build_model
+    from repro.nn.train import set_seed
 
     folder = tmp_path_factory.mktemp("export3d")
+    set_seed(0)  # the same network every run: its output's rounding in LiteRT is then the same too
     model = build_model(PaperConfig(conv_layers=3, filters=8), network="fcn3d")
     rng = np.random.default_rng(0)
     model.set_weights([w + rng.normal(0, 0.3, w.shape).astype(w.dtype) for w in model.get_weights()])

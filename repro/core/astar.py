@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.config import OURS, TIE_BREAKS
+from repro.core.budget import check
 from repro.core.grid import Movement, Point, check_grid, check_point, neighbours
 
 SQRT2 = math.sqrt(2.0)
@@ -94,6 +95,8 @@ def astar_search(
             break
         closed.add(node)
         expanded += 1
+        if not expanded % 4096:
+            check()  # the plan's time budget, where A* is a plan's fallback (repro.core.budget)
         base = g[node]
         for neighbour, diagonal in neighbours(blocked, node, rule):
             step = SQRT2 if diagonal else 1.0
@@ -155,6 +158,8 @@ def _uniform_cost(grid, source, rule: Movement, stop=None):
         if node == stop:
             break
         closed.add(node)
+        if not len(closed) % 4096:
+            check()
         straight, diagonal = steps[node]
         for neighbour, is_diagonal in neighbours(blocked, node, rule):
             reached = (straight, diagonal + 1) if is_diagonal else (straight + 1, diagonal)

@@ -21,6 +21,7 @@ import math
 
 from repro.config import OURS
 from repro.core.astar import SearchResult, check_tie_break
+from repro.core.budget import check
 from repro.core.grid3d import STEP_LENGTHS, Point3, check_grid3, check_point3, neighbours3
 
 EPSILON = OURS.length_tolerance
@@ -69,6 +70,8 @@ def astar3d_search(grid, start, goal, *, tie_break: str = "authors") -> SearchRe
             found = True
             break
         closed.add(node)
+        if not len(closed) % 4096:
+            check()  # the plan's time budget, where A* is a plan's fallback (repro.core.budget)
         here = steps[node]
         for neighbour, kind in neighbours3(blocked, node):
             if neighbour in closed:

@@ -196,20 +196,13 @@ class Planner:
         clock = time.perf_counter()
         prediction, found, searched, winners = np.zeros(grid.shape, np.float32), {}, set(), {}
         stopped, routed = None, Routed()
+        budget = Budget(options.budget, self.cancel)  # the whole call's: A* after the network too
         if walked:
             try:
-                with running(Budget(options.budget, self.cancel)):
+                with running(budget):
                     prediction, found, searched, winners = self._walk(grid, walked, counted, mode, routed)
             except OverBudget as error:  # every path of the plan is the fallback's, or none
                 stopped, found = str(error), dict.fromkeys(walked)
-        total = time.perf_counter() - clock
-        # "graph": the windows' route graph built by this call (0: none needed, or kept from before)
-        seconds = {
-            "predict": counted.seconds,
-            "reconstruct": total - counted.seconds - routed.graph_seconds,
-            "graph": routed.graph_seconds,
-            "total": total,
-        }
         cut_off = set()
         if routed.cut_off is not None:  # the route graph knows the map's components: no flood
             cut_off = routed.cut_off
@@ -219,10 +212,19 @@ class Planner:
             ends = {t[0] if len(goals) == 1 else t[1] for t in walked}
             cut_off = ends - reachable(grid, shared, movement=options.movement)
         cancelled = stopped == CANCELLED  # no A* either: whoever cancelled waits for no path
-        results = [self._result(grid, task, found, cut_off, len(goals) > 1, cancelled) for task in tasks]
+        with running(budget):
+            results = [self._result(grid, task, found, cut_off, len(goals) > 1, cancelled) for task in tasks]
+        total = time.perf_counter() - clock  # the call's wall time, A* included (issue 65)
+        # "graph": the windows' route graph built by this call (0: none needed, or kept from before)
+        seconds = {
+            "predict": counted.seconds,
+            "reconstruct": total - counted.seconds - routed.graph_seconds,
+            "graph": routed.graph_seconds,
+            "total": total,
+        }
         for task, result in zip(tasks, results, strict=True):
             result.searched = task in searched
-            result.reason = stopped if task in found else None
+            result.reason = (stopped or result.reason) if task in found else None
             result.view = winners.get(task) if result.source == "fcn" else None
             result.route = routed.routes.get(task) if result.source == "fcn" else None
         if len(goals) > 1:  # which goal is reached first: the paths by length, not found last
@@ -337,7 +339,11 @@ class Planner:
         result = PathResult(start, path, "fcn" if path else None, goal=goal)
         result.unreachable = (goal if by_goal else start) in cut_off
         if not cancelled and (options.compare or (options.fallback and path is None)):
-            optimum = astar(grid, start, goal, movement=options.movement)
+            try:
+                optimum = astar(grid, start, goal, movement=options.movement)
+            except OverBudget as error:  # A* checks the plan's clock too: past it, no A* path
+                result.reason = str(error)
+                return result
             result.astar_length = path_length(optimum) if optimum else math.inf
             result.unreachable = optimum is None
             if path is None and optimum is not None and options.fallback:

@@ -65,15 +65,14 @@ def plan_3d(predictor, options, grid, starts, goal, cancel=None) -> PlanResult:
     walked = list(dict.fromkeys(s for s in starts if s != goal))
     reading = options.views if options.symmetries > 1 else None
     counted = Counted(Views(Budgeted(predictor), options.symmetries))
-    clock = time.perf_counter()
+    clock, budget = time.perf_counter(), Budget(options.budget, cancel)  # the whole call's
     prediction, found, winners, stopped = np.zeros(grid.shape, np.float32), {}, {}, None
     if walked:
         try:
-            with running(Budget(options.budget, cancel)):
+            with running(budget):
                 prediction, found, winners = _walk(counted, grid, walked, goal, options, reading)
         except OverBudget as error:  # every path of the plan is the fallback's, or none
             stopped, found = str(error), dict.fromkeys(walked)
-    total = time.perf_counter() - clock
     cut_off = set()
     if any(p is None for p in found.values()) and not options.compare and stopped is None:
         cut_off = set(walked) - reachable3(grid, goal)
@@ -88,12 +87,19 @@ def plan_3d(predictor, options, grid, starts, goal, cancel=None) -> PlanResult:
         result.view = winners.get(start) if path else None
         result.reason = stopped
         if stopped != CANCELLED and (options.compare or (options.fallback and path is None)):
-            optimum = astar3d(grid, start, goal)
+            try:
+                with running(budget):  # A* checks the call's clock too
+                    optimum = astar3d(grid, start, goal)
+            except OverBudget as error:
+                result.reason = str(error)
+                results.append(result)
+                continue
             result.astar_length = path_length3(optimum) if optimum else math.inf
             result.unreachable = optimum is None
             if path is None and optimum is not None and options.fallback:
                 result.path, result.source = optimum, "astar"
         results.append(result)
+    total = time.perf_counter() - clock  # the call's wall time, A* included
     return PlanResult(
         grid=grid,
         goal=goal,
