@@ -118,3 +118,81 @@ def oracle3d(x, when=lambda start, goal: True):
         if when(start, goal):
             out[i] = path_map(grid.shape, astar3d(grid, start, goal))
     return out
+
+
+def legal3(grid: np.ndarray, a, b) -> bool:
+    """A king step in 3D, by the rule as the docs state it, written apart from the package: the
+    target free, and some ordering of the step's axes, one axis at a time, on free cells only."""
+    from itertools import permutations
+
+    if grid[tuple(b)]:
+        return False
+    axes = [k for k in range(3) if a[k] != b[k]]
+    for order in permutations(axes):
+        cell, clear = list(a), True
+        for k in order:
+            cell[k] = b[k]
+            clear = clear and not grid[tuple(cell)]
+        if clear:
+            return True
+    return False
+
+
+def dijkstra_costs3(grid: np.ndarray, start) -> np.ndarray:
+    """Shortest cost from ``start`` to every cell of a 3D map (inf where unreachable), scipy's
+    Dijkstra on the graph of ``legal3`` steps, each as long as its offset."""
+    shape = grid.shape
+    index = np.arange(grid.size).reshape(shape)
+    sources, targets, weights = [], [], []
+    offsets = [(dz, dr, dc) for dz in (-1, 0, 1) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dz or dr or dc]
+    for cell in map(tuple, np.argwhere(grid == 0)):
+        for offset in offsets:
+            other = tuple(int(c + o) for c, o in zip(cell, offset))
+            if all(0 <= v < n for v, n in zip(other, shape)) and legal3(grid, cell, other):
+                sources.append(index[cell])
+                targets.append(index[other])
+                weights.append(math.sqrt(sum(o * o for o in offset)))
+    graph = coo_matrix((weights, (sources, targets)), shape=(grid.size, grid.size)).tocsr()
+    return dijkstra(graph, indices=index[tuple(start)]).reshape(shape)
+
+
+def authors_path3(grid: np.ndarray, start, goal):
+    """The authors' tie-break by its statement, apart from the package: cells in order of path
+    cost (counted in straight, face-diagonal and cube-diagonal steps, so equal sums are equal),
+    ties to the smaller (z, row, col); a cell's parent fixed when first reached, moved only to a
+    strictly cheaper route."""
+    import heapq
+
+    root2, root3 = math.sqrt(2), math.sqrt(3)
+    steps, parent, done = {tuple(start): (0, 0, 0)}, {}, set()
+    heap = [(0.0, tuple(start))]
+    shape = grid.shape
+    while heap:
+        _, cell = heapq.heappop(heap)
+        if cell in done:
+            continue
+        if cell == tuple(goal):
+            break
+        done.add(cell)
+        for dz in (-1, 0, 1):
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    other = (cell[0] + dz, cell[1] + dr, cell[2] + dc)
+                    moved = abs(dz) + abs(dr) + abs(dc)
+                    if not moved or not all(0 <= v < n for v, n in zip(other, shape)) or other in done:
+                        continue
+                    if not legal3(grid, cell, other):
+                        continue
+                    count = list(steps[cell])
+                    count[moved - 1] += 1
+                    cost = count[0] + root2 * count[1] + root3 * count[2]
+                    known = steps.get(other)
+                    if known is None or cost < known[0] + root2 * known[1] + root3 * known[2] - 1e-9:
+                        steps[other], parent[other] = tuple(count), cell
+                        heapq.heappush(heap, (cost, other))
+    if tuple(goal) not in steps:
+        return None
+    path = [tuple(goal)]
+    while path[-1] != tuple(start):
+        path.append(parent[path[-1]])
+    return path[::-1]

@@ -6,8 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.sparse import lil_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from repro.core.astar3d import astar3d, astar3d_search, reachable3
 from repro.core.grid import Movement, encode_batch, neighbours
@@ -25,6 +23,7 @@ from repro.core.grid3d import (
 from repro.core.walk3d import reconstruct_path3, walk3d
 from repro.data.maps3d import column_map
 from repro.files import InputError
+from tests.oracle import authors_path3, dijkstra_costs3
 
 
 def test_a_cell_has_26_moves_of_three_lengths_on_an_empty_map():
@@ -67,17 +66,6 @@ def test_a_cube_diagonal_needs_one_free_axis_by_axis_route():
     assert not move_allowed3(grid, (0, 0, 0), (1, 1, 1))
 
 
-def _dijkstra_costs(grid, source):
-    shape = grid.shape
-    index = np.arange(grid.size).reshape(shape)
-    graph = lil_matrix((grid.size, grid.size))
-    blocked = grid.tolist()
-    for cell in np.argwhere(grid == 0):
-        for other, _ in neighbours3(blocked, tuple(int(v) for v in cell)):
-            graph[index[tuple(cell)], index[other]] = math.dist(tuple(cell), other)
-    return dijkstra(graph.tocsr(), indices=index[source]).reshape(shape)
-
-
 @pytest.mark.parametrize("tie_break", ["ours", "authors"])
 def test_3d_astar_lengths_match_scipy_dijkstra_on_random_column_maps(tie_break):
     rng = np.random.default_rng(11)
@@ -85,7 +73,7 @@ def test_3d_astar_lengths_match_scipy_dijkstra_on_random_column_maps(tie_break):
         grid = column_map(6, rng)
         free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
         start = free[0]
-        costs = _dijkstra_costs(grid, start)
+        costs = dijkstra_costs3(grid, start)  # its own neighbour rule, not neighbours3
         for goal in free[-5:]:
             result = astar3d_search(grid, start, goal, tie_break=tie_break)
             if math.isinf(costs[goal]):
@@ -112,6 +100,19 @@ def test_the_authors_tie_break_takes_the_smaller_z_row_col_first():
     assert path is not None and validate_path3(grid, path, (0, 0, 0), (2, 0, 0))
     # both holes give the same length; the smaller (row, col) hole (0, 2) comes first in row order
     assert (1, 0, 2) in path
+
+
+def test_the_authors_3d_tie_break_draws_the_path_its_rule_states_where_ours_does_not():
+    rng = np.random.default_rng(5)
+    differ = 0
+    for _ in range(8):
+        grid = column_map(5, rng)
+        free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
+        start, goal = free[0], free[-1]
+        expected = authors_path3(grid, start, goal)
+        assert astar3d(grid, start, goal, tie_break="authors") == expected
+        differ += astar3d(grid, start, goal, tie_break="ours") != expected
+    assert differ > 0  # the rule is pinned: with ours forced in, the first assertion fails
 
 
 def test_reachable3_stops_at_a_sealed_floor():
