@@ -204,3 +204,15 @@ def test_windows_choose_among_whole_plans_in_each_view_and_the_mean_reading_walk
     assert best.mode == "windows" and best.paths[0].path == STRAIGHT and best.paths[0].view == 1
     assert plans["mean"].paths[0].path == DETOUR and plans["mean"].paths[0].view is None
     assert best.to_json()["views"] == "best" and best.to_json()["paths"][0]["view"] == 1
+
+
+def test_equally_long_walks_above_the_bound_go_to_the_lowest_view():
+    # two other paths of the same length, 2 + 2 sqrt 2, both past the octile bound of 4: no early
+    # stop, so only the tie rule (a later candidate must be strictly shorter) keeps view 0
+    first = [(0, 0), (1, 1), (1, 2), (1, 3), (0, 4)]
+    second = [(0, 0), (0, 1), (1, 2), (1, 3), (0, 4)]
+    outputs = np.stack([drawn(first, 0.9), drawn(second, 0.7)])
+    for view, path in enumerate((first, second)):
+        assert reconstruct.reconstruct_path(outputs[view], OPEN, START, GOAL) == path
+    path, winner = chosen_path(outputs, outputs.mean(axis=0), OPEN, START, GOAL)
+    assert path == first and winner == 0
