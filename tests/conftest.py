@@ -11,6 +11,15 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def tiny_dataset(folder, samples: int, seed: int):
+    """A tiny 10 x 10 dataset file in ``folder`` for the training tests."""
+    from repro.data import dataset
+
+    path = folder / "tiny_10.npz"
+    dataset.save(dataset.build(10, samples, seed=seed, workers=1), path)
+    return path
+
+
 def tiny_config():
     """The paper's network shape at a tiny depth and width, where a test checks the training's
     bookkeeping, not a model's quality (the real one is 20 x 64 wide)."""

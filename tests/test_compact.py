@@ -9,20 +9,17 @@ import shutil
 import numpy as np
 import pytest
 
-from repro.data import dataset
 from repro.files import InputError
 from repro.nn.compact import CARRY, pack, unpack
 from repro.nn.train import TrainOptions, train
-from tests.conftest import tiny_config
+from tests.conftest import tiny_config, tiny_dataset
 
 TINY = tiny_config()
 
 
 @pytest.fixture(scope="module")
 def tiny_data(tmp_path_factory):
-    path = tmp_path_factory.mktemp("compact") / "tiny_10.npz"
-    dataset.save(dataset.build(10, 120, seed=5, workers=1), path)
-    return path
+    return tiny_dataset(tmp_path_factory.mktemp("compact"), 120, seed=5)
 
 
 def losses(run_dir):

@@ -13,16 +13,14 @@ import time
 import pytest
 
 from repro.data import dataset
-from tests.conftest import ROOT, tiny_config
+from tests.conftest import ROOT, tiny_config, tiny_dataset
 
 TINY = tiny_config()
 
 
 @pytest.fixture(scope="module")
 def tiny_data(tmp_path_factory):
-    path = tmp_path_factory.mktemp("tiny") / "tiny_10.npz"
-    dataset.save(dataset.build(10, 60, seed=3, workers=1), path)
-    return path
+    return tiny_dataset(tmp_path_factory.mktemp("tiny"), 60, seed=3)
 
 
 def killed_run(run_dir, tiny_data, best_epoch: int, keep_best_weights: bool):
