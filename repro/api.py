@@ -24,7 +24,7 @@ from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
 from repro.core.result import PlanResult
 from repro.core.windows.abstract import GraphCache
-from repro.files import InputError
+from repro.files import InputError, OptionError
 from repro.registry import GENERAL, Model, model_name, model_name_3d, parse_name
 
 __all__ = [
@@ -138,7 +138,7 @@ def choose_runtime(runtime: str, model_path) -> str:
     bfloat16 for a float 2D file where OpenVINO is installed and the CPU has bfloat16 units (AMX or
     AVX-512 BF16), else LiteRT (the int8 file, a 3D file, every other CPU)."""
     if runtime not in RUNTIMES:
-        raise InputError(f"--runtime must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
+        raise OptionError("runtime", f"must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
     if runtime != "auto":
         return runtime
     from repro.core import openvino_runtime
@@ -158,13 +158,13 @@ def open_predictor(model_path, threads: int = 1, runtime: str = "auto", precisio
     CPU has it); LiteRT and Keras compute as the file says."""
     model_path = resolve_model(model_path)
     if threads < 1:
-        raise InputError(f"--threads must be at least 1, got {threads}")
+        raise OptionError("threads", f"must be at least 1, got {threads}")
     if threads > usable_cpus():  # more threads than CPUs never runs faster, and LiteRT crashes on 100000
         raise InputError(
             f"--threads must be at most {usable_cpus()}, the CPUs this process may use, got {threads}"
         )
     if precision not in OPENVINO_PRECISIONS:
-        raise InputError(f"--precision must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
+        raise OptionError("precision", f"must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
     if not model_path.is_file():
         raise InputError(f"model file {model_path} does not exist")
     if model_path.suffix == ".tflite":

@@ -146,7 +146,7 @@ def test_views_are_counted_once_and_averaged_in_every_mode_and_chosen_windows_st
         ({"symmetries": 3}, "^symmetries must be one of 1, 4, 8"),
         ({"movement": "knight"}, "movement rule must be one of"),
         ({"window": 1}, "^window must be at least 5"),
-        ({"repredict": -1}, "--repredict must be 0 or more"),
+        ({"repredict": -1}, "^repredict must be 0 or more"),
         ({"fallback": "dijkstra"}, "fallback must be 'astar'"),
     ],
 )

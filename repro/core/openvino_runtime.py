@@ -20,7 +20,7 @@ from repro.config import OPENVINO_PRECISIONS, OURS
 from repro.core.cpu import read_cpu
 from repro.core.predictor import Predictor, fixed_shape_error
 from repro.core.runtime import LiteRTPredictor, quantize
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 
 def _openvino():
@@ -59,7 +59,7 @@ def choose_precision(precision: str, int8_file: bool) -> str:
     """``f32``, ``bf16`` or ``int8`` (the int8 file as it is, whatever was asked) for a requested
     precision; ``int8`` may be asked of an int8 file only."""
     if precision not in (*OPENVINO_PRECISIONS, "int8"):
-        raise InputError(f"--precision must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
+        raise OptionError("precision", f"must be one of {', '.join(OPENVINO_PRECISIONS)}, got {precision!r}")
     if int8_file:
         return "int8"
     if precision == "int8":

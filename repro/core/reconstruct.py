@@ -17,7 +17,7 @@ from enum import StrEnum
 import numpy as np
 
 from repro.core.grid import Movement, Point, encode, move_allowed, neighbours
-from repro.files import InputError
+from repro.files import InputError, OptionError
 
 # Cells either side of the join that ``Cleanup.JOIN`` may shorten (our choice, see cleanup_at_join).
 JOIN_WINDOW = 3
@@ -209,7 +209,7 @@ def check_reconstruction(cleanup, repredict: int) -> Cleanup:
     (``PlanOptions`` and ``reconstruct_path`` call it; the CLI only names the flags)."""
     cleanup = Cleanup.parse(cleanup)
     if repredict < 0:
-        raise InputError(f"--repredict must be 0 or more rounds, got {repredict}")
+        raise OptionError("repredict", f"must be 0 or more rounds, got {repredict}")
     if cleanup is Cleanup.JOIN and repredict:
         raise InputError("--join-cleanup works on the single pass of section 2.4, not with --repredict")
     return cleanup
