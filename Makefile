@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: clone-weight setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: clone-weight embedded setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -114,6 +114,12 @@ bench-views: $(STAMP)
 # int8 judged by OP with 8 chosen views against float32, on make parity's maps (issue 54).
 bench-int8: $(STAMP)
 	$(PY) -m repro bench int8 --samples 2000 --out results/int8.md
+
+# The walk in C for a device (device/c, issue 67) against the Python walk on the same int8
+# outputs of every shipped size's test maps and the authors' 10x10 maps: results/embedded.md.
+# Needs a C compiler (cc or gcc: apt install gcc); about half a minute.
+embedded: $(STAMP)
+	$(PY) -m repro bench embedded --samples 1000 --out results/embedded.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)
