@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: clone-weight embedded setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: clone-weight embedded npu setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -120,6 +120,12 @@ bench-int8: $(STAMP)
 # Needs a C compiler (cc or gcc: apt install gcc); about half a minute.
 embedded: $(STAMP)
 	$(PY) -m repro bench embedded --samples 1000 --out results/embedded.md
+
+# Each shipped int8 file through Arm's Vela (the npu extra, installed here where absent) for an
+# Ethos-U55-128 and an Ethos-U65-256: Vela's estimates, not a board's, in results/npu.md.
+npu: $(STAMP)
+	@$(PY) -c "import ethosu.vela" 2>/dev/null || $(VENV)/bin/pip install --quiet "ethos-u-vela==5.2.0"
+	$(PY) -m repro bench npu --out results/npu.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

@@ -40,3 +40,12 @@ def test_the_c_walk_on_a_hand_drawn_output_and_its_corner_rules(tmp_path):
     assert embedded.c_paths(binary, grid, output, 0, pairs, cleanup=False) == [[(0, 0), (1, 1), (2, 2)]]
     none = embedded.c_paths(binary, grid, output, 0, pairs, cleanup=False, corner_rule=1)
     assert none != [[(0, 0), (1, 1), (2, 2)]]
+
+
+def test_vela_compiles_every_operator_of_an_int8_file_for_the_npu(tmp_path):
+    pytest.importorskip("ethosu.vela", reason="Arm's Vela is the npu extra (make npu installs it)")
+    from repro.bench.npu import CONFIGS, compile_file
+
+    row = compile_file(embedded.SOURCES.parents[1] / "export" / "fcn_10_int8.tflite", CONFIGS[0], tmp_path)
+    assert row["npu_ops"] > 0 and row["cpu_ops"] == 0  # the whole network on the NPU
+    assert row["sram_kib"] > 0 and row["ms"] > 0 and abs(row["per_second"] * row["ms"] / 1000 - 1) < 0.01

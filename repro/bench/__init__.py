@@ -17,6 +17,7 @@ BENCHMARKS = {
     "scale": "repro.bench.scale",  # maps of any size (make bench-scale)
     "views": "repro.bench.views",  # symmetric views through windows (make bench-views)
     "int8": "repro.bench.int8",  # int8 against float32 by OP, one view and 8 chosen (make bench-int8)
+    "npu": "repro.bench.npu",  # the int8 files through Arm's Vela for Ethos-U (make npu)
     "embedded": "repro.bench.embedded",  # the C walk of device/c against the Python one (make embedded)
 }
 
