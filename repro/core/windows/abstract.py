@@ -30,7 +30,7 @@ from repro.core.budget import check
 from repro.core.grid import MOVES, Movement, Point
 from repro.core.windows.geometry import octile
 from repro.core.windows.graph_search import graph_search, walked_back
-from repro.core.windows.tiles import component_labels
+from repro.core.windows.tiles import BLOCKED, component_labels
 
 # WindowsConfig.route: by this module's graph, or the network's own on the pooled map
 ROUTES = ("graph", "pooled")
@@ -156,6 +156,8 @@ class RouteGraph:
         free = np.zeros((up_rows, up_cols), bool)
         free[:rows, :cols] = grid == 0
         labels = component_labels(grid, max(rows, cols), movement)
+        if grid.size < 2**31:  # half the memory a kept graph holds (a 2000 x 2000 map: 16 MB)
+            labels = np.where(labels == BLOCKED, -1, labels).astype(np.int32)
         graph = cls(map_key(grid, movement, cluster), grid.shape, cluster, movement, labels, free)
         a, b = graph._entrances()
         nodes, ends = np.unique(np.concatenate([a, b]), return_inverse=True)
