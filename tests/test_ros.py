@@ -355,3 +355,30 @@ def test_a_bad_parameter_is_one_line_and_exit_2(param, message, tmp_path):
     done = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, env=env, timeout=60)
     assert done.returncode == 2, done.stderr[-1500:]
     assert message in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+
+
+def test_a_plan_past_its_budget_logs_the_fallbacks_path_and_why(session, tmp_path):
+    _, client_node, _ = session
+    log = tmp_path / "late.log"
+    params = ["-p", "runtime:=litert", "-p", "fallback:=astar", "-p", "budget:=0.000001"]
+    command = [sys.executable, "-m", "repro", "ros", "--ros-args", *params, "-r", "__ns:=/late"]
+    with open(log, "w") as out:
+        node = subprocess.Popen(command, cwd=ROOT, stdout=out, stderr=subprocess.STDOUT, env=os.environ)
+    try:
+        latched = QoSProfile(
+            depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+        )
+        publisher = client_node.create_publisher(OccupancyGrid, "/late/map", latched)
+        publisher.publish(occupancy(FIRST))
+        client = client_node.create_client(GetPlan, "/late/make_plan")
+        assert client.wait_for_service(timeout_sec=60), log.read_text()
+        end = time.monotonic() + 30
+        while "map 16x8 cells" not in log.read_text() and time.monotonic() < end:
+            rclpy.spin_once(client_node, timeout_sec=0.2)
+        geometry = MapGeometry(RESOLUTION, *ORIGIN, len(FIRST), len(FIRST[0]))
+        assert request(client_node, client, START, GOAL, geometry).poses  # A*'s, within the call
+        # robot.md promises the reason on the fallback's log line (issue 66)
+        assert "(astar): the fallback, as past the time budget of 1e-06 s" in log.read_text()
+        client_node.destroy_publisher(publisher)
+    finally:
+        node.kill()
