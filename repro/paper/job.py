@@ -102,7 +102,7 @@ def run_paper(
     results["timing"] = timing
     results["evaluations"] = scorer.evaluations
     results["runs"] = scored_runs(out_dir)
-    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2) + "\n").encode())
+    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2, allow_nan=False) + "\n").encode())
     write_tables(out_dir, reproduction, models_dir, readme, refuse_stale=False)
     scorer.finish()
     return results
@@ -226,7 +226,7 @@ def write_tables(out_dir, reproduction=None, models_dir=None, readme=None, refus
     if manifest is not None:
         results["manifest"] = manifest
     if results != saved:
-        atomic_write_bytes(path, (json.dumps(clean(results), indent=2) + "\n").encode())
+        atomic_write_bytes(path, (json.dumps(clean(results), indent=2, allow_nan=False) + "\n").encode())
     atomic_write_bytes(out_dir / "tables.md", tables_markdown(results).encode())
     if reproduction:
         update_reproduction(reproduction, results, out_dir.name)
