@@ -102,7 +102,9 @@ def run_paper(
     results["timing"] = timing
     results["evaluations"] = scorer.evaluations
     results["runs"] = scored_runs(out_dir)
-    atomic_write_bytes(out_dir / "results.json", (json.dumps(clean(results), indent=2, allow_nan=False) + "\n").encode())
+    atomic_write_bytes(
+        out_dir / "results.json", (json.dumps(clean(results), indent=2, allow_nan=False) + "\n").encode()
+    )
     write_tables(out_dir, reproduction, models_dir, readme, refuse_stale=False)
     scorer.finish()
     return results
