@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from repro.api import open_model
+from repro.api import default_model, open_predictor
 from repro.core.astar import astar
 from repro.core.planner import Planner, PlanOptions
 from repro.core.windows import WindowsConfig
@@ -158,7 +158,8 @@ def far_length(grid, start, goal) -> float:
 
 def street(models_dir="export", partial: Path | None = None) -> list:
     """Every row of the street part (``partial``: a .json keeping finished rows across runs)."""
-    predictor = open_model(None, (0, 0))  # plan's default: the general model, its resizable file
+    # plan's default: the general model, its resizable file, from models_dir
+    predictor = open_predictor(default_model((0, 0), Path(models_dir)))
     key = {"model_sha256": predictor.sha256, "seed": SEED, "version": 1}
     saved = json.loads(partial.read_text()) if partial and partial.is_file() else {}
     done = saved.get("rows", {}) if saved.get("key") == key else {}

@@ -32,8 +32,6 @@ from repro.core.windows.geometry import octile
 from repro.core.windows.graph_search import graph_search, walked_back
 from repro.core.windows.tiles import BLOCKED, component_labels
 
-# WindowsConfig.route: by this module's graph, or the network's own on the pooled map
-ROUTES = ("graph", "pooled")
 SPLIT_RUN = 6  # an entrance of this many cells or more gets two transitions (HPA*'s rule)
 SOURCES_AT_ONCE = 4096  # distance fields relaxed together (memory: this many clusters' cells)
 SQRT2 = math.sqrt(2.0)
@@ -138,14 +136,12 @@ class RouteGraph:
     components: np.ndarray  # the map's own components (component_labels of the whole map)
     free: np.ndarray  # the map padded to whole clusters, True where free
     cells: list = field(default_factory=list)  # node -> (row, col)
-    node_of: dict = field(default_factory=dict)  # (row, col) -> node
     members: dict = field(default_factory=dict)  # cluster (row, col) -> its nodes
     # the edges of node i, both ways: targets[first[i]:first[i + 1]] at costs[...] (plain lists)
     first: list = field(default_factory=lambda: [0])
     targets: list = field(default_factory=list)
     costs: list = field(default_factory=list)
     seconds: float = 0.0  # the build's wall time
-    queries: int = 0
 
     @classmethod
     def build(cls, grid, cluster: int, movement: Movement = Movement.PAPER) -> RouteGraph:
@@ -162,7 +158,6 @@ class RouteGraph:
         a, b = graph._entrances()
         nodes, ends = np.unique(np.concatenate([a, b]), return_inverse=True)
         graph.cells = [divmod(int(v), up_cols) for v in nodes]
-        graph.node_of = {cell: i for i, cell in enumerate(graph.cells)}
         node_rows, node_cols = np.divmod(nodes, up_cols)
         keys = node_rows // cluster * (up_cols // cluster) + node_cols // cluster
         order = np.argsort(keys, kind="stable")
@@ -313,7 +308,6 @@ class RouteGraph:
     def route(self, start: Point, goal: Point) -> tuple[list, float] | None:
         """The route's cells (start, the transitions it passes, goal) and its length on the graph;
         None where the graph joins no route (the map may still join the ends: ``joined``)."""
-        self.queries += 1
         start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
         if start == goal:
             return [start], 0.0
@@ -375,9 +369,6 @@ class GraphCache:
         while len(self._graphs) > self.size:
             self._graphs.pop(next(iter(self._graphs)))
         return graph, built
-
-    def __contains__(self, key: str) -> bool:
-        return key in self._graphs
 
     def __len__(self) -> int:
         return len(self._graphs)

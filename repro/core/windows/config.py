@@ -13,7 +13,10 @@ from enum import Enum
 from repro.core.predictor import DEFAULT_WINDOW  # where a model's window is read; re-exported
 from repro.files import InputError, OptionError
 
-__all__ = ["DEFAULT_WINDOW", "Level", "WindowsConfig"]
+__all__ = ["DEFAULT_WINDOW", "Level", "ROUTES", "WindowsConfig"]
+# route: by the map's true distances (repro.core.windows.abstract), or the network's own plan on
+# the pooled map (repro.core.windows.coarse)
+ROUTES = ("graph", "pooled")
 
 
 class Level(Enum):
@@ -73,7 +76,7 @@ class WindowsConfig:
             raise InputError("windows: margin >= 0, commit >= 1, tries >= 1 and replans >= 0")
         if not self.symmetries:
             raise InputError("windows: at least one view of a window (symmetries)")
-        if self.route not in ("graph", "pooled"):  # repro.core.windows.abstract.ROUTES
+        if self.route not in ROUTES:
             raise InputError(f"windows: route must be 'graph' or 'pooled', got {self.route!r}")
         if self.cluster is not None and not (isinstance(self.cluster, int) and self.cluster >= 2):
             raise InputError(
