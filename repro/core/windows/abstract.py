@@ -342,9 +342,9 @@ class RouteGraph:
 
 
 def cluster_side(window: int) -> int:
-    """The clusters' side for windows of ``window`` cells: half the window (10 for 20). Measured
-    on Boston_0_256 (50 far-apart tasks, the refined route's turning points against an
-    independent Dijkstra): sides 8, 10 and 16 gave mean ratios 1.006, 1.005 and 1.008."""
+    """The clusters' side for windows of ``window`` cells: half the window (10 for 20). Chosen by
+    a development run on Boston_0_256 (the refined route's turning points against an independent
+    Dijkstra), where sides of 8 and 16 did no better; ``WindowsConfig.cluster`` sets another."""
     return max(2, window // 2)
 
 

@@ -55,9 +55,8 @@ class WindowsConfig:
     # graph route: cells between stations (None: a pass's reach), and the finishing's second sweep
     # only where the joined walks are longer than the route itself by more than this share (0:
     # always; inf: never). Its stations lie on a route by true distances, so fewer, longer legs
-    # do as well, and where the walks follow it the sweep finds nothing shorter (Boston_0_256,
-    # 20 far-apart tasks: mean ratio 1.0016 with spacing 9 and the sweep, 40 passes; 1.0018
-    # with the reach and no sweep, 15 passes)
+    # do as well, and where the walks follow it the sweep finds nothing shorter (a development
+    # run on Boston_0_256: the same mean ratio at under half the passes)
     graph_station_spacing: int | None = None
     graph_tighten: float = 0.01
     coarse_factor_max: int = 4  # coarse route: cells a side pooled into one coarse cell, per level
