@@ -18,7 +18,6 @@ import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS, OURS, PAPER, RUNTIMES
 from repro.core.grid import check_grid
-from repro.core.grid3d import is_grid3d
 from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Predictor
@@ -233,7 +232,7 @@ def plan(
     if world:
         starts, goal = world_points(geometry, starts, goal)
     if predictor is None:
-        shape = np.shape(grid) if is_grid3d(grid) else check_grid(grid).shape
+        shape = check_grid(grid).shape
         predictor = open_model(model, shape, threads, runtime, precision)
     result = Planner(predictor, planner_options, graphs=ROUTE_GRAPHS).plan(grid, starts, goal)
     if geometry is not None:

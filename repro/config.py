@@ -64,6 +64,10 @@ class Choices:
     pair_attempts: int = 100  # start/goal draws per map before a new map
     repredict_rounds: int = 3  # K of the re-prediction variant (section 4's proposal)
     length_tolerance: float = 1e-6  # L_FCN == L_A* up to rounding of sums of 1 and sqrt(2)
+    # Not in the paper: our choice (issue 65: one default for both dimensions). A*'s tie-break
+    # where nothing asks for another (the planner's fallback and comparison, the run-time tables):
+    # "ours", whose paths follow the start-goal line; the datasets draw PaperConfig.tie_break.
+    astar_tie_break: str = "ours"
     # Not in this paper: the journal version's abstract counts a path "near-optimal" when it is
     # less than 22% longer than the optimum (repro.paper.evaluate.evaluate_goals).
     near_optimal_ratio: float = 1.22

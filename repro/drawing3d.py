@@ -11,14 +11,15 @@ from repro.drawing import _path_lines
 
 
 def draw_3d(result: PlanResult) -> str:
-    """Each layer z as rows: # obstacle, . free, S the starts, G the goal, * a path cell."""
+    """Each layer z as rows: # obstacle, . free, S the starts, G the goal(s), * a path cell."""
     canvas = np.where(result.grid.astype(bool), "#", ".").astype("<U1")
     for p in result.paths:
         for cell in p.path or []:
             canvas[cell] = "*"
     for p in result.paths:
         canvas[p.start] = "S"
-    canvas[result.goal] = "G"
+    for goal in result.goals:
+        canvas[goal] = "G"
     lines = []
     for z, layer in enumerate(canvas):
         lines.append(f"z = {z}" + (" (the floor)" if z == 0 else ""))
@@ -51,14 +52,15 @@ def plan_figure_3d(result: PlanResult, optimum=None):
                 )
         for p in result.paths:
             ax.scatter(*(np.array(p.start)[::-1] + 0.5), color="tab:green", s=40)
-        ax.scatter(*(np.array(result.goal)[::-1] + 0.5), color="tab:red", marker="*", s=80)
+        for goal in result.goals:
+            ax.scatter(*(np.array(goal)[::-1] + 0.5), color="tab:red", marker="*", s=80)
         ax.set(xlabel="col", ylabel="row", zlabel="z", title=title)
     return fig
 
 
 def save_png_3d(result: PlanResult, path) -> None:
-    from repro.core.astar3d import astar3d
+    from repro.core.astar import astar
     from repro.paper import plots
 
-    optimum = [astar3d(result.grid, p.start, result.goal) for p in result.paths]
+    optimum = [astar(result.grid, p.start, p.goal) for p in result.paths]
     plots.save(plan_figure_3d(result, optimum), path, tight=True)

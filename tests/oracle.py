@@ -14,7 +14,6 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from repro.core.astar import astar
-from repro.core.astar3d import astar3d
 from repro.core.grid import path_map
 
 
@@ -55,7 +54,8 @@ def is_legal_path(grid: np.ndarray, path, start, goal, corner_cutting: str = "pa
         if (dr, dc) == (0, 0) or abs(dr) > 1 or abs(dc) > 1:
             return False
         sides = (grid[r0][c1], grid[r1][c0]) if dr and dc else (0, 0)
-        if all(sides) if corner_cutting == "paper" else any(sides):  # a squeeze, or a corner cut
+        cut = {"paper": all(sides), "none": any(sides)}.get(corner_cutting, False)  # "any": none refused
+        if cut:  # a squeeze, or a corner cut
             return False
     return True
 
@@ -116,29 +116,30 @@ def oracle3d(x, when=lambda start, goal: True):
         start = tuple(int(v) for v in np.argwhere(shown[..., 1] > 0)[0])
         goal = tuple(int(v) for v in np.argwhere(shown[..., 2] > 0)[0])
         if when(start, goal):
-            out[i] = path_map(grid.shape, astar3d(grid, start, goal))
+            out[i] = path_map(grid.shape, astar(grid, start, goal, tie_break="authors"))
     return out
 
 
-def legal3(grid: np.ndarray, a, b) -> bool:
+def legal3(grid: np.ndarray, a, b, rule: str = "paper") -> bool:
     """A king step in 3D, by the rule as the docs state it, written apart from the package: the
-    target free, and some ordering of the step's axes, one axis at a time, on free cells only."""
+    target free, and some ordering of the step's axes, one axis at a time, on free cells only
+    (``rule="none"``: every ordering; ``"any"``: the target alone)."""
     from itertools import permutations
 
     if grid[tuple(b)]:
         return False
     axes = [k for k in range(3) if a[k] != b[k]]
+    clear_orders = []
     for order in permutations(axes):
         cell, clear = list(a), True
         for k in order:
             cell[k] = b[k]
             clear = clear and not grid[tuple(cell)]
-        if clear:
-            return True
-    return False
+        clear_orders.append(clear)
+    return {"paper": any, "none": all}.get(rule, lambda _: True)(clear_orders)
 
 
-def dijkstra_costs3(grid: np.ndarray, start) -> np.ndarray:
+def dijkstra_costs3(grid: np.ndarray, start, rule: str = "paper") -> np.ndarray:
     """Shortest cost from ``start`` to every cell of a 3D map (inf where unreachable), scipy's
     Dijkstra on the graph of ``legal3`` steps, each as long as its offset."""
     shape = grid.shape
@@ -148,7 +149,7 @@ def dijkstra_costs3(grid: np.ndarray, start) -> np.ndarray:
     for cell in map(tuple, np.argwhere(grid == 0)):
         for offset in offsets:
             other = tuple(int(c + o) for c, o in zip(cell, offset))
-            if all(0 <= v < n for v, n in zip(other, shape)) and legal3(grid, cell, other):
+            if all(0 <= v < n for v, n in zip(other, shape)) and legal3(grid, cell, other, rule):
                 sources.append(index[cell])
                 targets.append(index[other])
                 weights.append(math.sqrt(sum(o * o for o in offset)))

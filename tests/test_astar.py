@@ -9,8 +9,9 @@ import pytest
 from oracle import dijkstra_costs
 
 from repro.core.astar import astar, astar_search, path_length, shortest_path_cells
-from repro.core.grid import move_allowed
+from repro.core.grid import Grid
 from repro.data.grids import random_map
+from tests.oracle import is_legal_path
 
 SQRT2 = math.sqrt(2)
 
@@ -20,11 +21,7 @@ def grid_of(text: str) -> np.ndarray:
 
 
 def assert_valid(grid, path, start, goal, rule="paper"):
-    assert path[0] == start and path[-1] == goal
-    for a, b in zip(path, path[1:]):
-        assert max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1
-        assert grid[b] == 0
-        assert move_allowed(grid, a, b, rule)
+    assert is_legal_path(grid, path, start, goal, corner_cutting=rule)  # the tests' own checker
 
 
 def test_open_grid_takes_the_diagonal():
@@ -116,8 +113,8 @@ def test_unknown_movement_rule_is_refused_everywhere():
         astar(np.zeros((3, 3)), (0, 0), (2, 2), movement="sometimes")
     squeeze = np.array([[0, 1], [1, 0]], np.uint8)
     with pytest.raises(ValueError, match="movement rule"):
-        move_allowed(squeeze, (0, 0), (1, 1), "Paper")  # once silently the strict rule
-    assert not move_allowed(squeeze, (0, 0), (1, 1), "paper") and move_allowed(squeeze, (0, 0), (1, 1), "any")
+        Grid(squeeze, "Paper")  # once silently the strict rule
+    assert not Grid(squeeze, "paper").allowed((0, 0), (1, 1)) and Grid(squeeze, "any").allowed((0, 0), (1, 1))
 
 
 def test_ties_between_optimal_paths_follow_the_documented_order():

@@ -64,7 +64,7 @@ def test_an_illegal_candidate_never_wins(monkeypatch):
     through = [(0, 0), (0, 1), (0, 3), (0, 4)]  # jumps the wall: shorter, and no path
     real_walk = reconstruct.walk
 
-    def walk(prediction, grid, start, goal, movement):
+    def walk(prediction, grid, start, goal, movement="paper"):
         if prediction[0, 0] == 7.0:  # view 0 is marked: its walk "finds" the jump
             return through, through[:2], through[2:][::-1]
         return real_walk(prediction, grid, start, goal, movement)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from repro.core.astar import path_length, reachable
-from repro.core.grid import MOVES, Movement, move_allowed
+from repro.core.grid import Grid, Movement
 from repro.core.reconstruct import remove_loops, rounded_corners, validate_path
 from repro.core.windows.geometry import lines, octile, straighten
 from repro.core.windows.passes import window_walk
@@ -131,14 +131,7 @@ def _wandering_path(grid, rng, movement):
         return None
     path = [here]
     while here != goal and len(path) < 400:
-        options = [
-            (here[0] + dr, here[1] + dc)
-            for dr, dc in MOVES
-            if 0 <= here[0] + dr < 16
-            and 0 <= here[1] + dc < 16
-            and not grid[here[0] + dr, here[1] + dc]
-            and move_allowed(grid, here, (here[0] + dr, here[1] + dc), Movement.parse(movement))
-        ]
+        options = [cell for cell, _ in Grid(grid, movement).neighbours(here)]
         weights = np.array([1.0 / (1.0 + octile(o, goal)) ** 2 for o in options])
         here = options[rng.choice(len(options), p=weights / weights.sum())]
         path.append(here)

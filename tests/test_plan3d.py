@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from repro.core.astar3d import astar3d
-from repro.core.grid3d import path_length3, validate_path3
+from repro.core.astar import astar
+from repro.core.grid import path_length, validate_path
 from repro.data.maps3d import column_map
 from repro.files import InputError
 from tests.plan_cli import run
@@ -40,7 +40,7 @@ def maps(count, size=N, seed=1):
     while len(out) < count:
         grid = column_map(size, rng)
         free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
-        if len(free) > 2 and astar3d(grid, free[0], free[-1]):
+        if len(free) > 2 and astar(grid, free[0], free[-1], tie_break="authors"):
             out.append((grid, free[0], free[-1]))
     return out
 
@@ -100,8 +100,8 @@ def test_plan_takes_a_3d_grid_and_several_starts_and_falls_back_to_3d_astar(expo
     )
     assert [p.start for p in result.paths] == starts
     for p in result.paths:
-        assert validate_path3(grid, p.path, p.start, goal)
-        assert p.astar_length == pytest.approx(path_length3(astar3d(grid, p.start, goal)))
+        assert validate_path(grid, p.path, p.start, goal)
+        assert p.astar_length == pytest.approx(path_length(astar(grid, p.start, goal, tie_break="authors")))
         assert p.length >= p.astar_length - 1e-9
     assert all(len(cell) == 3 for cell in result.to_json()["paths"][0]["path"])
 
@@ -116,7 +116,7 @@ def test_3d_options_without_a_meaning_are_refused(exported3d):
         plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, mode="windows")
     with pytest.raises(InputError, match="triple"):
         plan(grid, [(0, 0)], (5, 5, 5), model=model)
-    with pytest.raises(InputError, match="a 3D map takes no --window"):  # issue 66: not ignored
+    with pytest.raises(InputError, match="window 5 does not apply to a 3D map"):  # issue 66: not ignored
         plan(grid, [(0, 0, 0)], (5, 5, 5), model=model, window=5)
 
 
@@ -159,6 +159,12 @@ def test_the_cli_plans_a_text_map_of_layers_with_3d_points(exported3d, tmp_path,
     assert [1, 1, 1] in path  # the one hole in the middle layer
     code, out, _ = run(capsys, *argv, "--fallback", "astar", "--png", str(tmp_path / "cube.png"))
     assert code == 0 and "z = 0 (the floor)" in out and (tmp_path / "cube.png").stat().st_size > 1000
+    # issue 65: several goals and the corner rule in 3D through the CLI, drawn and pictured
+    two = [*argv, "--goal", "0,2,2", "--fallback", "astar", "--corner-rule", "none"]
+    code, out, _ = run(capsys, *two, "--png", str(tmp_path / "two.png"))
+    assert code == 0 and out.count("G") == 2 and (tmp_path / "two.png").stat().st_size > 1000
+    code, out, _ = run(capsys, *two, "--json")
+    assert sorted(p["goal"] for p in json.loads(out)["paths"]) == [[0, 2, 2], [2, 2, 2]]
 
 
 def test_the_cli_refuses_mixed_points_and_a_3d_map_with_2d_points(exported3d, tmp_path, capsys):
@@ -209,7 +215,7 @@ def test_evaluate_scores_a_3d_model_on_a_3d_set_with_its_views_and_refuses_a_2d_
     assert main(["evaluate", "--model", model, "--data", str(data), "--cleanup"]) == 0
     assert json.loads(capsys.readouterr().out)["cleanup"] == "path"  # the walk's clean-up, not ignored
     assert main(["evaluate", "--model", model, "--data", str(data), "--repredict", "2"]) == 2
-    assert "a 3D map takes no --repredict" in capsys.readouterr().err
+    assert "--repredict does not apply to evaluating a 3D set" in capsys.readouterr().err
     two_d = tmp_path / "fcn_6.keras"
     from repro.config import PaperConfig
     from repro.nn.model import build_model

@@ -56,8 +56,8 @@ def test_the_chosen_reading_scores_what_view_0_alone_misses_on_the_first_maps_an
 
 
 def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
-    from repro.core.grid3d import path_length3
-    from repro.core.walk3d import reconstruct_path3
+    from repro.core.grid import path_length
+    from repro.core.reconstruct import reconstruct_path
 
     data = dataset.build(6, 12, seed=7, workers=1, dims=3)
 
@@ -69,8 +69,8 @@ def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
         lengths = []
         for grid, start, goal, best in zip(data.maps, data.starts, data.goals, data.lengths[:, 0]):
             output = noisy(encode_batch(grid[None], start[None], goal[None]))[0]
-            path = reconstruct_path3(output, grid, tuple(start[0]), tuple(goal), cleanup=cleanup)
-            lengths.append(path_length3(path) <= 1.1 * best + 1e-9)
+            path = reconstruct_path(output, grid, tuple(start[0]), tuple(goal), cleanup=cleanup)
+            lengths.append(path_length(path) <= 1.1 * best + 1e-9)
         return 100.0 * np.mean(lengths)
 
     # the planner's branch on one view (8 averaged would wash the noise out): the same walks

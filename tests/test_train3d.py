@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from repro.core.grid3d import validate_path3
+from repro.core.grid import validate_path
 from repro.data import dataset
 from repro.files import InputError
 from tests.conftest import ROOT
@@ -38,10 +38,10 @@ def test_a_3d_set_holds_valid_astar_paths_and_records_its_layout(tiny3d):
         cells = {tuple(int(v) for v in c) for c in np.argwhere(data.paths[i, 0])}
         assert start in cells and goal in cells and not data.maps[i][data.paths[i, 0] == 1].any()
     # a path map has as many cells as its A* path, and the A* path is a legal one
-    from repro.core.astar3d import astar3d
+    from repro.core.astar import astar
 
-    path = astar3d(data.maps[0], tuple(data.starts[0, 0]), tuple(data.goals[0]))
-    assert validate_path3(data.maps[0], path, path[0], path[-1]) and len(path) == data.paths[0, 0].sum()
+    path = astar(data.maps[0], tuple(data.starts[0, 0]), tuple(data.goals[0]), tie_break="authors")
+    assert validate_path(data.maps[0], path, path[0], path[-1]) and len(path) == data.paths[0, 0].sum()
 
 
 def test_a_3d_set_does_not_depend_on_the_worker_count():

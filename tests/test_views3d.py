@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from repro.core.astar3d import astar3d
+from repro.core.astar import astar
 from repro.core.choose import unbeatable
-from repro.core.grid3d import encode3, octile3, path_length3, validate_path3
+from repro.core.grid import encode, octile, path_length, validate_path
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import FunctionPredictor
 from repro.core.views import Views
@@ -22,7 +22,7 @@ START, GOAL = (0, 0, 0), (2, 0, 4)
 
 def test_a_3d_map_turns_in_its_row_col_plane_and_back_with_its_floors_kept():
     grid = column_map(N, np.random.default_rng(3))
-    x = encode3(grid, [START], GOAL)[None]
+    x = encode(grid, [START], GOAL)[None]
     shown = []
 
     def obstacles(batch):
@@ -46,8 +46,8 @@ def test_the_chosen_reading_finds_in_a_turned_view_what_view_0_misses():
     assert one.paths[0].path is None
     chosen = Planner(blind, PlanOptions(symmetries=8, fallback=None)).plan(OPEN, [START], GOAL)
     found = chosen.paths[0]
-    assert found.view not in (0, None) and validate_path3(OPEN, found.path, START, GOAL)
-    assert path_length3(found.path) == pytest.approx(octile3(START, GOAL))
+    assert found.view not in (0, None) and validate_path(OPEN, found.path, START, GOAL)
+    assert path_length(found.path) == pytest.approx(octile(START, GOAL))
     assert (
         chosen.passes == 2 and chosen.views == "best" and chosen.to_json()["paths"][0]["view"] == found.view
     )
@@ -66,7 +66,7 @@ def test_the_averaged_reading_of_3d_views_walks_their_mean():
     seeing = FunctionPredictor(lambda x: calls.append(len(x)) or oracle(x))
     result = Planner(seeing, PlanOptions(symmetries=4, views="mean")).plan(OPEN, [START], GOAL)
     assert calls == [4] and result.views == "mean" and result.paths[0].view is None  # one batch
-    assert validate_path3(OPEN, result.paths[0].path, START, GOAL)
+    assert validate_path(OPEN, result.paths[0].path, START, GOAL)
 
 
 def test_chosen_3d_paths_are_never_longer_than_one_views_on_random_column_maps():
@@ -80,7 +80,7 @@ def test_chosen_3d_paths_are_never_longer_than_one_views_on_random_column_maps()
         grid = column_map(N, rng)
         free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
         start, goal = free[0], free[-1]
-        if astar3d(grid, start, goal) is None or start == goal:
+        if astar(grid, start, goal, tie_break="authors") is None or start == goal:
             continue
         state = rng.bit_generator.state
         one = Planner(FunctionPredictor(noisy), PlanOptions(fallback=None)).plan(grid, [start], goal)
@@ -90,4 +90,4 @@ def test_chosen_3d_paths_are_never_longer_than_one_views_on_random_column_maps()
         )
         if one.paths[0].path is not None:
             assert best.paths[0].path is not None
-            assert path_length3(best.paths[0].path) <= path_length3(one.paths[0].path) + 1e-9
+            assert path_length(best.paths[0].path) <= path_length(one.paths[0].path) + 1e-9

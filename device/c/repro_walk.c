@@ -10,7 +10,7 @@ static int blocked(const rw_map *m, int r, int c) { return m->grid[r * m->cols +
 
 static int inside(const rw_map *m, int r, int c) { return r >= 0 && r < m->rows && c >= 0 && c < m->cols; }
 
-/* A king step from a to b onto a free cell under the corner rule (repro.core.grid.move_allowed). */
+/* A king step from a to b onto a free cell under the corner rule (repro.core.grid.Grid.allowed). */
 static int step_allowed(const rw_map *m, rw_point a, rw_point b) {
     int dr = b.r - a.r, dc = b.c - a.c;
     if (dr < -1 || dr > 1 || dc < -1 || dc > 1 || (dr == 0 && dc == 0)) return 0;

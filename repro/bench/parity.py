@@ -117,14 +117,14 @@ def parity(models_dir="export", maps: int = 2000, micro_maps: int = 100) -> list
 
 def _walked_3d(data, output) -> tuple[list, dict]:
     """The 3D walk on each map's output: its paths, and SR / OP against the set's A* lengths."""
-    from repro.core.grid3d import path_length3
-    from repro.core.walk3d import reconstruct_path3
+    from repro.core.grid import path_length
+    from repro.core.reconstruct import reconstruct_path
 
     paths = [
-        reconstruct_path3(output[i], data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i]))
+        reconstruct_path(output[i], data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i]))
         for i in range(len(data))
     ]
-    lengths = np.array([path_length3(p) if p else np.inf for p in paths])
+    lengths = np.array([path_length(p) if p else np.inf for p in paths])
     return paths, summarize(lengths, data.lengths[:, 0])
 
 

@@ -48,11 +48,12 @@ def _evaluate(args) -> int:
     predictor = open_predictor(args.model, **runtime_options(args))
     check_dims(predictor, data, args.model)
     if data.maps.ndim == 4:  # a 3D set (issue 56): its one pass and 3D walk, the journal's share
-        from repro.core.planner import PlanOptions
-        from repro.core.planner3d import check_options_3d
         from repro.paper.three_d import evaluate_size
 
-        check_options_3d(PlanOptions(cleanup=cleanup, repredict=args.repredict))
+        if args.repredict:  # the 3D table reads each map's one pass (repro plan re-predicts in 3D)
+            raise InputError(
+                "--repredict does not apply to evaluating a 3D set: its table reads one pass a map"
+            )
         # one view on every map, and with --symmetries the views read by --views on every map too
         views = len(data) if args.symmetries > 1 else 0
         scored = evaluate_size(

@@ -1,29 +1,34 @@
-"""The A* oracle of sections 2.2 and 2.5: 8 moves, costs 1 and sqrt(2), Euclidean heuristic.
+"""The A* oracle of sections 2.2 and 2.5, in 2D and in 3D (section 4's extension): the moves
+of ``repro.core.moves`` (costs 1, sqrt 2 and sqrt 3), the Euclidean heuristic.
 
 Pure Python with ``heapq`` on purpose: it is the baseline the paper times against the network,
-and the ground truth of every training sample. It never imports TensorFlow.
+and the ground truth of every training sample. It never imports TensorFlow. One search serves
+both dimensions, written against ``repro.core.grid.Grid``.
 
 Tie-breaking: most maps have several shortest paths, and the one A* returns is the training
-target, so the rule is a named choice (``TIE_BREAKS``), optimal under both:
+target, so the rule is a named choice (``TIE_BREAKS``), optimal under both, and one default for
+both dimensions (``Choices.astar_tie_break``):
 
-- ``"ours"`` (the default): the open list is ordered by ``(f, h, insertion count)``. Among nodes
-  of equal f we expand the one nearer the goal (smaller h), which reaches the goal sooner;
-  remaining ties go first-in, first-out. Its paths tend to follow the start-goal line.
+- ``"ours"``: the open list is ordered by ``(f, h, insertion count)``. Among nodes of equal f we
+  expand the one nearer the goal (smaller h), which reaches the goal sooner; remaining ties go
+  first-in, first-out. Its paths tend to follow the start-goal line.
 - ``"authors"`` (not in the paper: the authors' release, read back from their outputs, see
   ``../shared/paper/NOTES.md``): cells are expanded in order of path cost alone, ties to the
-  smaller (row, col). Their A* never moved a parent to a cheaper one, which made a few of its
-  paths non-optimal; we keep the order and drop that bug. Costs are counted as (straight,
-  diagonal) steps, so equal costs are equal exactly and the order never hangs on rounding.
+  smaller (row, col), in 3D the smaller (z, row, col). Their A* never moved a parent to a
+  cheaper one, which made a few of its paths non-optimal; we keep the order and drop that bug.
+  Costs are counted per kind of step (straight, edge and cube diagonal: 1, sqrt 2 and sqrt 3 are
+  independent over the rationals), so equal costs are equal exactly and the order never hangs
+  on rounding.
 
-Under both, neighbours are pushed in the fixed order of ``repro.core.grid.MOVES`` (N, NE, E, SE,
-S, SW, W, NW), and a node's parent is fixed when it is first reached and changes only when a
-strictly cheaper route is found.
+Under both, neighbours are pushed in the fixed order of ``MOVES``, and a node's parent is fixed
+when it is first reached and changes only when a strictly cheaper route is found.
 """
 
 from __future__ import annotations
 
 import heapq
 import math
+import operator
 import time
 from dataclasses import dataclass
 
@@ -31,22 +36,13 @@ import numpy as np
 
 from repro.config import OURS, TIE_BREAKS
 from repro.core.budget import check
-from repro.core.grid import Movement, Point, check_grid, check_point, neighbours
+from repro.core.grid import STEP_LENGTHS, Grid, Movement, Point, as_grid, check_point, path_length
 
-SQRT2 = math.sqrt(2.0)
-# Costs are sums of 1 and sqrt(2); a route must be cheaper by more than rounding to win: the
+__all__ = ["EPSILON", "SearchResult", "astar", "astar_search", "path_length", "reachable"]
+
+# Costs are sums of step lengths; a route must be cheaper by more than rounding to win: the
 # project's one tolerance on lengths (also what "optimal" means in every table).
 EPSILON = OURS.length_tolerance
-
-
-def euclidean(a: Point, b: Point) -> float:
-    """The heuristic: admissible and consistent for 8-connected moves with sqrt(2) diagonals."""
-    return math.hypot(a[0] - b[0], a[1] - b[1])
-
-
-def path_length(path) -> float:
-    """Sum of Euclidean step lengths along ``path`` (section 2.5, L)."""
-    return sum(math.dist(path[i], path[i + 1]) for i in range(len(path) - 1))
 
 
 @dataclass(frozen=True)
@@ -65,91 +61,96 @@ def check_tie_break(tie_break: str) -> str:
     return tie_break
 
 
-def astar_search(
-    grid, start, goal, *, movement: Movement | str = Movement.PAPER, tie_break: str = "ours"
-) -> SearchResult:
-    """A* from ``start`` to ``goal`` with the statistics the run-time study needs."""
-    grid = check_grid(grid)
-    start = check_point(grid, start, "start")
-    goal = check_point(grid, goal, "goal")
-    if check_tie_break(tie_break) == "authors":
-        return _authors_search(grid, start, goal, Movement.parse(movement))
-    rule = Movement.parse(movement)
-    blocked = grid.tolist()  # list indexing is several times faster than numpy scalars
-    clock = time.perf_counter()
+def _ends(world: Grid, start, goal) -> tuple[int, int]:
+    return world.index(check_point(world.array, start, "start")), world.index(
+        check_point(world.array, goal, "goal")
+    )
 
-    g = {start: 0.0}
-    parent: dict[Point, Point] = {}
-    closed: set[Point] = set()
+
+def _path(world: Grid, parent: dict, source: int, target: int) -> list[Point]:
+    path = [target]
+    while path[-1] != source:
+        path.append(parent[path[-1]])
+    return [world.cell(i) for i in reversed(path)]
+
+
+def astar_search(
+    grid, start, goal, *, movement: Movement | str = Movement.PAPER, tie_break: str = OURS.astar_tie_break
+) -> SearchResult:
+    """A* from ``start`` to ``goal`` (2D or 3D) with the statistics the run-time study needs."""
+    world = as_grid(grid, movement)
+    source, target = _ends(world, start, goal)
+    if check_tie_break(tie_break) == "authors":
+        clock = time.perf_counter()
+        counts, parent, expanded = _uniform_cost(world, source, stop=target)
+        seconds = time.perf_counter() - clock
+        if target not in counts:
+            return SearchResult(None, math.inf, expanded, seconds)
+        return SearchResult(_path(world, parent, source, target), _cost(counts[target]), expanded, seconds)
+    steps, coords, dist = world.steps, world.coords, math.dist
+    clock = time.perf_counter()
+    aim = coords(target)
+    g = {source: 0.0}
+    parent: dict[int, int] = {}
+    closed: set[int] = set()
     counter = 0
-    h0 = euclidean(start, goal)
-    heap = [(h0, h0, counter, start)]
-    expanded = 0
+    h0 = dist(coords(source), aim)
+    heap = [(h0, h0, counter, source)]
     found = False
     while heap:
-        _, _, _, node = heapq.heappop(heap)
+        node = heapq.heappop(heap)[3]
         if node in closed:
             continue
-        if node == goal:
+        if node == target:
             found = True
             break
         closed.add(node)
-        expanded += 1
-        if not expanded % 4096:
+        if not len(closed) % 4096:
             check()  # the plan's time budget, where A* is a plan's fallback (repro.core.budget)
         base = g[node]
-        for neighbour, diagonal in neighbours(blocked, node, rule):
-            step = SQRT2 if diagonal else 1.0
+        for neighbour, kind in steps(node):
             if neighbour in closed:
                 continue
-            cost = base + step
+            cost = base + STEP_LENGTHS[kind]
             if cost < g.get(neighbour, math.inf) - EPSILON:
                 g[neighbour] = cost
                 parent[neighbour] = node
-                h = euclidean(neighbour, goal)
+                h = dist(coords(neighbour), aim)
                 counter += 1
                 heapq.heappush(heap, (cost + h, h, counter, neighbour))
     seconds = time.perf_counter() - clock
     if not found:
-        return SearchResult(None, math.inf, expanded, seconds)
-    path = [goal]
-    while path[-1] != start:
-        path.append(parent[path[-1]])
-    path.reverse()
-    return SearchResult(path, g[goal], expanded, seconds)
+        return SearchResult(None, math.inf, len(closed), seconds)
+    return SearchResult(_path(world, parent, source, target), g[target], len(closed), seconds)
 
 
-def _authors_search(grid, start, goal, rule: Movement) -> SearchResult:
-    """The ``"authors"`` tie-break: cells in order of path cost, ties to the smaller (row, col)."""
-    clock = time.perf_counter()
-    steps, parent, expanded = _uniform_cost(grid, start, rule, stop=goal)
-    seconds = time.perf_counter() - clock
-    if goal not in steps:
-        return SearchResult(None, math.inf, expanded, seconds)
-    path = [goal]
-    while path[-1] != start:
-        path.append(parent[path[-1]])
-    path.reverse()
-    return SearchResult(path, _cost(steps[goal]), expanded, seconds)
+FIELD = 40  # bits a kind's count takes in a packed count (no map has 2**40 steps)
 
 
-def _cost(steps: tuple[int, int]) -> float:
-    return steps[0] + steps[1] * SQRT2
+def _cost(packed: int) -> float:
+    """A route's length from its packed count of steps of each kind (straight first)."""
+    counts = []
+    while packed:
+        counts.append(packed & ((1 << FIELD) - 1))
+        packed >>= FIELD
+    return sum(map(operator.mul, counts, STEP_LENGTHS[1:]))
 
 
-def _uniform_cost(grid, source, rule: Movement, stop=None):
-    """Cells in order of path cost from ``source``, ties to the smaller (row, col), until ``stop``.
+def _uniform_cost(world: Grid, source: int, stop: int | None = None):
+    """Cells in order of path cost from index ``source``, ties to the smaller cell, until ``stop``.
 
-    A cost is the pair (straight steps, diagonal steps): sqrt(2) is irrational, so two routes
-    cost the same exactly when their pairs are equal, and the float that orders the heap is
-    computed from the pair alone (the same pair always gives the same float). Returns each
-    reached cell's pair, each cell's parent (fixed when first reached, moved only to a strictly
-    cheaper route) and the count of expanded cells.
+    A cost is the count of steps of each kind, packed in one integer (``FIELD`` bits a kind): two
+    routes cost the same exactly when their counts are equal, and the float that orders the heap
+    is computed from the counts alone (the same counts always give the same float). Returns each
+    reached index's packed count, each index's parent (fixed when first reached, moved only to a
+    strictly cheaper route) and the count of expanded cells.
     """
-    blocked = grid.tolist()
-    steps = {source: (0, 0)}
-    parent: dict[Point, Point] = {}
-    closed: set[Point] = set()
+    unit = [0] + [1 << (FIELD * k) for k in range(world.dims)]  # one step of each kind, packed
+    counts = {source: 0}
+    costs = {source: 0.0}
+    lengths = {0: 0.0}  # a packed count's length, computed once
+    parent: dict[int, int] = {}
+    closed: set[int] = set()
     heap = [(0.0, source)]
     while heap:
         _, node = heapq.heappop(heap)
@@ -160,46 +161,45 @@ def _uniform_cost(grid, source, rule: Movement, stop=None):
         closed.add(node)
         if not len(closed) % 4096:
             check()
-        straight, diagonal = steps[node]
-        for neighbour, is_diagonal in neighbours(blocked, node, rule):
-            reached = (straight, diagonal + 1) if is_diagonal else (straight + 1, diagonal)
+        here = counts[node]
+        for neighbour, kind in world.steps(node):
             if neighbour in closed:
                 continue
-            cost = _cost(reached)
-            known = steps.get(neighbour)
-            if known is None or cost < _cost(known) - EPSILON:
-                steps[neighbour] = reached
+            reached = here + unit[kind]
+            cost = lengths.get(reached)
+            if cost is None:
+                cost = lengths[reached] = _cost(reached)
+            if cost < costs.get(neighbour, math.inf) - EPSILON:
+                counts[neighbour], costs[neighbour] = reached, cost
                 parent[neighbour] = node
-                heapq.heappush(heap, (cost, neighbour))  # equal costs: the smaller (row, col) first
-    return steps, parent, len(closed)
+                heapq.heappush(heap, (cost, neighbour))  # equal costs: the smaller cell first
+    return counts, parent, len(closed)
 
 
 def shortest_path_cells(grid, start, goal, *, movement: Movement | str = Movement.PAPER) -> np.ndarray:
     """The cells that lie on some shortest path from ``start`` to ``goal`` (bool map).
 
     A cell is on one exactly when its cost from the start and its cost to the goal add up to
-    the optimum, counted in exact (straight, diagonal) pairs. A map has several shortest paths
-    exactly when these cells outnumber the cells of one of them.
+    the optimum, counted in exact step counts. A map has several shortest paths exactly when
+    these cells outnumber the cells of one of them.
     """
-    grid = check_grid(grid)
-    start = check_point(grid, start, "start")
-    goal = check_point(grid, goal, "goal")
-    rule = Movement.parse(movement)
-    from_start = _uniform_cost(grid, start, rule)[0]
-    to_goal = _uniform_cost(grid, goal, rule)[0]
-    cells = np.zeros(grid.shape, bool)
-    best = from_start.get(goal)
+    world = as_grid(grid, movement)
+    source, target = _ends(world, start, goal)
+    from_start = _uniform_cost(world, source)[0]
+    to_goal = _uniform_cost(world, target)[0]
+    cells = np.zeros(world.shape, bool)
+    best = from_start.get(target)
     if best is None:
         return cells
-    for cell, (straight, diagonal) in from_start.items():
-        other = to_goal.get(cell)
-        if other is not None and (straight + other[0], diagonal + other[1]) == best:
-            cells[cell] = True
+    for index, counts in from_start.items():
+        other = to_goal.get(index)
+        if other is not None and counts + other == best:
+            cells[world.cell(index)] = True
     return cells
 
 
 def astar(
-    grid, start, goal, *, movement: Movement | str = Movement.PAPER, tie_break: str = "ours"
+    grid, start, goal, *, movement: Movement | str = Movement.PAPER, tie_break: str = OURS.astar_tie_break
 ) -> list[Point] | None:
     """The shortest path from ``start`` to ``goal`` inclusive, or None when unreachable."""
     return astar_search(grid, start, goal, movement=movement, tie_break=tie_break).path
@@ -211,17 +211,15 @@ def reachable(grid, source, *, movement: Movement | str = Movement.PAPER) -> set
     Moves are symmetric under every rule, so the set reached from the goal is the set of starts
     that can reach it: one flood answers "can this start reach the goal at all" for every start.
     """
-    grid = check_grid(grid)
-    source = check_point(grid, source, "goal")
-    rule = Movement.parse(movement)
-    blocked = grid.tolist()
-    seen, frontier = {source}, [source]
+    world = as_grid(grid, movement)
+    first = world.index(check_point(world.array, source, "goal"))
+    seen, frontier = {first}, [first]
     while frontier:
         following = []
-        for cell in frontier:
-            for neighbour, _ in neighbours(blocked, cell, rule):
+        for index in frontier:
+            for neighbour, _ in world.steps(index):
                 if neighbour not in seen:
                     seen.add(neighbour)
                     following.append(neighbour)
         frontier = following
-    return seen
+    return {world.cell(i) for i in seen}

@@ -22,8 +22,8 @@ one pass the planner predicts view 0 alone first, the other views only where som
 on it is longer (``unbeatable``; ``make bench-views`` measures what it saves). Every
 candidate goes through ``reconstruct_path`` (its clean-up and validation), so an illegal one
 never wins; where none is found the planner's fallback applies as with one view. A 3D map's
-views (issue 56) are chosen the same way, walked in 26-neighbourhoods and bounded by the open
-3D grid's distance (``repro.core.grid3d.octile3``). numpy only.
+views (issue 56) are chosen the same way, by the same code: the walk and the open grid's
+distance (``repro.core.grid.octile``) are written once for both dimensions. numpy only.
 """
 
 from __future__ import annotations
@@ -31,11 +31,9 @@ from __future__ import annotations
 import math
 
 from repro.config import OURS, VIEW_READINGS
-from repro.core.astar import path_length
-from repro.core.grid3d import octile3, path_length3
+from repro.core.grid import octile, path_length
 from repro.core.reconstruct import reconstruct_path
 from repro.core.views import cell_maps, turn
-from repro.core.walk3d import reconstruct_path3
 from repro.files import OptionError
 
 MEAN = "mean"  # the label of the averaged output's candidate
@@ -53,38 +51,22 @@ def check_reading(reading: str) -> str:
     return reading
 
 
-def octile(a, b) -> float:
-    """The shortest path's length on an open 8-connected grid: a lower bound on every map."""
-    dr, dc = abs(a[0] - b[0]), abs(a[1] - b[1])
-    return max(dr, dc) + (math.sqrt(2.0) - 1.0) * min(dr, dc)
-
-
-def _geometry(start):
-    """(the walk, the path length, the open grid's distance) of 2D or 3D (z, row, col) points."""
-    if len(start) == 3:
-        return reconstruct_path3, path_length3, octile3
-    return reconstruct_path, path_length, octile
-
-
 def unbeatable(path, start, goal) -> bool:
-    """Whether ``path`` is as short as any path from ``start`` to ``goal`` can be (the octile
-    distance, in 3D its 26-neighbour kin): no other candidate can win against it."""
-    _, length, distance = _geometry(start)
-    return path is not None and length(path) <= distance(start, goal) + OURS.length_tolerance
+    """Whether ``path`` is as short as any path from ``start`` to ``goal`` can be (the open grid's
+    distance, 2D or 3D): no other candidate can win against it."""
+    return path is not None and path_length(path) <= octile(start, goal) + OURS.length_tolerance
 
 
 def chosen_path(outputs, mean, grid, start, goal, **walk_options):
     """The shortest legal path walked on each of ``outputs`` (the views, in the map's frame) and
-    on ``mean``: (path or None, the winner: its view's index or ``MEAN``, or None). A 3D map's
-    walk takes ``cleanup`` alone."""
-    walk, measure, distance = _geometry(start)
+    on ``mean``: (path or None, the winner: its view's index or ``MEAN``, or None); 2D or 3D."""
     best, best_length, winner = None, math.inf, None
-    bound = distance(start, goal) + OURS.length_tolerance
+    bound = octile(start, goal) + OURS.length_tolerance
     for label, output in [*enumerate(outputs), (MEAN, mean)]:
-        path = walk(output, grid, start, goal, **walk_options)
+        path = reconstruct_path(output, grid, start, goal, **walk_options)
         if path is None:
             continue
-        length = measure(path)
+        length = path_length(path)
         if length < best_length - OURS.length_tolerance:
             best, best_length, winner = path, length, label
             if length <= bound:

@@ -1,109 +1,52 @@
-"""Grid worlds of section 2.2: maps, points, the movement rule and the network encoding.
+"""Grid worlds of section 2.2 and their 3D extension (section 4; the journal version and the
+authors' release): maps, points, the network encoding, and ``Grid``, a map with its moves.
 
-A map is an ``(n, m)`` ``uint8`` array, 1 = obstacle, and points are zero-indexed ``(row, col)``.
-This module is numpy only: an embedded planner imports it without TensorFlow.
+A map is a ``uint8`` array, 1 = obstacle: ``(rows, cols)`` in 2D, ``(z, rows, cols)`` in 3D with
+z = 0 the floor. Points are zero-indexed tuples in the same order. The moves, their costs and
+the corner rule are written once for both dimensions (``repro.core.moves``); ``Grid`` applies
+them to one map, and A*, the flood, the walk and validation are written against it once.
+numpy only: an embedded planner imports it without TensorFlow.
 """
 
 from __future__ import annotations
 
-from enum import StrEnum
+import math
 
 import numpy as np
 
+from repro.core.moves import MOVES, ORDERS_EITHER, SIDES_BOTH, SIDES_EITHER, STEP_LENGTHS, Movement, rules
 from repro.files import InputError
 
-Point = tuple[int, int]
+Point = tuple[int, ...]
+LAYOUTS = {2: "(row, col) pair", 3: "(z, row, col) triple"}
 
-# The 8-neighbourhood in a fixed order. A* and the reconstruction both iterate in this order,
-# so every tie between equally good moves is broken the same way on every run.
-MOVES: tuple[Point, ...] = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
-
-
-class Movement(StrEnum):
-    """Which diagonal steps are legal: the one movement rule of A*, the walk and validation."""
-
-    PAPER = "paper"  # section 2.2: refused only in the squeeze between two diagonal obstacles
-    NONE = "none"  # no corner cutting: both side cells free (MovingAI's rule)
-    # Every diagonal: it measures the length of a drawn path map, where every cell off the
-    # path counts as blocked.
-    ANY = "any"
-
-    @classmethod
-    def parse(cls, name) -> Movement:
-        try:
-            return cls(name)
-        except ValueError:
-            names = ", ".join(m.value for m in cls)
-            raise InputError(f"movement rule must be one of {names}, got {name!r}") from None
-
-    def allows(self, side1, side2) -> bool:
-        """Whether a diagonal step is legal given the two cells beside it (1 = obstacle)."""
-        if self is Movement.PAPER:
-            return not (side1 and side2)
-        if self is Movement.NONE:
-            return not (side1 or side2)
-        return True
-
-    def allows_all(self, side1: np.ndarray, side2: np.ndarray) -> np.ndarray:
-        """``allows`` over arrays of side cells at once (the exit search's labelling)."""
-        side1, side2 = side1.astype(bool), side2.astype(bool)
-        if self is Movement.PAPER:
-            return ~(side1 & side2)
-        if self is Movement.NONE:
-            return ~(side1 | side2)
-        return np.ones(side1.shape, bool)
+__all__ = ["MOVES", "STEP_LENGTHS", "Grid", "Movement", "Point", "dims_of"]
 
 
-def check_grid(grid) -> np.ndarray:
-    """Return ``grid`` as a 2-D uint8 0/1 array, or raise ValueError naming the problem."""
+def dims_of(grid) -> int:
+    """2 or 3: how many axes a map has (0 for what is no map at all; its own check names it)."""
+    try:
+        return int(np.ndim(grid))
+    except ValueError:  # numpy's "inhomogeneous shape": a ragged list
+        return 0
+
+
+def check_grid(grid, dims: int | None = None) -> np.ndarray:
+    """``grid`` as a 2-D or 3-D uint8 0/1 array (``dims`` to ask for one), or an InputError."""
     try:
         array = np.asarray(grid)
     except ValueError:  # numpy's "inhomogeneous shape": rows of different lengths
         raise InputError("grid rows must all have the same length") from None
     if array.dtype == object:
-        raise InputError("grid must be a 2-D array of 0 and 1 numbers")
-    if array.ndim != 2:
-        raise InputError(f"grid must be 2-D, got shape {array.shape}")
+        raise InputError("grid must be an array of 0 and 1 numbers")
+    if array.ndim not in ((dims,) if dims else (2, 3)):
+        wanted = f"{dims}-D" if dims else "2-D (rows, cols) or 3-D (z, rows, cols)"
+        raise InputError(f"grid must be {wanted}, got shape {array.shape}")
     if array.size == 0:
         raise InputError("grid is empty")
     if not ((array == 0) | (array == 1)).all():  # np.isin's set logic costs more on small maps
         raise InputError("grid must contain only 0 (free) and 1 (obstacle)")
     return array.astype(np.uint8, copy=False)
-
-
-def check_point(grid: np.ndarray, point, name: str) -> Point:
-    """Return ``point`` as ``(row, col)`` ints, or raise ValueError if off the map or blocked."""
-    try:
-        row, col = point
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a (row, col) pair of integers, got {_shown(point)}") from None
-    if not all(isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in (row, col)):
-        # a float would be truncated to another cell without a word
-        raise InputError(f"{name} must be a (row, col) pair of integers, got {_shown(point)}")
-    row, col = int(row), int(col)
-    rows, cols = grid.shape
-    if not (0 <= row < rows and 0 <= col < cols):
-        raise InputError(f"{name} {(row, col)} is outside the {rows}x{cols} grid")
-    if grid[row, col]:
-        raise InputError(f"{name} {(row, col)} is on an obstacle")
-    return row, col
-
-
-def neighbours(blocked, cell: Point, movement: Movement = Movement.PAPER) -> list[tuple[Point, bool]]:
-    """The free cells one legal step from ``cell``, each with whether the step is diagonal, in the
-    fixed order of ``MOVES``: the one legal-move rule of A*, the flood, the walk, the windows'
-    search and coarse map. ``blocked``: the map as rows of 0/1 (a list of lists is fastest)."""
-    allows = movement.allows if movement.__class__ is Movement else Movement.parse(movement).allows
-    rows, cols = len(blocked), len(blocked[0])
-    r, c = cell
-    out = []
-    for dr, dc in MOVES:
-        nr, nc = r + dr, c + dc
-        if 0 <= nr < rows and 0 <= nc < cols and not blocked[nr][nc]:
-            diagonal = bool(dr and dc)
-            if not diagonal or allows(blocked[r][nc], blocked[nr][c]):
-                out.append(((nr, nc), diagonal))
-    return out
 
 
 def _shown(value) -> str:
@@ -115,47 +58,181 @@ def _shown(value) -> str:
     return repr(value.item() if isinstance(value, np.generic) else value)
 
 
+def check_point(grid: np.ndarray, point, name: str) -> Point:
+    """``point`` as a tuple of ints, one per axis of ``grid``, or an InputError if malformed, off
+    the map or on an obstacle."""
+    layout = LAYOUTS[grid.ndim]
+    try:
+        values = tuple(point)
+    except TypeError:
+        values = ()
+    if len(values) != grid.ndim or not all(
+        isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in values
+    ):  # a float would be truncated to another cell without a word
+        raise InputError(f"{name} must be a {layout} of integers, got {_shown(point)}")
+    cell = tuple(int(v) for v in values)
+    if not all(0 <= v < s for v, s in zip(cell, grid.shape)):
+        raise InputError(f"{name} {cell} is outside the {'x'.join(map(str, grid.shape))} grid")
+    if grid[cell]:
+        raise InputError(f"{name} {cell} is on an obstacle")
+    return cell
+
+
 def check_points(grid: np.ndarray, points, name: str) -> list[Point]:
-    """Points given as a list of pairs or an integer array of shape (k, 2), each checked."""
+    """Points given as a list of tuples or an integer array of shape (k, dims), each checked."""
+    dims = grid.ndim
     if isinstance(points, np.ndarray):
-        if points.ndim != 2 or points.shape[1] != 2:
-            raise InputError(f"{name}s must be an array of shape (k, 2), got shape {tuple(points.shape)}")
+        if points.ndim != 2 or points.shape[1] != dims:
+            raise InputError(
+                f"{name}s must be an array of shape (k, {dims}), got shape {tuple(points.shape)}"
+            )
         points = list(points)
     elif not isinstance(points, list | tuple):
-        raise InputError(f"{name}s must be a list of (row, col) pairs, got {_shown(points)}")
+        raise InputError(f"{name}s must be a list of {LAYOUTS[dims]}s, got {_shown(points)}")
     if len(points) == 0:
         raise InputError(f"give at least one {name}")
     return [check_point(grid, p, name) for p in points]
 
 
-def move_allowed(grid: np.ndarray, a: Point, b: Point, movement: Movement = Movement.PAPER) -> bool:
-    """Whether one step from free cell ``a`` to free neighbour ``b`` is legal."""
-    if a[0] == b[0] or a[1] == b[1]:
-        return True
-    if movement.__class__ is not Movement:  # a name from a caller; the walk passes the member
-        movement = Movement.parse(movement)
-    return movement.allows(grid[a[0], b[1]], grid[b[0], a[1]])
+def path_length(path) -> float:
+    """Sum of Euclidean step lengths along ``path`` (section 2.5's L), in 2D or 3D."""
+    return sum(math.dist(path[i], path[i + 1]) for i in range(len(path) - 1))
+
+
+def octile(a, b) -> float:
+    """The shortest path's length between two cells of an open grid: a lower bound on every map.
+    In 2D max + (sqrt 2 - 1) min; in 3D cube diagonals, then edge ones, then face steps."""
+    d = sorted((abs(p - q) for p, q in zip(a, b)), reverse=True)
+    total = float(d[0])
+    for k in range(1, len(d)):
+        total += (STEP_LENGTHS[k + 1] - STEP_LENGTHS[k]) * d[k]
+    return total
+
+
+class Grid:
+    """One map with its legal moves, built once: the neighbour rule of A*, the flood, the walk
+    and validation (python-pathfinding's ``Grid.neighbors``, for both dimensions).
+
+    The searches work on cell indices into the map padded by one obstacle cell on every side,
+    in row-major order: a move is one integer offset, the border needs no test, and the order
+    of indices is the order of (row, col) or (z, row, col) tuples, so a tie broken "to the
+    smaller cell" is broken the same way. ``index`` and ``cell`` translate.
+    """
+
+    def __init__(self, grid, movement: Movement | str = Movement.PAPER):
+        self.array = check_grid(grid)
+        self.shape, self.dims = self.array.shape, self.array.ndim
+        self.movement = Movement.parse(movement)
+        padded = np.ones(tuple(s + 2 for s in self.shape), np.uint8)  # np.pad costs more
+        padded[(slice(1, -1),) * self.dims] = self.array
+        strides = [1]
+        for side in padded.shape[:0:-1]:
+            strides.insert(0, strides[0] * side)
+        self.strides = tuple(strides)
+        self.blocked = padded.tobytes()  # bytes: indexing gives an int, faster than numpy
+        self.rules = rules(self.dims, self.movement, self.strides)
+        self._rule_of = {offset: (mode, a, b) for offset, _, mode, a, b in self.rules}
+
+    def index(self, cell) -> int:
+        return sum((int(v) + 1) * s for v, s in zip(cell, self.strides))
+
+    def coords(self, i: int) -> tuple[int, ...]:
+        """An index's coordinates in the padded frame (each one more than the cell's)."""
+        if self.dims == 2:
+            return divmod(i, self.strides[0])
+        z, rest = divmod(i, self.strides[0])
+        return (z, *divmod(rest, self.strides[1]))
+
+    def cell(self, i: int) -> Point:
+        return tuple(v - 1 for v in self.coords(i))
+
+    def steps(self, i: int) -> list[tuple[int, int]]:
+        """The free cells one legal step from index ``i``, each with its kind (how many axes the
+        step changes: 1 straight, 2 and 3 diagonal), in the fixed order of ``MOVES``: every tie
+        between equally good moves is broken the same way on every run.
+
+        The corner rule (``repro.core.moves.rules``) is written out for an edge diagonal's two
+        side cells, the common case, for speed: A* is pure Python on purpose."""
+        blocked, out = self.blocked, []
+        for offset, kind, mode, a, b in self.rules:
+            j = i + offset
+            if blocked[j]:
+                continue
+            if mode == SIDES_EITHER:
+                if blocked[i + a] and blocked[i + b]:
+                    continue
+            elif mode == SIDES_BOTH:
+                if blocked[i + a] or blocked[i + b]:
+                    continue
+            elif mode and not self._orders_pass(i, mode, a):
+                continue
+            out.append((j, kind))
+        return out
+
+    def _orders_pass(self, i: int, mode: int, routes) -> bool:
+        """A cube diagonal's rule from index ``i``: some order (the paper's) or every order free."""
+        free = [not any(self.blocked[i + o] for o in route) for route in routes]
+        return any(free) if mode == ORDERS_EITHER else all(free)
+
+    def neighbours(self, cell) -> list[tuple[Point, int]]:
+        """``steps`` in cells: the free cells one legal step from ``cell``, each with its kind."""
+        return [(self.cell(j), kind) for j, kind in self.steps(self.index(cell))]
+
+    def inside(self, cell) -> bool:
+        return len(cell) == self.dims and all(0 <= v < s for v, s in zip(cell, self.shape))
+
+    def stepped(self, i: int, j: int) -> bool:
+        """Whether index ``j`` is one legal step from ``i`` (both free cells)."""
+        rule = self._rule_of.get(j - i)
+        if rule is None or self.blocked[j]:
+            return False
+        mode, a, b = rule
+        if mode == SIDES_EITHER:
+            return not (self.blocked[i + a] and self.blocked[i + b])
+        if mode == SIDES_BOTH:
+            return not (self.blocked[i + a] or self.blocked[i + b])
+        return not mode or self._orders_pass(i, mode, a)
+
+    def allowed(self, a, b) -> bool:
+        """Whether one step from free cell ``a`` to free cell ``b`` is legal."""
+        return self.stepped(self.index(a), self.index(b))
+
+    def valid(self, path, start, goal) -> bool:
+        """Right ends, cells on the map and free, each step one legal move (the corner rule)."""
+        if not path or tuple(path[0]) != tuple(start) or tuple(path[-1]) != tuple(goal):
+            return False
+        if not all(self.inside(cell) and not self.array[tuple(cell)] for cell in path):
+            return False
+        indices = [self.index(cell) for cell in path]
+        return all(self.stepped(i, j) for i, j in zip(indices, indices[1:]))
+
+
+def as_grid(grid, movement: Movement | str = Movement.PAPER) -> Grid:
+    """``grid`` as a ``Grid`` (one built already is used as it is, with its own movement rule)."""
+    return grid if isinstance(grid, Grid) else Grid(grid, movement)
+
+
+def validate_path(grid, path, start, goal, movement: Movement | str = Movement.PAPER) -> bool:
+    """Whether ``path`` is a legal path from ``start`` to ``goal`` on ``grid`` (``Grid.valid``)."""
+    return as_grid(grid, movement).valid(path, start, goal)
 
 
 def encode(grid: np.ndarray, starts, goal) -> np.ndarray:
-    """The network input: float32 ``(n, m, 3)``, channels (obstacles, start(s), goal(s)).
+    """The network input: float32 ``grid.shape + (3,)``, channels (obstacles, start(s), goal(s)).
 
-    ``goal`` is one ``(row, col)`` or, for the journal's one-to-many direction, several."""
+    ``goal`` is one point or, for the journal's one-to-many direction, several."""
     x = np.zeros(grid.shape + (3,), dtype=np.float32)
     x[..., 0] = grid
-    for row, col in starts:
-        x[row, col, 1] = 1.0
-    for row, col in np.asarray(goal, dtype=np.int64).reshape(-1, 2):
-        x[row, col, 2] = 1.0
+    for cell in starts:
+        x[(*cell, 1)] = 1.0
+    for cell in np.asarray(goal, dtype=np.int64).reshape(-1, grid.ndim):
+        x[(*cell, 2)] = 1.0
     return x
 
 
 def encode_batch(maps: np.ndarray, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
-    """Vectorised ``encode`` for a dataset: maps (M,n,n), starts (M,k,2), goals (M,2) or (M,j,2).
-
-    A point of (-1, -1) is padding (a map with fewer starts or goals than k) and is left out.
-    3-D maps (M,n,n,n) take (z, row, col) points the same way (``repro.core.grid3d``).
-    """
+    """Vectorised ``encode`` for a dataset: maps (M, ...), starts (M, k, dims), goals (M, dims) or
+    (M, j, dims). A point of -1s is padding (a map with fewer starts or goals) and is left out."""
     dims = maps.ndim - 1
     x = np.zeros(maps.shape + (3,), dtype=np.float32)
     x[..., 0] = maps

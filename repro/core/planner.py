@@ -1,4 +1,5 @@
-"""The one planner: section 2.4's walk on the network's output, for every entry point.
+"""The one planner: section 2.4's walk on the network's output, for every entry point and both
+dimensions (2D maps, and the journal version's 3D mazes, through the same code).
 
 ``Planner(predictor, PlanOptions(...)).plan(grid, starts, goal)`` holds everything between a map
 and its paths: the mode (section 2.4's single pass, or the windows of ``repro.core.windows`` on
@@ -21,8 +22,7 @@ from repro.config import SYMMETRY_COUNTS
 from repro.core.astar import astar, path_length, reachable
 from repro.core.budget import CANCELLED, DEFAULT_BUDGET, Budget, Budgeted, OverBudget, running
 from repro.core.choose import DEFAULT_READING, check_reading, chosen_path, chosen_plans, unbeatable
-from repro.core.grid import Movement, check_grid, check_point, check_points, encode
-from repro.core.grid3d import is_grid3d
+from repro.core.grid import Movement, check_grid, check_point, check_points, dims_of, encode
 from repro.core.predictor import Counted, Padded, Predictor, as_predictor
 from repro.core.reconstruct import Cleanup, check_reconstruction, reconstruct_path
 from repro.core.result import PathResult, PlanResult
@@ -87,8 +87,8 @@ class Routed:
 def check_dimension(predictor: Predictor, grid) -> None:
     """A model of the other dimension is one line, before any pass: the model's dimension
     (``Predictor.dims``, read when its file opened) and the map's, and what would plan it."""
-    dims = 3 if is_grid3d(grid) else 2
-    if predictor.dims is None or predictor.dims == dims:
+    dims = dims_of(grid)
+    if predictor.dims is None or predictor.dims == dims or dims not in (2, 3):
         return
     layouts = {2: "(row, col)", 3: "(z, row, col)"}
     other = "a 3D model such as fcn3d_10" if dims == 3 else "a 2D model such as fcn_20_general"
@@ -151,7 +151,17 @@ class Planner:
         return min(self.window, max(*shape, self.predictor.window))
 
     def mode_for(self, shape) -> str:
-        """The mode a map of ``shape`` is planned in: ``"single"`` or ``"windows"``."""
+        """The mode a map of ``shape`` is planned in: ``"single"`` or ``"windows"``. A 3D map is
+        planned in one pass (a resizable file at any size): windows are 2D's."""
+        if len(shape) == 3:
+            if self.options.mode == "windows":
+                raise OptionError("mode", "windows does not apply to a 3D map: it is planned in one pass")
+            if self.options.windows.window is not None:
+                raise OptionError(
+                    "window",
+                    f"{self.options.windows.window} does not apply to a 3D map: it is planned in one pass",
+                )
+            return "single"
         everywhere = self.predictor.windows_everywhere
         mode = choose_mode(self.options.mode, shape, self.window, everywhere)
         options = self.options
@@ -177,11 +187,7 @@ class Planner:
         paper): every goal in the goal channel of one pass, one path per goal, shortest first."""
         options = self.options
         check_dimension(self.predictor, grid)
-        if is_grid3d(grid):  # a (z, row, col) map: the 3D branch (the journal's 3D mazes)
-            from repro.core.planner3d import plan_3d
-
-            return plan_3d(self.predictor, options, grid, starts, goal, self.cancel)
-        grid = check_grid(grid)
+        grid = check_grid(grid)  # (row, col) or (z, row, col): one planner for both (issue 65)
         starts = check_points(grid, starts, "start")
         goals = as_goals(grid, goal)
         if len(goals) > 1 and len(starts) > 1:

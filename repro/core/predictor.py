@@ -103,11 +103,6 @@ def fixed_shape_error(predictor: Predictor, shape) -> InputError:
     padded, ``Padded``)."""
     name = predictor.path.name if predictor.path is not None else predictor.name
     fixed, given = ("x".join(str(int(v)) for v in s) for s in (predictor.map_shape, shape))
-    if len(predictor.map_shape) == 3:  # 3D files are not padded (repro.core.planner3d)
-        return InputError(
-            f"{name} takes {fixed} maps only, got a {given} map: use a resizable file "
-            "(*_float32_resizable.tflite)"
-        )
     return InputError(
         f"{name} takes maps of at most {fixed} cells (smaller ones are padded with obstacles), "
         f"got a {given} map: use a resizable file (*_float32_resizable.tflite)"
@@ -186,15 +181,16 @@ class Padded(Layer):
     the windows pad theirs), its output cut back. Maps of the file's shape pass as they are."""
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        rows, cols = x.shape[1:3]
-        if self.map_shape is None or (rows, cols) == tuple(self.map_shape):
+        shape = tuple(x.shape[1:-1])  # (rows, cols), or (z, rows, cols)
+        if self.map_shape is None or shape == tuple(self.map_shape):
             return self.inner(x)
-        if rows > self.map_shape[0] or cols > self.map_shape[1]:
-            raise fixed_shape_error(self, (rows, cols))
-        padded = np.zeros((len(x), *self.map_shape, x.shape[3]), np.float32)
+        if len(shape) != len(self.map_shape) or any(s > f for s, f in zip(shape, self.map_shape)):
+            raise fixed_shape_error(self, shape)
+        padded = np.zeros((len(x), *self.map_shape, x.shape[-1]), np.float32)
         padded[..., 0] = 1.0  # channel 0 is the obstacle map (repro.core.grid.encode)
-        padded[:, :rows, :cols] = x
-        return self.inner(padded)[:, :rows, :cols]
+        inside = (slice(None), *(slice(0, s) for s in shape))
+        padded[inside] = x
+        return self.inner(padded)[inside]
 
 
 def as_predictor(predictor) -> Predictor:

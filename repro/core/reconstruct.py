@@ -1,4 +1,6 @@
-"""Path reconstruction of section 2.4: a greedy bidirectional walk on the network's output.
+"""Path reconstruction of section 2.4: a greedy bidirectional walk on the network's output, in
+2D and in 3D (the journal version's mazes; the release's ``predict_path_conv_3d.py`` walks the
+same way in 26-neighbourhoods), written once against ``repro.core.grid.Grid``.
 
 The practical details the text leaves open follow the authors' release (NOTES.md): obstacle
 cells are masked out, each walk is bounded by n*m steps, a walk arrives once it is one legal step
@@ -16,8 +18,10 @@ from enum import StrEnum
 
 import numpy as np
 
-from repro.core.grid import Movement, Point, encode, move_allowed, neighbours
+from repro.core.grid import Grid, Movement, Point, as_grid, encode, validate_path
 from repro.files import InputError, OptionError
+
+__all__ = ["Cleanup", "reconstruct_path", "remove_loops", "validate_path", "walk"]
 
 # Cells either side of the join that ``Cleanup.JOIN`` may shorten (our choice, see cleanup_at_join).
 JOIN_WINDOW = 3
@@ -46,77 +50,61 @@ class Cleanup(StrEnum):
             raise InputError(f"clean-up must be one of {names}, got {value!r}") from None
 
 
-def validate_path(grid: np.ndarray, path, start: Point, goal: Point, movement=Movement.PAPER) -> bool:
-    """Right ends, 8-connected steps, no obstacle, no squeeze between two diagonal obstacles."""
-    if not path or tuple(path[0]) != tuple(start) or tuple(path[-1]) != tuple(goal):
-        return False
-    rows, cols = grid.shape
-    for r, c in path:
-        if not (0 <= r < rows and 0 <= c < cols) or grid[r, c]:
-            return False
-    movement = Movement.parse(movement)
-    for a, b in zip(path, path[1:]):
-        if max(abs(a[0] - b[0]), abs(a[1] - b[1])) != 1 or not move_allowed(grid, a, b, movement):
-            return False
-    return True
-
-
-def _adjacent(grid, a: Point, b: Point, movement: Movement) -> bool:
-    """``a`` equals ``b`` or is one legal step from it."""
-    if a == b:
-        return True
-    return max(abs(a[0] - b[0]), abs(a[1] - b[1])) == 1 and move_allowed(grid, a, b, movement)
-
-
-def _meeting(grid, head: Point, other: list[Point], movement: Movement) -> int | None:
-    """Index of the earliest cell of the other walk that ``head`` can step to, if any."""
+def _meeting(world: Grid, head: int, other: list[int]) -> int | None:
+    """Index of the earliest cell of the other walk that ``head`` is on or can step to, if any."""
     for index, cell in enumerate(other):
-        if _adjacent(grid, head, cell, movement):
+        if cell == head or world.stepped(head, cell):
             return index
     return None
 
 
-def _step(values: list[list[float]], blocked, here: Point, movement: Movement) -> Point | None:
+def _step(values: list[float], world: Grid, here: int) -> int | None:
     """The best legal neighbour, or None when none scores above the walk's own zeroed cell."""
     best, best_value = None, 0.0
-    for (nr, nc), _ in neighbours(blocked, here, movement):
-        value = values[nr][nc]
+    for cell, _ in world.steps(here):
+        value = values[cell]
         if value > best_value:
-            best, best_value = (nr, nc), value
+            best, best_value = cell, value
     return best
 
 
-def walk(prediction: np.ndarray, grid: np.ndarray, start: Point, goal: Point, movement=Movement.PAPER):
-    """Section 2.4's two greedy walks on one prediction: (joined path or None, forward, backward)."""
-    rows, cols = grid.shape
-    movement = Movement.parse(movement)
-    masked = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, dtype=np.float64))
-    values, blocked = masked.tolist(), grid.tolist()
-    forward, backward = [tuple(start)], [tuple(goal)]
-    for r, c in (forward[0], backward[0]):
-        values[r][c] = 0.0
-    meet = _meeting(grid, forward[0], backward, movement)
+def walk(prediction: np.ndarray, grid, start: Point, goal: Point, movement=Movement.PAPER):
+    """Section 2.4's two greedy walks on one prediction, in 2D or 3D: (joined path or None,
+    forward, backward). ``grid``: a map, or a ``Grid`` (then its own movement rule)."""
+    world = as_grid(grid, movement)
+    scores = np.full(tuple(s + 2 for s in world.shape), -np.inf)  # Grid's padded frame
+    inner = (slice(1, -1),) * world.dims
+    scores[inner] = np.where(world.array.astype(bool), -np.inf, np.asarray(prediction, np.float64))
+    values = scores.ravel().tolist()
+    forward, backward = [world.index(start)], [world.index(goal)]
+
+    def cells(*walks):
+        return tuple([world.cell(i) for i in w] for w in walks)
+
+    for i in (forward[0], backward[0]):
+        values[i] = 0.0
+    meet = _meeting(world, forward[0], backward)
     if meet is not None:
-        return forward + backward[meet::-1], forward, backward
+        return cells(forward + backward[meet::-1], forward, backward)
     stuck = [False, False]
-    for _ in range(rows * cols):
-        for side, (walk, other) in enumerate(((forward, backward), (backward, forward))):
+    for _ in range(world.array.size):
+        for side, (path, other) in enumerate(((forward, backward), (backward, forward))):
             if stuck[side]:
                 continue
-            nxt = _step(values, blocked, walk[-1], movement)
+            nxt = _step(values, world, path[-1])
             if nxt is None:
                 stuck[side] = True
                 continue
-            values[nxt[0]][nxt[1]] = 0.0  # section 2.4: a visited cell is set to 0
-            walk.append(nxt)
-            meet = _meeting(grid, nxt, other, movement)
+            values[nxt] = 0.0  # section 2.4: a visited cell is set to 0
+            path.append(nxt)
+            meet = _meeting(world, nxt, other)
             if meet is not None:
                 if side == 0:  # forward walk reached the backward one
-                    return forward + backward[meet::-1], forward, backward
-                return forward[: meet + 1] + backward[::-1], forward, backward
+                    return cells(forward + backward[meet::-1], forward, backward)
+                return cells(forward[: meet + 1] + backward[::-1], forward, backward)
         if all(stuck):
             break
-    return None, forward, backward
+    return (None, *cells(forward, backward))
 
 
 def remove_loops(path: list[Point]) -> list[Point]:
@@ -129,18 +117,17 @@ def remove_loops(path: list[Point]) -> list[Point]:
     return out
 
 
-def remove_zigzags(path: list[Point], grid: np.ndarray, movement=Movement.PAPER, allowed=None) -> list[Point]:
-    """Drop each point whose two path neighbours are themselves one legal step apart
-    (``allowed(grid, a, b)``: the step rule, by default ``movement``'s; 3D passes its own)."""
-    allowed = allowed or (lambda grid, a, b: move_allowed(grid, a, b, movement))
+def remove_zigzags(path: list[Point], grid, movement=Movement.PAPER) -> list[Point]:
+    """Drop each point whose two path neighbours are themselves one legal step apart (``grid``: a
+    map, or a ``Grid`` with its own movement rule)."""
+    world = as_grid(grid, movement)
     path = list(path)
     changed = True
     while changed:
         changed = False
         i = 1
         while i < len(path) - 1:
-            a, b = path[i - 1], path[i + 1]
-            if max(abs(p - q) for p, q in zip(a, b)) == 1 and allowed(grid, a, b):
+            if world.allowed(path[i - 1], path[i + 1]):
                 del path[i]
                 changed = True
             else:
@@ -170,7 +157,7 @@ def join_position(path: list[Point], forward: list[Point]) -> int:
 
 
 def cleanup_at_join(
-    path: list[Point], join: int, grid: np.ndarray, window: int = JOIN_WINDOW, movement=Movement.PAPER
+    path: list[Point], join: int, grid, window: int = JOIN_WINDOW, movement=Movement.PAPER
 ) -> list[Point]:
     """The authors' loop and zig-zag removal on the ``window`` cells either side of the join only.
 
@@ -184,7 +171,7 @@ def cleanup_at_join(
     return path[:low] + middle + path[high:]
 
 
-def _repredicted(grid, start, goal, prediction, predictor, rounds: int, movement=Movement.PAPER):
+def _repredicted(world: Grid, start, goal, prediction, predictor, rounds: int):
     """Section 4's proposal: where both walks stick, predict again between their two ends.
 
     The stuck forward end becomes the start and the backward end the goal of a new forward
@@ -192,13 +179,12 @@ def _repredicted(grid, start, goal, prediction, predictor, rounds: int, movement
     sticks in a dead end that the new path then leaves the way it came, so the splice cuts the
     cycles it creates: a path visits each cell once (unspliced paths are left as the paper has them).
     """
-    path, forward, backward = walk(prediction, grid, start, goal, movement)
+    path, forward, backward = walk(prediction, world, start, goal)
     if path is not None or rounds <= 0:
         return path
     head, tail = forward[-1], backward[-1]
-    middle = _repredicted(
-        grid, head, tail, predictor(encode(grid, [head], tail)[None])[0], predictor, rounds - 1, movement
-    )
+    output = predictor(encode(world.array, [head], tail)[None])[0]
+    middle = _repredicted(world, head, tail, output, predictor, rounds - 1)
     if middle is None:
         return None
     return remove_loops(forward[:-1] + middle + backward[::-1][1:])
@@ -232,23 +218,23 @@ def reconstruct_path(
     with a ``predictor`` (``repro.core.predictor``: a batch of encoded maps to outputs) retries
     a broken walk up to K times with a new prediction between the stuck ends (not in the paper).
     ``movement`` is the diagonal rule every step obeys: the paper's, or ``"none"`` (no corner
-    cutting, as MovingAI scores its maps).
+    cutting, as MovingAI scores its maps). ``grid`` is a 2D or 3D map, or a ``Grid`` built once
+    (then its own movement rule): every piece of the reading is the same in both dimensions.
     """
-    grid = np.asarray(grid, dtype=np.uint8)
-    prediction = np.asarray(prediction, dtype=np.float64).reshape(grid.shape)
+    world = as_grid(grid, movement)
+    prediction = np.asarray(prediction, dtype=np.float64).reshape(world.shape)
     start, goal = tuple(int(v) for v in start), tuple(int(v) for v in goal)
-    movement = Movement.parse(movement)
     cleanup = check_reconstruction(cleanup, repredict)
     if repredict and predictor is None:
         raise InputError("repredict needs a predictor")
     if cleanup is Cleanup.JOIN:
-        path, forward, _ = walk(prediction, grid, start, goal, movement)
+        path, forward, _ = walk(prediction, world, start, goal)
         if path is not None:
-            path = cleanup_at_join(path, join_position(path, forward), grid, movement=movement)
+            path = cleanup_at_join(path, join_position(path, forward), world)
     else:
-        path = _repredicted(grid, start, goal, prediction, predictor, repredict, movement)
+        path = _repredicted(world, start, goal, prediction, predictor, repredict)
         if path is not None and cleanup:
-            path = remove_zigzags(remove_loops(path), grid, movement)
+            path = remove_zigzags(remove_loops(path), world)
     if path is None:
         return None
-    return path if validate_path(grid, path, start, goal, movement) else None
+    return path if world.valid(path, start, goal) else None

@@ -61,7 +61,7 @@ class LiteRTPredictor(Predictor):
         self.path = model_path
         self.input = self.interpreter.get_input_details()[0]
         self.output = self.interpreter.get_output_details()[0]
-        rank = len(self.input["shape"])  # 4: a 2D map, 5: a 3D one (repro.core.grid3d)
+        rank = len(self.input["shape"])  # 4: a 2D map, 5: a 3D one (repro.core.grid)
         if rank not in (4, 5) or self.input["shape"][-1] != 3:
             shape = self.input["shape"].tolist()
             raise InputError(f"{model_path}: input {shape} is not [1, n, m, 3] or [1, n, n, n, 3]")

@@ -9,7 +9,7 @@ in the map's own frame, unchanged (``--views mean``). ``each_view`` gives every 
 apart, for the chosen reading (``--views best``, ``repro.core.choose``).
 
 A 3D map (z, row, col; issue 56) turns in its (row, col) plane, every floor alike: the 26 moves,
-their costs and the axis-by-axis rule of ``repro.core.grid3d`` are the same in each view, and a
+their costs and the axis-by-axis corner rule of ``repro.core.moves`` are the same in each view, and a
 map of columns standing on the floor stays one (turning z would stand them on the ceiling, maps
 the network never saw). numpy only.
 """

@@ -4,7 +4,7 @@ paper's section 4 only says the method extends to 3D).
 On each (row, col) a column of obstacle cells stands on the floor with probability 0.5, its
 height uniform in 1..n (the release's ``x[k, 0:h, i, j] = 1``). Start and goal are free cells at
 least n/2 apart (Euclidean), the goal reachable from the start; the target is the 3D A* path
-(``repro.core.astar3d``). Sample i depends on ``default_rng([seed, i])`` alone, as in 2D.
+(``repro.core.astar``). Sample i depends on ``default_rng([seed, i])`` alone, as in 2D.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from repro.config import OURS, PAPER
-from repro.core.astar3d import astar3d
+from repro.core.astar import astar
 from repro.data.grids import sample_pair
 
 
@@ -32,6 +32,6 @@ def make_sample3(size: int, rng: np.random.Generator, tie_break: str = PAPER.tie
             pair = sample_pair(grid, rng, size * PAPER.min_start_goal_fraction_3d)  # any dims
             if pair is None:
                 continue
-            path = astar3d(grid, *pair, tie_break=tie_break)
+            path = astar(grid, *pair, tie_break=tie_break)
             if path is not None:
                 return grid, [pair[0]], pair[1], [path]

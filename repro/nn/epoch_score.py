@@ -16,25 +16,19 @@ import numpy as np
 
 from repro.core.astar import path_length
 from repro.core.grid import encode_batch
-from repro.core.grid3d import path_length3
 from repro.core.metrics import scored
 from repro.core.reconstruct import Cleanup, reconstruct_path
-from repro.core.walk3d import reconstruct_path3
 
 
 def walked_lengths(outputs: np.ndarray, data, cleanup: bool) -> np.ndarray:
     """Each map's walked path length on its output (inf where the walk finds no path)."""
     lengths = np.full(len(data), math.inf)
-    three = data.maps.ndim == 4
+    how = Cleanup.PATH if cleanup else Cleanup.NONE
     for i in range(len(data)):
         start, goal = tuple(data.starts[i, 0]), tuple(data.goals[i])
-        if three:
-            path = reconstruct_path3(outputs[i], data.maps[i], start, goal, cleanup=cleanup)
-        else:
-            how = Cleanup.PATH if cleanup else Cleanup.NONE
-            path = reconstruct_path(outputs[i], data.maps[i], start, goal, cleanup=how)
+        path = reconstruct_path(outputs[i], data.maps[i], start, goal, cleanup=how)
         if path is not None:
-            lengths[i] = (path_length3 if three else path_length)(path)
+            lengths[i] = path_length(path)
     return lengths
 
 

@@ -23,15 +23,13 @@ import numpy as np
 from tqdm import tqdm
 
 from repro.config import OURS, PAPER
-from repro.core.astar3d import astar3d_search
+from repro.core.astar import astar_search
 from repro.core.choose import DEFAULT_READING
-from repro.core.grid import encode_batch
-from repro.core.grid3d import path_length3
+from repro.core.grid import encode_batch, path_length
 from repro.core.metrics import scored
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import Kept
-from repro.core.reconstruct import Cleanup
-from repro.core.walk3d import reconstruct_path3
+from repro.core.reconstruct import Cleanup, reconstruct_path
 from repro.data.dataset import build, default_seed, split_bounds
 from repro.registry import model_name_3d
 
@@ -92,11 +90,13 @@ def evaluate_size(
         clock = time.perf_counter()
         output = shared(x[i : i + 1])[0]
         predicted = time.perf_counter() - clock
-        path = reconstruct_path3(output, data.maps[i], start, goal, cleanup=bool(cleanup))
+        path = reconstruct_path(output, data.maps[i], start, goal, cleanup=cleanup)
         seconds.append(time.perf_counter() - clock)
         fcn[i] = length_of(path)
         if also_cleaned:
-            fcn_cleaned[i] = length_of(reconstruct_path3(output, data.maps[i], start, goal, cleanup=True))
+            fcn_cleaned[i] = length_of(
+                reconstruct_path(output, data.maps[i], start, goal, cleanup=Cleanup.PATH)
+            )
         if i < many:  # view 0 comes from the pass above: its seconds count here too
             planned = planner.plan(data.maps[i], [start], goal)
             read_seconds.append(predicted + planned.seconds["total"])
@@ -108,7 +108,7 @@ def evaluate_size(
     summary = scored(fcn, best)
     timed = min(TIMED_MAPS, len(data))
     astar = [
-        astar3d_search(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])).search_seconds
+        astar_search(data.maps[i], tuple(data.starts[i, 0]), tuple(data.goals[i])).search_seconds
         for i in range(timed)
     ]
     summary["astar_ms"] = 1000 * float(np.mean(astar))
@@ -131,7 +131,7 @@ def evaluate_size(
 
 
 def length_of(path) -> float:
-    return math.inf if path is None else path_length3(path)
+    return math.inf if path is None else path_length(path)
 
 
 def evaluate_3d(models_dir, sizes, limit: int | None = None, cells=None) -> dict:

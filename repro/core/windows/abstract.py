@@ -27,8 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from repro.core.budget import check
-from repro.core.grid import MOVES, Movement, Point
-from repro.core.windows.geometry import octile
+from repro.core.grid import MOVES, Movement, Point, octile
 from repro.core.windows.graph_search import graph_search, walked_back
 from repro.core.windows.tiles import BLOCKED, component_labels
 
@@ -49,7 +48,7 @@ def _step_costs(free: np.ndarray, movement: Movement) -> dict:
     inf where it is not legal or leaves the block (the corner rule read inside the block)."""
     size = free.shape[1]
     costs = {}
-    for dr, dc in MOVES:
+    for dr, dc in MOVES[2]:
         src = (slice(None), slice(max(0, -dr), size - max(0, dr)), slice(max(0, -dc), size - max(0, dc)))
         tgt = (slice(None), slice(max(0, dr), size - max(0, -dr)), slice(max(0, dc), size - max(0, -dc)))
         legal = free[src] & free[tgt]
@@ -82,7 +81,7 @@ def block_distances(free: np.ndarray, sources, movement: Movement) -> np.ndarray
     scans = []  # (axis, direction, the moves that go that way along that axis)
     for axis in (0, 1):
         for way in (1, -1):
-            scans.append((axis, way, [m for m in MOVES if m[axis] == way]))
+            scans.append((axis, way, [m for m in MOVES[2] if m[axis] == way]))
     while True:
         check()  # the plan's time budget (repro.core.budget)
         before = distance.copy()
@@ -292,7 +291,7 @@ class RouteGraph:
         here, path = (a[0] - r0, a[1] - c0), [a]
         while distance[here] > 0:
             best = None
-            for dr, dc in MOVES:
+            for dr, dc in MOVES[2]:
                 r, c = here[0] + dr, here[1] + dc
                 if not (0 <= r < size and 0 <= c < size) or not block[r, c]:
                     continue

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from repro.core.grid import Movement, neighbours
+from repro.core.grid import Grid, Movement
 
 
 def coarse_grid(
@@ -37,7 +37,7 @@ def coarse_grid(
 def _crossed(block: np.ndarray) -> bool:
     """Whether a group of free cells, connected by king moves, touches two sides of ``block``."""
     size = block.shape[0]
-    cells = block.tolist()
+    world = Grid(block, Movement.ANY)  # any king move joins two free cells
     free = {(int(r), int(c)) for r, c in np.argwhere(block == 0)}
     while free:
         stack, sides = [free.pop()], set()
@@ -53,7 +53,7 @@ def _crossed(block: np.ndarray) -> bool:
                 )
                 if on
             )
-            for cell, _ in neighbours(cells, (r, c), Movement.ANY):  # any king move joins two free cells
+            for cell, _ in world.neighbours((r, c)):
                 if cell in free:
                     free.discard(cell)
                     stack.append(cell)

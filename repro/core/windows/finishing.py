@@ -6,10 +6,10 @@ validation every path gets. numpy only.
 from __future__ import annotations
 
 from repro.core.astar import EPSILON, path_length
-from repro.core.grid import Point
+from repro.core.grid import Point, octile
 from repro.core.reconstruct import remove_loops, validate_path
 from repro.core.windows.config import Level
-from repro.core.windows.geometry import octile, straighten
+from repro.core.windows.geometry import straighten
 from repro.core.windows.passes import WindowRun, box, window_path, window_paths
 
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from repro.core.astar import EPSILON
-from repro.core.grid import Movement, Point
+from repro.core.grid import Movement, Point, octile
 from repro.core.reconstruct import remove_loops, validate_path
 from repro.core.windows.config import DEFAULT_WINDOW
 
@@ -36,12 +36,6 @@ def pulled(path: list, grid: np.ndarray) -> list:
         out.append(path[far])
         anchor = far
     return out
-
-
-def octile(a: Point, b: Point) -> float:
-    """The length of the shortest 8-connected path between two cells on an empty map."""
-    rows, cols = abs(a[0] - b[0]), abs(a[1] - b[1])
-    return max(rows, cols) + (math.sqrt(2) - 1) * min(rows, cols)
 
 
 def line(a: Point, b: Point) -> list:

@@ -6,11 +6,10 @@ from __future__ import annotations
 import math
 
 from repro.core.astar import path_length
-from repro.core.grid import Point
+from repro.core.grid import Point, octile
 from repro.core.windows.coarse import coarse_factor
 from repro.core.windows.config import Level
 from repro.core.windows.finishing import finish
-from repro.core.windows.geometry import octile
 from repro.core.windows.passes import WindowRun, box, candidates, window_path
 from repro.core.windows.stations import ahead
 

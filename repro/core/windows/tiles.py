@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from repro.core.budget import check
-from repro.core.grid import MOVES, Movement, Point
-from repro.core.windows.geometry import octile
+from repro.core.grid import MOVES, Movement, Point, octile
 from repro.core.windows.graph_search import graph_search, walked_back
 
 BLOCKED = np.iinfo(np.int64).max  # a blocked cell's label: larger than any cell's index
@@ -75,7 +74,7 @@ def tile_steps(grid: np.ndarray, tile: int, movement: Movement) -> list:
     and where it is legal from one tile into another."""
     rows, cols = grid.shape
     steps = []
-    for step in MOVES:
+    for step in MOVES[2]:
         source, target, legal = legal_moves(grid, step, movement)
         inside = np.outer(
             _same_tile(rows, step[0], tile, source[0]), _same_tile(cols, step[1], tile, source[1])
