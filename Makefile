@@ -11,7 +11,7 @@ SAMPLES := 30000
 MULTI_SAMPLES := 1000
 DATASETS := $(foreach n,$(SIZES),data/single_$(n).npz) data/multi_15.npz
 
-.PHONY: clone-weight embedded npu setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
+.PHONY: clone-weight embedded npu mutation setup test test-slow docs lint authors fit-released data data-extra train-released train-released-authors train-matched-authors train-multi train-multi-released train-general train-3d train-3d-on carry-3d ship-3d bench-data bench bench-scale bench-views bench-int8 bench-train bench-steps device-wheels device-unpack parity train ship runs export export-check reproduce evaluate paper beyond clean
 
 # The seeds of the datasets live in repro/config.py (OURS: seed_for, multi_seed, mixed_seed).
 
@@ -126,6 +126,12 @@ embedded: $(STAMP)
 npu: $(STAMP)
 	@$(PY) -c "import ethosu.vela" 2>/dev/null || $(VENV)/bin/pip install --quiet "ethos-u-vela==5.2.0"
 	$(PY) -m repro bench npu --out results/npu.md
+
+# Mutation testing of the rule modules (issue 65): mutmut (the mutation extra, installed here where
+# absent) against the tests that cover them; results/mutation.md. About 20 minutes on 2 cores.
+mutation: $(STAMP)
+	@$(PY) -c "import mutmut" 2>/dev/null || $(VENV)/bin/pip install --quiet "mutmut==3.8.1"
+	$(PY) -m repro bench mutation --out results/mutation.md
 
 bench-train: $(STAMP)
 	$(PY) -m repro bench training --size $(SIZE)

@@ -197,3 +197,120 @@ def authors_path3(grid: np.ndarray, start, goal):
     while path[-1] != tuple(start):
         path.append(parent[path[-1]])
     return path[::-1]
+
+
+def walk_oracle(prediction: np.ndarray, grid: np.ndarray, start, goal, cleanup: bool = False):
+    """Section 2.4's two greedy walks, with the release's details and its clean-up, written from
+    the text apart from the package, for 3D maps (its own ``legal3`` steps): obstacles masked, a
+    visited cell set to 0, each walk bounded by the map's cell count, the neighbours tried z, then
+    row, then col, each -1, 0, 1 (the first of equal scores wins), a walk stuck where no neighbour
+    scores above 0, the walks joined as soon as one head is on or one legal step from the other
+    walk. Returns the path or None."""
+    values = np.where(grid.astype(bool), -np.inf, np.asarray(prediction, np.float64))
+    forward, backward = [tuple(start)], [tuple(goal)]
+    values[forward[0]] = values[backward[0]] = 0.0
+    offsets = [m for m in np.ndindex(3, 3, 3) if m != (1, 1, 1)]
+
+    def near(a, b):
+        return a == b or (max(abs(p - q) for p, q in zip(a, b)) == 1 and legal3(grid, a, b))
+
+    def meeting(head, other):
+        return next((i for i, cell in enumerate(other) if near(head, cell)), None)
+
+    def ended(path):
+        if cleanup and path is not None:
+            path = _without_zigzags(_without_loops(path), grid)
+        return path
+
+    met = meeting(forward[0], backward)
+    if met is not None:
+        return ended(forward + backward[met::-1])
+    stuck = [False, False]
+    for _ in range(grid.size):
+        for side in (0, 1):
+            walk, other = (forward, backward) if side == 0 else (backward, forward)
+            if stuck[side]:
+                continue
+            here, best, score = walk[-1], None, 0.0
+            for offset in offsets:
+                cell = tuple(h + o - 1 for h, o in zip(here, offset))
+                if all(0 <= v < n for v, n in zip(cell, grid.shape)) and legal3(grid, here, cell):
+                    if values[cell] > score:
+                        best, score = cell, values[cell]
+            if best is None:
+                stuck[side] = True
+                continue
+            values[best] = 0.0
+            walk.append(best)
+            met = meeting(best, other)
+            if met is not None:
+                joined = forward + backward[met::-1] if side == 0 else forward[: met + 1] + backward[::-1]
+                return ended(joined)
+        if all(stuck):
+            return None
+    return None
+
+
+def _without_loops(path):
+    out, i = [], 0
+    while i < len(path):
+        out.append(path[i])
+        i = max(j for j, cell in enumerate(path) if cell == path[i]) + 1
+    return out
+
+
+def _without_zigzags(path, grid):
+    path, changed = list(path), True
+    while changed:
+        changed, i = False, 1
+        while i < len(path) - 1:
+            a, b = path[i - 1], path[i + 1]
+            if max(abs(p - q) for p, q in zip(a, b)) == 1 and legal3(grid, a, b):
+                del path[i]
+                changed = True
+            else:
+                i += 1
+    return path
+
+
+def ours_path(grid: np.ndarray, start, goal, rule: str = "paper"):
+    """The "ours" tie-break of 2D A* by its statement, apart from the package: the open list
+    ordered by (f, h, insertion count), the neighbours pushed N, NE, E, SE, S, SW, W, NW, a
+    cell's parent fixed when first reached and moved only to a strictly cheaper route."""
+    import heapq
+
+    rows, cols = grid.shape
+    order = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
+    start, goal = tuple(start), tuple(goal)
+    g, parent, closed, count = {start: 0.0}, {}, set(), 0
+    h = math.dist(start, goal)
+    heap = [(h, h, count, start)]
+    while heap:
+        cell = heapq.heappop(heap)[3]
+        if cell in closed:
+            continue
+        if cell == goal:
+            path = [goal]
+            while path[-1] != start:
+                path.append(parent[path[-1]])
+            return path[::-1]
+        closed.add(cell)
+        for dr, dc in order:
+            other = (cell[0] + dr, cell[1] + dc)
+            if not (0 <= other[0] < rows and 0 <= other[1] < cols) or other in closed:
+                continue
+            if not is_legal_path(grid, [cell, other], cell, other, rule):
+                continue
+            cost = g[cell] + math.hypot(dr, dc)
+            if cost < g.get(other, math.inf) - 1e-6:
+                g[other], parent[other] = cost, cell
+                h = math.dist(other, goal)
+                count += 1
+                heapq.heappush(heap, (cost + h, h, count, other))
+    return None
+
+
+def free_ends(grid: np.ndarray):
+    """A random test map's start and goal: its first and last free cells, in index order."""
+    free = [tuple(int(v) for v in c) for c in np.argwhere(np.asarray(grid) == 0)]
+    return free[0], free[-1]

@@ -49,3 +49,21 @@ def test_vela_compiles_every_operator_of_an_int8_file_for_the_npu(tmp_path):
     row = compile_file(embedded.SOURCES.parents[1] / "export" / "fcn_10_int8.tflite", CONFIGS[0], tmp_path)
     assert row["npu_ops"] > 0 and row["cpu_ops"] == 0  # the whole network on the NPU
     assert row["sram_kib"] > 0 and row["ms"] > 0 and abs(row["per_second"] * row["ms"] / 1000 - 1) < 0.01
+
+
+def test_the_c_walk_on_emulated_cortex_m_boards_draws_the_same_paths_in_under_8_kb(tmp_path):
+    from repro.bench import cortex_m
+    from repro.data.dataset import test_split
+
+    why = cortex_m.missing()
+    if why is not None:
+        pytest.skip(f"the Cortex-M part {why}")
+    data = test_split(10, limit=12)
+    model = embedded.SOURCES.parents[1] / "export" / "fcn_10_int8.tflite"
+    for target in cortex_m.TARGETS:
+        image, size = cortex_m.build(tmp_path, target)
+        assert 0 < size["library"]["flash"] < 8 * 1024 and size["library"]["ram"] == 0  # issue 67's bound
+        row = embedded.compare(
+            cortex_m.runner(image, target, tmp_path), model, data.maps, data.starts, data.goals
+        )
+        assert row["same"] == row["same_cleaned"] == 12, (target, row)

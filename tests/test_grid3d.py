@@ -21,7 +21,7 @@ from repro.core.grid import (
 from repro.core.reconstruct import reconstruct_path, validate_path, walk
 from repro.data.maps3d import column_map
 from repro.files import InputError
-from tests.oracle import authors_path3, dijkstra_costs3, is_legal_path
+from tests.oracle import authors_path3, dijkstra_costs3, free_ends, is_legal_path, walk_oracle
 
 
 def test_a_cell_has_26_moves_of_three_lengths_on_an_empty_map():
@@ -109,8 +109,7 @@ def test_the_authors_3d_tie_break_draws_the_path_its_rule_states_where_ours_does
     differ = 0
     for _ in range(8):
         grid = column_map(5, rng)
-        free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
-        start, goal = free[0], free[-1]
+        start, goal = free_ends(grid)
         expected = authors_path3(grid, start, goal)
         assert astar(grid, start, goal, tie_break="authors") == expected
         differ += astar(grid, start, goal, tie_break="ours") != expected
@@ -160,8 +159,7 @@ def test_the_walk_follows_a_perfect_3d_prediction_to_the_optimum():
     rng = np.random.default_rng(5)
     for _ in range(10):
         grid = column_map(8, rng)
-        free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
-        start, goal = free[0], free[-1]
+        start, goal = free_ends(grid)
         best = astar(grid, start, goal, tie_break="authors")
         if best is None:
             continue
@@ -177,3 +175,19 @@ def test_the_3d_walk_reports_a_blank_prediction_as_not_found():
     path, forward, backward = walk(np.zeros(grid.shape), grid, (0, 0, 0), (3, 3, 3))
     assert path is None and forward == [(0, 0, 0)] and backward == [(3, 3, 3)]
     assert reconstruct_path(np.zeros(grid.shape), grid, (0, 0, 0), (3, 3, 3)) is None
+
+
+@pytest.mark.parametrize("cleanup", [False, True])
+def test_the_3d_walk_is_the_walk_the_tests_write_from_section_2_4(cleanup):
+    """The package's walk against the tests' own (tests.oracle.walk_oracle) on random outputs:
+    every step, tie, join and clean-up the same."""
+    rng = np.random.default_rng(9)
+    found = 0
+    for _ in range(40):
+        grid = column_map(6, rng)
+        start, goal = free_ends(grid)
+        output = np.round(rng.random(grid.shape), 1)  # rounded: ties between neighbours happen
+        expected = walk_oracle(output, grid, start, goal, cleanup=cleanup)
+        assert reconstruct_path(output, grid, start, goal, cleanup=cleanup) == expected
+        found += expected is not None
+    assert found >= 10

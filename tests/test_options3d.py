@@ -13,7 +13,7 @@ from repro.core.predictor import FunctionPredictor
 from repro.core.reconstruct import reconstruct_path
 from repro.data.maps3d import column_map
 from repro.files import InputError
-from tests.oracle import dijkstra_costs3, legal3, oracle3d
+from tests.oracle import dijkstra_costs3, free_ends, legal3, oracle3d
 
 
 def legal_path3(grid, path, start, goal, rule="paper") -> bool:
@@ -78,8 +78,7 @@ def test_the_3d_reading_of_a_one_floor_map_is_the_2d_reading_of_its_floor():
     compared = 0
     for _ in range(30):
         flat = (rng.random((7, 8)) < 0.25).astype(np.uint8)
-        free = [tuple(int(v) for v in c) for c in np.argwhere(flat == 0)]
-        start, goal = free[0], free[-1]
+        start, goal = free_ends(flat)
         output = rng.random(flat.shape)
         for cleanup in ("none", "path", "join"):
             for movement in ("paper", "none", "any"):

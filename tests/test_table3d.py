@@ -57,7 +57,7 @@ def test_the_chosen_reading_scores_what_view_0_alone_misses_on_the_first_maps_an
 
 def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
     from repro.core.grid import path_length
-    from repro.core.reconstruct import reconstruct_path
+    from tests.oracle import walk_oracle
 
     data = dataset.build(6, 12, seed=7, workers=1, dims=3)
 
@@ -65,11 +65,11 @@ def test_the_authors_clean_up_reaches_both_readings_and_shortens_a_noisy_walk():
         noise = [np.random.default_rng(list(v.astype(np.uint8).tobytes())).random(v.shape[:-1]) for v in x]
         return (0.3 * oracle3d(x) + np.stack(noise)).astype(np.float32)
 
-    def within_10(cleanup):  # independently: the walk itself on each map as it is
+    def within_10(cleanup):  # independently: the tests' own walk on each map as it is
         lengths = []
         for grid, start, goal, best in zip(data.maps, data.starts, data.goals, data.lengths[:, 0]):
             output = noisy(encode_batch(grid[None], start[None], goal[None]))[0]
-            path = reconstruct_path(output, grid, tuple(start[0]), tuple(goal), cleanup=cleanup)
+            path = walk_oracle(output, grid, tuple(start[0]), tuple(goal), cleanup=cleanup)
             lengths.append(path_length(path) <= 1.1 * best + 1e-9)
         return 100.0 * np.mean(lengths)
 

@@ -11,8 +11,10 @@ from repro.core.choose import unbeatable
 from repro.core.grid import encode, octile, path_length, validate_path
 from repro.core.planner import Planner, PlanOptions
 from repro.core.predictor import FunctionPredictor
+from repro.core.reconstruct import reconstruct_path
 from repro.core.views import Views
 from repro.data.maps3d import column_map
+from tests.oracle import free_ends
 from tests.oracle import oracle3d as oracle
 
 N = 5
@@ -69,25 +71,38 @@ def test_the_averaged_reading_of_3d_views_walks_their_mean():
     assert validate_path(OPEN, result.paths[0].path, START, GOAL)
 
 
-def test_chosen_3d_paths_are_never_longer_than_one_views_on_random_column_maps():
+def test_the_chosen_3d_path_is_the_shortest_candidate_and_the_lowest_view_of_equal_ones():
+    """Each view's walk and the mean's, measured here, against the planner's choice: the
+    shortest wins, ties to the lowest view (a rule that took the last, or a longer one, fails)."""
+
+    def noisy(x):  # each view's path faint under noise fixed by what the view shows
+        noise = [np.random.default_rng(list(v.astype(np.uint8).tobytes())).random(v.shape[:-1]) for v in x]
+        return (0.4 * oracle(x) + np.stack(noise)).astype(np.float32)
+
     rng = np.random.default_rng(5)
-    weights = rng.normal(0, 1, 3).astype(np.float32)
-
-    def noisy(x):  # a fixed, orientation-blind scoring: each view errs in its own frame
-        return oracle(x) * 0.6 + np.tanh(x @ weights) * 0.3 + rng.random(x.shape[:-1]) * 0.2
-
-    for _ in range(6):
+    checked = 0
+    for _ in range(12):
         grid = column_map(N, rng)
-        free = [tuple(int(v) for v in c) for c in np.argwhere(grid == 0)]
-        start, goal = free[0], free[-1]
-        if astar(grid, start, goal, tie_break="authors") is None or start == goal:
+        start, goal = free_ends(grid)
+        if astar(grid, start, goal) is None:
             continue
-        state = rng.bit_generator.state
-        one = Planner(FunctionPredictor(noisy), PlanOptions(fallback=None)).plan(grid, [start], goal)
-        rng.bit_generator.state = state  # view 0 of the chosen plan sees the same noise
-        best = Planner(FunctionPredictor(noisy), PlanOptions(symmetries=8, fallback=None)).plan(
+        outputs = Views(FunctionPredictor(noisy), 8).each_view(encode(grid, [start], goal)[None])[:, 0]
+        candidates = [*outputs, np.mean(outputs, axis=0, dtype=np.float64).astype(np.float32)]
+        lengths = []
+        for output in candidates:
+            path = reconstruct_path(output, grid, start, goal)
+            lengths.append(np.inf if path is None else path_length(path))
+        chosen = Planner(FunctionPredictor(noisy), PlanOptions(symmetries=8, fallback=None)).plan(
             grid, [start], goal
         )
-        if one.paths[0].path is not None:
-            assert best.paths[0].path is not None
-            assert path_length(best.paths[0].path) <= path_length(one.paths[0].path) + 1e-9
+        found = chosen.paths[0]
+        if np.isinf(min(lengths)):
+            assert found.path is None
+            continue
+        first = next(i for i, length in enumerate(lengths) if length <= min(lengths) + 1e-9)
+        if unbeatable(found.path, start, goal):  # view 0 at the bound stops the search early
+            first = next(i for i, length in enumerate(lengths) if length <= octile(start, goal) + 1e-6)
+        assert found.view == ("mean" if first == 8 else first)
+        assert path_length(found.path) == pytest.approx(lengths[first])
+        checked += 1
+    assert checked >= 6

@@ -19,6 +19,7 @@ BENCHMARKS = {
     "int8": "repro.bench.int8",  # int8 against float32 by OP, one view and 8 chosen (make bench-int8)
     "npu": "repro.bench.npu",  # the int8 files through Arm's Vela for Ethos-U (make npu)
     "embedded": "repro.bench.embedded",  # the C walk of device/c against the Python one (make embedded)
+    "mutation": "repro.bench.mutation",  # the rule modules' mutants the tests kill (make mutation)
 }
 
 

@@ -53,15 +53,21 @@ def raw_outputs(model_path: Path, maps, starts, goals) -> tuple[np.ndarray, int]
     return (np.rint(y / scale) + zero).astype(np.int8), int(zero)
 
 
-def c_paths(binary: Path, grids, outputs, zero: int, pairs, cleanup: bool, corner_rule: int = 0) -> list:
-    """The C walk's path of each map (None where it found none)."""
+def host(binary: Path):
+    """The host harness as a function from its input bytes to its output bytes."""
+    return lambda data: subprocess.run([str(binary)], input=data, capture_output=True, check=True).stdout
+
+
+def c_paths(binary, grids, outputs, zero: int, pairs, cleanup: bool, corner_rule: int = 0) -> list:
+    """The C walk's path of each map (None where it found none): ``binary`` is the host harness,
+    or a function running it elsewhere (``repro.bench.cortex_m.runner``)."""
     rows, cols = grids.shape[1:]
     chunks = [struct.pack("<6i", len(grids), rows, cols, zero, corner_rule, int(cleanup))]
     for grid, output, (start, goal) in zip(grids, outputs, pairs, strict=True):
         chunks += [grid.astype(np.uint8).tobytes(), output.astype(np.int8).tobytes()]
         chunks.append(struct.pack("<4h", *start, *goal))
-    done = subprocess.run([str(binary)], input=b"".join(chunks), capture_output=True, check=True)
-    out, at, paths = done.stdout, 0, []
+    run = binary if callable(binary) else host(binary)  # a board in qemu gives its own (cortex_m)
+    out, at, paths = run(b"".join(chunks)), 0, []
     for _ in range(len(grids)):
         (n,) = struct.unpack_from("<i", out, at)
         at += 4
@@ -71,7 +77,7 @@ def c_paths(binary: Path, grids, outputs, zero: int, pairs, cleanup: bool, corne
     return paths
 
 
-def compare(binary: Path, model_path: Path, grids, starts, goals) -> dict:
+def compare(binary, model_path: Path, grids, starts, goals) -> dict:
     """Maps whose C and Python paths agree, without and with the clean-up."""
     outputs, zero = raw_outputs(model_path, grids, starts, goals)
     scale = 1.0  # the walk compares q - zero point alone: any positive scale reads the same
@@ -87,6 +93,28 @@ def compare(binary: Path, model_path: Path, grids, starts, goals) -> dict:
         row[name] = same
         row[f"found_{name}"] = sum(p is not None for p in from_c)
     return row
+
+
+def on_boards(samples: int, models_dir="export") -> tuple[list, list]:
+    """The Cortex-M part (``repro.bench.cortex_m``): per board and shipped size, the first
+    ``samples`` test maps' paths against Python's; and the sizes of the library and the image."""
+    from repro.bench import cortex_m
+    from repro.data.dataset import test_split
+
+    rows, built = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for target, (_, board, _) in cortex_m.TARGETS.items():
+            image, size = cortex_m.build(Path(tmp), target)
+            built.append({"target": target, "board": board, **size})
+            run = cortex_m.runner(image, target, Path(tmp))
+            for n in SIZES:
+                data = test_split(n, limit=samples)
+                model = Path(models_dir) / f"fcn_{n}_int8.tflite"
+                row = compare(run, model, data.maps, data.starts, data.goals)
+                rows.append(
+                    {"set": f"{n}x{n} test maps on a {target} ({board}, qemu)", "model": model.name, **row}
+                )
+    return rows, built
 
 
 def embedded(samples: int, models_dir="export") -> list:
@@ -121,31 +149,47 @@ def embedded(samples: int, models_dir="export") -> list:
     return rows
 
 
+BOARD_MAPS = 300  # maps a size on each emulated board (the host takes every one)
+
+
 def run(args) -> str:
+    from repro.bench import cortex_m
     from repro.paper.tables import markdown_table
 
-    rows = embedded(args.samples, args.models)
-    body = [
+    header = ["maps", "int8 file", "maps", "found by C", "same path as Python"]
+    header += ["found by C, cleaned", "same path, cleaned"]
+
+    def table(rows):
+        keys = ("set", "model", "maps", "found_same", "same", "found_same_cleaned", "same_cleaned")
+        return markdown_table(header, [[r[k] for k in keys] for r in rows])
+
+    text = "C walk (device/c) against the Python walk on the same int8 outputs:\n\n"
+    text += table(embedded(args.samples, args.models))
+    why = cortex_m.missing()
+    if why is not None:
+        return text + f"\n\nOn a Cortex-M: skipped, {why}.\n"
+    rows, built = on_boards(min(BOARD_MAPS, args.samples), args.models)
+    sized = [
         [
-            r["set"],
-            r["model"],
-            r["maps"],
-            r["found_same"],
-            r["same"],
-            r["found_same_cleaned"],
-            r["same_cleaned"],
+            b["target"],
+            b["board"],
+            b["library"]["flash"],
+            b["library"]["ram"],
+            b["image"]["flash"],
+            b["image"]["ram"],
         ]
-        for r in rows
+        for b in built
     ]
-    header = [
-        "maps",
-        "int8 file",
-        "maps",
-        "found by C",
-        "same path as Python",
-        "found by C, cleaned",
-        "same path, cleaned",
-    ]
-    return "C walk (device/c) against the Python walk on the same int8 outputs:\n\n" + markdown_table(
-        header, body
+    version = subprocess.run(
+        ["arm-none-eabi-gcc", "-dumpversion"], capture_output=True, text=True
+    ).stdout.strip()
+    return (
+        text + f"\n\nThe same sources on a Cortex-M (arm-none-eabi-gcc {version}, -Os, qemu-system-arm, "
+        "semihosting): the paths against Python's on the first maps of each size:\n\n"
+        + table(rows)
+        + "\n\nBytes by arm-none-eabi-size: the library (repro_walk.c alone: no static RAM, the "
+        f"caller's buffers) and the harness image with newlib (buffers for {cortex_m.MCU_CELLS} cells):\n\n"
+        + markdown_table(
+            ["target", "board", "library flash", "library RAM", "image flash", "image RAM"], sized
+        )
     )

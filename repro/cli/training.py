@@ -23,6 +23,17 @@ def _train(args) -> int:
     if args.pause_after is not None and args.pause_after < 0:
         raise InputError(f"--pause-after must be 0 or more minutes, got {args.pause_after}")
 
+    from repro.nn.cluster import join_cluster
+
+    if join_cluster(args.workers, args.worker_index) is not None:  # several machines (issue 68)
+        from repro.nn.cluster import train_cluster
+
+        done = train_cluster(args.data, args.out, epochs=args.epochs, seed=args.seed, init=args.init)
+        print(
+            f"{args.out}: {len(done['history'])} epochs on {done['workers']} workers, best val accuracy "
+            f"{done['best_val_accuracy']:.5f}"
+        )
+        return 0
     if args.adopt:
         state = record.adopt_shipped(args.adopt, args.out, args.data)
         print(
@@ -192,6 +203,16 @@ def add(sub) -> None:
         "mixed_bfloat16 is our choice for CPUs with bfloat16 units, recorded per epoch in state.json; "
         "auto: mixed_bfloat16 where this CPU has them (AVX-512 BF16 or AMX), else float32 "
         "(make bench-steps measures both)",
+    )
+    p.add_argument(
+        "--workers",
+        default=None,
+        help="host:port,host:port,...: train on this cluster under tf.distribute's "
+        "MultiWorkerMirroredStrategy, each worker its shard of the set (or set TF_CONFIG); "
+        "start the same command on every machine with its --worker-index (repro.nn.cluster)",
+    )
+    p.add_argument(
+        "--worker-index", type=int, default=None, help="this machine's place in --workers (0: the chief)"
     )
     p.set_defaults(handler=_train)
     p = stage(

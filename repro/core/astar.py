@@ -145,10 +145,10 @@ def _uniform_cost(world: Grid, source: int, stop: int | None = None):
     reached index's packed count, each index's parent (fixed when first reached, moved only to a
     strictly cheaper route) and the count of expanded cells.
     """
-    unit = [0] + [1 << (FIELD * k) for k in range(world.dims)]  # one step of each kind, packed
+    unit = [1 << (FIELD * k) for k in range(world.dims)]  # one step of each kind, packed
     counts = {source: 0}
-    costs = {source: 0.0}
-    lengths = {0: 0.0}  # a packed count's length, computed once
+    costs: dict[int, float] = {}  # each reached index's length (the source is closed first)
+    lengths: dict[int, float] = {}  # a packed count's length, computed once
     parent: dict[int, int] = {}
     closed: set[int] = set()
     heap = [(0.0, source)]
@@ -165,7 +165,7 @@ def _uniform_cost(world: Grid, source: int, stop: int | None = None):
         for neighbour, kind in world.steps(node):
             if neighbour in closed:
                 continue
-            reached = here + unit[kind]
+            reached = here + unit[kind - 1]
             cost = lengths.get(reached)
             if cost is None:
                 cost = lengths[reached] = _cost(reached)

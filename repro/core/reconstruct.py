@@ -72,9 +72,9 @@ def walk(prediction: np.ndarray, grid, start: Point, goal: Point, movement=Movem
     """Section 2.4's two greedy walks on one prediction, in 2D or 3D: (joined path or None,
     forward, backward). ``grid``: a map, or a ``Grid`` (then its own movement rule)."""
     world = as_grid(grid, movement)
-    scores = np.full(tuple(s + 2 for s in world.shape), -np.inf)  # Grid's padded frame
-    inner = (slice(1, -1),) * world.dims
-    scores[inner] = np.where(world.array.astype(bool), -np.inf, np.asarray(prediction, np.float64))
+    # the scores in Grid's padded frame; obstacle cells need no mask: no step enters one
+    scores = np.zeros(tuple(s + 2 for s in world.shape))
+    scores[(slice(1, -1),) * world.dims] = prediction
     values = scores.ravel().tolist()
     forward, backward = [world.index(start)], [world.index(goal)]
 
