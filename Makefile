@@ -128,7 +128,7 @@ npu: $(STAMP)
 	$(PY) -m repro bench npu --out results/npu.md
 
 # Mutation testing of the rule modules (issue 65): mutmut (the mutation extra, installed here where
-# absent) against the tests that cover them; results/mutation.md. About 20 minutes on 2 cores.
+# absent) against the tests that cover them; results/mutation.md. About 10 minutes on 2 cores.
 mutation: $(STAMP)
 	@$(PY) -c "import mutmut" 2>/dev/null || $(VENV)/bin/pip install --quiet "mutmut==3.8.1"
 	$(PY) -m repro bench mutation --out results/mutation.md
