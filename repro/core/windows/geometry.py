@@ -12,8 +12,8 @@ import math
 import numpy as np
 
 from repro.core.astar import EPSILON
-from repro.core.grid import Movement, Point, octile
-from repro.core.reconstruct import remove_loops, validate_path
+from repro.core.grid import Grid, Movement, Point, as_grid, octile
+from repro.core.reconstruct import remove_loops
 from repro.core.windows.config import DEFAULT_WINDOW
 
 
@@ -78,14 +78,14 @@ def straighten(path: list, grid: np.ndarray, movement=Movement.PAPER, span: int 
     Not in the paper (our choice, a clean-up like the authors'): on open ground many paths are
     equally short, and a walk that mixes straight steps along both axes is longer than one
     that takes the diagonal; the network, which learnt on cluttered maps, often mixes them."""
-    movement = Movement.parse(movement)
+    world = as_grid(grid, movement)  # the map's moves, built once for every shortcut tried
     path, shorter = list(path), True
     while shorter:  # each sweep that changes the path shortens it by more than the tolerance
-        path, shorter = _straightened(path, grid, movement, span)
+        path, shorter = _straightened(path, world, span)
     return path
 
 
-def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -> tuple[list, bool]:
+def _straightened(path: list, world: Grid, span: int) -> tuple[list, bool]:
     """One sweep of ``straighten``: the path, and whether any stretch was replaced."""
     i, changed = 0, False
     along = _along(path)  # the length from the start to each cell: a stretch's is a difference
@@ -96,7 +96,7 @@ def _straightened(path: list, grid: np.ndarray, movement: Movement, span: int) -
             if saving <= best_saving:
                 continue
             for shortcut in lines(path[i], path[j]):
-                if validate_path(grid, shortcut, path[i], path[j], movement):
+                if world.valid(shortcut, path[i], path[j]):
                     best, best_saving = (j, shortcut), saving
                     break
         if best is not None:
