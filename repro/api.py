@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from repro.config import OPENVINO_PRECISIONS, OURS, PAPER, RUNTIMES
+from repro.core.cpu import Cpu, read_cpu
 from repro.core.grid import check_grid
 from repro.core.metrics import is_optimal
 from repro.core.planner import Planner, PlanOptions
@@ -30,6 +31,7 @@ __all__ = [
     "EXPORT_DIR",
     "PlanResult",
     "default_model",
+    "int8_planning",
     "open_model",
     "open_predictor",
     "paper_model",
@@ -58,25 +60,25 @@ def _relative(path: Path) -> Path:
         return path
 
 
-def default_model(shape, export_dir=EXPORT_DIR) -> Path:
+def default_model(shape, export_dir=EXPORT_DIR, int8: bool = False) -> Path:
     """``plan``'s model where none is given: the general model (``fcn_20_general``, made for the
     maps a user draws; issue 29) where it is shipped, else ``paper_model``. README ("Plan on
     your own map") has the rule and the user-map suite's numbers behind it. As float32 TFLite:
     LiteRT starts in a fraction of a second where TensorFlow takes seconds, and float32 TFLite
-    gives Keras's paths (``make parity``)."""
+    gives Keras's paths (``make parity``); with ``int8``, ``_shipped_file``'s int8 choice."""
     if len(shape) == 3:
         return model_3d(shape, export_dir)
     n = OURS.general_size
-    general = _shipped_file(Model(model_name(n, GENERAL), n, GENERAL, Path(export_dir)), shape)
-    return general or paper_model(shape, export_dir)
+    general = _shipped_file(Model(model_name(n, GENERAL), n, GENERAL, Path(export_dir)), shape, int8)
+    return general or paper_model(shape, export_dir, int8)
 
 
-def paper_model(shape, export_dir=EXPORT_DIR) -> Path:
+def paper_model(shape, export_dir=EXPORT_DIR, int8: bool = False) -> Path:
     """The shipped paper model trained on the size nearest the map's larger side."""
     side = max(shape)
     export_dir = Path(export_dir)
     for n in sorted(PAPER.sizes, key=lambda n: (abs(n - side), -n)):
-        path = _shipped_file(Model(model_name(n), n, "", export_dir), shape)
+        path = _shipped_file(Model(model_name(n), n, "", export_dir), shape, int8)
         if path is not None:
             return path
     names = ", ".join(model_name(n) for n in PAPER.sizes)
@@ -93,18 +95,19 @@ def model_3d(shape, export_dir=EXPORT_DIR) -> Path:
     return path
 
 
-def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
+def resolve_model(model, shape=None, export_dir=EXPORT_DIR, int8: bool = False) -> Path:
     """A model file as given, where it exists; else a shipped model by its name (``fcn_10``,
     ``fcn_20_general``: the file ``plan`` would pick for a map of ``shape``, the resizable float32
-    one where no shape is given) or by its file name (``export/fcn_10_float32.tflite`` from any
-    folder, in the base install too); else one line saying where the shipped ones are."""
+    one where no shape is given; with ``int8``, ``_shipped_file``'s) or by its file name
+    (``export/fcn_10_float32.tflite`` from any folder, in the base install too); else one line
+    saying where the shipped ones are."""
     path = Path(model)
     if path.is_file() or path.is_dir():
         return path  # a folder is refused by open_predictor, in its own words
     export_dir = Path(export_dir)
     parsed = parse_name(str(model))
     if parsed is not None:
-        found = _shipped_file(Model(str(model), parsed[0], parsed[1], export_dir), shape or (0, 0))
+        found = _shipped_file(Model(str(model), parsed[0], parsed[1], export_dir), shape or (0, 0), int8)
         if found is not None:
             return found
     if path.name and (export_dir / path.name).is_file() and path.suffix in (".tflite", ".keras"):
@@ -114,11 +117,13 @@ def resolve_model(model, shape=None, export_dir=EXPORT_DIR) -> Path:
     raise InputError(f"model file {model} does not exist; the shipped models are in {export_dir}{names}")
 
 
-def _shipped_file(model: Model, shape) -> Path | None:
-    """The model's fixed-size float32 file where the map is its size, else the resizable one;
-    the ``.keras`` file only where neither is shipped; None where none is."""
-    files = [model.tflite("float32")] if tuple(shape) == (model.size,) * max(2, len(shape)) else []
-    for path in [*files, model.tflite("float32_resizable"), model.keras]:
+def _shipped_file(model: Model, shape, int8: bool = False) -> Path | None:
+    """The model's fixed-size float32 file where the map is its size (its int8 file first, with
+    ``int8``), else the resizable float32 one; the ``.keras`` file only where neither is shipped;
+    None where none is."""
+    own = tuple(shape) == (model.size,) * max(2, len(shape))
+    variants = [*(["int8"] if int8 and own else []), *(["float32"] if own else []), "float32_resizable"]
+    for path in [*(model.tflite(v) for v in variants), model.keras]:
         if path.is_file():
             return _relative(path)
     return None
@@ -130,6 +135,16 @@ def usable_cpus() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         return os.cpu_count() or 1
+
+
+def int8_planning(runtime: str = "auto", precision: str = "auto", cpu: Cpu | None = None) -> bool:
+    """Whether ``--runtime auto`` plans a shipped model's map of its own size with its int8 file:
+    on a CPU with VNNI and no AMX, while ``OURS.int8_on_vnni`` (its comment has the measurements).
+    A file given by its path runs as it is; ``--precision`` asks for OpenVINO's float arithmetic."""
+    if runtime != "auto" or precision != "auto" or not OURS.int8_on_vnni:
+        return False
+    cpu = cpu or read_cpu()
+    return cpu.vnni and not cpu.amx
 
 
 def choose_runtime(runtime: str, model_path) -> str:
@@ -192,8 +207,12 @@ def open_predictor(model_path, threads: int = 1, runtime: str = "auto", precisio
 def open_model(model=None, shape=(0, 0), threads: int = 1, runtime: str = "auto", precision: str = "auto"):
     """The one way a model is opened to plan (``plan``, ``plan_scenarios``, the ROS node): the
     file or shipped name given, else the default for a map of ``shape`` ((0, 0): any shape, the
-    resizable file), as a ``Predictor``."""
-    path = resolve_model(model, shape) if model else default_model(shape)
+    resizable file), as a ``Predictor``. A shipped model plans a map of its own size from its
+    int8 file where ``int8_planning`` says so."""
+    if runtime not in RUNTIMES:  # said before a file is picked by it
+        raise OptionError("runtime", f"must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
+    int8 = int8_planning(runtime, precision)
+    path = resolve_model(model, shape, int8=int8) if model else default_model(shape, int8=int8)
     return open_predictor(path, threads, runtime, precision)
 
 

@@ -95,6 +95,13 @@ class Choices:
     # same paths as Keras on 99% of the maps, SR within 0.5, OP within 1): results/parity.md, on
     # an AMD EPYC Zen 4 (AVX-512 BF16), met on every shipped model. False: f32 on LiteRT there too.
     openvino_bf16_default: bool = True
+    # Not in the paper: our choice (issue 67). --runtime auto plans a shipped model's map of its own
+    # size with its int8 file on a CPU with VNNI (AVX-512 VNNI or AVX-VNNI) and no AMX: there a
+    # 20x20 plan took 1.474 ms against 2.329 on OpenVINO bf16 (results/latency_zen5.md, Zen 5),
+    # with OP within 0.2 points of float32's, one view and 8 chosen (results/int8_zen5.md); on CPUs
+    # without VNNI int8 is no faster (results/latency.md, latency_zen3.md, latency_epyc.md). AMX
+    # is not measured: its CPUs keep OpenVINO bf16. False: the float files everywhere.
+    int8_on_vnni: bool = True
     # LiteRT's threads for make paper's batches and the 3D table: the project's reference
     # machine has 2 cores
     paper_threads: int = 2
@@ -142,6 +149,8 @@ GENERATORS = ("text", "released", "matched", "general")
 SPLITS = ("train", "validation", "test")  # section 2.3's split, in file order
 PRECISIONS = ("float32", "mixed_bfloat16")  # training arithmetic; mixed_bfloat16 is our choice
 VARIANTS = ("float32", "float16", "int8")  # TFLite variants of every shipped model
+# ... and those also shipped resizable (batch and map size set at run time): views in one batch
+RESIZABLE_VARIANTS = ("float32", "int8")
 # plan: the paper's one pass, windows of the trained size (not in the paper), or by map size
 MODES = ("auto", "single", "windows")
 # plan and evaluate: the runtime of a .tflite file (repro.api.open_predictor states the auto rule),

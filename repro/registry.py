@@ -16,13 +16,14 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from repro.config import NETWORKS_3D, VARIANTS
+from repro.config import NETWORKS_3D, RESIZABLE_VARIANTS, VARIANTS
 from repro.core.predictor import DEFAULT_WINDOW
 
 # the paper's, then beyond it; "_general": maps a user draws (repro.data.general, issue 29)
 FAMILIES = ("", "_released", "_multi", "_multi_released", "_general")
 GENERAL = "_general"  # the family made for the maps a user draws: plan's default where shipped
-TFLITE_FILES = (*VARIANTS, "float32_resizable")  # the TFLite files of every shipped model
+# the TFLite files of every shipped 2D model
+TFLITE_FILES = (*VARIANTS, *(f"{v}_resizable" for v in RESIZABLE_VARIANTS))
 NAME = re.compile(r"^fcn_(\d+)(" + "|".join(f for f in FAMILIES if f) + ")?$")
 # 3D models (issue 56): ``{network}_{n}``, family "_3d" (the text's widths) or "_3d_release"
 FAMILIES_3D = {"fcn3d": "_3d", "fcn3d_release": "_3d_release"}

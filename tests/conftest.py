@@ -9,6 +9,9 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
+# The suite runs as one CPU whatever machine it is on, since --runtime auto's rules read the CPU's
+# flags (repro.api): an AVX2 EPYC, unless REPRO_CPUINFO names another (make test CPUINFO=...).
+os.environ.setdefault("REPRO_CPUINFO", str(ROOT / "tests" / "cpuinfo" / "without_bf16.txt"))
 
 
 def tiny_dataset(folder, samples: int, seed: int):

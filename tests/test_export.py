@@ -53,6 +53,7 @@ def test_export_writes_every_variant_with_a_sidecar(exported):
         "fcn_10_float32.tflite",
         "fcn_10_float32_resizable.tflite",
         "fcn_10_int8.tflite",
+        "fcn_10_int8_resizable.tflite",
     ]
     for path in files:
         record = json.loads(path.with_suffix(".json").read_text())
@@ -127,6 +128,52 @@ def test_resizable_variant_predicts_a_batch_in_one_call_like_map_by_map(exported
     assert np.abs(together - one_by_one).max() < 1e-5
 
 
+def test_resizable_int8_takes_views_in_one_batch_within_a_step_of_the_fixed_file(exported, test_maps):
+    from repro.core.grid import encode_batch
+    from repro.core.runtime import LiteRTPredictor
+    from repro.core.views import Views
+    from repro.nn.export import check_integer_only
+
+    folder, _ = exported
+    path = folder / "fcn_10_int8_resizable.tflite"
+    check_integer_only(path.read_bytes(), path.name)
+    record = json.loads(path.with_suffix(".json").read_text())
+    assert record["resizable"] and record["input"]["shape"] == [-1, -1, -1, 3]
+    fixed_record = json.loads((folder / "fcn_10_int8.json").read_text())
+    assert record["output"]["scale"] == fixed_record["output"]["scale"]  # one calibration for both
+    resizable, fixed = LiteRTPredictor(path), LiteRTPredictor(folder / "fcn_10_int8.tflite")
+    assert resizable.batches and resizable.map_shape is None and resizable.precision == "int8"
+    x = encode_batch(test_maps.maps, test_maps.starts, test_maps.goals)
+    together = resizable(x, chunk=8)
+    assert np.array_equal(together, np.stack([resizable.infer(sample) for sample in x]))
+    # the kernels LiteRT picks for a resizable graph round apart from the fixed one's by a step at most
+    step = record["output"]["scale"]
+    assert np.abs(together - fixed(x)).max() <= step * 1.001
+    calls = []
+    counted = Views(resizable, 8)
+    original = resizable._run
+    resizable._run = lambda batch: calls.append(len(batch)) or original(batch)
+    counted(x[:1])
+    assert calls == [8]  # eight views, one invocation
+    other = encode_batch(np.zeros((1, 7, 9), np.uint8), np.array([[[0, 0]]]), np.array([[6, 8]]))
+    assert resizable(other).shape == (1, 7, 9)
+
+
+def test_bench_int8_compares_each_int8_file_with_float32_view_for_view(exported):
+    from repro.bench.int8 import int8_rows, int8_table, within_margin
+
+    folder, _ = exported
+    (row,) = int8_rows(folder, maps=6)
+    assert row["model"] == "fcn_10" and row["maps"] == 6
+    assert all(0 <= row[k] <= 100 for k in ("int8 1 view", "int8 8 chosen", "int8_resizable 8 chosen"))
+    assert row["within"] is within_margin(row)
+    hand = {"float32 1 view": 95.0, "int8 1 view": 94.85, "float32 8 chosen": 99.0, "int8 8 chosen": 99.0}
+    assert within_margin({**hand, "int8_resizable 8 chosen": 98.85})
+    assert not within_margin({**hand, "int8_resizable 8 chosen": 98.7})  # the resizable file counts
+    assert not within_margin({**hand, "int8 1 view": 94.7, "int8_resizable 8 chosen": 99.0})  # one view too
+    assert "| OP % int8 resizable, 8 chosen (one batch) |" in int8_table([row])
+
+
 def test_not_a_model_is_refused(tmp_path):
     from repro.core.runtime import LiteRTPredictor
 
@@ -175,7 +222,7 @@ def test_ship_records_the_run_and_every_file_in_the_manifest(exported):
         record["best_epochs"] == {"0": 1} and record["epochs"] == {"0": 2} and record["wall_seconds"] == 3.0
     )
     assert record["trained_on"] == {"0": [[1, None], [2, "Some CPU (AVX2)"]]}
-    assert len(files) == 4 and "fcn_10.keras" in record["files"] and verify(folder) == []
+    assert len(files) == 5 and "fcn_10.keras" in record["files"] and verify(folder) == []
 
 
 def test_bench_parity_runs_through_the_command_line(exported, capsys, tmp_path):
@@ -337,8 +384,22 @@ def test_latency_row_times_the_shipped_files_with_every_measure(exported):
     # the auto row names the runtime the rule picks on the CPU it reads (OpenVINO bf16 where it has
     # bfloat16 units); tests/test_openvino.py checks the rule itself on both kinds of CPU
     chosen = choose_runtime("auto", folder / "fcn_10_float32.tflite")
-    auto = [key for key in row if key.startswith("Planner.plan --runtime auto (")]
-    assert len(auto) == 1 and auto[0].startswith(f"Planner.plan --runtime auto ({chosen} ")
+    auto = [key for key in row if key.startswith("Planner.plan --runtime auto")]
+    assert len(auto) == 2 and auto[1].startswith(f"Planner.plan --runtime auto ({chosen} ")
+    assert auto[1].endswith("), float32 file, 1 thread")
+    # by name, as a user plans: the int8 file on a VNNI CPU, else the float32 one under auto's
+    # runtime (the suite's CPU, tests/conftest.py, has no VNNI); the label names the variant, so
+    # that each size's row has the same measures (one table)
+    from repro.api import int8_planning
+
+    picked = (
+        "litert int8, int8 file"
+        if int8_planning()
+        else f"{auto[1].split('(')[1].split(')')[0]}, float32 file"
+    )
+    assert auto[0] == f"Planner.plan --runtime auto, by name ({picked}), 1 thread"
+    for key in ("Planner.plan 8 views chosen, LiteRT int8 resizable (one batch), 1 thread", *auto):
+        assert math.isfinite(row[key]), key
     from repro.core.openvino_runtime import cpu_has_bf16
 
     best = "bf16" if cpu_has_bf16() else "f32"  # the 8 views run at the fastest native precision
@@ -365,6 +426,38 @@ def test_export_refuses_an_output_folder_on_a_file_before_any_work(
     monkeypatch.setattr(export, "load_model", lambda path: pytest.fail("work started"))
     assert main(["export", "--model", str(folder / "fcn_10.keras"), "--out", str(tmp_path / out)]) == 2
     assert "is a file" in capsys.readouterr().err and (tmp_path / "file.txt").read_text() == "keep me"
+
+
+@pytest.mark.parametrize("flags", [["--missing"], ["--all", "--missing", "--check"]])
+def test_export_missing_is_refused_without_all_or_with_check(exported, capsys, flags):
+    from repro.__main__ import main
+
+    folder, _ = exported
+    model = ["--model", str(folder / "fcn_10.keras")] if "--all" not in flags else []
+    assert main(["export", *model, *flags, "--out", str(folder)]) == 2
+    assert "--missing adds what the shipped models lack" in capsys.readouterr().err
+
+
+@pytest.mark.slow  # a full export with int8 calibration: 40-90 s on 2 cores
+def test_export_missing_adds_a_new_variant_and_keeps_every_shipped_files_bytes(exported, tmp_path):
+    from repro.files import atomic_write_json, read_json, sha256_file
+    from repro.nn.ship import reexport_all, verify
+
+    folder = tmp_path / "export"
+    shutil.copytree(exported[0], folder)
+    manifest = read_json(folder / "MANIFEST.json", "manifest")
+    files = manifest["models"]["fcn_10"]["files"]
+    for name in ("fcn_10_int8_resizable.tflite", "fcn_10_int8_resizable.json"):
+        (folder / name).unlink()
+        del files[name]
+    atomic_write_json(folder / "MANIFEST.json", manifest)
+    before = {name: sha256_file(folder / name) for name in files}
+    # 10 calibration maps, not the 50 shipped: an int8 file rewritten would change its bytes
+    written = reexport_all(folder, calibration=10, missing=True)
+    assert [p.name for p in written] == ["fcn_10_int8_resizable.tflite"]
+    assert {name: sha256_file(folder / name) for name in before} == before and verify(folder) == []
+    record = read_json(folder / "MANIFEST.json", "manifest")["models"]["fcn_10"]
+    assert "fcn_10_int8_resizable.json" in record["files"]
 
 
 @pytest.mark.slow  # a full export with int8 calibration: 40-90 s on 2 cores

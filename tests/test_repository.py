@@ -94,7 +94,7 @@ def test_every_shipped_sidecar_says_how_to_plan_with_its_model():
     for name, entry in manifest["models"].items():
         sidecars = [f for f in entry["files"] if f.endswith(".json")]
         three_d = name.startswith("fcn3d")
-        assert len(sidecars) == (3 if three_d else 4), name  # 3D: no int8 file (CONV_3D is float only)
+        assert len(sidecars) == (3 if three_d else 5), name  # 3D: no int8 files (CONV_3D is float only)
         for file in sidecars:
             planning = json.loads((ROOT / "export" / file).read_text())["planning"]
             general = name.startswith("fcn_20_general")

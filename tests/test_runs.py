@@ -201,6 +201,22 @@ def test_tables_only_refuses_when_a_shipped_file_changed_since_it_was_scored(tmp
         current_manifest(scored, models, tmp_path / "results.json")
 
 
+def test_a_variant_added_since_the_scoring_leaves_the_tables_current_and_one_removed_does_not(tmp_path):
+    from repro.paper.job import current_manifest, stale_parts
+
+    scored, models, record = _scored_manifest(tmp_path)  # fcn_10_released.keras "aa"
+    added = {**record, "files": {**record["files"], "fcn_10_released_int8_resizable.tflite": "ee"}}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": {"fcn_10_released": added}}))
+    saved = {"manifest": scored, "scored_files": {"paper": networks_of(scored)}}
+    assert current_manifest(scored, models, tmp_path / "results.json") == {"fcn_10_released": added}
+    assert stale_parts(saved, models)[1] == {}
+    removed = {**record, "files": {}}
+    (models / "MANIFEST.json").write_text(json.dumps({"models": {"fcn_10_released": removed}}))
+    assert stale_parts(saved, models)[1] == {"paper": ["fcn_10_released"]}
+    with pytest.raises(InputError, match="^fcn_10_released in .*make paper"):
+        current_manifest(scored, models, tmp_path / "results.json")
+
+
 def test_tables_only_lists_a_shipped_general_model_as_no_table_of_the_paper_scores_it(tmp_path):
     from repro.paper.job import current_manifest
 

@@ -11,10 +11,12 @@ timed side by side in one interleaved loop:
   compiled grid A* (``tcod.path``, C) a user could pick instead;
 - one prediction for 3 starts against 3 ``astar()`` calls;
 - batch throughput (maps/s);
+- the whole plan with ``--runtime auto`` as a user gets it (the shipped model by name: its int8
+  file where ``repro.api.int8_planning`` says so) and with the float32 file under auto;
 - OpenVINO (where installed; not in the paper): each precision the CPU runs natively, 1 and 2
-  threads, the whole plan with ``--runtime auto`` and on OpenVINO, 1 view against 8 views
-  averaged and 8 chosen (view 0 alone first, the other seven as one batch where still needed),
-  batch throughput;
+  threads, the whole plan on OpenVINO, 1 view against 8 views averaged and 8 chosen (view 0
+  alone first, the other seven as one batch where still needed; int8: a pass a view, or the
+  resizable file's one batch), batch throughput;
 - the share of two peaks that each forward pass reaches (1 thread): LiteRT's own speed on one
   large matrix product, and the core's hardware peak from its units and clock
   (``repro.core.cpu``).
@@ -163,6 +165,10 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
             timers[f"Planner.plan LiteRT {v}, 1 thread"] = _call_timer(
                 lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2])
             )
+        # auto's two rows side by side, next to the other LiteRT plans: a row timed right after
+        # OpenVINO's two threads ran measured 0.1-0.2 ms slower (its pool still held the cores)
+        for name, planner in _auto_planners(files).items():
+            timers[name] = _call_timer(lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2]))
         timers["pure-Python A*, search only"] = lambda i: astar_search(*pairs[i]).search_seconds
         timers["pure-Python A*, whole astar() call"] = _call_timer(lambda i: astar(*pairs[i]))
         timers["compiled grid A* (tcod), whole call"] = _call_timer(lambda i: _tcod(*pairs[i]))
@@ -203,7 +209,6 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
 def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     """OpenVINO beside LiteRT (where installed): each precision this CPU runs natively, 1 and 2
     threads; the whole plan with ``--runtime auto`` and on OpenVINO; 1 view, 8 averaged, 8 chosen."""
-    from repro.api import choose_runtime, open_predictor
     from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
 
     timers = {}
@@ -214,11 +219,7 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
             timers[f"OpenVINO {precision} infer, {t} thread{'s' * (t > 1)}"] = _call_timer(
                 lambda i, p=predictor: p(single[i][None])
             )
-    auto = Planner(open_predictor(files["float32"], 1, "auto"))
-    chosen = choose_runtime("auto", files["float32"])
-    planners = {
-        f"Planner.plan --runtime auto ({chosen} {auto.predictor.precision}), float32 file, 1 thread": auto
-    }
+    planners = {}
     views = PlanOptions(symmetries=8)
     resizable = LiteRTPredictor(files["float32_resizable"])
     # one view, 8 averaged and 8 chosen (issue 54) on the same file, interleaved with the rest
@@ -229,6 +230,10 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     planners["Planner.plan 8 views chosen (--views best), LiteRT float32 resizable, 1 thread"] = Planner(
         resizable, views
     )
+    for name, file in (("(a pass a view)", "int8"), ("resizable (one batch)", "int8_resizable")):
+        planners[f"Planner.plan 8 views chosen, LiteRT int8 {name}, 1 thread"] = Planner(
+            LiteRTPredictor(files[file]), views
+        )
     if measurable_precisions():
         best = "bf16" if "bf16" in measurable_precisions() else "f32"
         planners[f"Planner.plan 8 views chosen, OpenVINO {best} resizable, 1 thread"] = Planner(
@@ -237,6 +242,26 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     for name, planner in planners.items():
         timers[name] = _call_timer(lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2]))
     return timers
+
+
+def _auto_planners(files: dict) -> dict:
+    """``--runtime auto`` as a user gets it (the shipped model by name, its own-size map: the
+    int8 file where ``repro.api.int8_planning`` says so) beside the float32 file under auto (the
+    choice before issue 67), each row naming what it ran."""
+    from repro.api import int8_planning, open_predictor, resolve_model
+
+    model = files["float32"].name.split("_float32")[0]
+    n = int(model.split("_")[1])
+    picked = resolve_model(model, (n, n), files["float32"].parent, int8=int8_planning())
+    planners = {}
+    for label, path in ((", by name", picked), ("", files["float32"])):
+        predictor = open_predictor(path, 1, "auto")
+        # the same label at every size: the variant, not the file's name
+        variant = Path(path).stem.removeprefix(f"{model}_")
+        what = f"{predictor.backend} {predictor.precision}" + (f", {variant} file" if label else "")
+        suffix = "" if label else ", float32 file"
+        planners[f"Planner.plan --runtime auto{label} ({what}){suffix}, 1 thread"] = Planner(predictor)
+    return planners
 
 
 def _folded_float(model, n: int, tmp: str) -> Path:

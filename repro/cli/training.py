@@ -84,6 +84,8 @@ def _export(args) -> int:
         raise InputError("give --model FILE, or --all for every shipped model in --out")
     if args.check and not args.all:
         raise InputError("--check compares every shipped model: give it with --all")
+    if args.missing and (not args.all or args.check):
+        raise InputError("--missing adds what the shipped models lack: give it with --all, without --check")
     if args.all and (args.data or args.size):
         raise InputError(
             "--all re-exports each model on its own recorded dataset and size: no --data or --size"
@@ -94,18 +96,19 @@ def _export(args) -> int:
     if args.check:
         rows = check_exports(out, maps=args.maps, calibration=args.calibration)
         for row in rows:
-            detail = (
-                "identical bytes"
-                if row["identical"]
-                else (
-                    f"same paths {100 * row.get('same_paths', 0):.1f} %, "
-                    f"max output difference {row.get('max_abs_difference', float('nan')):.2e}"
+            if row["identical"]:
+                detail = "identical bytes"
+            elif "same_paths" not in row:
+                detail = "not shipped (repro export --all --missing adds it)"
+            else:
+                detail = (
+                    f"same paths {100 * row['same_paths']:.1f} %, "
+                    f"max output difference {row['max_abs_difference']:.2e}"
                 )
-            )
             print(f"{row['file']}: {detail}: {'within tolerance' if row['within'] else 'OUT OF TOLERANCE'}")
         return 0 if all(row["within"] for row in rows) else 1
     if args.all:
-        files = reexport_all(out, calibration=args.calibration)
+        files = reexport_all(out, calibration=args.calibration, missing=args.missing)
     else:
         files = reexport(args.model, out, size=args.size, data=args.data, calibration=args.calibration)
     for path in files:
@@ -247,6 +250,12 @@ def add(sub) -> None:
         action="store_true",
         help="with --all: export into a scratch folder and compare with the shipped files (bytes, "
         "else outputs and paths within tolerance); nothing is replaced",
+    )
+    p.add_argument(
+        "--missing",
+        action="store_true",
+        help="with --all: put in place only the files a model's manifest entry lacks (a variant "
+        "added since it shipped); the shipped files keep their bytes",
     )
     p.add_argument("--maps", type=int, default=200, help="--check: test maps compared per file")
     p.add_argument("--out", default=None, help="output folder (--all: the shipped folder, default export)")

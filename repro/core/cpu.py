@@ -57,7 +57,7 @@ class Cpu:
             out["bfloat16"] = 2.0 * float32
         if self.has("amx_int8", "amx_tile"):
             out["int8"] = float(AMX_INT8_OPS)
-        elif self.has("avx512_vnni") or self.has("avx_vnni"):
+        elif self.vnni:
             out["int8"] = 4.0 * float32
         else:
             out["int8"] = 4.0 / 3.0 * float32
@@ -71,6 +71,16 @@ class Cpu:
     def bfloat16_units(self) -> bool:
         """Whether the CPU computes bfloat16 natively (AMX tiles or AVX-512 BF16)."""
         return self.has("amx_bf16") or self.has("avx512_bf16")
+
+    @property
+    def vnni(self) -> bool:
+        """Whether the CPU has int8 dot-product instructions (AVX-512 VNNI or AVX-VNNI)."""
+        return self.has("avx512_vnni") or self.has("avx_vnni")
+
+    @property
+    def amx(self) -> bool:
+        """Whether the CPU has AMX tiles."""
+        return self.has("amx_tile")
 
     def units(self) -> str:
         """The units the peak counts, in words."""

@@ -2,9 +2,10 @@
 
 For ``fcn_{n}.keras`` it writes ``fcn_{n}_float32.tflite``, ``fcn_{n}_float16.tflite`` and
 ``fcn_{n}_int8.tflite``, each with a fixed input ``[1, n, n, 3]``, plus
-``fcn_{n}_float32_resizable.tflite`` whose batch and spatial size are resized at run time. Each file gets a
-JSON sidecar. Only TFLite builtin ops are allowed: a Select-TF (Flex) op fails the export,
-because standalone LiteRT cannot run it.
+``fcn_{n}_float32_resizable.tflite`` and ``fcn_{n}_int8_resizable.tflite`` whose batch and spatial
+size are resized at run time (views in one batch). Each file gets a JSON sidecar. Only TFLite
+builtin ops are allowed: a Select-TF (Flex) op fails the export, because standalone LiteRT cannot
+run it.
 
 int8 is fully integer (post-training quantization of ``repro.nn.integer.integer_ready``, with
 each block's activations capped at the ``OURS.activation_quantile`` of the calibration maps':
@@ -25,7 +26,7 @@ import numpy as np
 import tensorflow as tf
 from ai_edge_litert.interpreter import Interpreter
 
-from repro.config import OURS, PAPER, VARIANTS
+from repro.config import OURS, PAPER, RESIZABLE_VARIANTS, VARIANTS
 from repro.core.grid import encode, encode_batch
 from repro.data.dataset import load
 from repro.data.grids import random_map, sample_pair
@@ -187,18 +188,16 @@ def export_model(
     }
     written = []
     with tempfile.TemporaryDirectory() as tmp:
-        integer_saved = str(Path(tmp) / "saved_integer")
         caps = activation_caps(model, calibration_maps, OURS.activation_quantile)
         integer_model, window = integer_ready(model, caps)
-        fixed = [tf.TensorSpec([1, n, n, 3], tf.float32, name="maps")]
-        integer_model.export(integer_saved, format="tf_saved_model", input_signature=fixed, verbose=False)
         for spatial, suffix in (((n, n), ""), ((None, None), "_resizable")):
-            saved = str(Path(tmp) / f"saved{suffix}")
-            # The resizable file takes any batch too; the fixed ones are what devices allocate once.
+            saved, integer_saved = (str(Path(tmp) / f"{kind}{suffix}") for kind in ("saved", "integer"))
+            # The resizable files take any batch too; the fixed ones are what devices allocate once.
             batch = 1 if spatial[0] else None
             signature = [tf.TensorSpec([batch, *spatial, 3], tf.float32, name="maps")]
-            model.export(saved, format="tf_saved_model", input_signature=signature, verbose=False)
-            for variant in VARIANTS if not suffix else ("float32",):
+            for network, folder in ((model, saved), (integer_model, integer_saved)):
+                network.export(folder, format="tf_saved_model", input_signature=signature, verbose=False)
+            for variant in VARIANTS if not suffix else RESIZABLE_VARIANTS:
                 name = f"{stem}_{variant}{suffix}.tflite"
                 content = convert(integer_saved if variant == "int8" else saved, variant, calibration_maps)
                 ops = check_builtin_ops(content, name)

@@ -250,12 +250,16 @@ def _update(record: dict, data, files: list[Path]) -> None:
     record["exported_on"] = describe()
 
 
-def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) -> list[Path]:
+def reexport_all(
+    export_dir="export", calibration: int = OURS.calibration_maps, missing: bool = False
+) -> list[Path]:
     """``make export``: every shipped model's TFLite files again, all or nothing.
 
     Every model's calibration dataset is checked before anything is converted; every file is
     written to a staging folder inside ``export_dir`` first and moved into place, with one
     manifest write, only once all of them were made. A failure leaves ``export_dir`` as it was.
+    ``missing``: only the files a model's manifest entry lacks (a variant added since it
+    shipped) are put in place; the shipped ones keep their bytes (``BYTES_NOTE``).
     """
     from repro.registry import shipped
 
@@ -287,7 +291,11 @@ def reexport_all(export_dir="export", calibration: int = OURS.calibration_maps) 
             )
         written = []
         for name, files in staged.items():
-            _update(manifest["models"][name], datasets[name], files)
+            if missing:
+                files = [f for f in files if f.name not in manifest["models"][name]["files"]]
+                manifest["models"][name]["files"].update(_hashes(files))
+            else:
+                _update(manifest["models"][name], datasets[name], files)
             for path in files:
                 for file in (path, path.with_suffix(".json")):
                     os.replace(file, export_dir / file.name)

@@ -255,7 +255,9 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
         return scored
     now = read_json(path, "manifest")["models"]
     changed = sorted(set(scored) ^ set(now))
-    changed += sorted(n for n in set(scored) & set(now) if _networks(scored[n]) != _networks(now[n]))
+    changed += sorted(
+        n for n in set(scored) & set(now) if not _kept(_networks(scored[n]), _networks(now[n]))
+    )
     changed = [name for name in changed if family_of_file(name) not in UNSCORED]
     if changed:
         raise InputError(
@@ -285,7 +287,9 @@ def stale_parts(saved: dict, models_dir: Path) -> tuple[dict, dict]:
     now = _model_files(read_json(path, "manifest")["models"])
     stale = {}
     for part, files in recorded.items():
-        changed = sorted(n for n in set(files) | set(now) if files.get(n) != now.get(n))
+        changed = sorted(
+            n for n in set(files) | set(now) if n not in files or n not in now or not _kept(files[n], now[n])
+        )
         ignored = (*UNSCORED, *unscored_3d(part))
         if changed := [name for name in changed if family_of_file(name) not in ignored]:
             stale[part] = changed
@@ -301,6 +305,12 @@ def unscored_3d(part: str) -> tuple[str, ...]:
 def _model_files(models: dict) -> dict:
     """``_networks`` of every entry of a manifest's ``models``, by model."""
     return {name: _networks(entry) for name, entry in models.items()}
+
+
+def _kept(scored: dict, now: dict) -> bool:
+    """Whether every file scored is shipped still with the same sha256. A file added since (a new
+    variant, ``repro export --all --missing``) was not scored and changes no score."""
+    return all(now.get(name) == digest for name, digest in scored.items())
 
 
 def _networks(entry: dict) -> dict:
