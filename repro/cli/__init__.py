@@ -149,8 +149,10 @@ def runtime_arguments(p: argparse.ArgumentParser) -> None:
         "--runtime",
         choices=RUNTIMES,
         default="auto",
-        help="for a .tflite model: LiteRT, or OpenVINO (an extra; not in the paper); auto: OpenVINO "
-        "in bf16 for a float file where it is installed and the CPU has bfloat16 units, else LiteRT",
+        help="for a .tflite model: LiteRT, or OpenVINO (an extra; not in the paper); auto: a shipped "
+        "model's map of its own size from its int8 file on LiteRT where the CPU has VNNI and no AMX; "
+        "OpenVINO in bf16 for a float file where it is installed and the CPU has bfloat16 units; "
+        "else LiteRT",
     )
     p.add_argument(
         "--precision",
