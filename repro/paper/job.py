@@ -255,9 +255,7 @@ def current_manifest(scored: dict | None, models_dir: Path, results_path: Path) 
         return scored
     now = read_json(path, "manifest")["models"]
     changed = sorted(set(scored) ^ set(now))
-    changed += sorted(
-        n for n in set(scored) & set(now) if not _kept(_networks(scored[n]), _networks(now[n]))
-    )
+    changed += sorted(n for n in set(scored) & set(now) if not _kept(_networks(scored[n]), _networks(now[n])))
     changed = [name for name in changed if family_of_file(name) not in UNSCORED]
     if changed:
         raise InputError(
