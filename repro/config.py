@@ -97,7 +97,7 @@ class Choices:
     openvino_bf16_default: bool = True
     # Not in the paper: our choice (issue 67). --runtime auto plans a shipped model's map of its own
     # size with its int8 file on a CPU with VNNI (AVX-512 VNNI or AVX-VNNI) and no AMX: there a
-    # 20x20 plan took 1.474 ms against 2.329 on OpenVINO bf16 (results/latency_zen5.md, Zen 5),
+    # 20x20 plan took 1.487 ms against 2.571 on OpenVINO bf16 (results/latency_zen5.md, Zen 5),
     # with OP within 0.2 points of float32's, one view and 8 chosen (results/int8_zen5.md); on CPUs
     # without VNNI int8 is no faster (results/latency.md, latency_zen3.md, latency_epyc.md). AMX
     # is not measured: its CPUs keep OpenVINO bf16. False: the float files everywhere.

@@ -208,7 +208,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
 
 def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     """OpenVINO beside LiteRT (where installed): each precision this CPU runs natively, 1 and 2
-    threads; the whole plan with ``--runtime auto`` and on OpenVINO; 1 view, 8 averaged, 8 chosen."""
+    threads; the whole plan on OpenVINO; 1 view, 8 averaged, 8 chosen (int8 on LiteRT beside)."""
     from repro.core.openvino_runtime import OpenVINOPredictor, measurable_precisions
 
     timers = {}
