@@ -174,6 +174,20 @@ def test_bench_int8_compares_each_int8_file_with_float32_view_for_view(exported)
     assert "| OP % int8 resizable, 8 chosen (one batch) |" in int8_table([row])
 
 
+def test_bench_int8_scores_the_default_plan_on_the_user_maps_in_both_files(exported):
+    from repro.bench.int8 import user_map_rows, user_map_table
+    from repro.data import worlds
+
+    rows = user_map_rows(ROOT / "export", maps=2)  # the shipped general model, 2 tasks a family
+    assert [r["family"] for r in rows] == list(worlds.FAMILIES)
+    for row in rows:
+        assert row["model"] == "fcn_20_general" and row["maps"] == 2
+        for variant in ("float32", "int8"):
+            assert row[variant]["maps"] == 2 and 0 <= row[variant]["SR"] <= 100
+    assert "| SR % float32 | SR % int8 |" in user_map_table(rows)
+    assert user_map_rows(exported[0]) == []  # no general model shipped there
+
+
 def test_not_a_model_is_refused(tmp_path):
     from repro.core.runtime import LiteRTPredictor
 

@@ -6,17 +6,23 @@ chosen (``--views best``: each view's walk and the average's, the shortest legal
 float32 beside int8 (the fixed file, a pass a view, and the resizable one, its views in one
 batch), and whether every int8 figure comes within ``MARGIN`` points of float32's: what
 ``--runtime auto`` needs before it plans with int8 where int8 is faster (``repro.api.int8_planning``).
+Then ``plan``'s default where ``--runtime auto`` now takes int8 (issue 67): the general model
+on a map of its own size, mode auto (its windows), on ``make bench-scale``'s user-map families
+at that size, float32 beside int8 (SR, OP, mean length ratio, ms a plan, one thread).
 A benchmark: it prints figures and asserts nothing.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from repro.config import OURS
 from repro.core.runtime import LiteRTPredictor
 from repro.core.views import Views
 from repro.data.dataset import test_split
 from repro.paper.evaluate import evaluate_single
 from repro.paper.tables import markdown_table
-from repro.registry import shipped
+from repro.registry import GENERAL, Model, model_name, shipped
 
 MARGIN = 0.2  # issue 54: int8 within 0.2 points of float32's OP
 VIEWS = 8
@@ -68,5 +74,56 @@ def int8_table(rows: list[dict]) -> str:
     return markdown_table(header, body)
 
 
+def user_map_rows(models_dir="export", maps: int | None = None) -> list[dict]:
+    """The default model's plan at its own size on the user-map families (module docstring):
+    one row a family, ``maps`` tasks each (``make bench-scale``'s count by default); none where
+    the general model or its int8 file is not shipped."""
+    from repro.bench.scale import SEED, default_maps, score
+    from repro.core.astar import path_length
+    from repro.core.planner import Planner
+    from repro.core.predictor import Counted
+    from repro.data import worlds
+
+    n = OURS.general_size
+    model = Model(model_name(n, GENERAL), n, GENERAL, Path(models_dir))
+    files = {variant: model.tflite(variant) for variant in ("float32", "int8")}
+    if not all(path.is_file() for path in files.values()):
+        return []
+    planners = {variant: Planner(Counted(LiteRTPredictor(path))) for variant, path in files.items()}
+    rows = []
+    for family in worlds.FAMILIES:
+        drawn = worlds.tasks(family, n, maps or default_maps(n, family), SEED)
+        tasks = [(grid, start, goal, path_length(path), sec) for grid, start, goal, path, sec in drawn]
+        row = {"family": family, "model": model.name, "n": n, "maps": len(tasks)}
+        for variant, planner in planners.items():
+            row[variant] = score(planner, tasks, f"{family}, {variant}")
+        rows.append(row)
+    return rows
+
+
+def user_map_table(rows: list[dict]) -> str:
+    header = ["family", "model", "n", "maps"]
+    header += [f"{m} {v}" for m in ("SR %", "OP %", "mean ratio", "ms") for v in ("float32", "int8")]
+    formats = {"SR": "{:.1f}", "OP": "{:.1f}", "LR": "{:.3f}", "ms": "{:.2f}"}
+    body = [
+        [r["family"], r["model"], r["n"], r["maps"]]
+        + [
+            f.format(r[v][k]) if r[v][k] is not None else "-"
+            for k, f in formats.items()
+            for v in ("float32", "int8")
+        ]
+        for r in rows
+    ]
+    return markdown_table(header, body)
+
+
 def run(args) -> str:
-    return int8_table(int8_rows(args.models, args.samples))
+    text = int8_table(int8_rows(args.models, args.samples))
+    users = user_map_rows(args.models)
+    if users:
+        text += (
+            "\n\nplan's default on maps of its model's own size (the general model, mode auto: its "
+            "windows), on make bench-scale's user-map families, LiteRT, one thread:\n\n"
+            + user_map_table(users)
+        )
+    return text
