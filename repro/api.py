@@ -209,8 +209,6 @@ def open_model(model=None, shape=(0, 0), threads: int = 1, runtime: str = "auto"
     file or shipped name given, else the default for a map of ``shape`` ((0, 0): any shape, the
     resizable file), as a ``Predictor``. A shipped model plans a map of its own size from its
     int8 file where ``int8_planning`` says so."""
-    if runtime not in RUNTIMES:  # said before a file is picked by it
-        raise OptionError("runtime", f"must be one of {', '.join(RUNTIMES)}, got {runtime!r}")
     int8 = int8_planning(runtime, precision)
     path = resolve_model(model, shape, int8=int8) if model else default_model(shape, int8=int8)
     return open_predictor(path, threads, runtime, precision)

@@ -91,6 +91,6 @@ def test_a_plan_by_the_int8_rule_is_the_int8_files_plan(monkeypatch):
         assert np.array_equal(chosen.prediction, by_file.prediction)
 
 
-def test_an_unknown_runtime_is_refused_before_a_file_is_picked():
+def test_an_unknown_runtime_is_refused_in_the_apis_words():
     with pytest.raises(ValueError, match="runtime must be one of auto, litert, openvino"):
         api.open_model(shape=(15, 15), runtime="fast")

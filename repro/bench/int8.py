@@ -50,14 +50,17 @@ def int8_rows(models_dir="export", maps: int = 2000) -> list[dict]:
     return rows
 
 
+# each int8 figure and the float32 one it is held to
+PAIRS = (
+    ("int8 1 view", "float32 1 view"),
+    ("int8 8 chosen", "float32 8 chosen"),
+    ("int8_resizable 8 chosen", "float32 8 chosen"),
+)
+
+
 def within_margin(row: dict) -> bool:
     """Whether each int8 OP of a row is at most ``MARGIN`` points below float32's, view for view."""
-    return all(
-        row[key] >= row[key.replace(variant, "float32", 1)] - MARGIN
-        for variant in ("int8_resizable", "int8")
-        for key in (f"{variant} 1 view", f"{variant} 8 chosen")
-        if key in row
-    )
+    return all(row[int8] >= row[float32] - MARGIN for int8, float32 in PAIRS if int8 in row)
 
 
 KEYS = ("float32 1 view", "int8 1 view", "float32 8 chosen", "int8 8 chosen", "int8_resizable 8 chosen")
@@ -78,8 +81,7 @@ def user_map_rows(models_dir="export", maps: int | None = None) -> list[dict]:
     """The default model's plan at its own size on the user-map families (module docstring):
     one row a family, ``maps`` tasks each (``make bench-scale``'s count by default); none where
     the general model or its int8 file is not shipped."""
-    from repro.bench.scale import SEED, default_maps, score
-    from repro.core.astar import path_length
+    from repro.bench.scale import default_maps, family_tasks, score
     from repro.core.planner import Planner
     from repro.core.predictor import Counted
     from repro.data import worlds
@@ -92,8 +94,7 @@ def user_map_rows(models_dir="export", maps: int | None = None) -> list[dict]:
     planners = {variant: Planner(Counted(LiteRTPredictor(path))) for variant, path in files.items()}
     rows = []
     for family in worlds.FAMILIES:
-        drawn = worlds.tasks(family, n, maps or default_maps(n, family), SEED)
-        tasks = [(grid, start, goal, path_length(path), sec) for grid, start, goal, path, sec in drawn]
+        tasks = family_tasks(family, n, maps or default_maps(n, family))
         row = {"family": family, "model": model.name, "n": n, "maps": len(tasks)}
         for variant, planner in planners.items():
             row[variant] = score(planner, tasks, f"{family}, {variant}")

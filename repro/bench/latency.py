@@ -167,7 +167,7 @@ def latency_row(n: int, repeats: int, models_dir: Path, peak: dict) -> dict:
             )
         # auto's two rows side by side, next to the other LiteRT plans: a row timed right after
         # OpenVINO's two threads ran measured 0.1-0.2 ms slower (its pool still held the cores)
-        for name, planner in _auto_planners(files).items():
+        for name, planner in _auto_planners(files, n).items():
             timers[name] = _call_timer(lambda i, p=planner: p.plan(pairs[i][0], [pairs[i][1]], pairs[i][2]))
         timers["pure-Python A*, search only"] = lambda i: astar_search(*pairs[i]).search_seconds
         timers["pure-Python A*, whole astar() call"] = _call_timer(lambda i: astar(*pairs[i]))
@@ -244,14 +244,13 @@ def _openvino_timers(files: dict, single: np.ndarray, pairs: list) -> dict:
     return timers
 
 
-def _auto_planners(files: dict) -> dict:
+def _auto_planners(files: dict, n: int) -> dict:
     """``--runtime auto`` as a user gets it (the shipped model by name, its own-size map: the
     int8 file where ``repro.api.int8_planning`` says so) beside the float32 file under auto (the
     choice before issue 67), each row naming what it ran."""
     from repro.api import int8_planning, open_predictor, resolve_model
 
-    model = files["float32"].name.split("_float32")[0]
-    n = int(model.split("_")[1])
+    model = model_name(n)
     picked = resolve_model(model, (n, n), files["float32"].parent, int8=int8_planning())
     planners = {}
     for label, path in ((", by name", picked), ("", files["float32"])):

@@ -153,6 +153,13 @@ def score(planner, tasks: list, label: str) -> dict:
     }
 
 
+def family_tasks(family: str, n: int, count: int) -> list:
+    """The benchmark's ``count`` tasks of one family and side, as ``score`` takes them: (map,
+    start, goal, optimum length, A* seconds)."""
+    drawn = worlds.tasks(family, n, count, SEED)
+    return [(grid, start, goal, path_length(path), sec) for grid, start, goal, path, sec in drawn]
+
+
 def arena_tasks(path: Path = ARENA) -> list:
     """The MovingAI ``arena.map`` scenarios as tasks against their listed optima (no corner cutting)."""
     grid = read_map(path)
@@ -220,8 +227,7 @@ def scale(
     def tasks_of(family: str, n: int, count: int):
         def draw():
             if (family, n, count) not in drawn:
-                tasks = worlds.tasks(family, n, count, SEED)
-                drawn[family, n, count] = [(g, s, t, path_length(p), sec) for g, s, t, p, sec in tasks]
+                drawn[family, n, count] = family_tasks(family, n, count)
             return drawn[family, n, count]
 
         return draw
